@@ -1,0 +1,48 @@
+#include "cli_util.hpp"
+
+#include "commands.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+
+namespace foresight::apps {
+
+std::vector<double> ParseNumberList(std::string_view text, std::size_t count, std::string_view option,
+                                    std::string_view form) {
+  std::vector<double> values;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    std::size_t end = text.find(',', pos);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view token = text.substr(pos, end - pos);
+    double v = 0.0;
+    const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), v);
+    if (token.empty() || ec != std::errc() || ptr != token.data() + token.size() || !std::isfinite(v)) {
+      throw CommandError(std::string(option) + ": '" + std::string(token) + "' in '" + std::string(text) +
+                         "' is not a finite number (expected " + std::string(form) + ")");
+    }
+    values.push_back(v);
+    pos = end + 1;
+  }
+  if (values.size() != count) {
+    throw CommandError(std::string(option) + ": expected " + std::to_string(count) + " comma-separated numbers " +
+                       std::string(form) + ", got " + std::to_string(values.size()) + " in '" + std::string(text) + "'");
+  }
+  return values;
+}
+
+void MakeDirectory(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw CommandError(dir.string() + ": cannot create folder: " + ec.message());
+}
+
+void WriteJson(const std::filesystem::path& path, const nlohmann::json& j) {
+  std::ofstream out(path);
+  if (!out) throw CommandError(path.string() + ": cannot open for writing");
+  out << j.dump(2) << "\n";
+  if (!out) throw CommandError(path.string() + ": write failed");
+}
+
+}  // namespace foresight::apps

@@ -1,0 +1,51 @@
+// foresight bench <capability>: benchmarks that print a table and write a JSON report.
+#include "cli_util.hpp"
+#include "commands.hpp"
+
+#include "foresight/bench/sim_bench.hpp"
+
+#include <cstdio>
+#include <memory>
+
+namespace foresight::apps {
+namespace {
+
+void PrintAndWrite(const nlohmann::json& report, const std::string& json_path) {
+  for (const auto& [key, value] : report.items()) std::printf("  %-28s %s\n", key.c_str(), value.dump().c_str());
+  if (!json_path.empty()) {
+    WriteJson(json_path, report);
+    std::printf("wrote %s\n", json_path.c_str());
+  }
+}
+
+void RegisterBenchSim(CLI::App& bench) {
+  struct Options {
+    bench::SimBenchOptions bench;
+    std::string json;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = bench.add_subcommand("sim", "Reference world: Bullet time per push and its reproducibility "
+                                              "(final-pose spread under 0.3 mm / 0.3 deg start perturbations)");
+  sub->add_option("--suite", opt->bench.suite, "Suite (vft-simple, vft-hard, pmbs-random-hard) or a folder")
+      ->capture_default_str();
+  sub->add_option("--pushes-per-scene", opt->bench.pushes_per_scene, "Pushes aimed at the target per scene")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  sub->add_option("--runs", opt->bench.ensemble_runs, "Perturbed runs per push")->check(CLI::Range(2, 100))->capture_default_str();
+  sub->add_option("--json", opt->json, "Write the report here");
+  sub->callback([opt]() {
+    std::printf("bench sim: suite %s, %d pushes per scene, %d perturbed runs each\n", opt->bench.suite.c_str(),
+                opt->bench.pushes_per_scene, opt->bench.ensemble_runs);
+    PrintAndWrite(bench::RunSimBench(opt->bench), opt->json);
+  });
+}
+
+}  // namespace
+
+void RegisterBench(CLI::App& app) {
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks (print figures, write JSON)");
+  bench->require_subcommand(1);
+  RegisterBenchSim(*bench);
+}
+
+}  // namespace foresight::apps

@@ -1,0 +1,20 @@
+// Subcommands of the foresight program. Each Register* adds its subcommand to the app; the
+// callback runs the command and throws CommandError (or any std::exception) on failure.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <stdexcept>
+
+namespace foresight::apps {
+
+class CommandError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+void RegisterDemo(CLI::App& app);
+void RegisterSim(CLI::App& app);
+void RegisterBench(CLI::App& app);
+
+}  // namespace foresight::apps

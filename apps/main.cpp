@@ -1,0 +1,23 @@
+// foresight: the one command-line program. Thin: parses arguments and calls the modules.
+#include "commands.hpp"
+
+#include <cstdio>
+#include <exception>
+
+int main(int argc, char** argv) {
+  CLI::App app{"Foresight: retrieve a target object from packed clutter by planned pushes and a grasp"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "foresight 0.1.0");
+  foresight::apps::RegisterDemo(app);
+  foresight::apps::RegisterSim(app);
+  foresight::apps::RegisterBench(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "foresight: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,58 @@
+#include "snapshot.hpp"
+
+#include "cli_util.hpp"
+
+#include "foresight/sim_hil/scene_view.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace foresight::apps {
+
+nlohmann::json PosesJson(const sim_hil::ReferenceWorld& world) {
+  nlohmann::json objects = nlohmann::json::array();
+  for (int i = 0; i < world.num_objects(); ++i) {
+    const sim_hil::ObjectPose p = world.Pose(i);
+    const Eigen::Vector3d rpy = p.q_WB.toRotationMatrix().eulerAngles(2, 1, 0);
+    objects.push_back({{"index", i},
+                       {"shape", std::string(models::GetShape(world.scenario().objects[static_cast<std::size_t>(i)].shape).name)},
+                       {"target", i == world.target_index()},
+                       {"removed", world.removed(i)},
+                       {"x", p.p_W.x()},
+                       {"y", p.p_W.y()},
+                       {"z", p.p_W.z()},
+                       {"yaw", p.yaw_rad},
+                       {"roll", rpy.z()},
+                       {"pitch", rpy.y()}});
+  }
+  return {{"frame", "world: robot base, z up; metres, radians"}, {"objects", objects}};
+}
+
+nlohmann::json CameraJson(const sim_hil::CameraConfig& camera) {
+  const sim_hil::CameraIntrinsics& k = camera.intrinsics;
+  nlohmann::json pose = nlohmann::json::array();
+  const Eigen::Matrix4d X = camera.X_WC.matrix();
+  for (int r = 0; r < 4; ++r) pose.push_back({X(r, 0), X(r, 1), X(r, 2), X(r, 3)});
+  return {{"width_px", k.width_px}, {"height_px", k.height_px}, {"fx_px", k.fx_px}, {"fy_px", k.fy_px},
+          {"cx_px", k.cx_px},       {"cy_px", k.cy_px},         {"depth_unit_m", camera.depth_unit_m},
+          {"X_WC", pose}};
+}
+
+void WriteSnapshot(const std::filesystem::path& dir, const sim_hil::ReferenceWorld& world,
+                   sim_hil::SceneRenderer& renderer, const std::string& stage) {
+  MakeDirectory(dir);
+  const std::vector<sim_hil::RenderBody> bodies = sim_hil::RenderBodies(world);
+  const sim_hil::RgbdFrame frame = renderer.RenderRgbd(bodies);
+  sim_hil::WritePng((dir / "rgb.png").string(), frame.rgb);
+  sim_hil::WritePng((dir / "depth.png").string(), sim_hil::FalseColourDepth(frame.depth));
+  sim_hil::WritePng((dir / "depth_z16.png").string(), frame.depth);
+  cv::Mat height, colour;
+  renderer.RenderHeightmap(bodies, &height, &colour);
+  sim_hil::WritePng((dir / "heightmap.png").string(), sim_hil::FalseColourHeight(height));
+  nlohmann::json poses = PosesJson(world);
+  poses["stage"] = stage;
+  poses["scenario"] = world.scenario().source;
+  WriteJson(dir / "poses.json", poses);
+  WriteJson(dir / "camera.json", CameraJson(renderer.camera()));
+}
+
+}  // namespace foresight::apps

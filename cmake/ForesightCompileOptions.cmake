@@ -1,0 +1,15 @@
+# Warnings, determinism and sanitizer flags shared by every Foresight target.
+add_library(foresight_compile_options INTERFACE)
+add_library(foresight::compile_options ALIAS foresight_compile_options)
+target_compile_options(foresight_compile_options INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
+  # Bit-identical results across builds: no fused multiply-add contraction.
+  -ffp-contract=off)
+if(FORESIGHT_WERROR)
+  target_compile_options(foresight_compile_options INTERFACE -Werror)
+endif()
+if(FORESIGHT_SANITIZE)
+  add_compile_options(-fsanitize=${FORESIGHT_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${FORESIGHT_SANITIZE})
+endif()

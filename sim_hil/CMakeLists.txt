@@ -1,0 +1,13 @@
+add_library(foresight_sim_hil
+  src/reference_world.cpp
+  src/rgbd_camera.cpp
+  src/scenario.cpp
+  src/scene_view.cpp
+  src/suites.cpp)
+add_library(foresight::sim_hil ALIAS foresight_sim_hil)
+target_include_directories(foresight_sim_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(foresight_sim_hil PRIVATE
+  FORESIGHT_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
+target_link_libraries(foresight_sim_hil
+  PUBLIC foresight::models Eigen3::Eigen opencv_core
+  PRIVATE foresight::bullet opencv_imgproc opencv_imgcodecs foresight::compile_options)

@@ -1,0 +1,95 @@
+// A simulated RGB-D camera and the oracle heightmap, rendered on the CPU by a z-buffer
+// rasteriser over the objects' prism triangles. Depth is Z16-style: uint16 in units of
+// depth_unit_m along the camera's optical axis, 0 = no measurement (like a RealSense D435).
+// Camera frame C: x right, y down, z forward (optical axis).
+#pragma once
+
+#include "foresight/models/shapes.hpp"
+#include "foresight/models/workspace.hpp"
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace foresight::sim_hil {
+
+struct CameraIntrinsics {
+  int width_px = 640;
+  int height_px = 480;
+  double fx_px = 615.0;
+  double fy_px = 615.0;
+  double cx_px = 319.5;
+  double cy_px = 239.5;
+};
+
+// Depth error of a stereo camera: Gaussian with sigma = base + quadratic * z^2, holes at depth
+// edges (with a probability) and at random pixels. Drawn from `seed` (deterministic).
+struct DepthNoise {
+  bool enabled = false;
+  double sigma_base_m = 0.0005;
+  double sigma_quadratic_per_m = 0.002;
+  double edge_jump_m = 0.01;          // neighbours differing by more than this make an edge
+  double edge_dropout_probability = 0.5;
+  double random_dropout_probability = 0.01;
+  std::uint64_t seed = 0;
+};
+
+struct CameraConfig {
+  CameraIntrinsics intrinsics{};
+  // Pose of the camera in the world: 0.8 m above the workspace centre looking straight down,
+  // image x along world +x and image y along world -y.
+  Eigen::Isometry3d X_WC = DefaultCameraPose();
+  double depth_unit_m = 0.001;
+  DepthNoise noise{};
+
+  static Eigen::Isometry3d DefaultCameraPose();
+};
+
+struct RgbdFrame {
+  cv::Mat rgb;    // CV_8UC3, channels in R, G, B order
+  cv::Mat depth;  // CV_16UC1, units of depth_unit_m, 0 = invalid
+  CameraConfig camera{};
+};
+
+// One body to draw: its cross-section prism (as in ShapeDef), pose and colour in [0, 1].
+struct RenderBody {
+  models::Footprint cross_section_B;
+  double height_m = 0.045;
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d rgb = Eigen::Vector3d::Constant(0.5);
+};
+
+// The box of a finger pad or other tool, as a RenderBody.
+RenderBody BoxBody(const Eigen::Vector3d& half_extents_m, const Eigen::Isometry3d& X_WB, const Eigen::Vector3d& rgb);
+
+// Renders frames; holds its buffers, so reuse one renderer per camera.
+class SceneRenderer {
+ public:
+  explicit SceneRenderer(const CameraConfig& camera = {}, const models::HeightmapGrid& grid = {});
+
+  const CameraConfig& camera() const { return camera_; }
+  const models::HeightmapGrid& grid() const { return grid_; }
+
+  // Colour and depth as the camera sees the table (grey, z = 0) and the bodies.
+  RgbdFrame RenderRgbd(std::span<const RenderBody> bodies);
+  // Oracle top-down maps over the grid: height above the table (CV_32FC1, m) and colour
+  // (CV_8UC3, RGB) of the highest surface in each cell.
+  void RenderHeightmap(std::span<const RenderBody> bodies, cv::Mat* height_m, cv::Mat* rgb);
+
+ private:
+  CameraConfig camera_;
+  models::HeightmapGrid grid_;
+  cv::Mat key_;     // CV_64FC1 z-buffer key (smaller is nearer)
+  cv::Mat colour_;  // CV_8UC3
+};
+
+// Images for people: false-colour depth (invalid pixels black) and heightmap (0 .. max_m).
+cv::Mat FalseColourDepth(const cv::Mat& depth_u16);
+cv::Mat FalseColourHeight(const cv::Mat& height_m, double max_m = 0.1);
+// Writes an RGB (or single-channel) image as PNG; throws std::runtime_error naming the path.
+void WritePng(const std::string& path, const cv::Mat& image_rgb);
+
+}  // namespace foresight::sim_hil

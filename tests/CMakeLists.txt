@@ -1,0 +1,11 @@
+# Test support: allocation counting (replaces global operator new/delete in every test binary).
+add_library(foresight_test_support STATIC support/alloc_counter.cpp)
+add_library(foresight::test_support ALIAS foresight_test_support)
+target_include_directories(foresight_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(foresight_test_support PRIVATE foresight::compile_options)
+
+foresight_add_test(NAME models_geometry_test SOURCES models/geometry_test.cpp LIBS foresight::models)
+foresight_add_test(NAME models_shapes_test SOURCES models/shapes_test.cpp LIBS foresight::models)
+foresight_add_test(NAME sim_hil_scenario_test SOURCES sim_hil/scenario_test.cpp LIBS foresight::sim_hil)
+foresight_add_test(NAME sim_hil_reference_world_test SOURCES sim_hil/reference_world_test.cpp LIBS foresight::sim_hil)
+foresight_add_test(NAME sim_hil_rgbd_camera_test SOURCES sim_hil/rgbd_camera_test.cpp LIBS foresight::sim_hil)

@@ -1,0 +1,164 @@
+#include "foresight/sim_hil/reference_world.hpp"
+
+#include "foresight/sim_hil/suites.hpp"
+
+#include <gtest/gtest.h>
+
+namespace foresight::sim_hil {
+namespace {
+
+using models::ShapeClass;
+
+struct Placed {
+  ShapeClass shape;
+  double x, y, yaw;
+};
+
+// A scene built in code; the first object is the (blue) target.
+Scenario MakeScenario(std::initializer_list<Placed> objects) {
+  Scenario s;
+  s.source = "test";
+  int line = 0;
+  for (const Placed& p : objects) {
+    SceneObject o;
+    o.shape = p.shape;
+    o.rgb = line == 0 ? kTargetRgb : Eigen::Vector3d(0.9, 0.5, 0.2);
+    o.p_W = {p.x, p.y, 0.0235};
+    o.rpy_rad = {0, 0, p.yaw};
+    o.line = ++line;
+    s.objects.push_back(o);
+  }
+  return s;
+}
+
+double UpAngle(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  return std::acos(std::clamp((a * Eigen::Vector3d::UnitZ()).dot(b * Eigen::Vector3d::UnitZ()), -1.0, 1.0));
+}
+
+TEST(ReferenceWorld, EveryPublishedSceneSettlesInPlace) {
+  for (const char* suite : {"vft-simple", "vft-hard"}) {
+    for (const auto& file : SuiteFiles(suite)) {
+      const Scenario scenario = LoadScenario(file);
+      const ReferenceWorld world(scenario);
+      ASSERT_EQ(world.target_index(), 0);
+      EXPECT_LT((scenario.objects[0].rgb - kTargetRgb).norm(), 1e-3) << file;
+      for (int i = 0; i < world.num_objects(); ++i) {
+        const ObjectPose p = world.Pose(i);
+        const SceneObject& o = scenario.objects[static_cast<std::size_t>(i)];
+        EXPECT_TRUE(world.config().workspace.Contains(p.p_W.head<2>())) << file << " object " << i;
+        EXPECT_LT(UpAngle(p.q_WB, QuaternionFromRpy(o.rpy_rad)), 0.2) << file << " object " << i << " tipped";
+        EXPECT_LT((p.p_W.head<2>() - o.p_W.head<2>()).norm(), 0.01) << file << " object " << i << " drifted";
+      }
+    }
+  }
+}
+
+TEST(ReferenceWorld, SameSceneSeedAndActionsAreBitIdentical) {
+  const Scenario scenario = LoadScenario(SuiteFiles("vft-hard")[0]);
+  auto run = [&]() {
+    ReferenceWorld world(scenario, {}, Perturbation{7});
+    world.Push({{0.40, -0.007}, 0.0, 0.074, 0.01});
+    world.Push({{0.506, 0.09}, -models::kPi / 2, 0.06, 0.01});
+    return world.Save();
+  };
+  const WorldState a = run(), b = run();
+  ASSERT_EQ(a.objects.size(), b.objects.size());
+  for (std::size_t i = 0; i < a.objects.size(); ++i) {
+    EXPECT_EQ(a.objects[i].p_W, b.objects[i].p_W) << i;
+    EXPECT_EQ(a.objects[i].R_WB, b.objects[i].R_WB) << i;
+  }
+}
+
+TEST(ReferenceWorld, DifferentSeedsPerturbStartPoses) {
+  const Scenario scenario = LoadScenario(SuiteFiles("vft-hard")[0]);
+  const ReferenceWorld a(scenario, {}, Perturbation{1}), b(scenario, {}, Perturbation{2});
+  EXPECT_NE(a.Pose(0).p_W, b.Pose(0).p_W);
+  EXPECT_LT((a.Pose(0).p_W - b.Pose(0).p_W).norm(), 0.01);
+}
+
+TEST(ReferenceWorld, RestoreReplaysAnActionExactly) {
+  const Scenario scenario = LoadScenario(SuiteFiles("vft-hard")[3]);
+  ReferenceWorld world(scenario);
+  const WorldState start = world.Save();
+  const PushCommand push{{0.40, 0.0}, 0.0, 0.1, 0.01};
+  world.Push(push);
+  const WorldState first = world.Save();
+  world.Restore(start);
+  for (int i = 0; i < world.num_objects(); ++i) EXPECT_EQ(world.Pose(i).p_W, start.objects[static_cast<std::size_t>(i)].p_W);
+  world.Push(push);
+  const WorldState second = world.Save();
+  for (std::size_t i = 0; i < first.objects.size(); ++i) {
+    EXPECT_EQ(first.objects[i].p_W, second.objects[i].p_W) << i;
+    EXPECT_EQ(first.objects[i].R_WB, second.objects[i].R_WB) << i;
+  }
+}
+
+TEST(ReferenceWorld, CentralPushMovesALoneCubeByLengthMinusContactOffset) {
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.35, 0.15, 0.3}}));
+  const ObjectPose cube0 = world.Pose(0), far0 = world.Pose(1);
+  const double start_x = 0.42, length = 0.1;
+  const ActionReport r = world.Push({{start_x, cube0.p_W.y()}, 0.0, length, 0.01});
+  ASSERT_EQ(r.status, ActionStatus::kDone);
+  // The pusher's front face (6.35 mm ahead of its centre) meets the cube's back face.
+  const double contact_offset = (cube0.p_W.x() - 0.0225) - (start_x + 0.00635);
+  const ObjectPose cube1 = world.Pose(0);
+  EXPECT_NEAR(cube1.p_W.x() - cube0.p_W.x(), length - contact_offset, 0.003);
+  EXPECT_NEAR(cube1.p_W.y(), cube0.p_W.y(), 0.002);
+  EXPECT_LT(cube0.q_WB.angularDistance(cube1.q_WB), 2.0 * models::kPi / 180.0);
+  EXPECT_LT((world.Pose(1).p_W - far0.p_W).norm(), 1e-4);
+  EXPECT_EQ(r.moved, std::vector<int>{0});
+}
+
+TEST(ReferenceWorld, PushOntoAnObjectIsBlockedOnDescent) {
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.0}}));
+  const ActionReport r = world.Push({{0.505, 0.0}, 0.0, 0.05, 0.01});
+  EXPECT_EQ(r.status, ActionStatus::kBlockedOnDescent);
+  EXPECT_EQ(r.blocking, std::vector<int>{0});
+  EXPECT_EQ(r.message, "push: the closed gripper would land on object(s) 0");
+  EXPECT_EQ(world.Pose(0).p_W, r.final_poses[0].p_W);
+}
+
+TEST(ReferenceWorld, InvalidPushIsRefused) {
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.0}}));
+  const ActionReport r = world.Push({{0.4, 0.0}, 0.0, 0.3, 0.01});
+  EXPECT_EQ(r.status, ActionStatus::kInvalid);
+  EXPECT_EQ(r.message,
+            "push: length must be in (0, 0.15] m and height in [0, 0.1] m, all finite (got length 0.3, height 0.01)");
+}
+
+TEST(ReferenceWorld, GraspLiftsAnIsolatedCube) {
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.3}, {ShapeClass::kRect, 0.4, 0.15, 0.0}}));
+  const ObjectPose cube = world.Pose(0);
+  const GraspReport r = world.Grasp({cube.p_W.head<2>(), cube.yaw_rad});
+  EXPECT_EQ(r.status, ActionStatus::kDone);
+  EXPECT_TRUE(r.success);
+  EXPECT_TRUE(r.target_lifted);
+  EXPECT_NEAR(r.opening_m, 0.045, 0.002);
+  EXPECT_TRUE(world.removed(0));
+  EXPECT_FALSE(world.removed(1));
+}
+
+TEST(ReferenceWorld, GraspFailsWhenBoxedInOnBothFingerSides) {
+  // Neighbours 2 mm away on both sides of the closing axis: the open fingers land on them.
+  ReferenceWorld world(MakeScenario(
+      {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.5, 0.047, 0.0}, {ShapeClass::kCube, 0.5, -0.047, 0.0}}));
+  const GraspReport r = world.Grasp({world.Pose(0).p_W.head<2>(), models::kPi / 2});
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.status, ActionStatus::kBlockedOnDescent);
+  EXPECT_FALSE(world.removed(0));
+}
+
+TEST(ReferenceWorld, GraspHoldingNeighboursButNotTheTargetFails) {
+  // Three half-cubes side by side fit within the stroke: the pads squeeze the outer two.
+  ReferenceWorld world(MakeScenario({{ShapeClass::kHalfCube, 0.5, 0.0, models::kPi / 2},
+                                     {ShapeClass::kHalfCube, 0.5, 0.0235, models::kPi / 2},
+                                     {ShapeClass::kHalfCube, 0.5, -0.0235, models::kPi / 2}}));
+  const GraspReport r = world.Grasp({world.Pose(0).p_W.head<2>(), models::kPi / 2});
+  EXPECT_EQ(r.status, ActionStatus::kDone);
+  EXPECT_FALSE(r.success);
+  EXPECT_FALSE(r.contact_left && r.contact_right);
+  EXPECT_FALSE(world.removed(0));
+}
+
+}  // namespace
+}  // namespace foresight::sim_hil
