@@ -1,6 +1,7 @@
 add_library(foresight_models
   src/geometry.cpp
-  src/shapes.cpp)
+  src/shapes.cpp
+  src/world_state.cpp)
 add_library(foresight::models ALIAS foresight_models)
 target_include_directories(foresight_models PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(foresight_models PUBLIC Eigen3::Eigen PRIVATE foresight::compile_options)

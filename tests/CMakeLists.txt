@@ -9,3 +9,5 @@ foresight_add_test(NAME models_shapes_test SOURCES models/shapes_test.cpp LIBS f
 foresight_add_test(NAME sim_hil_scenario_test SOURCES sim_hil/scenario_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME sim_hil_reference_world_test SOURCES sim_hil/reference_world_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME sim_hil_rgbd_camera_test SOURCES sim_hil/rgbd_camera_test.cpp LIBS foresight::sim_hil)
+foresight_add_test(NAME models_world_state_test SOURCES models/world_state_test.cpp LIBS foresight::models)
+foresight_add_test(NAME sim_hil_ground_truth_test SOURCES sim_hil/ground_truth_test.cpp LIBS foresight::sim_hil)
