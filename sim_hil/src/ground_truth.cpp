@@ -5,10 +5,10 @@ namespace {
 
 constexpr double kRestingGap_m = 0.005;
 
-PlanarObservation Build(const Scenario& scenario, const std::vector<Eigen::Vector3d>& p_W,
+models::PlanarWorld Build(const Scenario& scenario, const std::vector<Eigen::Vector3d>& p_W,
                         const std::vector<Eigen::Matrix3d>& R_WB, const std::vector<std::uint8_t>& removed,
                         const models::Workspace& workspace) {
-  PlanarObservation obs;
+  models::PlanarWorld obs;
   obs.scene.workspace = workspace;
   obs.scene.target = 0;
   const int n = static_cast<int>(scenario.objects.size());
@@ -43,7 +43,7 @@ PlanarObservation Build(const Scenario& scenario, const std::vector<Eigen::Vecto
 
 }  // namespace
 
-PlanarObservation ObservePlanar(const ReferenceWorld& world) {
+models::PlanarWorld ObservePlanar(const ReferenceWorld& world) {
   const WorldState s = world.Save();
   std::vector<Eigen::Vector3d> p;
   std::vector<Eigen::Matrix3d> R;
@@ -54,7 +54,7 @@ PlanarObservation ObservePlanar(const ReferenceWorld& world) {
   return Build(world.scenario(), p, R, s.removed, world.config().workspace);
 }
 
-PlanarObservation PlanarFromScenario(const Scenario& scenario, const models::Workspace& workspace) {
+models::PlanarWorld PlanarFromScenario(const Scenario& scenario, const models::Workspace& workspace) {
   std::vector<Eigen::Vector3d> p;
   std::vector<Eigen::Matrix3d> R;
   for (const SceneObject& o : scenario.objects) {

@@ -16,7 +16,7 @@ std::filesystem::path Scene(const char* suite, const char* name) {
 
 TEST(ObservePlanar, MatchesTheWorldsPoses) {
   const ReferenceWorld world(LoadScenario(Scene("vft-hard", "test01.txt")));
-  const PlanarObservation obs = ObservePlanar(world);
+  const models::PlanarWorld obs = ObservePlanar(world);
   ASSERT_EQ(obs.state.num_objects, world.num_objects());
   EXPECT_EQ(obs.scene.target, 0);
   for (int i = 0; i < world.num_objects(); ++i) {
@@ -29,7 +29,7 @@ TEST(ObservePlanar, MatchesTheWorldsPoses) {
 TEST(ObservePlanar, CylinderInTheTargetsNotchRestsOnIt) {
   // testo09: a cylinder lies in the cradle of the (rolled) concave target.
   const ReferenceWorld world(LoadScenario(Scene("vft-simple", "testo09.txt")));
-  const PlanarObservation obs = ObservePlanar(world);
+  const models::PlanarWorld obs = ObservePlanar(world);
   EXPECT_EQ(obs.scene.objects[3].resting_on, 0);
   EXPECT_TRUE(obs.scene.objects[3].tilted);
   EXPECT_TRUE(obs.scene.objects[0].tilted);
@@ -38,7 +38,7 @@ TEST(ObservePlanar, CylinderInTheTargetsNotchRestsOnIt) {
 
 TEST(PlanarFromScenario, FootprintsOfPackedScenesBarelyOverlap) {
   for (const auto& f : SuiteFiles("vft-hard")) {
-    const PlanarObservation obs = PlanarFromScenario(LoadScenario(f));
+    const models::PlanarWorld obs = PlanarFromScenario(LoadScenario(f));
     for (int i = 0; i < obs.state.num_objects; ++i) {
       for (int j = i + 1; j < obs.state.num_objects; ++j) {
         EXPECT_LT(models::FootprintOverlapDepth(models::WorldFootprint(obs.scene, obs.state, i),

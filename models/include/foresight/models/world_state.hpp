@@ -57,6 +57,12 @@ struct PlanarState {
   Pose2& pose(int i) { return poses[static_cast<std::size_t>(i)]; }
 };
 
+// A whole planar world: what an observation source (ground truth, perception) delivers.
+struct PlanarWorld {
+  PlanarScene scene;
+  PlanarState state;
+};
+
 // An object's footprint placed in the world.
 inline Footprint WorldFootprint(const PlanarScene& scene, const PlanarState& state, int i) {
   return scene.objects[static_cast<std::size_t>(i)].footprint_B.Transformed(state.pose(i));

@@ -7,16 +7,11 @@
 
 namespace foresight::sim_hil {
 
-struct PlanarObservation {
-  models::PlanarScene scene;
-  models::PlanarState state;
-};
-
 // Every object's footprint (projected from its current 3-D orientation), height and SE(2) pose;
 // objects resting on another (bottom more than 5 mm above the table) name their support.
-PlanarObservation ObservePlanar(const ReferenceWorld& world);
+models::PlanarWorld ObservePlanar(const ReferenceWorld& world);
 
 // The same for a scene file's start poses, without simulating.
-PlanarObservation PlanarFromScenario(const Scenario& scenario, const models::Workspace& workspace = {});
+models::PlanarWorld PlanarFromScenario(const Scenario& scenario, const models::Workspace& workspace = {});
 
 }  // namespace foresight::sim_hil
