@@ -1,9 +1,11 @@
 # Whole-capability benchmarks run by `foresight bench ...` (they print figures; never tests).
 add_library(foresight_bench
+  src/calibration.cpp
+  src/push_dataset.cpp
   src/sim_bench.cpp
   src/stats.cpp)
 add_library(foresight::bench ALIAS foresight_bench)
 target_include_directories(foresight_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(foresight_bench
-  PUBLIC foresight::sim_hil nlohmann_json::nlohmann_json
+  PUBLIC foresight::sim_hil foresight::anytime_mcts nlohmann_json::nlohmann_json
   PRIVATE foresight::compile_options)

@@ -1,7 +1,10 @@
 add_library(foresight_models
   src/geometry.cpp
+  src/optimize.cpp
+  src/push_model.cpp
+  src/push_params.cpp
   src/shapes.cpp
   src/world_state.cpp)
 add_library(foresight::models ALIAS foresight_models)
 target_include_directories(foresight_models PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(foresight_models PUBLIC Eigen3::Eigen PRIVATE foresight::compile_options)
+target_link_libraries(foresight_models PUBLIC Eigen3::Eigen PRIVATE yaml-cpp foresight::compile_options)

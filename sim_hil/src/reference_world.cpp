@@ -157,10 +157,11 @@ struct ReferenceWorld::Impl {
     world->setGravity(btVector3(0, 0, -config.gravity_mps2));
     world->getSolverInfo().m_numIterations = config.solver_iterations;
     btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, &table_shape);
+    // Bullet combines rolling and spinning friction as a_spin * b_lateral + b_spin * a_lateral:
+    // the table's own are zero, so a block's 0.001 gives 0.001 * 1.1 against the table.
     info.m_friction = config.table_friction;
-    // Bullet multiplies rolling/spinning coefficients: 1.0 keeps the block's 0.001 effective.
-    info.m_rollingFriction = 1.0;
-    info.m_spinningFriction = 1.0;
+    info.m_rollingFriction = 0.0;
+    info.m_spinningFriction = 0.0;
     table = std::make_unique<btRigidBody>(info);
     table->setUserIndex(-1);
     world->addRigidBody(table.get());

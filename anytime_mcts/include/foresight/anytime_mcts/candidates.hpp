@@ -1,0 +1,44 @@
+// Candidate pushes for a planar state, generated the published way (DESIGN.md §3): per object,
+// 4 pushes along its principal axes and pushes from points on its contour, each aimed at the
+// object's centre, the start moved outward until the gripper clears every object; starts
+// outside the workspace are dropped; optionally a push that continues the previous one. Each
+// direction is offered at every configured length.
+#pragma once
+
+#include "foresight/models/push_model.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace foresight::anytime_mcts {
+
+struct CandidateConfig {
+  int contour_points = 12;                       // per object, besides the 4 principal axes
+  std::array<double, 4> lengths_m = {0.05, 0.10, 0.0, 0.0};  // zeros are unused slots
+  double clearance_m = 0.002;                    // gap kept between the descending gripper and objects
+  double backoff_step_m = 0.002;                 // start moved outward in these steps
+  double max_backoff_m = 0.12;
+  double push_height_m = 0.01;
+  bool target_only_pushes = false;               // if true, only pushes on objects near the target
+  double near_target_m = 0.25;                   // "near": centre within this of the target's
+};
+
+struct Candidate {
+  models::Push push;
+  std::int16_t object = -1;  // the object it is aimed at (-1: a continuation)
+  std::int16_t kind = 0;     // 0 principal axis, 1 contour point, 2 continuation
+};
+
+inline constexpr int kMaxCandidates = 2048;
+
+struct CandidateList {
+  std::array<Candidate, kMaxCandidates> items;
+  int size = 0;
+};
+
+// Generates into *out (cleared first). Allocation-free. `previous` (may be null) is the push that
+// led to this state; its continuation from where it ended is offered first.
+void GenerateCandidates(const models::PushModel& model, const models::PlanarState& state, const CandidateConfig& config,
+                        const models::Push* previous, CandidateList* out);
+
+}  // namespace foresight::anytime_mcts

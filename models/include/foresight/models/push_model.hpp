@@ -1,0 +1,116 @@
+// A fast reduced-order model of a straight push by the closed gripper: quasi-static planar
+// mechanics integrated over pusher travel. Table friction is an ellipsoidal limit surface per
+// object (torsion radius and centre of pressure from PushParams); pusher-object and object-object
+// contacts have Coulomb friction; chains form when pushed objects push others.
+//
+// Each step the pusher advances by step_m; contacts within a margin become constraints
+// (no penetration, friction cone) on the objects' planar displacements, which minimise the
+// limit-surface dissipation metric; a projected Gauss-Seidel solver finds them. Each object's
+// metric is reweighted by its previous speed so that chains share force the Coulomb way.
+//
+// Constant after construction; Predict is const, allocation-free and safe to call from many
+// threads at once (all scratch lives on the stack). The PlanarScene is copied in.
+#pragma once
+
+#include "foresight/models/push_params.hpp"
+#include "foresight/models/world_state.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace foresight::models {
+
+// The closed 2F-85 pads seen from above: 12.7 mm along the push, 22 mm across it.
+struct PusherGeometry {
+  double half_length_m = 0.00635;
+  double half_width_m = 0.011;
+  double height_m = 0.0375;  // pad height above the push height
+};
+
+// A straight push: the pusher centre starts at start_W and moves length_m along direction_rad,
+// its bottom height_m above the table. Objects lower than height_m pass under it.
+struct Push {
+  Vec2 start_W = Vec2::Zero();
+  double direction_rad = 0.0;
+  double length_m = 0.074;
+  double height_m = 0.01;
+
+  Vec2 Direction() const { return {std::cos(direction_rad), std::sin(direction_rad)}; }
+  Vec2 End() const { return start_W + length_m * Direction(); }
+};
+
+struct PushModelConfig {
+  double step_m = 0.003;                  // pusher travel per step while in contact
+  int solver_iterations = 16;
+  double contact_margin_m = 0.0005;       // speculative contacts closer than this (plus the step)
+  double min_speed_ratio = 0.05;          // speed floor for the reweighting (static friction)
+  double moved_distance_m = 0.002;        // "moved" thresholds, as for the reference world
+  double moved_angle_rad = 2.0 * kPi / 180.0;
+};
+
+// Cases the model knows it handles poorly; any set flag means "not confident".
+enum PushFlag : std::uint16_t {
+  kPushWedged = 1 << 0,        // contacts left penetrating: wedging or jamming
+  kPushTipping = 1 << 1,       // the pusher hit an object high up: it may tip
+  kPushTiltedMoved = 1 << 2,   // an object lying on its side (it may roll) moved
+  kPushStackedMoved = 1 << 3,  // an object carrying another moved
+  kPushIslandLimit = 1 << 4,   // more objects in contact than the solver takes at once
+};
+
+struct PushOutcome {
+  std::uint32_t moved_mask = 0;    // bit i: object i displaced > 2 mm or rotated > 2 degrees
+  std::uint32_t left_mask = 0;     // bit i: object i's centre left the workspace
+  std::uint16_t flags = 0;         // PushFlag bits
+  int steps = 0;                   // solver steps taken
+  int max_island = 0;              // most objects moving together in one step
+  bool confident() const { return flags == 0; }
+};
+
+inline constexpr int kMaxIsland = 16;
+
+class PushModel {
+ public:
+  PushModel(const PlanarScene& scene, const PushParams& params, const PusherGeometry& pusher = {},
+            const PushModelConfig& config = {});
+
+  // Predicts the state after `push`. `out` may alias `in`. Thread-safe, allocation-free.
+  PushOutcome Predict(const PlanarState& in, const Push& push, PlanarState* out) const;
+
+  const PlanarScene& scene() const { return scene_; }
+  const PushParams& params() const { return params_; }
+  const PusherGeometry& pusher() const { return pusher_; }
+  const PushModelConfig& config() const { return config_; }
+  // The pusher's footprint at a pose (centre, heading), in the world.
+  ConvexPolygon PusherFootprint(const Vec2& center_W, double direction_rad) const;
+
+  // Per-object friction model, fixed at construction.
+  struct BodyModel {
+    Vec2 cop_B = Vec2::Zero();   // centre of pressure, body frame
+    double c2_m2 = 1e-3;         // torsion radius squared
+    double inv_weight = 1.0;     // 1 / friction weight
+    double radius_m = 0.0;       // footprint bounding radius about the body origin
+  };
+  const BodyModel& body(int i) const { return bodies_[static_cast<std::size_t>(i)]; }
+
+ private:
+  PlanarScene scene_;
+  PushParams params_;
+  PusherGeometry pusher_;
+  PushModelConfig config_;
+  std::vector<BodyModel> bodies_;
+};
+
+// Contact points of two convex polygons closer than `margin_m` (Box2D-style reference face and
+// clipped incident edge): at most two, normal from a to b, separation < 0 when penetrating.
+struct ContactPoint {
+  Vec2 p_W = Vec2::Zero();
+  Vec2 normal_ab = Vec2::UnitX();
+  double separation_m = 0.0;
+};
+int CollidePolygons(const ConvexPolygon& a, const ConvexPolygon& b, double margin_m, ContactPoint out[2]);
+
+// Distance `a` can travel along unit `dir` before touching `b` (0 when already touching,
+// +infinity when it never will).
+double SweepDistance(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b);
+
+}  // namespace foresight::models
