@@ -16,5 +16,6 @@ class CommandError : public std::runtime_error {
 void RegisterDemo(CLI::App& app);
 void RegisterSim(CLI::App& app);
 void RegisterBench(CLI::App& app);
+void RegisterBenchCan(CLI::App& bench);
 
 }  // namespace foresight::apps

@@ -1,6 +1,7 @@
 # Whole-capability benchmarks run by `foresight bench ...` (they print figures; never tests).
 add_library(foresight_bench
   src/calibration.cpp
+  src/can_bench.cpp
   src/push_dataset.cpp
   src/sim_bench.cpp
   src/stats.cpp)
@@ -9,3 +10,4 @@ target_include_directories(foresight_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(foresight_bench
   PUBLIC foresight::sim_hil foresight::anytime_mcts nlohmann_json::nlohmann_json
   PRIVATE foresight::compile_options)
+target_link_libraries(foresight_bench PUBLIC foresight::drivers)

@@ -13,3 +13,6 @@ target_compile_definitions(foresight_sim_hil PRIVATE
 target_link_libraries(foresight_sim_hil
   PUBLIC foresight::models Eigen3::Eigen opencv_core
   PRIVATE foresight::bullet opencv_imgproc opencv_imgcodecs foresight::compile_options)
+# CANopen drive emulators (the drivers' simulated twins); foresight::drivers for codecs only.
+target_sources(foresight_sim_hil PRIVATE src/drive_emulator.cpp)
+target_link_libraries(foresight_sim_hil PUBLIC foresight::drivers)

@@ -11,3 +11,14 @@ foresight_add_test(NAME sim_hil_reference_world_test SOURCES sim_hil/reference_w
 foresight_add_test(NAME sim_hil_rgbd_camera_test SOURCES sim_hil/rgbd_camera_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME models_world_state_test SOURCES models/world_state_test.cpp LIBS foresight::models)
 foresight_add_test(NAME sim_hil_ground_truth_test SOURCES sim_hil/ground_truth_test.cpp LIBS foresight::sim_hil)
+
+# drivers: codecs, transports, CANopen master, CiA 402, kinematics, motion (virtual time).
+foreach(_t can_frame can_transport virtual_can_bus cannelloni canopen_codec cia402 device_config bus_load sdo_client
+           ur5e_kinematics motion gripper_drive)
+  foresight_add_test(NAME drivers_${_t}_test SOURCES drivers/${_t}_test.cpp LIBS foresight::drivers)
+endforeach()
+foreach(_t canopen_master robot_hardware)
+  foresight_add_test(NAME drivers_${_t}_test SOURCES drivers/${_t}_test.cpp LIBS foresight::drivers foresight::sim_hil)
+endforeach()
+foresight_add_test(NAME sim_hil_drive_emulator_test SOURCES sim_hil/drive_emulator_test.cpp LIBS foresight::sim_hil)
+add_subdirectory(kernel)

@@ -1,0 +1,22 @@
+# CAN transports, CANopen master, CiA 402 drives, UR5e kinematics and motion (DESIGN.md §2).
+add_library(foresight_drivers
+  src/bus_load.cpp
+  src/can_frame.cpp
+  src/can_transport.cpp
+  src/cannelloni.cpp
+  src/canopen_codec.cpp
+  src/canopen_master.cpp
+  src/cia402.cpp
+  src/device_config.cpp
+  src/gripper_drive.cpp
+  src/motion.cpp
+  src/robot_hardware.cpp
+  src/sdo_client.cpp
+  src/socketcan_transport.cpp
+  src/udp_can_transport.cpp
+  src/ur5e_kinematics.cpp
+  src/virtual_can_bus.cpp)
+add_library(foresight::drivers ALIAS foresight_drivers)
+target_include_directories(foresight_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(foresight_drivers PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+target_link_libraries(foresight_drivers PUBLIC Eigen3::Eigen PRIVATE yaml-cpp foresight::compile_options)

@@ -1,0 +1,73 @@
+#!/bin/busybox sh
+# /init of the real-kernel test's initramfs: load CAN support, create vcan0 and the emulated
+# can0/can1 pair, run the tests, print one KERNEL-RESULT line per test, power off.
+/bin/busybox --install -s /bin
+export PATH=/usr/bin:/usr/sbin:/sbin:/bin
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+mkdir -p /tmp
+export GTEST_COLOR=no
+result() { echo "KERNEL-RESULT $1 $2"; }
+
+# Kernel modules in dependency order (the package ships no modules.dep).
+for m in can-dev sja1000 kvaser_pci can can-raw vcan sch_tbf; do
+  insmod /modules/$m.ko || echo "insmod $m failed"
+done
+ip link add dev vcan0 type vcan && ip link set vcan0 up
+# vcan1 behind a token bucket: 1 Mbit/s of 16-byte CAN skbs, 10 frames deep (a controller's queue).
+ip link add dev vcan1 type vcan && ip link set vcan1 up
+/usr/sbin/tc qdisc add dev vcan1 root tbf rate 1mbit burst 32 limit 160
+for i in can0 can1; do
+  /usr/sbin/ip link set $i type can bitrate 1000000 && /usr/sbin/ip link set $i up
+done
+echo "KERNEL-BOOTED $(uname -r)"
+
+# 1. The SocketCAN backend's own tests.
+echo "---- socketcan_backend"
+if FORESIGHT_CAN_PAIR=can0,can1 FORESIGHT_CAN_SHAPED=vcan1 /tests/drivers_socketcan_transport_test; then r=PASS; else r=FAIL; fi
+result socketcan_backend $r
+
+# 2. The CANopen master and the drive emulators, two processes over vcan0.
+echo "---- canopen_two_process"
+/tests/foresight_can_probe drives vcan0 /config/drives.yaml 9000 > /tmp/drives.log 2>&1 &
+drives=$!
+if /tests/foresight_can_probe master vcan0 /config/drives.yaml 7000; then r=PASS; else r=FAIL; fi
+wait $drives || r=FAIL
+cat /tmp/drives.log
+result canopen_two_process $r
+
+# 3. can-utils as independent peers.
+echo "---- can_utils_see_our_frame"
+candump -L -n 1 vcan0,123:7FF > /tmp/candump.txt &
+dump=$!
+sleep 1
+/tests/foresight_can_probe send vcan0 123 DEADBEEF
+wait $dump
+cat /tmp/candump.txt
+if grep -q " vcan0 123#DEADBEEF$" /tmp/candump.txt; then r=PASS; else r=FAIL; fi
+result can_utils_see_our_frame $r
+
+echo "---- our_receiver_sees_cansend"
+/tests/foresight_can_probe recv vcan0 321 0102A0 5000 &
+recv=$!
+sleep 1
+cansend vcan0 321#0102A0
+if wait $recv; then r=PASS; else r=FAIL; fi
+result our_receiver_sees_cansend $r
+
+echo "---- master_ignores_unknown_and_bad_length"
+/tests/foresight_can_probe ignore vcan0 /config/drives.yaml 3000 > /tmp/ignore.txt &
+ignore=$!
+sleep 1
+cansend vcan0 555#0102        # an id nobody in the configuration sends
+cansend vcan0 181#0102        # node 1's TPDO with 2 bytes instead of 6
+cansend vcan0 701#0500        # node 1's heartbeat with 2 bytes instead of 1
+cansend vcan0 12345678#00     # a 29-bit id
+wait $ignore
+cat /tmp/ignore.txt
+if grep -q "frames=4 unknown_id=2 bad_length=2" /tmp/ignore.txt; then r=PASS; else r=FAIL; fi
+result master_ignores_unknown_and_bad_length $r
+
+echo "KERNEL-DONE"
+poweroff -f
