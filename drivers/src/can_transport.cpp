@@ -1,6 +1,7 @@
 #include "foresight/drivers/can_transport.hpp"
 
 #include <linux/can/error.h>
+#include <time.h>
 
 namespace foresight::drivers {
 
@@ -42,6 +43,20 @@ void ApplyErrorFrame(const CanFrame& error_frame, TransportStats& stats) {
     ++stats.restarts;
     stats.state = BusState::kErrorActive;
   }
+}
+
+void CountReceived(const CanFrame& frame, TransportStats& stats) {
+  if (frame.error) {
+    ApplyErrorFrame(frame, stats);
+  } else {
+    ++stats.rx_frames;
+  }
+}
+
+std::int64_t MonotonicNowNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
 CanFrame MakeBusStateErrorFrame(BusState state, bool restarted) {

@@ -79,7 +79,9 @@ MotionLimits MotionLimitsFromConfig(const DeviceConfig& config) {
 }
 
 MotionGenerator::MotionGenerator(const Ur5eKinematics& kinematics, const MotionLimits& limits, double cycle_period_s)
-    : kinematics_(kinematics), limits_(limits), dt_s_(cycle_period_s) {}
+    : kinematics_(kinematics), limits_(limits), dt_s_(cycle_period_s) {
+  kinematics_.SetJointLimits(limits.min_position_rad, limits.max_position_rad);
+}
 
 void MotionGenerator::Reset(const JointVector& q_rad) {
   q_ = q_rad;

@@ -4,7 +4,6 @@
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <sys/socket.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -16,12 +15,6 @@ namespace {
 
 [[noreturn]] void Throw(const std::string& interface, const char* what, int error) {
   throw std::runtime_error("SocketCAN '" + interface + "': " + what + ": " + std::strerror(error));
-}
-
-std::int64_t MonotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
 can_frame ToKernel(const CanFrame& f) {
@@ -157,7 +150,7 @@ ReceiveStatus SocketCanTransport::Receive(CanFrame& frame) {
     stats_.last_errno = errno;
     return ReceiveStatus::kError;
   }
-  const std::int64_t now_ns = MonotonicNs();
+  const std::int64_t now_ns = MonotonicNowNs();
   // SO_RXQ_OVFL: the kernel's running count of frames dropped on this socket.
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
     if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
@@ -173,11 +166,7 @@ ReceiveStatus SocketCanTransport::Receive(CanFrame& frame) {
   }
   frame = FromKernel(k);
   frame.timestamp_ns = now_ns;
-  if (frame.error) {
-    ApplyErrorFrame(frame, stats_);
-  } else {
-    ++stats_.rx_frames;
-  }
+  CountReceived(frame, stats_);
   return ReceiveStatus::kFrame;
 }
 

@@ -3,7 +3,6 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -21,12 +20,6 @@ sockaddr_in Address(const std::string& host, std::uint16_t port, const char* rol
     throw std::runtime_error(std::string("CAN over UDP: ") + role + " address '" + host + "' is not an IPv4 address");
   }
   return a;
-}
-
-std::int64_t MonotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
 }  // namespace
@@ -99,7 +92,7 @@ ReceiveStatus UdpCanTransport::Receive(CanFrame& frame) {
       stats_.last_errno = errno;
       return ReceiveStatus::kError;
     }
-    const std::int64_t now_ns = MonotonicNs();
+    const std::int64_t now_ns = MonotonicNowNs();
     const CannelloniPacket p = DecodeCannelloni(std::span(rx_buffer_.data(), static_cast<std::size_t>(n)), decoded_);
     if (p.error != CannelloniError::kNone && p.error != CannelloniError::kTooManyFrames) {
       ++stats_.rx_malformed;
@@ -119,11 +112,7 @@ ReceiveStatus UdpCanTransport::Receive(CanFrame& frame) {
     }
   }
   rx_.Pop(frame);
-  if (frame.error) {
-    ApplyErrorFrame(frame, stats_);
-  } else {
-    ++stats_.rx_frames;
-  }
+  CountReceived(frame, stats_);
   return ReceiveStatus::kFrame;
 }
 

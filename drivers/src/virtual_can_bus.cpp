@@ -51,11 +51,7 @@ void VirtualCanPort::Flush() {
 
 ReceiveStatus VirtualCanPort::Receive(CanFrame& frame) {
   if (!rx_.Pop(frame)) return ReceiveStatus::kEmpty;
-  if (frame.error) {
-    ApplyErrorFrame(frame, stats_);
-  } else {
-    ++stats_.rx_frames;
-  }
+  CountReceived(frame, stats_);
   return ReceiveStatus::kFrame;
 }
 

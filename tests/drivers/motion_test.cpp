@@ -137,6 +137,21 @@ TEST(MotionGenerator, JointTargetOutsideLimitsFails) {
   EXPECT_EQ(g.error(), MotionError::kJointLimit);
 }
 
+TEST(MotionGenerator, JointLimitsChooseTheIkBranch) {
+  const Ur5eKinematics k(0.174);
+  MotionLimits limits;
+  limits.min_position_rad[2] = -3.0;
+  limits.max_position_rad[2] = -0.1;  // elbow bent the other way from Home()
+  MotionGenerator g(k, limits, kDt);
+  g.Reset(Home());
+  ASSERT_TRUE(g.Enqueue(Primitive::MoveAbove(0.45, 0.0, 0.15, 0.0)));
+  ASSERT_TRUE(g.Enqueue(Primitive::Descend(0.02)));
+  const auto q = RunToEnd(g);
+  ASSERT_EQ(g.error(), MotionError::kNone);
+  EXPECT_LT(q.back()[2], -0.1);
+  EXPECT_LT((k.Forward(q.back()).translation() - Eigen::Vector3d(0.45, 0.0, 0.02)).norm(), 1e-9);
+}
+
 TEST(MotionGenerator, GripperPrimitiveWaitsForTheGripper) {
   const Ur5eKinematics k;
   MotionGenerator g(k, MotionLimits{}, kDt);

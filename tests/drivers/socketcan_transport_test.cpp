@@ -8,7 +8,6 @@
 #include <linux/can/error.h>
 #include <poll.h>
 #include <sys/socket.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -17,12 +16,6 @@
 
 namespace foresight::drivers {
 namespace {
-
-std::int64_t MonotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 SocketCanOptions On(const std::string& interface) {
   SocketCanOptions o;
@@ -60,13 +53,13 @@ TEST(SocketCan, FramesTravelBetweenSocketsWithMonotonicTimestamps) {
   SocketCanTransport b(On("vcan0"));
   CanFrame got;
   EXPECT_EQ(b.Receive(got), ReceiveStatus::kEmpty);  // non-blocking
-  const std::int64_t before = MonotonicNs();
+  const std::int64_t before = MonotonicNowNs();
   const CanFrame sent = MakeFrame(0x123, {0xDE, 0xAD, 0xBE, 0xEF});
   ASSERT_EQ(a.Send(sent), SendStatus::kSent);
   ASSERT_EQ(ReceiveWithin(b, got), ReceiveStatus::kFrame);
   EXPECT_EQ(got, sent);
   EXPECT_GE(got.timestamp_ns, before);
-  EXPECT_LE(got.timestamp_ns, MonotonicNs());
+  EXPECT_LE(got.timestamp_ns, MonotonicNowNs());
   // Extended and remote frames keep their flags.
   CanFrame ext = MakeFrame(0x1ABCDE, {1});
   ASSERT_EQ(a.Send(ext), SendStatus::kSent);

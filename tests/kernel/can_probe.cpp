@@ -24,11 +24,7 @@ namespace {
 
 using namespace foresight::drivers;
 
-std::int64_t NowNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+std::int64_t NowNs() { return MonotonicNowNs(); }
 
 void SleepUntil(std::int64_t t_ns) {
   timespec ts{static_cast<time_t>(t_ns / 1'000'000'000), static_cast<long>(t_ns % 1'000'000'000)};

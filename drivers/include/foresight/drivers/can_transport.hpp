@@ -50,6 +50,12 @@ struct TransportStats {
 // linux/can/error.h). Pure; used by every backend so bus-off is reported the same way.
 void ApplyErrorFrame(const CanFrame& error_frame, TransportStats& stats);
 
+// Counts one received frame: error frames through ApplyErrorFrame, others as rx_frames.
+void CountReceived(const CanFrame& frame, TransportStats& stats);
+
+// CLOCK_MONOTONIC in nanoseconds: the receive timestamp of the real backends.
+std::int64_t MonotonicNowNs();
+
 // Builds the error frame a controller raises for a state change (bus-off, restart, passive);
 // the virtual bus uses it to inject faults the way a kernel driver reports them.
 CanFrame MakeBusStateErrorFrame(BusState state, bool restarted);

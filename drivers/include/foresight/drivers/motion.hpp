@@ -76,7 +76,7 @@ class MotionGenerator {
   static constexpr int kQueueCapacity = 16;
   static constexpr int kLineSamples = 32;
 
-  // `kinematics` must outlive the generator.
+  // Keeps its own copy of `kinematics`, with the joint limits of `limits` applied to every IK.
   MotionGenerator(const Ur5eKinematics& kinematics, const MotionLimits& limits, double cycle_period_s);
 
   // Starts from this configuration (after activation, after a stop), clearing the queue.
@@ -100,7 +100,7 @@ class MotionGenerator {
   static double TrapezoidPosition(double t_s, double distance, double v_max, double a_max);
   static double TrapezoidDuration(double distance, double v_max, double a_max);
 
-  const Ur5eKinematics& kinematics_;
+  Ur5eKinematics kinematics_;
   MotionLimits limits_;
   double dt_s_;
   std::array<Primitive, kQueueCapacity> queue_{};
