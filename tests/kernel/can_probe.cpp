@@ -5,6 +5,8 @@
 //   ignore IFACE CONFIG WAIT_MS          a CANopen master listening; prints what it ignored
 //   drives IFACE CONFIG DURATION_MS      the drive emulators of CONFIG, stepped every 1 ms
 //   master IFACE CONFIG DURATION_MS      configure, activate, move every joint, grasp; exit 0 on success
+// With FORESIGHT_READY_FILE set, that file is created once the socket is open, so a script can
+// start the peer only when this process is listening.
 #include "foresight/drivers/canopen_master.hpp"
 #include "foresight/drivers/motion.hpp"
 #include "foresight/drivers/robot_hardware.hpp"
@@ -16,6 +18,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <cstdlib>
 #include <exception>
 #include <string>
@@ -56,8 +59,14 @@ SocketCanTransport Open(const std::string& interface) {
   return SocketCanTransport(o);
 }
 
+// Tells a waiting script that the socket is open.
+void SignalReady() {
+  if (const char* path = std::getenv("FORESIGHT_READY_FILE")) std::ofstream(path) << "ready\n";
+}
+
 int Send(const std::string& interface, const std::string& id, const std::string& data) {
   SocketCanTransport t = Open(interface);
+  SignalReady();
   const SendStatus s = t.Send(ParseFrame(id, data));
   std::printf("send: %s %s\n", Format(ParseFrame(id, data)).c_str(), s == SendStatus::kSent ? "sent" : "NOT sent");
   return s == SendStatus::kSent ? 0 : 1;
@@ -65,6 +74,7 @@ int Send(const std::string& interface, const std::string& id, const std::string&
 
 int Receive(const std::string& interface, const std::string& id, const std::string& data, int timeout_ms) {
   SocketCanTransport t = Open(interface);
+  SignalReady();
   const CanFrame expected = ParseFrame(id, data);
   const std::int64_t deadline = NowNs() + static_cast<std::int64_t>(timeout_ms) * 1'000'000;
   while (NowNs() < deadline) {
@@ -84,6 +94,7 @@ int Receive(const std::string& interface, const std::string& id, const std::stri
 int Ignore(const std::string& interface, const std::string& config_path, int wait_ms) {
   const DeviceConfig config = LoadDeviceConfig(config_path);
   SocketCanTransport t = Open(interface);
+  SignalReady();
   CanopenMaster master(config, t);
   const std::int64_t end = NowNs() + static_cast<std::int64_t>(wait_ms) * 1'000'000;
   while (NowNs() < end) {
@@ -100,6 +111,7 @@ int Ignore(const std::string& interface, const std::string& config_path, int wai
 int Drives(const std::string& interface, const std::string& config_path, int duration_ms) {
   const DeviceConfig config = LoadDeviceConfig(config_path);
   SocketCanTransport t = Open(interface);
+  SignalReady();
   foresight::sim_hil::DriveEmulatorOptions options;
   options.initial_joint_rad = {0.1, -1.8, 1.7, -1.4, -1.57, 0.2};
   options.gripper_object_width_mm = 40.0;
@@ -119,6 +131,7 @@ int Drives(const std::string& interface, const std::string& config_path, int dur
 int Master(const std::string& interface, const std::string& config_path, int duration_ms) {
   const DeviceConfig config = LoadDeviceConfig(config_path);
   SocketCanTransport t = Open(interface);
+  SignalReady();
   RobotHardware hardware(config, t);
   Ur5eKinematics kinematics(config.arm.tool_length_m);
   MotionGenerator motion(kinematics, MotionLimitsFromConfig(config), 1.0 / config.bus.cycle_rate_hz);

@@ -9,6 +9,15 @@ mount -t devtmpfs dev /dev
 mkdir -p /tmp
 export GTEST_COLOR=no
 result() { echo "KERNEL-RESULT $1 $2"; }
+# Starts a probe in the background and waits (up to 60 s) until its socket is open.
+start_ready() {
+  ready=/tmp/ready.$1; shift
+  rm -f "$ready"
+  FORESIGHT_READY_FILE=$ready "$@" &
+  started=$!
+  n=0
+  while [ ! -f "$ready" ] && [ $n -lt 600 ] && kill -0 $started 2>/dev/null; do sleep 0.1; n=$((n + 1)); done
+}
 
 # Kernel modules in dependency order (the package ships no modules.dep).
 for m in can-dev sja1000 kvaser_pci can can-raw vcan sch_tbf; do
@@ -30,8 +39,8 @@ result socketcan_backend $r
 
 # 2. The CANopen master and the drive emulators, two processes over vcan0.
 echo "---- canopen_two_process"
-/tests/foresight_can_probe drives vcan0 /config/drives.yaml 9000 > /tmp/drives.log 2>&1 &
-drives=$!
+start_ready drives sh -c 'exec /tests/foresight_can_probe drives vcan0 /config/drives.yaml 9000 > /tmp/drives.log 2>&1'
+drives=$started
 if /tests/foresight_can_probe master vcan0 /config/drives.yaml 7000; then r=PASS; else r=FAIL; fi
 wait $drives || r=FAIL
 cat /tmp/drives.log
@@ -41,25 +50,28 @@ result canopen_two_process $r
 echo "---- can_utils_see_our_frame"
 candump -L -n 1 vcan0,123:7FF > /tmp/candump.txt &
 dump=$!
-sleep 1
-/tests/foresight_can_probe send vcan0 123 DEADBEEF
+# candump says nothing when it is listening: send until it has taken one frame (at most 20 s).
+n=0
+while kill -0 $dump 2>/dev/null && [ $n -lt 40 ]; do
+  /tests/foresight_can_probe send vcan0 123 DEADBEEF
+  sleep 0.5
+  n=$((n + 1))
+done
+kill $dump 2>/dev/null
 wait $dump
 cat /tmp/candump.txt
 if grep -q " vcan0 123#DEADBEEF$" /tmp/candump.txt; then r=PASS; else r=FAIL; fi
 result can_utils_see_our_frame $r
 
 echo "---- our_receiver_sees_cansend"
-/tests/foresight_can_probe recv vcan0 321 0102A0 5000 &
-recv=$!
-sleep 1
+start_ready recv /tests/foresight_can_probe recv vcan0 321 0102A0 10000
 cansend vcan0 321#0102A0
-if wait $recv; then r=PASS; else r=FAIL; fi
+if wait $started; then r=PASS; else r=FAIL; fi
 result our_receiver_sees_cansend $r
 
 echo "---- master_ignores_unknown_and_bad_length"
-/tests/foresight_can_probe ignore vcan0 /config/drives.yaml 3000 > /tmp/ignore.txt &
-ignore=$!
-sleep 1
+start_ready ignore sh -c 'exec /tests/foresight_can_probe ignore vcan0 /config/drives.yaml 3000 > /tmp/ignore.txt'
+ignore=$started
 cansend vcan0 555#0102        # an id nobody in the configuration sends
 cansend vcan0 181#0102        # node 1's TPDO with 2 bytes instead of 6
 cansend vcan0 701#0500        # node 1's heartbeat with 2 bytes instead of 1
