@@ -42,9 +42,4 @@ const CanFrame& FrameQueue::Front() const {
   return slots_[head_];
 }
 
-void FrameQueue::Clear() {
-  head_ = 0;
-  size_ = 0;
-}
-
 }  // namespace foresight::drivers

@@ -179,7 +179,8 @@ int Master(const std::string& interface, const std::string& config_path, int dur
               static_cast<unsigned long long>(c.tpdo_received), static_cast<unsigned long long>(c.heartbeats),
               static_cast<unsigned long long>(c.unknown_id), static_cast<unsigned long long>(c.bad_length),
               static_cast<unsigned long long>(c.send_failures), static_cast<unsigned long long>(t.stats().rx_dropped));
-  std::printf("master: fault: %s\n", hardware.DescribeFault(hardware.first_fault()).c_str());
+  std::printf("master: arm %s, gripper %s; fault: %s\n", LifecycleStateName(hardware.arm_state()),
+              LifecycleStateName(hardware.gripper_state()), hardware.DescribeFault(hardware.first_fault()).c_str());
   const bool ok = moving && grasp_sent && motion.idle() && error < 1e-3 && hardware.gripper_status().grasp_detected &&
                   hardware.first_fault().reason == FaultReason::kNone;
   return ok ? 0 : 1;

@@ -38,7 +38,6 @@ class FrameQueue {
   bool Push(const CanFrame& frame);  // false (frame not stored) when full
   bool Pop(CanFrame& frame);         // false when empty
   const CanFrame& Front() const;     // precondition: not empty
-  void Clear();
 
   std::size_t size() const { return size_; }
   std::size_t capacity() const { return slots_.size(); }

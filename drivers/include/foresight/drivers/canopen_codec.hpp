@@ -78,7 +78,6 @@ inline constexpr std::uint32_t kSdoAbortNoObject = 0x06020000;
 inline constexpr std::uint32_t kSdoAbortLengthMismatch = 0x06070010;
 inline constexpr std::uint32_t kSdoAbortNoSubindex = 0x06090011;
 inline constexpr std::uint32_t kSdoAbortValueRange = 0x06090030;
-inline constexpr std::uint32_t kSdoAbortGeneral = 0x08000000;
 
 // Text of a CiA 301 abort code ("unknown abort code" for others).
 const char* SdoAbortText(std::uint32_t abort_code);

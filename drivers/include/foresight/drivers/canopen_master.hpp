@@ -75,7 +75,6 @@ class CanopenMaster {
   CanopenMaster& operator=(const CanopenMaster&) = delete;
 
   int node_count() const { return static_cast<int>(nodes_.size()); }
-  const NodeConfig& node_config(int node) const { return config_.nodes[static_cast<std::size_t>(node)]; }
 
   // Configure time: appends a step to node `node`'s SDO script.
   void AddSdoStep(int node, const SdoStep& step);

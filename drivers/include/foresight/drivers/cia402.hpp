@@ -38,10 +38,7 @@ inline constexpr std::uint16_t kShutdown = 0x0006;
 inline constexpr std::uint16_t kSwitchOn = 0x0007;  // also "disable operation"
 inline constexpr std::uint16_t kEnableOperation = 0x000F;
 inline constexpr std::uint16_t kFaultReset = 0x0080;  // acts on the rising edge
-inline constexpr std::uint16_t kNewSetPoint = 1u << 4;
-inline constexpr std::uint16_t kChangeSetImmediately = 1u << 5;
-inline constexpr std::uint16_t kRelative = 1u << 6;
-inline constexpr std::uint16_t kHalt = 1u << 8;
+inline constexpr std::uint16_t kNewSetPoint = 1u << 4;  // absolute target, taken after the current one
 }  // namespace controlword
 
 // Modes of operation (0x6060).
@@ -67,7 +64,6 @@ class Cia402Drive {
   enum class Goal : std::uint8_t { kDisabled, kEnabled };
 
   void SetGoal(Goal goal) { goal_ = goal; }
-  Goal goal() const { return goal_; }
   // Asks for one fault reset (a rising edge of bit 7); ignored unless the drive is in Fault.
   void RequestFaultReset() { reset_requested_ = true; }
 

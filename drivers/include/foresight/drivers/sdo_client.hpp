@@ -39,9 +39,6 @@ class SdoClient {
   SdoStatus status() const { return status_; }
   std::uint32_t value() const { return value_; }
   std::uint32_t abort_code() const { return abort_code_; }
-  std::uint16_t index() const { return index_; }
-  std::uint8_t subindex() const { return subindex_; }
-  std::uint8_t node_id() const { return node_id_; }
 
  private:
   std::uint8_t node_id_;

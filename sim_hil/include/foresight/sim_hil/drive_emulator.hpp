@@ -52,7 +52,6 @@ class DriveEmulator {
   drivers::NmtState nmt_state() const { return nmt_; }
   double position() const;   // rad (axes) or mm (gripper)
   double target() const;     // the target in use, same units
-  const drivers::NodeConfig& config() const { return node_; }
 
  private:
   void HandleSdo(const drivers::CanFrame& frame, drivers::FrameQueue& out);
