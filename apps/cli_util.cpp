@@ -3,6 +3,7 @@
 #include "commands.hpp"
 
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 
@@ -44,5 +45,15 @@ void WriteJson(const std::filesystem::path& path, const nlohmann::json& j) {
   out << j.dump(2) << "\n";
   if (!out) throw CommandError(path.string() + ": write failed");
 }
+
+void PrintReport(const nlohmann::json& report, const std::string& json_path) {
+  for (const auto& [key, value] : report.items()) std::printf("  %-30s %s\n", key.c_str(), value.dump().c_str());
+  if (!json_path.empty()) {
+    WriteJson(json_path, report);
+    std::printf("wrote %s\n", json_path.c_str());
+  }
+}
+
+std::filesystem::path ConfigDir() { return FORESIGHT_CONFIG_DIR; }
 
 }  // namespace foresight::apps

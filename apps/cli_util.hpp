@@ -21,4 +21,11 @@ void MakeDirectory(const std::filesystem::path& dir);
 // Writes JSON (indented) to a file; throws CommandError when it cannot.
 void WriteJson(const std::filesystem::path& path, const nlohmann::json& j);
 
+// Prints a benchmark report (one "key value" line per figure) and writes it as JSON when
+// json_path is not empty.
+void PrintReport(const nlohmann::json& report, const std::string& json_path);
+
+// The project's parameter and configuration folder (config/ in the source tree).
+std::filesystem::path ConfigDir();
+
 }  // namespace foresight::apps

@@ -10,14 +10,6 @@
 namespace foresight::apps {
 namespace {
 
-void PrintAndWrite(const nlohmann::json& report, const std::string& json_path) {
-  for (const auto& [key, value] : report.items()) std::printf("  %-28s %s\n", key.c_str(), value.dump().c_str());
-  if (!json_path.empty()) {
-    WriteJson(json_path, report);
-    std::printf("wrote %s\n", json_path.c_str());
-  }
-}
-
 void RegisterBenchSim(CLI::App& bench) {
   struct Options {
     bench::SimBenchOptions bench;
@@ -36,7 +28,7 @@ void RegisterBenchSim(CLI::App& bench) {
   sub->callback([opt]() {
     std::printf("bench sim: suite %s, %d pushes per scene, %d perturbed runs each\n", opt->bench.suite.c_str(),
                 opt->bench.pushes_per_scene, opt->bench.ensemble_runs);
-    PrintAndWrite(bench::RunSimBench(opt->bench), opt->json);
+    PrintReport(bench::RunSimBench(opt->bench), opt->json);
   });
 }
 
@@ -47,6 +39,7 @@ void RegisterBench(CLI::App& app) {
   bench->require_subcommand(1);
   RegisterBenchSim(*bench);
   RegisterBenchCan(*bench);
+  RegisterBenchModel(*bench);
 }
 
 }  // namespace foresight::apps

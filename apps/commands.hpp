@@ -13,9 +13,11 @@ class CommandError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+void RegisterCalibrate(CLI::App& app);
 void RegisterDemo(CLI::App& app);
 void RegisterSim(CLI::App& app);
 void RegisterBench(CLI::App& app);
 void RegisterBenchCan(CLI::App& bench);
+void RegisterBenchModel(CLI::App& bench);
 
 }  // namespace foresight::apps

@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Foresight: retrieve a target object from packed clutter by planned pushes and a grasp"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "foresight 0.1.0");
+  foresight::apps::RegisterCalibrate(app);
   foresight::apps::RegisterDemo(app);
   foresight::apps::RegisterSim(app);
   foresight::apps::RegisterBench(app);

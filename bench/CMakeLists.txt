@@ -2,6 +2,7 @@
 add_library(foresight_bench
   src/calibration.cpp
   src/can_bench.cpp
+  src/model_bench.cpp
   src/push_dataset.cpp
   src/sim_bench.cpp
   src/stats.cpp)

@@ -1,5 +1,6 @@
 add_library(foresight_models
   src/geometry.cpp
+  src/grasp_evaluator.cpp
   src/optimize.cpp
   src/push_model.cpp
   src/push_params.cpp

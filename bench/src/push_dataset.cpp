@@ -20,7 +20,10 @@ PushSample RunPushEnsemble(sim_hil::ReferenceWorld& world, const sim_hil::WorldS
     if (r > 0) world.PerturbPoses({seed * 1000 + static_cast<std::uint64_t>(r), config.position_sigma_m, config.yaw_sigma_rad});
     const auto t0 = std::chrono::steady_clock::now();
     const sim_hil::ActionReport report = world.Push(cmd);
-    if (r == 0) sample.bullet_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (r == 0) {
+      sample.bullet_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      sample.after = world.Save();
+    }
     sample.runs.push_back(sim_hil::ObservePlanar(world).state);
     std::uint32_t mask = 0;
     for (int i : report.moved) mask |= 1u << i;

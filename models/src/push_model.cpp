@@ -19,53 +19,90 @@ constexpr int kPusher = -1;
 double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 Vec2 Perp(const Vec2& v) { return {-v.y(), v.x()}; }
 
-// A convex polygon as a view on vertices (counter-clockwise).
+// A convex polygon as a view on vertices (counter-clockwise), the outward unit normals of its
+// edges (edge i runs from vertex i to i+1) and a bounding circle.
 struct PolyView {
-  const Vec2* v = nullptr;
-  int n = 0;
+  const Vec2* v;
+  const Vec2* normal;
+  int n;
+  Vec2 center;
+  double radius;
   const Vec2& operator[](int i) const { return v[i]; }
 };
 
-// Largest over a's edges of the smallest signed distance of b's vertices to that edge.
-double MaxSeparation(const PolyView& a, const PolyView& b, int* edge) {
-  double best = -kInf;
-  for (int i = 0; i < a.n; ++i) {
-    const Vec2 e = a[(i + 1) % a.n] - a[i];
+// Fills unit outward edge normals of a CCW polygon.
+void EdgeNormals(const Vec2* v, int n, Vec2* normal) {
+  for (int i = 0; i < n; ++i) {
+    const Vec2 e = v[(i + 1) % n] - v[i];
     const double len = e.norm();
-    if (len < 1e-12) continue;
-    const Vec2 n(e.y() / len, -e.x() / len);
-    double s = kInf;
-    for (int j = 0; j < b.n; ++j) s = std::min(s, n.dot(b[j] - a[i]));
+    normal[i] = len > 1e-12 ? Vec2(e.y() / len, -e.x() / len) : Vec2::UnitX();
+  }
+}
+
+// A view with normals and bounding circle computed into the given storage.
+PolyView MakeView(const Vec2* v, int n, Vec2* normal_storage) {
+  EdgeNormals(v, n, normal_storage);
+  PolyView view{v, normal_storage, n, Vec2::Zero(), 0.0};
+  for (int i = 0; i < n; ++i) view.center += v[i];
+  view.center /= n;
+  for (int i = 0; i < n; ++i) view.radius = std::max(view.radius, (v[i] - view.center).norm());
+  return view;
+}
+
+// Largest over a's edges of the smallest signed distance of b's vertices to that edge; stops
+// early once it exceeds `stop` (the polygons are then farther apart than that). For each edge
+// of a, b's deepest vertex is found by walking from the previous edge's (the edge normals turn
+// monotonically around a convex polygon), so the cost is O(|a| + |b|) rather than O(|a| |b|).
+double MaxSeparation(const PolyView& a, const PolyView& b, double stop, int* edge) {
+  double best = -kInf;
+  int j = -1;
+  for (int i = 0; i < a.n; ++i) {
+    const Vec2& n = a.normal[i];
+    if (j < 0) {
+      j = 0;
+      for (int k = 1; k < b.n; ++k) {
+        if (n.dot(b[k]) < n.dot(b[j])) j = k;
+      }
+    } else {
+      for (int steps = 0; steps < b.n; ++steps) {
+        const int next = j + 1 == b.n ? 0 : j + 1;
+        if (n.dot(b[next]) < n.dot(b[j]) - 1e-15) {
+          j = next;
+        } else {
+          break;
+        }
+      }
+    }
+    const double s = n.dot(b[j] - a[i]);
     if (s > best) best = s, *edge = i;
+    if (best > stop) return best;
   }
   return best;
 }
 
 int Collide(const PolyView& a, const PolyView& b, double margin, ContactPoint out[2]) {
+  if ((a.center - b.center).squaredNorm() > (a.radius + b.radius + margin) * (a.radius + b.radius + margin)) return 0;
   int edge_a = 0, edge_b = 0;
-  const double sa = MaxSeparation(a, b, &edge_a);
+  const double sa = MaxSeparation(a, b, margin, &edge_a);
   if (sa > margin) return 0;
-  const double sb = MaxSeparation(b, a, &edge_b);
+  const double sb = MaxSeparation(b, a, margin, &edge_b);
   if (sb > margin) return 0;
   // Reference face on the polygon with the larger separation (a unless b is clearly better).
   const bool flip = sb > sa + 1e-5;
   const PolyView& ref = flip ? b : a;
   const PolyView& inc = flip ? a : b;
   const int r = flip ? edge_b : edge_a;
-  const Vec2 r1 = ref[r], r2 = ref[(r + 1) % ref.n];
-  const Vec2 t = (r2 - r1).normalized();
-  const Vec2 n(t.y(), -t.x());
+  const Vec2 r1 = ref[r], r2 = ref[r + 1 == ref.n ? 0 : r + 1];
+  const Vec2 n = ref.normal[r];
+  const Vec2 t(-n.y(), n.x());
   // Incident edge: the one whose normal is most anti-parallel to n.
   int ie = 0;
   double min_dot = kInf;
   for (int i = 0; i < inc.n; ++i) {
-    const Vec2 e = inc[(i + 1) % inc.n] - inc[i];
-    const double d = n.dot(Perp(e) * -1.0);  // outward normal of a CCW edge is (e.y, -e.x) = -Perp(e)
-    const double len = e.norm();
-    if (len < 1e-12) continue;
-    if (d / len < min_dot) min_dot = d / len, ie = i;
+    const double d = n.dot(inc.normal[i]);
+    if (d < min_dot) min_dot = d, ie = i;
   }
-  Vec2 v1 = inc[ie], v2 = inc[(ie + 1) % inc.n];
+  Vec2 v1 = inc[ie], v2 = inc[ie + 1 == inc.n ? 0 : ie + 1];
   // Clip the incident segment to the reference face's extent along t.
   const double lo = 0.0, hi = (r2 - r1).dot(t);
   double d1 = (v1 - r1).dot(t), d2 = (v2 - r1).dot(t);
@@ -114,11 +151,7 @@ double Sweep(const PolyView& a, const Vec2& dir, const PolyView& b) {
     t_exit = std::min(t_exit, t1);
   };
   for (const PolyView* p : {&a, &b}) {
-    for (int i = 0; i < p->n; ++i) {
-      const Vec2 e = (*p)[(i + 1) % p->n] - (*p)[i];
-      if (e.squaredNorm() < 1e-24) continue;
-      axis(Vec2(e.y(), -e.x()).normalized());
-    }
+    for (int i = 0; i < p->n; ++i) axis(p->normal[i]);
   }
   return t_enter <= t_exit ? t_enter : kInf;
 }
@@ -149,24 +182,178 @@ Vec2 FootprintCentroid(const Footprint& f) {
 }
 
 // A contact constraint between island body a (or the pusher) and island body b.
+// Plain aggregate (no default member values): arrays of them are scratch that Predict fills,
+// so declaring one costs nothing.
 struct Contact {
-  int a = kPusher, b = 0;
-  Vec2 n = Vec2::UnitX();   // from a to b
-  double gap = 0.0;         // separation now; the step may close it but not go below zero
-  double mu = 0.0;
-  double ra_n = 0, ra_t = 0, rb_n = 0, rb_t = 0;  // (p - cop) x n and x t for both bodies
-  double k_n = 0, k_t = 0;  // effective compliances
-  double lambda_n = 0, lambda_t = 0;
+  int a, b;                 // body slots (a may be the pusher's slot)
+  bool pusher;              // a is the pusher
+  std::uint32_t key;        // identifies the feature pair across steps (for warm starting)
+  Vec2 n;                   // from a to b
+  double gap;               // separation now; the step may close it but not go below zero
+  double mu;
+  double ra_n, ra_t, rb_n, rb_t;  // (p - cop) x n and x t for both bodies
+  double k_n, k_t;          // effective compliances
+  double lambda_n, lambda_t;
+  bool active;              // active-set solver: normal constraint holds with equality
+  std::int8_t slide;        // active-set solver: 0 sticking, +1/-1 friction at +/- mu * lambda_n
 };
+
+// Exact solve of the contact problem of one step (a linear complementarity problem with
+// Coulomb friction) by active-set pivoting: guess which normals are active and which contacts
+// slide (warm from the previous step), solve the equality system, fix the worst violation,
+// repeat. Returns false when it does not settle (the caller then falls back to Gauss-Seidel).
+// inv_w / inv_wc2: per-slot compliances (zero for static bodies and the pusher).
+constexpr int kMaxActiveRows = 48;
+
+double Coupling(const Contact& c1, bool t1, const Contact& c2, bool t2, const double* inv_w, const double* inv_wc2) {
+  const Vec2 axis1 = t1 ? Perp(c1.n) : c1.n, axis2 = t2 ? Perp(c2.n) : c2.n;
+  const double ra1 = t1 ? c1.ra_t : c1.ra_n, rb1 = t1 ? c1.rb_t : c1.rb_n;
+  const double ra2 = t2 ? c2.ra_t : c2.ra_n, rb2 = t2 ? c2.rb_t : c2.rb_n;
+  const double dot = axis1.dot(axis2);
+  double k = 0.0;
+  // Body b of row 1 with either body of row 2 (signs: +1 for b, -1 for a), then body a of row 1.
+  if (c1.b == c2.b) k += inv_w[c1.b] * dot + inv_wc2[c1.b] * rb1 * rb2;
+  if (c1.b == c2.a) k -= inv_w[c1.b] * dot + inv_wc2[c1.b] * rb1 * ra2;
+  if (c1.a == c2.b) k -= inv_w[c1.a] * dot + inv_wc2[c1.a] * ra1 * rb2;
+  if (c1.a == c2.a) k += inv_w[c1.a] * dot + inv_wc2[c1.a] * ra1 * ra2;
+  return k;
+}
+
+// Gaussian elimination with partial pivoting on an n x n row-major system; false if singular.
+bool SolveDense(double* K, double* rhs, int n) {
+  for (int col = 0; col < n; ++col) {
+    int pivot = col;
+    for (int r = col + 1; r < n; ++r) {
+      if (std::abs(K[r * n + col]) > std::abs(K[pivot * n + col])) pivot = r;
+    }
+    if (std::abs(K[pivot * n + col]) < 1e-14) return false;
+    if (pivot != col) {
+      for (int k = 0; k < n; ++k) std::swap(K[col * n + k], K[pivot * n + k]);
+      std::swap(rhs[col], rhs[pivot]);
+    }
+    const double inv = 1.0 / K[col * n + col];
+    for (int r = col + 1; r < n; ++r) {
+      const double f = K[r * n + col] * inv;
+      if (f == 0.0) continue;
+      for (int k = col; k < n; ++k) K[r * n + k] -= f * K[col * n + k];
+      rhs[r] -= f * rhs[col];
+    }
+  }
+  for (int r = n - 1; r >= 0; --r) {
+    double v = rhs[r];
+    for (int k = r + 1; k < n; ++k) v -= K[r * n + k] * rhs[k];
+    rhs[r] = v / K[r * n + r];
+  }
+  return true;
+}
+
+bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double* inv_wc2, double step_m,
+                    int max_pivots, Vec2* dp, double* dth) {
+  constexpr double kRegularisation = 1e-10;
+  std::array<int, kMaxActiveRows> var_contact;
+  std::array<bool, kMaxActiveRows> var_tangent;
+  std::array<double, kMaxActiveRows * kMaxActiveRows> K;
+  std::array<double, kMaxActiveRows> rhs;
+  for (int pivot = 0; pivot <= max_pivots; ++pivot) {
+    // Unknowns: the normal impulse of each active contact, the tangent one of each sticking one.
+    int nv = 0;
+    for (int c = 0; c < m; ++c) {
+      if (!contacts[c].active || contacts[c].k_n <= 0.0) continue;
+      if (nv + 2 > kMaxActiveRows) return false;
+      var_contact[static_cast<std::size_t>(nv)] = c, var_tangent[static_cast<std::size_t>(nv++)] = false;
+      if (contacts[c].slide == 0) var_contact[static_cast<std::size_t>(nv)] = c, var_tangent[static_cast<std::size_t>(nv++)] = true;
+    }
+    // Equations: zero normal gap for active contacts, zero tangential motion for sticking ones.
+    for (int i = 0; i < nv; ++i) {
+      const Contact& ci = contacts[var_contact[static_cast<std::size_t>(i)]];
+      const bool ti = var_tangent[static_cast<std::size_t>(i)];
+      rhs[static_cast<std::size_t>(i)] = ti ? 0.0 : -ci.gap;
+      for (int j = 0; j < nv; ++j) {
+        const Contact& cj = contacts[var_contact[static_cast<std::size_t>(j)]];
+        const bool tj = var_tangent[static_cast<std::size_t>(j)];
+        double k = Coupling(ci, ti, cj, tj, inv_w, inv_wc2);
+        if (!tj && cj.slide != 0) k += cj.slide * cj.mu * Coupling(ci, ti, cj, true, inv_w, inv_wc2);
+        K[static_cast<std::size_t>(i * nv + j)] = k + (i == j ? kRegularisation : 0.0);
+      }
+    }
+    if (nv > 0 && !SolveDense(K.data(), rhs.data(), nv)) return false;
+    for (int c = 0; c < m; ++c) contacts[c].lambda_n = contacts[c].lambda_t = 0.0;
+    for (int i = 0; i < nv; ++i) {
+      Contact& ci = contacts[var_contact[static_cast<std::size_t>(i)]];
+      (var_tangent[static_cast<std::size_t>(i)] ? ci.lambda_t : ci.lambda_n) = rhs[static_cast<std::size_t>(i)];
+    }
+    double scale = 1e-12;
+    for (int c = 0; c < m; ++c) {
+      Contact& ct = contacts[c];
+      if (ct.active && ct.slide != 0) ct.lambda_t = ct.slide * ct.mu * ct.lambda_n;
+      scale = std::max(scale, std::abs(ct.lambda_n));
+    }
+    // Body displacements of this solution, then the residual motion of every row, and the worst
+    // violated condition (impulses relative to the largest, motions relative to the step).
+    for (int c = 0; c < m; ++c) {
+      const Contact& ct = contacts[c];
+      dp[ct.a] = dp[ct.b] = Vec2::Zero();
+      dth[ct.a] = dth[ct.b] = 0.0;
+    }
+    for (int c = 0; c < m; ++c) {
+      const Contact& ct = contacts[c];
+      if (ct.lambda_n == 0.0 && ct.lambda_t == 0.0) continue;
+      const Vec2 f = ct.lambda_n * ct.n + ct.lambda_t * Perp(ct.n);
+      dp[ct.b] += inv_w[ct.b] * f;
+      dth[ct.b] += inv_wc2[ct.b] * (ct.lambda_n * ct.rb_n + ct.lambda_t * ct.rb_t);
+      dp[ct.a] -= inv_w[ct.a] * f;
+      dth[ct.a] -= inv_wc2[ct.a] * (ct.lambda_n * ct.ra_n + ct.lambda_t * ct.ra_t);
+    }
+    int worst = -1, fix = 0;
+    double worst_v = 1e-6;
+    for (int c = 0; c < m; ++c) {
+      const Contact& ct = contacts[c];
+      if (ct.k_n <= 0.0) continue;
+      const Vec2 du = dp[ct.b] - dp[ct.a];
+      const double wn = ct.gap + ct.n.dot(du) + dth[ct.b] * ct.rb_n - dth[ct.a] * ct.ra_n;
+      const double wt = Perp(ct.n).dot(du) + dth[ct.b] * ct.rb_t - dth[ct.a] * ct.ra_t;
+      auto consider = [&](double v, int what) {
+        if (v > worst_v) worst_v = v, worst = c, fix = what;
+      };
+      if (ct.active) {
+        consider(-ct.lambda_n / scale, 1);                                          // pulling: release
+        if (ct.slide == 0) consider((std::abs(ct.lambda_t) - ct.mu * ct.lambda_n) / scale, 2);  // outside the cone
+        if (ct.slide != 0) consider(ct.slide * wt / step_m, 3);                     // sliding the wrong way
+      } else {
+        consider(-wn / step_m, 4);                                                  // penetrating: activate
+      }
+    }
+    if (worst < 0) {
+      // A body jammed between the pusher and a static wall (which must then move) or an
+      // ill-conditioned system "solves" with absurd impulses: accept only impulses and motions
+      // of the order of the step.
+      for (int c = 0; c < m; ++c) {
+        const Contact& ct = contacts[c];
+        if (dp[ct.b].norm() > 3.0 * step_m + 0.005 || std::abs(dth[ct.b]) > 1.0) return false;
+        if (std::abs(ct.lambda_n) + std::abs(ct.lambda_t) > 100.0 * step_m) return false;
+      }
+      return true;
+    }
+    Contact& ct = contacts[worst];
+    if (fix == 1) ct.active = false, ct.slide = 0;
+    if (fix == 2) ct.slide = static_cast<std::int8_t>(ct.lambda_t > 0.0 ? 1 : -1);
+    if (fix == 3) ct.slide = 0;
+    if (fix == 4) ct.active = true, ct.slide = 0;
+  }
+  return false;
+}
 
 }  // namespace
 
 int CollidePolygons(const ConvexPolygon& a, const ConvexPolygon& b, double margin_m, ContactPoint out[2]) {
-  return Collide({a.vertices().data(), a.size()}, {b.vertices().data(), b.size()}, margin_m, out);
+  std::array<Vec2, kMaxPolygonVertices> na, nb;
+  return Collide(MakeView(a.vertices().data(), a.size(), na.data()), MakeView(b.vertices().data(), b.size(), nb.data()),
+                 margin_m, out);
 }
 
 double SweepDistance(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b) {
-  return Sweep({a.vertices().data(), a.size()}, dir, {b.vertices().data(), b.size()});
+  std::array<Vec2, kMaxPolygonVertices> na, nb;
+  return Sweep(MakeView(a.vertices().data(), a.size(), na.data()), dir, MakeView(b.vertices().data(), b.size(), nb.data()));
 }
 
 PushModel::PushModel(const PlanarScene& scene, const PushParams& params, const PusherGeometry& pusher,
@@ -193,7 +380,18 @@ PushModel::PushModel(const PlanarScene& scene, const PushParams& params, const P
     }
     b.radius_m = o.footprint_B.BoundingRadius();
     bodies_.push_back(b);
-    for (const ConvexPolygon& p : o.footprint_B.parts()) vertices += p.size();
+    for (const ConvexPolygon& p : o.footprint_B.parts()) {
+      PartModel pm;
+      pm.first = static_cast<int>(vertices_B_.size());
+      pm.count = p.size();
+      std::array<Vec2, kMaxPolygonVertices> nrm;
+      const PolyView view = MakeView(p.vertices().data(), p.size(), nrm.data());
+      pm.center_B = view.center;
+      pm.radius_m = view.radius;
+      for (int k = 0; k < p.size(); ++k) vertices_B_.push_back(p[k]), normals_B_.push_back(nrm[static_cast<std::size_t>(k)]);
+      parts_B_.push_back(pm);
+      vertices += p.size();
+    }
   }
   if (vertices > kMaxSceneVertices) {
     throw std::invalid_argument("PushModel: footprints have " + std::to_string(vertices) + " vertices, at most " +
@@ -222,8 +420,9 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     pushable[static_cast<std::size_t>(i)] = simulated[static_cast<std::size_t>(i)] && o.height_m > push.height_m;
   }
 
-  // World-frame vertices of every part, recomputed when an object moves.
-  std::array<Vec2, kMaxSceneVertices> verts;
+  // World-frame vertices, normals and bounding circles of every part, recomputed when an object
+  // moves.
+  std::array<Vec2, kMaxSceneVertices> verts, normals;
   std::array<PolyView, kMaxParts> parts;
   std::array<int, kMaxObjects + 1> part_begin{};
   std::array<bool, kMaxObjects> dirty{};
@@ -232,7 +431,7 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     for (int i = 0; i < n; ++i) {
       part_begin[static_cast<std::size_t>(i)] = p;
       for (const ConvexPolygon& part : scene_.objects[static_cast<std::size_t>(i)].footprint_B.parts()) {
-        parts[static_cast<std::size_t>(p++)] = {verts.data() + v, part.size()};
+        parts[static_cast<std::size_t>(p++)] = {verts.data() + v, normals.data() + v, part.size(), Vec2::Zero(), 0.0};
         v += part.size();
       }
       dirty[static_cast<std::size_t>(i)] = true;
@@ -243,14 +442,20 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     if (!dirty[static_cast<std::size_t>(i)]) return;
     const Pose2& X = s.pose(i);
     const double c = std::cos(X.yaw_rad), sn = std::sin(X.yaw_rad);
-    const Footprint& f = scene_.objects[static_cast<std::size_t>(i)].footprint_B;
-    for (int k = 0; k < f.num_parts(); ++k) {
-      const ConvexPolygon& part = f.part(k);
-      Vec2* w = const_cast<Vec2*>(parts[static_cast<std::size_t>(part_begin[static_cast<std::size_t>(i)] + k)].v);
-      for (int j = 0; j < part.size(); ++j) {
-        const Vec2& b = part[j];
+    const int first = part_begin[static_cast<std::size_t>(i)];
+    for (int k = first; k < part_begin[static_cast<std::size_t>(i) + 1]; ++k) {
+      const PartModel& pm = parts_B_[static_cast<std::size_t>(k)];
+      PolyView& view = parts[static_cast<std::size_t>(k)];
+      Vec2* w = const_cast<Vec2*>(view.v);
+      Vec2* wn = const_cast<Vec2*>(view.normal);
+      for (int j = 0; j < pm.count; ++j) {
+        const Vec2& b = vertices_B_[static_cast<std::size_t>(pm.first + j)];
+        const Vec2& nb = normals_B_[static_cast<std::size_t>(pm.first + j)];
         w[j] = Vec2(c * b.x() - sn * b.y() + X.x_m, sn * b.x() + c * b.y() + X.y_m);
+        wn[j] = Vec2(c * nb.x() - sn * nb.y(), sn * nb.x() + c * nb.y());
       }
+      view.center = Vec2(c * pm.center_B.x() - sn * pm.center_B.y() + X.x_m, sn * pm.center_B.x() + c * pm.center_B.y() + X.y_m);
+      view.radius = pm.radius_m;
     }
     dirty[static_cast<std::size_t>(i)] = false;
   };
@@ -268,10 +473,29 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
   const double pusher_radius = std::hypot(pusher_.half_length_m, pusher_.half_width_m) + params_.pusher_inflation_m;
   double travelled = 0.0;
   std::array<Contact, kMaxContacts> contacts;
-  std::array<int, kMaxObjects> island_of;   // object -> island slot, or -1
-  std::array<int, kMaxIsland> island;       // slot -> object
-  std::array<Vec2, kMaxIsland> cop_W, dp;   // centre of pressure and its displacement this step
-  std::array<double, kMaxIsland> dtheta, inv_w, inv_wc2;
+  // Body slots of one step: moving objects and the static neighbours they may lean on (a static
+  // slot has zero compliance and acts as a wall until the solver presses on it).
+  // The last slot stands for the pusher: zero compliance and zero displacement, its prescribed
+  // motion folded into each contact's gap.
+  constexpr int kMaxSlots = kMaxIsland + kMaxObjects;
+  constexpr int kPusherSlot = kMaxSlots;
+  std::array<int, kMaxObjects> slot_of;       // object -> slot, or -1
+  std::array<int, kMaxSlots + 1> slot_obj;    // slot -> object
+  std::array<bool, kMaxSlots + 1> dynamic{};
+  std::array<Vec2, kMaxSlots + 1> cop_W, dp;  // centre of pressure and its displacement this step
+  std::array<double, kMaxSlots + 1> dtheta, inv_w, inv_wc2;
+  dynamic[kPusherSlot] = true;
+  cop_W[kPusherSlot] = dp[kPusherSlot] = Vec2::Zero();
+  dtheta[kPusherSlot] = inv_w[kPusherSlot] = inv_wc2[kPusherSlot] = 0.0;
+  // Impulses of the last step's active contacts, by feature key.
+  struct Previous {
+    std::uint32_t key;
+    double lambda_n, lambda_t;
+    std::int8_t slide;
+  };
+  std::array<Previous, kMaxContacts> previous;
+  int num_previous = 0;
+  double previous_step = config_.step_m;
   // An object the pusher no longer drives slides on a little along its last motion.
   std::array<bool, kMaxObjects> was_moving{};
   auto slide_off = [&](int i) {
@@ -283,71 +507,122 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     dirty[static_cast<std::size_t>(i)] = true;
   };
 
-  while (travelled < push.length_m - 1e-9) {
-    const double step = std::min(config_.step_m, push.length_m - travelled);
+  // The push in steps, then one step without pusher motion that relaxes what the last one left
+  // overlapping (its linearised rotations).
+  bool relaxing = false;
+  while (true) {
+    if (travelled >= push.length_m - 1e-9) {
+      if (relaxing || outcome.steps == 0) break;
+      relaxing = true;
+    }
+    const double step = relaxing ? 0.0 : std::min(config_.step_m, push.length_m - travelled);
     const Vec2 pusher_center = push.start_W + travelled * dir;
     const ConvexPolygon pusher_poly = PusherFootprint(pusher_center, push.direction_rad);
-    const PolyView pusher_view{pusher_poly.vertices().data(), pusher_poly.size()};
+    std::array<Vec2, 4> pusher_normals;
+    const PolyView pusher_view = MakeView(pusher_poly.vertices().data(), pusher_poly.size(), pusher_normals.data());
     const double margin = step + config_.contact_margin_m;
+    const double obj_margin = step + config_.contact_margin_m;
+    const Vec2 pusher_dp = step * dir;
 
-    // Contacts of the pusher, then of everything they touch (breadth first).
-    island_of.fill(-1);
-    int island_size = 0, num_contacts = 0;
-    auto add_contacts = [&](int a, const PolyView& pa, int b_obj, double m) {
+    slot_of.fill(-1);
+    int num_slots = 0, num_dynamic = 0, num_contacts = 0;
+    auto add_slot = [&](int obj) {
+      const int slot = num_slots++;
+      slot_of[static_cast<std::size_t>(obj)] = slot;
+      slot_obj[static_cast<std::size_t>(slot)] = obj;
+      dynamic[static_cast<std::size_t>(slot)] = false;
+      cop_W[static_cast<std::size_t>(slot)] = s.pose(obj).Apply(bodies_[static_cast<std::size_t>(obj)].cop_B);
+      dp[static_cast<std::size_t>(slot)] = Vec2::Zero();
+      dtheta[static_cast<std::size_t>(slot)] = 0.0;
+      inv_w[static_cast<std::size_t>(slot)] = inv_wc2[static_cast<std::size_t>(slot)] = 0.0;
+      return slot;
+    };
+    // Effective compliances of a contact from its bodies' current compliances.
+    auto refresh_contact = [&](Contact& ct) {
+      const auto a = static_cast<std::size_t>(ct.a), b = static_cast<std::size_t>(ct.b);
+      ct.k_n = inv_w[b] + inv_wc2[b] * ct.rb_n * ct.rb_n + inv_w[a] + inv_wc2[a] * ct.ra_n * ct.ra_n;
+      ct.k_t = inv_w[b] + inv_wc2[b] * ct.rb_t * ct.rb_t + inv_w[a] + inv_wc2[a] * ct.ra_t * ct.ra_t;
+    };
+    // Contacts between polygon `pa` of slot/pusher `a` and object `b_obj` (given a slot if new).
+    auto add_contacts = [&](int a, int part_a, const PolyView& pa, int b_obj, double m) {
       const auto [b0, b1] = object_parts(b_obj);
       for (int pb = b0; pb < b1; ++pb) {
         ContactPoint cp[2];
         const int k = Collide(pa, parts[static_cast<std::size_t>(pb)], m, cp);
         for (int c = 0; c < k && num_contacts < kMaxContacts; ++c) {
+          if (slot_of[static_cast<std::size_t>(b_obj)] < 0) add_slot(b_obj);
           Contact& ct = contacts[static_cast<std::size_t>(num_contacts++)];
-          ct = Contact{};
-          ct.a = a;
-          ct.b = b_obj;
+          ct.lambda_n = ct.lambda_t = ct.ra_n = ct.ra_t = 0.0;
+          ct.slide = 0;
+          ct.key = (static_cast<std::uint32_t>(part_a + 1) << 20) | (static_cast<std::uint32_t>(pb) << 8) |
+                   static_cast<std::uint32_t>(c);
+          ct.pusher = a == kPusher;
+          ct.a = ct.pusher ? kPusherSlot : a;
+          ct.b = slot_of[static_cast<std::size_t>(b_obj)];
           ct.n = cp[c].normal_ab;
           ct.gap = cp[c].separation_m;
           ct.mu = a == kPusher ? params_.pusher_object_friction : params_.object_object_friction;
-          // Stash the point in ra_n/ra_t until the island is known.
-          ct.ra_n = cp[c].p_W.x();
-          ct.ra_t = cp[c].p_W.y();
+          const Vec2 t = Perp(ct.n);
+          const Vec2 rb = cp[c].p_W - cop_W[static_cast<std::size_t>(ct.b)];
+          ct.rb_n = Cross(rb, ct.n);
+          ct.rb_t = Cross(rb, t);
+          if (a == kPusher) {
+            ct.gap -= ct.n.dot(pusher_dp);  // the pusher's prescribed motion closes the gap
+          } else {
+            const Vec2 ra = cp[c].p_W - cop_W[static_cast<std::size_t>(a)];
+            ct.ra_n = Cross(ra, ct.n);
+            ct.ra_t = Cross(ra, t);
+          }
+          ct.active = ct.gap < 0.0;
+          refresh_contact(ct);
         }
       }
     };
-    auto join = [&](int obj) {
-      if (island_of[static_cast<std::size_t>(obj)] >= 0) return true;
-      if (island_size >= kMaxIsland) {
+    // Makes an object's slot dynamic and collects its contacts with every not-yet-dynamic object.
+    auto make_dynamic = [&](int obj) {
+      if (num_dynamic >= kMaxIsland) {
         outcome.flags |= kPushIslandLimit;
         return false;
       }
-      island_of[static_cast<std::size_t>(obj)] = island_size;
-      island[static_cast<std::size_t>(island_size++)] = obj;
+      const int slot = slot_of[static_cast<std::size_t>(obj)] >= 0 ? slot_of[static_cast<std::size_t>(obj)] : add_slot(obj);
+      const BodyModel& bm = bodies_[static_cast<std::size_t>(obj)];
+      const double w = bm.inv_weight * std::max(speed_ratio[static_cast<std::size_t>(obj)], config_.min_speed_ratio);
+      dynamic[static_cast<std::size_t>(slot)] = true;
+      inv_w[static_cast<std::size_t>(slot)] = w;
+      inv_wc2[static_cast<std::size_t>(slot)] = w / bm.c2_m2;
+      ++num_dynamic;
+      for (int c = 0; c < num_contacts; ++c) {
+        Contact& ct = contacts[static_cast<std::size_t>(c)];
+        if (ct.b == slot || ct.a == slot) refresh_contact(ct);
+      }
+      const auto [a0, a1] = object_parts(obj);
+      for (int b = 0; b < n; ++b) {
+        if (b == obj || !simulated[static_cast<std::size_t>(b)]) continue;
+        const int sb = slot_of[static_cast<std::size_t>(b)];
+        if (sb >= 0 && dynamic[static_cast<std::size_t>(sb)]) continue;  // done from b's side
+        const double reach = bm.radius_m + bodies_[static_cast<std::size_t>(b)].radius_m + obj_margin;
+        if ((s.pose(obj).Translation() - s.pose(b).Translation()).squaredNorm() > reach * reach) continue;
+        for (int pa = a0; pa < a1; ++pa) add_contacts(slot, pa, parts[static_cast<std::size_t>(pa)], b, obj_margin);
+      }
       return true;
     };
+
+    // Objects touching the pusher start dynamic.
     for (int i = 0; i < n; ++i) {
       if (!pushable[static_cast<std::size_t>(i)]) continue;
       const double reach = pusher_radius + bodies_[static_cast<std::size_t>(i)].radius_m + margin;
       if ((s.pose(i).Translation() - pusher_center).squaredNorm() > reach * reach) continue;
-      const int before = num_contacts;
-      add_contacts(kPusher, pusher_view, i, margin);
-      if (num_contacts > before && !join(i)) num_contacts = before;
+      add_contacts(kPusher, -1, pusher_view, i, margin);
     }
-    const double obj_margin = 1.5 * step + config_.contact_margin_m;
-    for (int q = 0; q < island_size; ++q) {
-      const int a = island[static_cast<std::size_t>(q)];
-      const auto [a0, a1] = object_parts(a);
-      for (int b = 0; b < n; ++b) {
-        if (b == a || !simulated[static_cast<std::size_t>(b)]) continue;
-        const int slot_b = island_of[static_cast<std::size_t>(b)];
-        if (slot_b >= 0 && slot_b < q) continue;  // that pair was done from b's side
-        const double reach = bodies_[static_cast<std::size_t>(a)].radius_m + bodies_[static_cast<std::size_t>(b)].radius_m + obj_margin;
-        if ((s.pose(a).Translation() - s.pose(b).Translation()).squaredNorm() > reach * reach) continue;
-        const int before = num_contacts;
-        for (int pa = a0; pa < a1; ++pa) add_contacts(a, parts[static_cast<std::size_t>(pa)], b, obj_margin);
-        if (num_contacts > before && !join(b)) num_contacts = before;
-      }
+    const int pusher_contacts = num_contacts;
+    for (int c = 0; c < pusher_contacts; ++c) {
+      const int obj = slot_obj[static_cast<std::size_t>(contacts[static_cast<std::size_t>(c)].b)];
+      if (!dynamic[static_cast<std::size_t>(slot_of[static_cast<std::size_t>(obj)])]) make_dynamic(obj);
     }
 
     // Free flight: jump to just before the next contact along the push.
-    if (island_size == 0) {
+    if (num_dynamic == 0 && relaxing) break;
+    if (num_dynamic == 0) {
       double next = kInf;
       const double remaining = push.length_m - travelled;
       for (int i = 0; i < n; ++i) {
@@ -362,114 +637,165 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
         }
       }
       for (int i = 0; i < n; ++i) slide_off(i);
+      num_previous = 0;
       if (next >= remaining) break;
       travelled += std::max(next - config_.contact_margin_m, std::min(step, 1e-4));
       continue;
     }
-    outcome.max_island = std::max(outcome.max_island, island_size);
     ++outcome.steps;
 
-    // Island bodies: centre of pressure in the world and reweighted metric.
-    for (int q = 0; q < island_size; ++q) {
-      const int obj = island[static_cast<std::size_t>(q)];
-      const BodyModel& bm = bodies_[static_cast<std::size_t>(obj)];
-      cop_W[static_cast<std::size_t>(q)] = s.pose(obj).Apply(bm.cop_B);
-      dp[static_cast<std::size_t>(q)] = Vec2::Zero();
-      dtheta[static_cast<std::size_t>(q)] = 0.0;
-      const double w = bm.inv_weight * std::max(speed_ratio[static_cast<std::size_t>(obj)], config_.min_speed_ratio);
-      inv_w[static_cast<std::size_t>(q)] = w;
-      inv_wc2[static_cast<std::size_t>(q)] = w / bm.c2_m2;
-    }
-    const Vec2 pusher_dp = step * dir;
-    for (int c = 0; c < num_contacts; ++c) {
-      Contact& ct = contacts[static_cast<std::size_t>(c)];
-      const Vec2 p(ct.ra_n, ct.ra_t);
-      const Vec2 t = Perp(ct.n);
-      ct.b = island_of[static_cast<std::size_t>(ct.b)];
-      const int slot_b = ct.b;
-      const Vec2 rb = p - cop_W[static_cast<std::size_t>(slot_b)];
-      ct.rb_n = Cross(rb, ct.n);
-      ct.rb_t = Cross(rb, t);
-      ct.k_n = inv_w[static_cast<std::size_t>(slot_b)] + inv_wc2[static_cast<std::size_t>(slot_b)] * ct.rb_n * ct.rb_n;
-      ct.k_t = inv_w[static_cast<std::size_t>(slot_b)] + inv_wc2[static_cast<std::size_t>(slot_b)] * ct.rb_t * ct.rb_t;
-      if (ct.a == kPusher) {
-        ct.ra_n = ct.ra_t = 0.0;
-        // The pusher's prescribed motion closes the gap.
-        ct.gap -= ct.n.dot(pusher_dp);
-      } else {
-        ct.a = island_of[static_cast<std::size_t>(ct.a)];
-        const Vec2 ra = p - cop_W[static_cast<std::size_t>(ct.a)];
-        ct.ra_n = Cross(ra, ct.n);
-        ct.ra_t = Cross(ra, t);
-        ct.k_n += inv_w[static_cast<std::size_t>(ct.a)] + inv_wc2[static_cast<std::size_t>(ct.a)] * ct.ra_n * ct.ra_n;
-        ct.k_t += inv_w[static_cast<std::size_t>(ct.a)] + inv_wc2[static_cast<std::size_t>(ct.a)] * ct.ra_t * ct.ra_t;
-      }
-    }
-
-    // Projected Gauss-Seidel on contact displacements: no penetration, Coulomb cone.
+    // Projected Gauss-Seidel on contact displacements: no penetration, Coulomb cone. Static
+    // neighbours the solution presses on become dynamic, and the solve continues (warm).
     auto relative = [&](const Contact& ct, const Vec2& axis, double rb, double ra) {
-      const std::size_t b = static_cast<std::size_t>(ct.b);
-      double u = axis.dot(dp[b]) + dtheta[b] * rb;
-      if (ct.a != kPusher) {
-        const std::size_t a = static_cast<std::size_t>(ct.a);
-        u -= axis.dot(dp[a]) + dtheta[a] * ra;
-      }
-      return u;
+      const auto a = static_cast<std::size_t>(ct.a), b = static_cast<std::size_t>(ct.b);
+      return axis.dot(dp[b] - dp[a]) + dtheta[b] * rb - dtheta[a] * ra;
     };
     auto apply = [&](const Contact& ct, const Vec2& axis, double rb, double ra, double impulse) {
-      const std::size_t b = static_cast<std::size_t>(ct.b);
+      const auto a = static_cast<std::size_t>(ct.a), b = static_cast<std::size_t>(ct.b);
       dp[b] += inv_w[b] * impulse * axis;
       dtheta[b] += inv_wc2[b] * impulse * rb;
-      if (ct.a != kPusher) {
-        const std::size_t a = static_cast<std::size_t>(ct.a);
-        dp[a] -= inv_w[a] * impulse * axis;
-        dtheta[a] -= inv_wc2[a] * impulse * ra;
+      dp[a] -= inv_w[a] * impulse * axis;
+      dtheta[a] -= inv_wc2[a] * impulse * ra;
+    };
+    // Sweeps until the largest impulse change is a small share of the pusher's load.
+    auto solve = [&](int iterations) {
+      for (int it = 0; it < iterations; ++it) {
+        double largest_change = 0.0, load = 0.0;
+        for (int c = 0; c < num_contacts; ++c) {
+          Contact& ct = contacts[static_cast<std::size_t>(c)];
+          if (ct.k_n <= 0.0) continue;  // between two static bodies
+          const Vec2 t = Perp(ct.n);
+          // Normal: the approach may close the gap but not overlap.
+          const double un = relative(ct, ct.n, ct.rb_n, ct.ra_n) + ct.gap;
+          const double new_n = std::max(0.0, ct.lambda_n - un / ct.k_n);
+          apply(ct, ct.n, ct.rb_n, ct.ra_n, new_n - ct.lambda_n);
+          largest_change = std::max(largest_change, std::abs(new_n - ct.lambda_n));
+          ct.lambda_n = new_n;
+          // Tangent: stick if the cone allows, else slide on its edge.
+          const double ut = relative(ct, t, ct.rb_t, ct.ra_t);
+          const double limit = ct.mu * ct.lambda_n;
+          const double new_t = std::clamp(ct.lambda_t - ut / ct.k_t, -limit, limit);
+          apply(ct, t, ct.rb_t, ct.ra_t, new_t - ct.lambda_t);
+          largest_change = std::max(largest_change, std::abs(new_t - ct.lambda_t));
+          ct.lambda_t = new_t;
+          if (ct.pusher) load += ct.lambda_n;
+        }
+        if (largest_change <= config_.solver_tolerance * load) break;
       }
     };
-    for (int it = 0; it < config_.solver_iterations; ++it) {
-      for (int c = 0; c < num_contacts; ++c) {
-        Contact& ct = contacts[static_cast<std::size_t>(c)];
-        const Vec2 t = Perp(ct.n);
-        // Normal: the approach may close the gap but not overlap.
-        const double un = relative(ct, ct.n, ct.rb_n, ct.ra_n) + ct.gap;
-        const double new_n = std::max(0.0, ct.lambda_n - un / ct.k_n);
-        apply(ct, ct.n, ct.rb_n, ct.ra_n, new_n - ct.lambda_n);
-        ct.lambda_n = new_n;
-        // Tangent: stick if the cone allows, else slide on its edge.
-        const double ut = relative(ct, t, ct.rb_t, ct.ra_t);
-        const double limit = ct.mu * ct.lambda_n;
-        const double new_t = std::clamp(ct.lambda_t - ut / ct.k_t, -limit, limit);
-        apply(ct, t, ct.rb_t, ct.ra_t, new_t - ct.lambda_t);
-        ct.lambda_t = new_t;
+    // Warm start from the previous step: which contacts were pressing and which slid. New
+    // contacts start active when the step would close their gap.
+    for (int c = 0; c < num_contacts; ++c) {
+      Contact& ct = contacts[static_cast<std::size_t>(c)];
+      ct.active = ct.gap < 0.0;
+      for (int p = 0; p < num_previous; ++p) {
+        if (previous[static_cast<std::size_t>(p)].key != ct.key) continue;
+        ct.active = true;
+        ct.slide = previous[static_cast<std::size_t>(p)].slide;
+        ct.lambda_n = previous[static_cast<std::size_t>(p)].lambda_n * step / previous_step;
+        ct.lambda_t = previous[static_cast<std::size_t>(p)].lambda_t * step / previous_step;
+        break;
       }
     }
+    // Solve exactly; static neighbours the solution presses on become dynamic and it is solved
+    // again. Gauss-Seidel is the fallback when pivoting does not settle.
+    auto solve_step = [&]() {
+      // A few warm Gauss-Seidel sweeps guess the active set; pivoting then makes it exact.
+      for (int q = 0; q < num_slots; ++q) dp[static_cast<std::size_t>(q)] = Vec2::Zero(), dtheta[static_cast<std::size_t>(q)] = 0.0;
+      for (int c = 0; c < num_contacts; ++c) {
+        const Contact& ct = contacts[static_cast<std::size_t>(c)];
+        if (ct.k_n <= 0.0 || (ct.lambda_n == 0.0 && ct.lambda_t == 0.0)) continue;
+        apply(ct, ct.n, ct.rb_n, ct.ra_n, ct.lambda_n);
+        apply(ct, Perp(ct.n), ct.rb_t, ct.ra_t, ct.lambda_t);
+      }
+      solve(config_.guess_iterations);
+      for (int c = 0; c < num_contacts; ++c) {
+        Contact& ct = contacts[static_cast<std::size_t>(c)];
+        ct.active = ct.lambda_n > 0.0;
+        const double edge = 0.999 * ct.mu * ct.lambda_n;
+        ct.slide = static_cast<std::int8_t>(!ct.active ? 0 : ct.lambda_t >= edge ? 1 : ct.lambda_t <= -edge ? -1 : 0);
+      }
+      std::array<Vec2, kMaxSlots + 1> dp_gs = dp;
+      std::array<double, kMaxSlots + 1> dtheta_gs = dtheta;
+      std::array<double, kMaxContacts> lambda_n_gs, lambda_t_gs;
+      for (int c = 0; c < num_contacts; ++c) {
+        lambda_n_gs[static_cast<std::size_t>(c)] = contacts[static_cast<std::size_t>(c)].lambda_n;
+        lambda_t_gs[static_cast<std::size_t>(c)] = contacts[static_cast<std::size_t>(c)].lambda_t;
+      }
+      int rows = 0;
+      for (int c = 0; c < num_contacts; ++c) {
+        const Contact& ct = contacts[static_cast<std::size_t>(c)];
+        rows += ct.active ? (ct.slide == 0 ? 2 : 1) : 0;
+      }
+      if (rows <= config_.exact_max_rows &&
+          SolveActiveSet(contacts.data(), num_contacts, inv_w.data(), inv_wc2.data(), std::max(step, 0.001), num_contacts + 4,
+                         dp.data(), dtheta.data())) {
+        dp[kPusherSlot] = Vec2::Zero();
+        dtheta[kPusherSlot] = 0.0;
+        return;
+      }
+      // Pivoting did not settle: finish with Gauss-Seidel from its guess.
+      dp = dp_gs;
+      dtheta = dtheta_gs;
+      for (int c = 0; c < num_contacts; ++c) {
+        contacts[static_cast<std::size_t>(c)].lambda_n = lambda_n_gs[static_cast<std::size_t>(c)];
+        contacts[static_cast<std::size_t>(c)].lambda_t = lambda_t_gs[static_cast<std::size_t>(c)];
+      }
+      solve(config_.solver_iterations);
+    };
+    solve_step();
+    for (int round = 0; round < kMaxIsland; ++round) {
+      bool grew = false;
+      for (int c = 0; c < num_contacts; ++c) {
+        const Contact& ct = contacts[static_cast<std::size_t>(c)];
+        if (ct.lambda_n <= 0.0) continue;
+        for (int slot : {ct.a, ct.b}) {
+          if (dynamic[static_cast<std::size_t>(slot)]) continue;
+          grew |= make_dynamic(slot_obj[static_cast<std::size_t>(slot)]);
+        }
+      }
+      if (!grew) break;
+      solve_step();
+    }
+    outcome.max_island = std::max(outcome.max_island, num_dynamic);
 
     // Integrate: each object turns about its centre of pressure and translates with it.
     double worst_overlap = 0.0;
     for (int c = 0; c < num_contacts; ++c) {
       const Contact& ct = contacts[static_cast<std::size_t>(c)];
-      worst_overlap = std::min(worst_overlap, relative(ct, ct.n, ct.rb_n, ct.ra_n) + ct.gap);
+      if (ct.k_n > 0.0) worst_overlap = std::min(worst_overlap, relative(ct, ct.n, ct.rb_n, ct.ra_n) + ct.gap);
     }
     if (worst_overlap < -0.001) outcome.flags |= kPushWedged;
-    for (int q = 0; q < island_size; ++q) {
-      const int obj = island[static_cast<std::size_t>(q)];
+    std::array<bool, kMaxObjects> moving{};
+    for (int q = 0; q < num_slots; ++q) {
+      if (!dynamic[static_cast<std::size_t>(q)]) continue;
+      const int obj = slot_obj[static_cast<std::size_t>(q)];
       Pose2& X = s.pose(obj);
       const Vec2 c = cop_W[static_cast<std::size_t>(q)];
       const double th = dtheta[static_cast<std::size_t>(q)];
       const double cs = std::cos(th), sn = std::sin(th);
       const Vec2 r = X.Translation() - c;
       const Vec2 moved = c + dp[static_cast<std::size_t>(q)] + Vec2(cs * r.x() - sn * r.y(), sn * r.x() + cs * r.y());
-      last_step_motion[static_cast<std::size_t>(obj)] = moved - X.Translation();
+      if (!relaxing) last_step_motion[static_cast<std::size_t>(obj)] = moved - X.Translation();
       X = {moved.x(), moved.y(), WrapAngle(X.yaw_rad + th)};
       dirty[static_cast<std::size_t>(obj)] = true;
       const double norm = std::sqrt(dp[static_cast<std::size_t>(q)].squaredNorm() +
                                     bodies_[static_cast<std::size_t>(obj)].c2_m2 * th * th);
+      if (relaxing) continue;
       speed_ratio[static_cast<std::size_t>(obj)] = norm / step;
       was_moving[static_cast<std::size_t>(obj)] = norm > 1e-3 * step;
+      moving[static_cast<std::size_t>(obj)] = true;
     }
-    // Objects that fell out of the island are at rest again.
+    num_previous = 0;
+    for (int c = 0; c < num_contacts; ++c) {
+      const Contact& ct = contacts[static_cast<std::size_t>(c)];
+      if (ct.lambda_n <= 0.0) continue;
+      previous[static_cast<std::size_t>(num_previous++)] = {ct.key, ct.lambda_n, ct.lambda_t, ct.slide};
+    }
+    previous_step = std::max(step, 1e-6);
+    // Objects no longer driven are at rest again.
     for (int i = 0; i < n; ++i) {
-      if (island_of[static_cast<std::size_t>(i)] < 0) {
+      if (!moving[static_cast<std::size_t>(i)]) {
         slide_off(i);
         speed_ratio[static_cast<std::size_t>(i)] = 1.0;
       }

@@ -18,6 +18,7 @@ struct PushSample {
   models::Push push;
   std::vector<models::PlanarState> runs;  // Bullet outcomes; runs[0] unperturbed
   std::vector<std::uint32_t> moved;       // per run: objects moved > 2 mm / 2 degrees
+  sim_hil::WorldState after;              // the unperturbed run's final world state
   double bullet_ms = 0.0;                 // wall time of the unperturbed run
   int scene_objects = 0;
 };

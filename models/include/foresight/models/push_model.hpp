@@ -40,8 +40,11 @@ struct Push {
 };
 
 struct PushModelConfig {
-  double step_m = 0.003;                  // pusher travel per step while in contact
-  int solver_iterations = 16;
+  double step_m = 0.010;                  // pusher travel per step while in contact
+  int guess_iterations = 4;               // Gauss-Seidel sweeps that guess the active set
+  int exact_max_rows = 16;                // exact pivoting when the active set has at most this many rows
+  int solver_iterations = 20;             // Gauss-Seidel fallback: at most, per solve
+  double solver_tolerance = 1e-4;         // stop when impulses change by less than this share
   double contact_margin_m = 0.0005;       // speculative contacts closer than this (plus the step)
   double min_speed_ratio = 0.05;          // speed floor for the reweighting (static friction)
   double moved_distance_m = 0.002;        // "moved" thresholds, as for the reference world
@@ -98,6 +101,14 @@ class PushModel {
   PusherGeometry pusher_;
   PushModelConfig config_;
   std::vector<BodyModel> bodies_;
+  // Every footprint part of every object in order, in the body frame.
+  struct PartModel {
+    int first = 0, count = 0;  // into vertices_B_ / normals_B_
+    Vec2 center_B = Vec2::Zero();
+    double radius_m = 0.0;
+  };
+  std::vector<PartModel> parts_B_;
+  std::vector<Vec2> vertices_B_, normals_B_;
 };
 
 // Contact points of two convex polygons closer than `margin_m` (Box2D-style reference face and

@@ -1,0 +1,44 @@
+// foresight bench model: the push model and grasp evaluator against the reference world.
+#include "cli_util.hpp"
+#include "commands.hpp"
+
+#include "foresight/bench/model_bench.hpp"
+
+#include <cstdio>
+#include <memory>
+
+namespace foresight::apps {
+
+void RegisterBenchModel(CLI::App& bench) {
+  struct Options {
+    bench::ModelBenchOptions bench;
+    std::string params = (ConfigDir() / "push_params.yaml").string();
+    std::string json;
+    bool quick = false;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = bench.add_subcommand("model", "Push model and grasp evaluator against Bullet ensembles: accuracy, "
+                                                "moved-set F1, candidate ranking, grasp precision/recall, speed");
+  sub->add_option("--params", opt->params, "Push model parameter file")->capture_default_str()->check(CLI::ExistingFile);
+  sub->add_option("--json", opt->json, "Write the report here");
+  sub->add_option("--seed", opt->bench.seed, "Seed of the generated scenes and sampled pushes")->capture_default_str();
+  sub->add_flag("--quick", opt->quick, "A small run (a few minutes) for development; not the reported figures");
+  sub->callback([opt]() {
+    bench::ModelBenchOptions b = opt->bench;
+    b.params = models::LoadPushParams(opt->params);
+    b.params_source = opt->params;
+    if (opt->quick) {
+      b.published_pushes_per_scene = 4;
+      b.generated_scenes = 10;
+      b.generated_pushes_per_scene = 4;
+      b.ensemble_runs = 4;
+      b.ranking_states = 6;
+      b.grasp_yaws_per_state = 4;
+      b.timing_pushes_per_size = 40;
+    }
+    std::printf("bench model: params %s, %d ensemble runs per pair\n", opt->params.c_str(), b.ensemble_runs);
+    PrintReport(bench::RunModelBench(b), opt->json);
+  });
+}
+
+}  // namespace foresight::apps

@@ -1,0 +1,54 @@
+// Scores top-down grasps of the target with the Robotiq 2F-85 footprint: 16 gripper yaws 22.5
+// degrees apart (a parallel gripper is symmetric, so 8 distinct closing axes) times lateral
+// offsets of the pads across the target. A grasp needs the open fingers to land clear of every
+// object, each closing pad's path to meet the target before anything else, the target's width
+// across the fingers to fit the 85 mm stroke, and the pads to overlap the target. The score in
+// [0, 1] grows with the clearance left to the nearest neighbour and is 1 only with at least
+// sure_clearance_m on both sides.
+//
+// Exact 2-D polygon tests (separating axes), no FCL: at this size they are faster (see
+// bench/micro). Evaluate is const, allocation-free and thread-safe.
+#pragma once
+
+#include "foresight/models/world_state.hpp"
+
+namespace foresight::models {
+
+struct GraspConfig {
+  double max_opening_m = 0.085;
+  double pad_width_m = 0.022;       // across the closing axis
+  double pad_thickness_m = 0.00635; // along the closing axis
+  double width_margin_m = 0.004;    // the target must be narrower than the stroke by twice this
+  double sure_clearance_m = 0.004;  // clearance at which the score reaches 1
+  double min_pad_overlap_m = 0.008; // pads must cover at least this much of the target
+  int num_yaws = 16;
+  std::array<double, 5> lateral_offsets_m = {0.0, -0.006, 0.006, -0.012, 0.012};
+};
+
+struct Grasp {
+  Pose2 pose_W;             // centre between the pads; yaw = direction of the closing axis
+  double score = 0.0;       // [0, 1]
+  double clearance_m = 0.0; // to the nearest other object (negative: blocked)
+  double width_m = 0.0;     // target width across the fingers
+  bool feasible() const { return score > 0.0; }
+};
+
+class GraspEvaluator {
+ public:
+  explicit GraspEvaluator(const GraspConfig& config = {});
+
+  // Best grasp of scene.target in `state`; score 0 when the target is gone or nothing fits.
+  Grasp Evaluate(const PlanarScene& scene, const PlanarState& state) const;
+  // Best grasp with the closing axis at yaw_rad (over the lateral offsets), the stroke centred on
+  // the target along that axis.
+  Grasp BestForYaw(const PlanarScene& scene, const PlanarState& state, double yaw_rad) const;
+  // Score of one given grasp pose (the closing axis at pose.yaw_rad).
+  Grasp Score(const PlanarScene& scene, const PlanarState& state, const Pose2& pose_W) const;
+
+  const GraspConfig& config() const { return config_; }
+
+ private:
+  GraspConfig config_;
+};
+
+}  // namespace foresight::models

@@ -1,0 +1,138 @@
+#include "foresight/models/grasp_evaluator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace foresight::models {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Extent of a footprint along unit axis u, relative to point o.
+void Extent(const Footprint& f_W, const Vec2& o, const Vec2& u, double* lo, double* hi) {
+  *lo = kInf, *hi = -kInf;
+  for (const ConvexPolygon& p : f_W.parts()) {
+    for (const Vec2& v : p.vertices()) {
+      const double s = (v - o).dot(u);
+      *lo = std::min(*lo, s), *hi = std::max(*hi, s);
+    }
+  }
+}
+
+// Extent along a of the part of a footprint inside the band |(p - o).b - b0| <= half (clipping
+// every convex part to the band).
+bool BandExtent(const Footprint& f_W, const Vec2& o, const Vec2& a, const Vec2& b, double b0, double half, double* lo,
+                double* hi) {
+  *lo = kInf, *hi = -kInf;
+  for (const ConvexPolygon& p : f_W.parts()) {
+    const int n = p.size();
+    for (int i = 0; i < n; ++i) {
+      const Vec2 r0 = p[i] - o, r1 = p[(i + 1) % n] - o;
+      const double s0 = r0.dot(b) - b0, s1 = r1.dot(b) - b0;
+      const double t0 = r0.dot(a), t1 = r1.dot(a);
+      if (std::abs(s0) <= half) *lo = std::min(*lo, t0), *hi = std::max(*hi, t0);
+      // Where the edge crosses the band's two lines.
+      for (double line : {-half, half}) {
+        if ((s0 - line) * (s1 - line) < 0.0) {
+          const double t = t0 + (t1 - t0) * (line - s0) / (s1 - s0);
+          *lo = std::min(*lo, t), *hi = std::max(*hi, t);
+        }
+      }
+    }
+  }
+  return *lo <= *hi;
+}
+
+// Smallest separation between a rectangle (in the a-b frame at o) and any part of f_W.
+double Clearance(const Footprint& f_W, const Vec2& o, double yaw, double a0, double a1, double b0, double half_b) {
+  const Vec2 center_ab(0.5 * (a0 + a1), b0);
+  const Pose2 X{o.x(), o.y(), yaw};
+  const ConvexPolygon rect = ConvexPolygon::Box(center_ab, 0.5 * (a1 - a0), half_b).Transformed(X);
+  double clearance = kInf;
+  for (const ConvexPolygon& p : f_W.parts()) clearance = std::min(clearance, -PolygonOverlap(rect, p).depth_m);
+  return clearance;
+}
+
+}  // namespace
+
+GraspEvaluator::GraspEvaluator(const GraspConfig& config) : config_(config) {}
+
+Grasp GraspEvaluator::Score(const PlanarScene& scene, const PlanarState& state, const Pose2& pose_W) const {
+  Grasp g;
+  g.pose_W = pose_W;
+  const int t = scene.target;
+  if (state.flags[static_cast<std::size_t>(t)] & (kRemoved | kOutOfWorkspace)) return g;
+  const Footprint target = WorldFootprint(scene, state, t);
+  const Vec2 a(std::cos(pose_W.yaw_rad), std::sin(pose_W.yaw_rad)), b(-a.y(), a.x());
+  const Vec2 o = pose_W.Translation();
+  const double half_open = 0.5 * config_.max_opening_m, half_pad = 0.5 * config_.pad_width_m;
+
+  // The target must fit the stroke and sit under both pads.
+  double ta0, ta1, tb0, tb1;
+  Extent(target, o, a, &ta0, &ta1);
+  Extent(target, o, b, &tb0, &tb1);
+  g.width_m = ta1 - ta0;
+  if (ta0 < -half_open + config_.width_margin_m || ta1 > half_open - config_.width_margin_m) return g;
+  const double overlap = std::min(tb1, half_pad) - std::max(tb0, -half_pad);
+  if (overlap < config_.min_pad_overlap_m) return g;
+  double ua0, ua1;
+  if (!BandExtent(target, o, a, b, 0.0, half_pad, &ua0, &ua1)) return g;
+
+  // Each pad sweeps from its open position to the target's surface in the band: nothing else
+  // may be there, and the clearance to the nearest neighbour sets the score.
+  const double outer = half_open + config_.pad_thickness_m;
+  const double reach = outer + config_.sure_clearance_m + half_pad;
+  double clearance = kInf;
+  for (int j = 0; j < state.num_objects; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    if (j == t || (state.flags[k] & kRemoved) || scene.objects[k].resting_on == t) continue;
+    const double r = reach + scene.objects[k].bounding_radius_m;
+    if ((state.pose(j).Translation() - o).squaredNorm() > r * r) continue;
+    const Footprint f = WorldFootprint(scene, state, j);
+    clearance = std::min(clearance, Clearance(f, o, pose_W.yaw_rad, ua1, outer, 0.0, half_pad));
+    clearance = std::min(clearance, Clearance(f, o, pose_W.yaw_rad, -outer, ua0, 0.0, half_pad));
+  }
+  g.clearance_m = clearance;
+  if (clearance <= 0.0) return g;
+  const double x = std::min(1.0, clearance / config_.sure_clearance_m);
+  g.score = x * x * (3.0 - 2.0 * x);  // smooth from 0 (touching) to 1 (sure)
+  return g;
+}
+
+Grasp GraspEvaluator::BestForYaw(const PlanarScene& scene, const PlanarState& state, double yaw_rad) const {
+  Grasp best;
+  const int t = scene.target;
+  if (state.flags[static_cast<std::size_t>(t)] & (kRemoved | kOutOfWorkspace)) return best;
+  const Footprint target = WorldFootprint(scene, state, t);
+  Vec2 centroid = Vec2::Zero();
+  double area = 0.0;
+  for (const ConvexPolygon& p : target.parts()) centroid += p.Area() * p.Centroid(), area += p.Area();
+  centroid /= area;
+  const Vec2 a(std::cos(yaw_rad), std::sin(yaw_rad)), b(-a.y(), a.x());
+  double ta0, ta1;
+  Extent(target, centroid, a, &ta0, &ta1);
+  bool first = true;
+  for (double offset : config_.lateral_offsets_m) {
+    // Centre the stroke on the target along the closing axis; shift the pads across it.
+    const Vec2 c = centroid + 0.5 * (ta0 + ta1) * a + offset * b;
+    const Grasp g = Score(scene, state, {c.x(), c.y(), WrapAngle(yaw_rad)});
+    if (first || g.score > best.score || (g.score == best.score && g.clearance_m > best.clearance_m)) best = g;
+    first = false;
+  }
+  return best;
+}
+
+Grasp GraspEvaluator::Evaluate(const PlanarScene& scene, const PlanarState& state) const {
+  Grasp best;
+  const int t = scene.target;
+  if (state.flags[static_cast<std::size_t>(t)] & (kRemoved | kOutOfWorkspace)) return best;
+  const int distinct = std::max(1, config_.num_yaws / 2);
+  for (int k = 0; k < distinct; ++k) {
+    const Grasp g = BestForYaw(scene, state, state.pose(t).yaw_rad + kPi * k / distinct);
+    if (k == 0 || g.score > best.score || (g.score == best.score && g.clearance_m > best.clearance_m)) best = g;
+  }
+  return best;
+}
+
+}  // namespace foresight::models

@@ -1,0 +1,88 @@
+#include "foresight/models/grasp_evaluator.hpp"
+
+#include "alloc_counter.hpp"
+
+#include <gtest/gtest.h>
+
+namespace foresight::models {
+namespace {
+
+struct Placed {
+  ShapeClass shape;
+  double x, y, yaw;
+};
+
+PlanarWorld MakeWorld(std::initializer_list<Placed> objects) {
+  PlanarWorld w;
+  for (const Placed& p : objects) {
+    w.scene.objects.push_back(MakeObjectModel(p.shape, Eigen::Matrix3d::Identity(), nullptr));
+    w.state.pose(w.state.num_objects++) = {p.x, p.y, p.yaw};
+  }
+  return w;
+}
+
+TEST(GraspEvaluator, FreeTargetIsSure) {
+  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.3}, {ShapeClass::kRect, 0.4, 0.15, 0.0}});
+  const Grasp g = GraspEvaluator().Evaluate(w.scene, w.state);
+  EXPECT_DOUBLE_EQ(g.score, 1.0);
+  EXPECT_NEAR(g.width_m, 0.045, 1e-9);
+  EXPECT_NEAR(g.pose_W.x_m, 0.5, 1e-9);
+}
+
+TEST(GraspEvaluator, BoxedInOnAllSidesIsImpossible) {
+  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
+                                   {ShapeClass::kCube, 0.547, 0.0, 0.0},
+                                   {ShapeClass::kCube, 0.453, 0.0, 0.0},
+                                   {ShapeClass::kCube, 0.5, 0.047, 0.0},
+                                   {ShapeClass::kCube, 0.5, -0.047, 0.0}});
+  EXPECT_EQ(GraspEvaluator().Evaluate(w.scene, w.state).score, 0.0);
+}
+
+TEST(GraspEvaluator, NeighboursOnOneAxisLeaveTheOther) {
+  // Blocked along x, free along y: the best grasp closes along y.
+  const PlanarWorld w = MakeWorld(
+      {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.547, 0.0, 0.0}, {ShapeClass::kCube, 0.453, 0.0, 0.0}});
+  const Grasp g = GraspEvaluator().Evaluate(w.scene, w.state);
+  EXPECT_DOUBLE_EQ(g.score, 1.0);
+  EXPECT_NEAR(std::abs(std::sin(g.pose_W.yaw_rad)), 1.0, 1e-9);
+  // Closing along x is blocked.
+  EXPECT_EQ(GraspEvaluator().BestForYaw(w.scene, w.state, 0.0).score, 0.0);
+}
+
+TEST(GraspEvaluator, ScoreGrowsWithClearance) {
+  // Closing along x, a neighbour just beyond the open pad on the +x side.
+  auto score_with_gap = [](double gap) {
+    const double x = 0.5 + 0.0425 + 0.00635 + gap + 0.0225;  // pad outer face + gap + half a cube
+    const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, x, 0.0, 0.0}});
+    return GraspEvaluator().BestForYaw(w.scene, w.state, 0.0).score;
+  };
+  EXPECT_EQ(score_with_gap(-0.001), 0.0);
+  EXPECT_GT(score_with_gap(0.001), 0.0);
+  EXPECT_LT(score_with_gap(0.001), score_with_gap(0.003));
+  EXPECT_DOUBLE_EQ(score_with_gap(0.006), 1.0);
+}
+
+TEST(GraspEvaluator, TooWideForTheStrokeIsImpossible) {
+  PlanarWorld w;
+  w.scene.objects.push_back(MakeUnknownObjectModel(Footprint(ConvexPolygon::Box(Vec2::Zero(), 0.05, 0.05)), 0.045));
+  w.state.pose(w.state.num_objects++) = {0.5, 0.0, 0.0};
+  EXPECT_EQ(GraspEvaluator().Evaluate(w.scene, w.state).score, 0.0);
+}
+
+TEST(GraspEvaluator, RemovedTargetScoresZero) {
+  PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}});
+  w.state.flags[0] |= kRemoved;
+  EXPECT_EQ(GraspEvaluator().Evaluate(w.scene, w.state).score, 0.0);
+}
+
+TEST(GraspEvaluator, EvaluateAllocatesNothing) {
+  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kConcave, 0.5, 0.07, 0.0}});
+  const GraspEvaluator eval;
+  eval.Evaluate(w.scene, w.state);
+  const testing::AllocationGuard guard;
+  for (int k = 0; k < 10; ++k) eval.Evaluate(w.scene, w.state);
+  EXPECT_EQ(guard.count(), 0u);
+}
+
+}  // namespace
+}  // namespace foresight::models
