@@ -24,6 +24,7 @@ endif()
 # Modules in dependency order (DESIGN.md §2); each folder is one library.
 add_subdirectory(models)
 add_subdirectory(drivers)
+add_subdirectory(perception)
 add_subdirectory(sim_hil)
 add_subdirectory(anytime_mcts)
 add_subdirectory(bench)

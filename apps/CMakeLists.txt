@@ -3,9 +3,11 @@ add_executable(foresight
   cli_util.cpp
   cmd_bench.cpp
   cmd_bench_can.cpp
+  cmd_bench_perception.cpp
   cmd_bench_model.cpp
   cmd_calibrate.cpp
   cmd_demo.cpp
+  cmd_perceive.cpp
   cmd_sim.cpp
   snapshot.cpp)
 target_link_libraries(foresight PRIVATE
@@ -13,3 +15,4 @@ target_link_libraries(foresight PRIVATE
   CLI11::CLI11 nlohmann_json::nlohmann_json opencv_imgcodecs foresight::compile_options)
 target_compile_definitions(foresight PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 target_link_libraries(foresight PRIVATE foresight::drivers)
+target_link_libraries(foresight PRIVATE foresight::perception opencv_imgproc)

@@ -2,6 +2,7 @@
 add_library(foresight_bench
   src/calibration.cpp
   src/can_bench.cpp
+  src/perception_bench.cpp
   src/model_bench.cpp
   src/push_dataset.cpp
   src/sim_bench.cpp
@@ -12,3 +13,4 @@ target_link_libraries(foresight_bench
   PUBLIC foresight::sim_hil foresight::anytime_mcts nlohmann_json::nlohmann_json
   PRIVATE foresight::compile_options)
 target_link_libraries(foresight_bench PUBLIC foresight::drivers)
+target_link_libraries(foresight_bench PUBLIC foresight::perception)

@@ -1,0 +1,385 @@
+#include "foresight/bench/perception_bench.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "foresight/bench/stats.hpp"
+#include "foresight/models/random.hpp"
+#include "foresight/perception/pipeline.hpp"
+#include "foresight/sim_hil/ground_truth.hpp"
+#include "foresight/sim_hil/reference_world.hpp"
+#include "foresight/sim_hil/scene_view.hpp"
+#include "foresight/sim_hil/suites.hpp"
+
+namespace foresight::bench {
+namespace {
+
+using models::Vec2;
+constexpr double kDeg = models::kPi / 180.0;
+
+// The published scenes' palette besides the target's blue (sim_hil/scenarios, RGB / 255).
+constexpr std::array<std::array<double, 3>, 9> kPalette = {{{89, 161, 79},
+                                                            {242, 142, 43},
+                                                            {156, 117, 95},
+                                                            {237, 201, 72},
+                                                            {186, 176, 172},
+                                                            {255, 87, 89},
+                                                            {176, 122, 161},
+                                                            {118, 183, 178},
+                                                            {255, 157, 167}}};
+
+// Area centroid of a footprint (parts do not overlap).
+Vec2 Centroid(const models::Footprint& f) {
+  Vec2 c = Vec2::Zero();
+  double area = 0.0;
+  for (const models::ConvexPolygon& p : f.parts()) {
+    c += p.Area() * p.Centroid();
+    area += p.Area();
+  }
+  return area > 0.0 ? Vec2(c / area) : c;
+}
+
+struct Box {
+  Vec2 lo, hi;
+};
+Box Bounds(const models::Footprint& f) {
+  Box b{Vec2::Constant(1e9), Vec2::Constant(-1e9)};
+  for (const models::ConvexPolygon& p : f.parts()) {
+    for (const Vec2& v : p.vertices()) b.lo = b.lo.cwiseMin(v), b.hi = b.hi.cwiseMax(v);
+  }
+  return b;
+}
+
+// IoU of two world footprints, sampled on a 1 mm lattice over their joint bounding box.
+double FootprintIou(const models::Footprint& a, const models::Footprint& b) {
+  const Box ba = Bounds(a), bb = Bounds(b);
+  const Vec2 lo = ba.lo.cwiseMax(bb.lo), hi = ba.hi.cwiseMin(bb.hi);
+  if (lo.x() >= hi.x() || lo.y() >= hi.y()) return 0.0;
+  const Vec2 ulo = ba.lo.cwiseMin(bb.lo), uhi = ba.hi.cwiseMax(bb.hi);
+  constexpr double kStep = 0.001;
+  int in_a = 0, in_b = 0, both = 0;
+  for (double x = ulo.x() + 0.5 * kStep; x < uhi.x(); x += kStep) {
+    for (double y = ulo.y() + 0.5 * kStep; y < uhi.y(); y += kStep) {
+      const bool ia = a.Contains({x, y}), ib = b.Contains({x, y});
+      in_a += ia, in_b += ib, both += ia && ib;
+    }
+  }
+  const int uni = in_a + in_b - both;
+  return uni > 0 ? static_cast<double>(both) / uni : 0.0;
+}
+
+// Yaw error when the two footprints do not share a body frame convention (another class, or a
+// tilted or flipped ground-truth body): the smallest rotation of the estimate about its centroid
+// that aligns it best with the truth (IoU within 0.01 of the best alignment).
+double AlignmentYawError(const models::Footprint& est_W, const models::Footprint& gt_W) {
+  const Vec2 ce = Centroid(est_W), cg = Centroid(gt_W);
+  auto iou_at = [&](double delta) {
+    const models::Pose2 X{cg.x(), cg.y(), delta};
+    return FootprintIou(est_W.Transformed({-ce.x(), -ce.y(), 0.0}).Transformed(X), gt_W);
+  };
+  std::array<double, 360> iou{};
+  double best = 0.0;
+  for (int k = 0; k < 360; ++k) best = std::max(best, iou[static_cast<std::size_t>(k)] = iou_at((k - 180) * kDeg));
+  double error = 180.0;
+  for (int k = 0; k < 360; ++k) {
+    if (iou[static_cast<std::size_t>(k)] < best - 0.01) continue;
+    double refined = k - 180.0, refined_iou = iou[static_cast<std::size_t>(k)];
+    for (double d = -1.0; d <= 1.0; d += 0.1) {
+      const double v = iou_at((k - 180.0 + d) * kDeg);
+      if (v > refined_iou) refined_iou = v, refined = k - 180.0 + d;
+    }
+    error = std::min(error, std::abs(refined));
+  }
+  return error;
+}
+
+bool IsLibraryFootprint(const models::ObjectModel& m) {
+  if (m.shape_class == models::ShapeClass::kUnknown || m.tilted) return false;
+  const models::Footprint& lib = models::GetShape(m.shape_class).cross_section_B;
+  if (lib.num_parts() != m.footprint_B.num_parts()) return false;
+  for (int p = 0; p < lib.num_parts(); ++p) {
+    if (lib.part(p).size() != m.footprint_B.part(p).size()) return false;
+    for (int v = 0; v < lib.part(p).size(); ++v) {
+      if ((lib.part(p)[v] - m.footprint_B.part(p)[v]).norm() > 1e-6) return false;
+    }
+  }
+  return true;
+}
+
+// Figures of one condition (scene set x noise).
+struct Tally {
+  int frames = 0, gt_objects = 0, detections = 0, true_positives = 0;
+  int class_total = 0, class_correct = 0, target_correct = 0, unknown_detections = 0;
+  std::vector<double> pos_mm, rot_deg, total_ms;
+  std::array<std::vector<double>, 7> stage_ms;
+
+  double Precision() const { return detections > 0 ? static_cast<double>(true_positives) / detections : 0.0; }
+  double Recall() const { return gt_objects > 0 ? static_cast<double>(true_positives) / gt_objects : 0.0; }
+  double F1() const {
+    const double p = Precision(), r = Recall();
+    return p + r > 0.0 ? 2.0 * p * r / (p + r) : 0.0;
+  }
+};
+
+constexpr std::array<const char*, 7> kStageNames = {"point_cloud",  "heightmap", "foreground", "segmentation",
+                                                    "instance_fit", "tracking",  "target"};
+
+void AddTimes(const perception::StageTimes& t, Tally* tally) {
+  const std::array<double, 7> s = {t.point_cloud_ms, t.heightmap_ms, t.foreground_ms, t.segmentation_ms,
+                                   t.fit_ms,         t.tracking_ms,  t.target_ms};
+  for (std::size_t i = 0; i < s.size(); ++i) tally->stage_ms[i].push_back(s[i]);
+  tally->total_ms.push_back(t.total_ms);
+}
+
+// Scores one observation against the truth; returns the number of true positives.
+int Score(const perception::Observation& obs, const models::PlanarWorld& truth, bool full, Tally* tally) {
+  const int n_est = obs.num_objects, n_gt = truth.state.num_objects;
+  std::vector<models::Footprint> est_W, gt_W;
+  for (int i = 0; i < n_est; ++i) est_W.push_back(models::WorldFootprint(obs.world.scene, obs.world.state, i));
+  for (int j = 0; j < n_gt; ++j) gt_W.push_back(models::WorldFootprint(truth.scene, truth.state, j));
+  // Greedy matching by decreasing IoU, IoU >= 0.5.
+  std::vector<std::array<double, 3>> pairs;
+  for (int i = 0; i < n_est; ++i) {
+    for (int j = 0; j < n_gt; ++j) {
+      const double iou = FootprintIou(est_W[static_cast<std::size_t>(i)], gt_W[static_cast<std::size_t>(j)]);
+      if (iou >= 0.5) pairs.push_back({iou, static_cast<double>(i), static_cast<double>(j)});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a[0] > b[0]; });
+  std::vector<int> est_of_gt(static_cast<std::size_t>(n_gt), -1), gt_of_est(static_cast<std::size_t>(n_est), -1);
+  for (const auto& [iou, fi, fj] : pairs) {
+    const auto i = static_cast<std::size_t>(fi), j = static_cast<std::size_t>(fj);
+    if (gt_of_est[i] >= 0 || est_of_gt[j] >= 0) continue;
+    gt_of_est[i] = static_cast<int>(j), est_of_gt[j] = static_cast<int>(i);
+  }
+  int tp = 0;
+  ++tally->frames;
+  tally->gt_objects += n_gt;
+  tally->detections += n_est;
+  for (int i = 0; i < n_est; ++i) {
+    const int j = gt_of_est[static_cast<std::size_t>(i)];
+    if (j < 0) continue;
+    ++tp;
+    if (!full) continue;
+    const models::ObjectModel& em = obs.world.scene.objects[static_cast<std::size_t>(i)];
+    const models::ObjectModel& gm = truth.scene.objects[static_cast<std::size_t>(j)];
+    tally->pos_mm.push_back(
+        1000.0 * (Centroid(est_W[static_cast<std::size_t>(i)]) - Centroid(gt_W[static_cast<std::size_t>(j)])).norm());
+    if (!gm.tilted) {
+      ++tally->class_total;
+      tally->class_correct += em.shape_class == gm.shape_class ? 1 : 0;
+    }
+    if (em.shape_class == models::ShapeClass::kUnknown) {
+      ++tally->unknown_detections;
+    } else if (em.shape_class == gm.shape_class && IsLibraryFootprint(gm)) {
+      tally->rot_deg.push_back(models::SymmetricAngleDistance(obs.world.state.pose(i).yaw_rad,
+                                                              truth.state.pose(j).yaw_rad, gm.symmetry_order) /
+                               kDeg);
+    } else {
+      tally->rot_deg.push_back(
+          AlignmentYawError(est_W[static_cast<std::size_t>(i)], gt_W[static_cast<std::size_t>(j)]));
+    }
+  }
+  tally->true_positives += tp;
+  const int gt_target = truth.scene.target;
+  if (full && obs.target_status == perception::TargetStatus::kFound && gt_target >= 0 &&
+      est_of_gt[static_cast<std::size_t>(gt_target)] == obs.world.scene.target) {
+    ++tally->target_correct;
+  }
+  return tp;
+}
+
+nlohmann::json Figures(const Tally& t) {
+  auto stage = [&](double q) {
+    nlohmann::json s;
+    for (std::size_t i = 0; i < kStageNames.size(); ++i) s[kStageNames[i]] = Percentile(t.stage_ms[i], q);
+    return s;
+  };
+  return {{"frames", t.frames},
+          {"gt_objects", t.gt_objects},
+          {"detections", t.detections},
+          {"detection_precision", t.Precision()},
+          {"detection_recall", t.Recall()},
+          {"detection_f1", t.F1()},
+          {"pos_err_mm_median", Median(t.pos_mm)},
+          {"pos_err_mm_p90", Percentile(t.pos_mm, 90)},
+          {"rot_err_deg_median", Median(t.rot_deg)},
+          {"rot_err_deg_p90", Percentile(t.rot_deg, 90)},
+          {"shape_class_accuracy", t.class_total > 0 ? static_cast<double>(t.class_correct) / t.class_total : 0.0},
+          {"unknown_detections", t.unknown_detections},
+          {"target_accuracy", t.frames > 0 ? static_cast<double>(t.target_correct) / t.frames : 0.0},
+          {"ms_per_frame_p50", Median(t.total_ms)},
+          {"ms_per_frame_p99", Percentile(t.total_ms, 99)},
+          {"stage_ms_p50", stage(50)},
+          {"stage_ms_p99", stage(99)}};
+}
+
+struct Method {
+  const char* name;
+  perception::SegmentationMethod method;
+  bool watershed, gap_line;
+};
+constexpr std::array<Method, 6> kMethods = {
+    {{"connected", perception::SegmentationMethod::kConnected, false, false},
+     {"depth_edges", perception::SegmentationMethod::kDepthEdges, false, false},
+     {"colour", perception::SegmentationMethod::kColour, false, false},
+     {"colour_watershed", perception::SegmentationMethod::kColour, true, false},
+     {"colour_gap_line", perception::SegmentationMethod::kColour, false, true},
+     {"colour_watershed_gap_line", perception::SegmentationMethod::kColour, true, true}}};
+
+}  // namespace
+
+perception::CameraModel PerceptionCamera(const sim_hil::CameraConfig& camera) {
+  const sim_hil::CameraIntrinsics& k = camera.intrinsics;
+  perception::CameraModel m;
+  m.width_px = k.width_px, m.height_px = k.height_px;
+  m.fx_px = k.fx_px, m.fy_px = k.fy_px, m.cx_px = k.cx_px, m.cy_px = k.cy_px;
+  m.depth_unit_m = camera.depth_unit_m;
+  m.X_WC = camera.X_WC;
+  return m;
+}
+
+perception::RgbdInput PerceptionInput(const sim_hil::RgbdFrame& frame) {
+  return {frame.depth, frame.rgb, PerceptionCamera(frame.camera)};
+}
+
+sim_hil::Scenario RandomPackedScene(std::uint64_t seed, int n_objects) {
+  models::RandomStream rng(models::HashKeys(seed, 0x9e4c));
+  const int n = n_objects > 0 ? n_objects : 6 + static_cast<int>(rng.Below(7));
+  sim_hil::Scenario scene;
+  scene.source = "random-packed-" + std::to_string(seed);
+  const models::Workspace ws;
+  std::vector<models::Footprint> placed;
+  for (int i = 0; i < n; ++i) {
+    sim_hil::SceneObject o;
+    o.shape = static_cast<models::ShapeClass>(rng.Below(models::kNumBuiltinShapes));
+    const auto& c = kPalette[rng.Below(kPalette.size())];
+    o.rgb = i == 0 ? sim_hil::kTargetRgb : Eigen::Vector3d(c[0], c[1], c[2]) / 255.0;
+    o.rpy_rad = {0.0, 0.0, rng.Uniform(-models::kPi, models::kPi)};
+    const models::Footprint& cross = models::GetShape(o.shape).cross_section_B;
+    // The target near the centre; every other block slid out from a random placed one until it
+    // clears everything by a random gap.
+    const double gap_m = rng.Uniform(0.0005, 0.003);
+    bool ok = false;
+    for (int attempt = 0; attempt < 20 && !ok; ++attempt) {
+      Vec2 p = ws.Center() + Vec2(rng.Uniform(-0.02, 0.02), rng.Uniform(-0.02, 0.02));
+      Vec2 dir = Vec2::UnitX();
+      if (i > 0) {
+        const double phi = rng.Uniform(-models::kPi, models::kPi);
+        dir = Vec2(std::cos(phi), std::sin(phi));
+        p = Centroid(placed[rng.Below(placed.size())]);
+      }
+      for (double d = 0.0; d < 0.2 && !ok; d += 0.0005) {
+        const Vec2 q = p + d * dir;
+        const models::Footprint f = cross.Transformed({q.x(), q.y(), o.rpy_rad.z()});
+        bool clear = (q - ws.Center()).cwiseAbs().maxCoeff() < 0.17;
+        for (const models::Footprint& other : placed) clear = clear && models::FootprintOverlapDepth(f, other) < -gap_m;
+        if (!clear) continue;
+        ok = true;
+        o.p_W = {q.x(), q.y(), 0.5 * models::GetShape(o.shape).height_m};
+        placed.push_back(f);
+      }
+    }
+    if (!ok) {
+      if (i == 0) continue;
+      break;
+    }
+    o.line = i + 1;
+    scene.objects.push_back(o);
+  }
+  return scene;
+}
+
+nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
+  // Frames: the published scenes settled in the reference world, then random packed scenes.
+  struct Scene {
+    std::string name;
+    bool published;
+    models::PlanarWorld truth;
+    std::vector<sim_hil::RenderBody> bodies;
+  };
+  std::vector<Scene> scenes;
+  for (const std::string& suite : opt.suites) {
+    for (const auto& file : sim_hil::SuiteFiles(suite)) {
+      const sim_hil::ReferenceWorld world(sim_hil::LoadScenario(file));
+      scenes.push_back({file.stem().string(), true, sim_hil::ObservePlanar(world), sim_hil::RenderBodies(world)});
+    }
+  }
+  for (int s = 0; s < opt.random_scenes; ++s) {
+    const sim_hil::Scenario scenario = RandomPackedScene(opt.seed * 100003 + static_cast<std::uint64_t>(s));
+    std::vector<sim_hil::ObjectPose> poses;
+    for (const sim_hil::SceneObject& o : scenario.objects) {
+      poses.push_back({o.p_W, sim_hil::QuaternionFromRpy(o.rpy_rad), o.rpy_rad.z()});
+    }
+    scenes.push_back(
+        {scenario.source, false, sim_hil::PlanarFromScenario(scenario), sim_hil::RenderBodies(scenario, poses)});
+  }
+
+  // One pipeline per segmentation method; the last is the default, which is timed.
+  std::vector<perception::PerceptionPipeline> pipelines;
+  std::vector<perception::PerceptionContext> contexts;
+  std::vector<perception::Observation> observations;
+  const std::size_t num_methods = opt.compare_segmentation ? kMethods.size() : 1;
+  for (std::size_t m = kMethods.size() - num_methods; m < kMethods.size(); ++m) {
+    perception::PerceptionConfig config;
+    config.segmentation.method = kMethods[m].method;
+    config.split_watershed = kMethods[m].watershed;
+    config.split_gap_line = kMethods[m].gap_line;
+    pipelines.emplace_back(config);
+  }
+  for (const auto& p : pipelines)
+    contexts.push_back(p.AllocateContext()), observations.push_back(p.AllocateObservation());
+  const std::size_t timed = pipelines.size() - 1;
+
+  std::array<Tally, 4> tallies;  // published clean, published noise, random clean, random noise
+  std::vector<std::array<Tally, 4>> method_tallies(pipelines.size());
+  for (std::size_t s = 0; s < scenes.size(); ++s) {
+    const Scene& scene = scenes[s];
+    for (int noisy = 0; noisy < 2; ++noisy) {
+      sim_hil::CameraConfig camera;
+      camera.noise.enabled = noisy != 0;
+      camera.noise.seed = 7919 * s + 1;
+      sim_hil::SceneRenderer renderer(camera);
+      const sim_hil::RgbdFrame frame = renderer.RenderRgbd(scene.bodies);
+      const perception::RgbdInput input = PerceptionInput(frame);
+      const std::size_t cond = (scene.published ? 0 : 2) + static_cast<std::size_t>(noisy);
+      for (std::size_t m = 0; m < pipelines.size(); ++m) {
+        contexts[m].tracker = {};
+        pipelines[m].Perceive(input, {}, &contexts[m], &observations[m]);
+        Score(observations[m], scene.truth, false, &method_tallies[m][cond]);
+      }
+      const perception::Observation& obs = observations[timed];
+      const int tp = Score(obs, scene.truth, true, &tallies[cond]);
+      for (int r = 0; r < opt.timing_repeats; ++r) {
+        perception::Observation& timed_obs = observations[timed];
+        pipelines[timed].Perceive(input, {}, &contexts[timed], &timed_obs);
+        AddTimes(timed_obs.times, &tallies[cond]);
+      }
+      if (opt.verbose && (scene.published || tp != scene.truth.state.num_objects || obs.num_objects != tp)) {
+        std::printf("  %-18s %-5s %2d objects, %2d found, %d extra, target %s, %.2f ms\n", scene.name.c_str(),
+                    noisy ? "noise" : "clean", scene.truth.state.num_objects, tp, obs.num_objects - tp,
+                    obs.target_status == perception::TargetStatus::kFound ? "found" : "NOT FOUND",
+                    tallies[cond].total_ms.empty() ? 0.0 : tallies[cond].total_ms.back());
+      }
+    }
+  }
+
+  const std::array<const char*, 4> cond_names = {"published_clean", "published_noise", "random_clean", "random_noise"};
+  nlohmann::json report = Figures(tallies[1]);
+  report["scope"] = "headline figures: the 32 published scenes (vft-simple, vft-hard) rendered with depth noise";
+  report["frame"] = "640x480, one core, single thread";
+  report["actions_delta_vs_ground_truth"] = nullptr;
+  for (std::size_t c = 0; c < cond_names.size(); ++c) report["conditions"][cond_names[c]] = Figures(tallies[c]);
+  for (std::size_t m = 0; m < pipelines.size(); ++m) {
+    const char* name = kMethods[kMethods.size() - pipelines.size() + m].name;
+    for (std::size_t c = 0; c < cond_names.size(); ++c) {
+      report["segmentation_methods"][name][std::string(cond_names[c]) + "_f1"] = method_tallies[m][c].F1();
+    }
+  }
+  return report;
+}
+
+}  // namespace foresight::bench
