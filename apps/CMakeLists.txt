@@ -1,17 +1,20 @@
 add_executable(foresight
   main.cpp
   cli_util.cpp
+  plan_picture.cpp
   cmd_bench.cpp
   cmd_bench_can.cpp
-  cmd_bench_perception.cpp
   cmd_bench_model.cpp
+  cmd_bench_retrieval.cpp
+  cmd_bench_perception.cpp
   cmd_calibrate.cpp
   cmd_demo.cpp
+  cmd_plan.cpp
   cmd_perceive.cpp
   cmd_sim.cpp
   snapshot.cpp)
 target_link_libraries(foresight PRIVATE
-  foresight::bench foresight::sim_hil foresight::models
+  foresight::anytime_mcts foresight::bench foresight::sim_hil foresight::models
   CLI11::CLI11 nlohmann_json::nlohmann_json opencv_imgcodecs foresight::compile_options)
 target_compile_definitions(foresight PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 target_link_libraries(foresight PRIVATE foresight::drivers)

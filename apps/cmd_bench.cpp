@@ -38,9 +38,10 @@ void RegisterBench(CLI::App& app) {
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks (print figures, write JSON)");
   bench->require_subcommand(1);
   RegisterBenchSim(*bench);
-  RegisterBenchPerception(*bench);
   RegisterBenchCan(*bench);
   RegisterBenchModel(*bench);
+  RegisterBenchRetrieval(*bench);
+  RegisterBenchPerception(*bench);
 }
 
 }  // namespace foresight::apps

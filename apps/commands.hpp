@@ -15,11 +15,13 @@ class CommandError : public std::runtime_error {
 
 void RegisterCalibrate(CLI::App& app);
 void RegisterDemo(CLI::App& app);
+void RegisterPlan(CLI::App& app);
 void RegisterPerceive(CLI::App& app);
 void RegisterSim(CLI::App& app);
 void RegisterBench(CLI::App& app);
-void RegisterBenchPerception(CLI::App& bench);
 void RegisterBenchCan(CLI::App& bench);
 void RegisterBenchModel(CLI::App& bench);
+void RegisterBenchRetrieval(CLI::App& bench);
+void RegisterBenchPerception(CLI::App& bench);
 
 }  // namespace foresight::apps

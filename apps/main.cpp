@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "foresight 0.1.0");
   foresight::apps::RegisterCalibrate(app);
   foresight::apps::RegisterDemo(app);
+  foresight::apps::RegisterPlan(app);
   foresight::apps::RegisterPerceive(app);
   foresight::apps::RegisterSim(app);
   foresight::apps::RegisterBench(app);

@@ -2,9 +2,10 @@
 add_library(foresight_bench
   src/calibration.cpp
   src/can_bench.cpp
-  src/perception_bench.cpp
   src/model_bench.cpp
+  src/perception_bench.cpp
   src/push_dataset.cpp
+  src/retrieval.cpp
   src/sim_bench.cpp
   src/stats.cpp)
 add_library(foresight::bench ALIAS foresight_bench)

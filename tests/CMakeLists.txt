@@ -32,3 +32,5 @@ foreach(_header rgbd_input point_cloud heightmap foreground segmentation instanc
   foresight_add_test(NAME perception_${_header}_test SOURCES perception/${_header}_test.cpp
                      LIBS foresight::perception foresight::sim_hil)
 endforeach()
+foresight_add_test(NAME anytime_mcts_planner_test SOURCES anytime_mcts/planner_test.cpp LIBS foresight::anytime_mcts
+                   LABELS threaded)

@@ -9,34 +9,59 @@ using models::ConvexPolygon;
 using models::Pose2;
 using models::Vec2;
 
-// True when the gripper footprint at `center` heading `dir_rad` stays `clearance` away from all
-// objects on the table.
-bool Clear(const models::PushModel& model, const models::PlanarState& state, const Vec2& center, double dir_rad,
-           double clearance) {
-  const ConvexPolygon pusher = model.PusherFootprint(center, dir_rad);
-  const double reach0 = std::hypot(model.pusher().half_length_m, model.pusher().half_width_m) + clearance;
+// Every object's footprint parts in the world, once per call.
+struct WorldParts {
+  std::array<ConvexPolygon, models::kMaxObjects * models::kMaxFootprintParts> parts;
+  std::array<int, models::kMaxObjects + 1> begin{};
+  std::array<Vec2, models::kMaxObjects> center{};
+  std::array<double, models::kMaxObjects> radius{};
+  int num_objects = 0;
+};
+
+void FillWorldParts(const models::PushModel& model, const models::PlanarState& state, WorldParts* w) {
+  int p = 0;
+  w->num_objects = state.num_objects;
   for (int i = 0; i < state.num_objects; ++i) {
-    if (state.flags[static_cast<std::size_t>(i)] & models::kRemoved) continue;
-    const models::ObjectModel& o = model.scene().objects[static_cast<std::size_t>(i)];
-    const double reach = reach0 + o.bounding_radius_m;
-    if ((state.pose(i).Translation() - center).squaredNorm() > reach * reach) continue;
-    for (const ConvexPolygon& part : o.footprint_B.parts()) {
-      if (models::PolygonOverlap(pusher, part.Transformed(state.pose(i))).depth_m > -clearance) return false;
+    const auto k = static_cast<std::size_t>(i);
+    w->begin[k] = p;
+    w->center[k] = state.pose(i).Translation();
+    w->radius[k] = model.scene().objects[k].bounding_radius_m;
+    if (state.flags[k] & models::kRemoved) continue;
+    for (const ConvexPolygon& part : model.scene().objects[k].footprint_B.parts()) {
+      w->parts[static_cast<std::size_t>(p++)] = part.Transformed(state.pose(i));
     }
   }
-  return true;
+  w->begin[static_cast<std::size_t>(state.num_objects)] = p;
 }
 
-// Backs the start off along -d from `first` until the gripper can descend; false if it never can.
-bool BackOff(const models::PushModel& model, const models::PlanarState& state, const CandidateConfig& cfg,
-             const Vec2& first, const Vec2& d, double dir_rad, Vec2* start) {
-  for (double back = 0.0; back <= cfg.max_backoff_m; back += cfg.backoff_step_m) {
-    const Vec2 p = first - back * d;
-    if (!model.scene().workspace.Contains(p)) return false;
-    if (Clear(model, state, p, dir_rad, cfg.clearance_m)) {
-      *start = p;
-      return true;
+// Backs the start off along -d from `first` until the gripper footprint, grown by the clearance,
+// overlaps no object: each round jumps past every overlapped object at once. False if the start
+// would go further than max_backoff_m or leave the workspace.
+bool BackOff(const models::PushModel& model, const WorldParts& world, const CandidateConfig& cfg, const Vec2& first,
+             const Vec2& d, double dir_rad, Vec2* start) {
+  const double half_l = model.pusher().half_length_m + model.params().pusher_inflation_m + cfg.clearance_m;
+  const double half_w = model.pusher().half_width_m + model.params().pusher_inflation_m + cfg.clearance_m;
+  const double reach0 = std::hypot(half_l, half_w);
+  Vec2 p = first;
+  for (int round = 0; round < 16; ++round) {
+    const ConvexPolygon pusher = ConvexPolygon::Box(Vec2::Zero(), half_l, half_w).Transformed({p.x(), p.y(), dir_rad});
+    double back = 0.0;
+    for (int i = 0; i < world.num_objects; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const double reach = reach0 + world.radius[k];
+      if ((world.center[k] - p).squaredNorm() > reach * reach) continue;
+      for (int q = world.begin[k]; q < world.begin[k + 1]; ++q) {
+        double enter = 0.0, exit = 0.0;
+        models::SweepOverlapInterval(pusher, -d, world.parts[static_cast<std::size_t>(q)], &enter, &exit);
+        if (enter < 0.0 && exit > 0.0) back = std::max(back, exit);
+      }
     }
+    if (back == 0.0) {
+      *start = p;
+      return model.scene().workspace.Contains(p);
+    }
+    p -= (back + 1e-4) * d;
+    if ((p - first).norm() > cfg.max_backoff_m || !model.scene().workspace.Contains(p)) return false;
   }
   return false;
 }
@@ -58,6 +83,8 @@ void GenerateCandidates(const models::PushModel& model, const models::PlanarStat
   out->size = 0;
   const models::PlanarScene& scene = model.scene();
   const double lead = model.pusher().half_length_m + cfg.clearance_m;
+  thread_local WorldParts world;
+  FillWorldParts(model, state, &world);
 
   // The continuation: same direction, from where the previous push ended.
   if (previous != nullptr && scene.workspace.Contains(previous->End())) {
@@ -90,7 +117,7 @@ void GenerateCandidates(const models::PushModel& model, const models::PlanarStat
       double extent = 0.0;
       for (const ConvexPolygon& part : o.footprint_B.parts()) extent = std::max(extent, part.Transformed(X).Support(-d) + center.dot(d));
       Vec2 start;
-      if (BackOff(model, state, cfg, center - (extent + lead) * d, d, dir, &start)) Emit(cfg, start, dir, i, 0, out);
+      if (BackOff(model, world, cfg, center - (extent + lead) * d, d, dir, &start)) Emit(cfg, start, dir, i, 0, out);
     }
 
     // Contour points, evenly spaced by arc length over the parts' outlines, aimed at the centre.
@@ -115,7 +142,7 @@ void GenerateCandidates(const models::PushModel& model, const models::PlanarStat
       const Vec2 d = to_center.normalized();
       const double dir = std::atan2(d.y(), d.x());
       Vec2 start;
-      if (BackOff(model, state, cfg, p - lead * d, d, dir, &start)) Emit(cfg, start, dir, i, 1, out);
+      if (BackOff(model, world, cfg, p - lead * d, d, dir, &start)) Emit(cfg, start, dir, i, 1, out);
     }
   }
 }

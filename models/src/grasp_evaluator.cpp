@@ -58,53 +58,75 @@ double Clearance(const Footprint& f_W, const Vec2& o, double yaw, double a0, dou
 
 GraspEvaluator::GraspEvaluator(const GraspConfig& config) : config_(config) {}
 
-Grasp GraspEvaluator::Score(const PlanarScene& scene, const PlanarState& state, const Pose2& pose_W) const {
+namespace {
+
+// The footprints a grasp is checked against, placed once per evaluation.
+struct Placed {
+  Footprint target;
+  bool round_target = false;  // a cylinder: pads off its centre line let it slip (Bullet)
+  std::array<Footprint, kMaxObjects> others;
+  std::array<Vec2, kMaxObjects> center;
+  std::array<double, kMaxObjects> radius;
+  int num_others = 0;
+};
+
+void Place(const PlanarScene& scene, const PlanarState& state, Placed* p) {
+  const int t = scene.target;
+  p->target = WorldFootprint(scene, state, t);
+  p->round_target = scene.objects[static_cast<std::size_t>(t)].symmetry_order == 0;
+  p->num_others = 0;
+  for (int j = 0; j < state.num_objects; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    if (j == t || (state.flags[k] & kRemoved) || scene.objects[k].resting_on == t) continue;
+    const auto o = static_cast<std::size_t>(p->num_others++);
+    p->others[o] = WorldFootprint(scene, state, j);
+    p->center[o] = state.pose(j).Translation();
+    p->radius[o] = scene.objects[k].bounding_radius_m;
+  }
+}
+
+Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& pose_W) {
   Grasp g;
   g.pose_W = pose_W;
-  const int t = scene.target;
-  if (state.flags[static_cast<std::size_t>(t)] & (kRemoved | kOutOfWorkspace)) return g;
-  const Footprint target = WorldFootprint(scene, state, t);
+  const Footprint& target = placed.target;
   const Vec2 a(std::cos(pose_W.yaw_rad), std::sin(pose_W.yaw_rad)), b(-a.y(), a.x());
   const Vec2 o = pose_W.Translation();
-  const double half_open = 0.5 * config_.max_opening_m, half_pad = 0.5 * config_.pad_width_m;
+  const double half_open = 0.5 * config.max_opening_m, half_pad = 0.5 * config.pad_width_m;
 
   // The target must fit the stroke and sit under both pads.
   double ta0, ta1, tb0, tb1;
   Extent(target, o, a, &ta0, &ta1);
   Extent(target, o, b, &tb0, &tb1);
   g.width_m = ta1 - ta0;
-  if (ta0 < -half_open + config_.width_margin_m || ta1 > half_open - config_.width_margin_m) return g;
+  if (ta0 < -half_open + config.width_margin_m || ta1 > half_open - config.width_margin_m) return g;
   const double overlap = std::min(tb1, half_pad) - std::max(tb0, -half_pad);
-  if (overlap < config_.min_pad_overlap_m) return g;
+  if (overlap < config.min_pad_overlap_m) return g;
   double ua0, ua1;
   if (!BandExtent(target, o, a, b, 0.0, half_pad, &ua0, &ua1)) return g;
 
   // Each pad sweeps from its open position to the target's surface in the band: nothing else
   // may be there, and the clearance to the nearest neighbour sets the score.
-  const double outer = half_open + config_.pad_thickness_m;
-  const double reach = outer + config_.sure_clearance_m + half_pad;
+  const double outer = half_open + config.pad_thickness_m;
+  const double reach = outer + config.sure_clearance_m + half_pad;
   double clearance = kInf;
-  for (int j = 0; j < state.num_objects; ++j) {
+  for (int j = 0; j < placed.num_others; ++j) {
     const auto k = static_cast<std::size_t>(j);
-    if (j == t || (state.flags[k] & kRemoved) || scene.objects[k].resting_on == t) continue;
-    const double r = reach + scene.objects[k].bounding_radius_m;
-    if ((state.pose(j).Translation() - o).squaredNorm() > r * r) continue;
-    const Footprint f = WorldFootprint(scene, state, j);
-    clearance = std::min(clearance, Clearance(f, o, pose_W.yaw_rad, ua1, outer, 0.0, half_pad));
-    clearance = std::min(clearance, Clearance(f, o, pose_W.yaw_rad, -outer, ua0, 0.0, half_pad));
+    const double r = reach + placed.radius[k];
+    if ((placed.center[k] - o).squaredNorm() > r * r) continue;
+    clearance = std::min(clearance, Clearance(placed.others[k], o, pose_W.yaw_rad, ua1, outer, 0.0, half_pad));
+    clearance = std::min(clearance, Clearance(placed.others[k], o, pose_W.yaw_rad, -outer, ua0, 0.0, half_pad));
+    if (clearance <= 0.0) break;  // blocked: no need to look further
   }
   g.clearance_m = clearance;
   if (clearance <= 0.0) return g;
-  const double x = std::min(1.0, clearance / config_.sure_clearance_m);
+  const double x = std::min(1.0, clearance / config.sure_clearance_m);
   g.score = x * x * (3.0 - 2.0 * x);  // smooth from 0 (touching) to 1 (sure)
   return g;
 }
 
-Grasp GraspEvaluator::BestForYaw(const PlanarScene& scene, const PlanarState& state, double yaw_rad) const {
+Grasp BestForYawPlaced(const GraspConfig& config, const Placed& placed, double yaw_rad) {
   Grasp best;
-  const int t = scene.target;
-  if (state.flags[static_cast<std::size_t>(t)] & (kRemoved | kOutOfWorkspace)) return best;
-  const Footprint target = WorldFootprint(scene, state, t);
+  const Footprint& target = placed.target;
   Vec2 centroid = Vec2::Zero();
   double area = 0.0;
   for (const ConvexPolygon& p : target.parts()) centroid += p.Area() * p.Centroid(), area += p.Area();
@@ -113,24 +135,48 @@ Grasp GraspEvaluator::BestForYaw(const PlanarScene& scene, const PlanarState& st
   double ta0, ta1;
   Extent(target, centroid, a, &ta0, &ta1);
   bool first = true;
-  for (double offset : config_.lateral_offsets_m) {
+  for (double offset : config.lateral_offsets_m) {
+    if (placed.round_target && offset != 0.0) continue;
     // Centre the stroke on the target along the closing axis; shift the pads across it.
     const Vec2 c = centroid + 0.5 * (ta0 + ta1) * a + offset * b;
-    const Grasp g = Score(scene, state, {c.x(), c.y(), WrapAngle(yaw_rad)});
+    const Grasp g = ScorePlaced(config, placed, {c.x(), c.y(), WrapAngle(yaw_rad)});
     if (first || g.score > best.score || (g.score == best.score && g.clearance_m > best.clearance_m)) best = g;
     first = false;
+    if (best.score >= 1.0 && offset == 0.0) break;  // centred and sure: nothing scores higher
   }
   return best;
 }
 
+bool TargetGone(const PlanarScene& scene, const PlanarState& state) {
+  return (state.flags[static_cast<std::size_t>(scene.target)] & (kRemoved | kOutOfWorkspace)) != 0;
+}
+
+}  // namespace
+
+Grasp GraspEvaluator::Score(const PlanarScene& scene, const PlanarState& state, const Pose2& pose_W) const {
+  if (TargetGone(scene, state)) return Grasp{pose_W};
+  thread_local Placed placed;
+  Place(scene, state, &placed);
+  return ScorePlaced(config_, placed, pose_W);
+}
+
+Grasp GraspEvaluator::BestForYaw(const PlanarScene& scene, const PlanarState& state, double yaw_rad) const {
+  if (TargetGone(scene, state)) return {};
+  thread_local Placed placed;
+  Place(scene, state, &placed);
+  return BestForYawPlaced(config_, placed, yaw_rad);
+}
+
 Grasp GraspEvaluator::Evaluate(const PlanarScene& scene, const PlanarState& state) const {
   Grasp best;
-  const int t = scene.target;
-  if (state.flags[static_cast<std::size_t>(t)] & (kRemoved | kOutOfWorkspace)) return best;
+  if (TargetGone(scene, state)) return best;
+  thread_local Placed placed;
+  Place(scene, state, &placed);
   const int distinct = std::max(1, config_.num_yaws / 2);
   for (int k = 0; k < distinct; ++k) {
-    const Grasp g = BestForYaw(scene, state, state.pose(t).yaw_rad + kPi * k / distinct);
+    const Grasp g = BestForYawPlaced(config_, placed, state.pose(scene.target).yaw_rad + kPi * k / distinct);
     if (k == 0 || g.score > best.score || (g.score == best.score && g.clearance_m > best.clearance_m)) best = g;
+    if (best.score >= 1.0) break;  // a sure grasp: the first found (in yaw order) is kept
   }
   return best;
 }

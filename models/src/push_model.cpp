@@ -133,9 +133,10 @@ int Collide(const PolyView& a, const PolyView& b, double margin, ContactPoint ou
   return count;
 }
 
-double Sweep(const PolyView& a, const Vec2& dir, const PolyView& b) {
-  // Separating-axis test over time: a(t) = a + t dir overlaps b where every axis's interval does.
-  double t_enter = 0.0, t_exit = kInf;
+// Separating-axis test over time: a(t) = a + t dir overlaps b for t in [*enter, *exit] (empty
+// when enter > exit); t may be negative.
+void SweepInterval(const PolyView& a, const Vec2& dir, const PolyView& b, double* enter, double* exit) {
+  double t_enter = -kInf, t_exit = kInf;
   auto axis = [&](const Vec2& n) {
     double amin = kInf, amax = -kInf, bmin = kInf, bmax = -kInf;
     for (int i = 0; i < a.n; ++i) amin = std::min(amin, n.dot(a[i])), amax = std::max(amax, n.dot(a[i]));
@@ -153,7 +154,15 @@ double Sweep(const PolyView& a, const Vec2& dir, const PolyView& b) {
   for (const PolyView* p : {&a, &b}) {
     for (int i = 0; i < p->n; ++i) axis(p->normal[i]);
   }
-  return t_enter <= t_exit ? t_enter : kInf;
+  *enter = t_enter;
+  *exit = t_exit;
+}
+
+double Sweep(const PolyView& a, const Vec2& dir, const PolyView& b) {
+  double enter = 0.0, exit = 0.0;
+  SweepInterval(a, dir, b, &enter, &exit);
+  if (enter > exit || exit < 0.0) return kInf;
+  return std::max(enter, 0.0);
 }
 
 // Uniform-pressure mean distance from `about` over a footprint (the torsion radius of a flat
@@ -189,6 +198,7 @@ struct Contact {
   bool pusher;              // a is the pusher
   std::uint32_t key;        // identifies the feature pair across steps (for warm starting)
   Vec2 n;                   // from a to b
+  Vec2 p;                   // contact point, world
   double gap;               // separation now; the step may close it but not go below zero
   double mu;
   double ra_n, ra_t, rb_n, rb_t;  // (p - cop) x n and x t for both bodies
@@ -351,6 +361,12 @@ int CollidePolygons(const ConvexPolygon& a, const ConvexPolygon& b, double margi
                  margin_m, out);
 }
 
+void SweepOverlapInterval(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b, double* enter, double* exit) {
+  std::array<Vec2, kMaxPolygonVertices> na, nb;
+  SweepInterval(MakeView(a.vertices().data(), a.size(), na.data()), dir, MakeView(b.vertices().data(), b.size(), nb.data()),
+                enter, exit);
+}
+
 double SweepDistance(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b) {
   std::array<Vec2, kMaxPolygonVertices> na, nb;
   return Sweep(MakeView(a.vertices().data(), a.size(), na.data()), dir, MakeView(b.vertices().data(), b.size(), nb.data()));
@@ -358,12 +374,31 @@ double SweepDistance(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygo
 
 PushModel::PushModel(const PlanarScene& scene, const PushParams& params, const PusherGeometry& pusher,
                      const PushModelConfig& config)
-    : scene_(scene), params_(params), pusher_(pusher), config_(config) {
-  if (scene_.objects.size() > static_cast<std::size_t>(kMaxObjects)) {
-    throw std::invalid_argument("PushModel: " + std::to_string(scene_.objects.size()) + " objects, at most " +
+    : params_(params), pusher_(pusher), config_(config) {
+  Reset(scene);
+}
+
+void PushModel::Reset(const PlanarScene& scene) {
+  if (scene.objects.size() > static_cast<std::size_t>(kMaxObjects)) {
+    throw std::invalid_argument("PushModel: " + std::to_string(scene.objects.size()) + " objects, at most " +
                                 std::to_string(kMaxObjects));
   }
   int vertices = 0;
+  for (const ObjectModel& o : scene.objects) {
+    for (const ConvexPolygon& p : o.footprint_B.parts()) vertices += p.size();
+  }
+  if (vertices > kMaxSceneVertices) {
+    throw std::invalid_argument("PushModel: footprints have " + std::to_string(vertices) + " vertices, at most " +
+                                std::to_string(kMaxSceneVertices));
+  }
+  // assign/clear keep capacity: a scene no larger than an earlier one allocates nothing.
+  scene_.objects.assign(scene.objects.begin(), scene.objects.end());
+  scene_.target = scene.target;
+  scene_.workspace = scene.workspace;
+  bodies_.clear();
+  parts_B_.clear();
+  vertices_B_.clear();
+  normals_B_.clear();
   for (const ObjectModel& o : scene_.objects) {
     BodyModel b;
     const Vec2 centroid = FootprintCentroid(o.footprint_B);
@@ -390,13 +425,16 @@ PushModel::PushModel(const PlanarScene& scene, const PushParams& params, const P
       pm.radius_m = view.radius;
       for (int k = 0; k < p.size(); ++k) vertices_B_.push_back(p[k]), normals_B_.push_back(nrm[static_cast<std::size_t>(k)]);
       parts_B_.push_back(pm);
-      vertices += p.size();
     }
   }
-  if (vertices > kMaxSceneVertices) {
-    throw std::invalid_argument("PushModel: footprints have " + std::to_string(vertices) + " vertices, at most " +
-                                std::to_string(kMaxSceneVertices));
-  }
+}
+
+void PushModel::Reserve(int objects, int vertices) {
+  scene_.objects.reserve(static_cast<std::size_t>(objects));
+  bodies_.reserve(static_cast<std::size_t>(objects));
+  parts_B_.reserve(static_cast<std::size_t>(objects * kMaxFootprintParts));
+  vertices_B_.reserve(static_cast<std::size_t>(vertices));
+  normals_B_.reserve(static_cast<std::size_t>(vertices));
 }
 
 ConvexPolygon PushModel::PusherFootprint(const Vec2& center_W, double direction_rad) const {
@@ -560,6 +598,7 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
           ct.a = ct.pusher ? kPusherSlot : a;
           ct.b = slot_of[static_cast<std::size_t>(b_obj)];
           ct.n = cp[c].normal_ab;
+          ct.p = cp[c].p_W;
           ct.gap = cp[c].separation_m;
           ct.mu = a == kPusher ? params_.pusher_object_friction : params_.object_object_friction;
           const Vec2 t = Perp(ct.n);
@@ -577,6 +616,38 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
           refresh_contact(ct);
         }
       }
+    };
+    // Contacts of one body pair that lie on one line (a straight face spanning several footprint
+    // parts) reduce to the two extreme points: that constrains the same motions with far fewer
+    // rows. Contacts [begin, num_contacts) all belong to the pair.
+    auto prune_pair = [&](int begin) {
+      std::array<bool, kMaxContacts> drop{};
+      for (int i = begin; i < num_contacts; ++i) {
+        if (drop[static_cast<std::size_t>(i)]) continue;
+        const Contact& ci = contacts[static_cast<std::size_t>(i)];
+        const Vec2 t = Perp(ci.n);
+        int lo = i, hi = i;
+        for (int j = i + 1; j < num_contacts; ++j) {
+          const Contact& cj = contacts[static_cast<std::size_t>(j)];
+          if (drop[static_cast<std::size_t>(j)] || ci.n.dot(cj.n) < 0.9998 || std::abs(ci.n.dot(cj.p - ci.p)) > 2e-4) continue;
+          const double sj = t.dot(cj.p);
+          if (sj < t.dot(contacts[static_cast<std::size_t>(lo)].p)) {
+            if (lo != i) drop[static_cast<std::size_t>(lo)] = true;
+            lo = j;
+          } else if (sj > t.dot(contacts[static_cast<std::size_t>(hi)].p)) {
+            if (hi != i) drop[static_cast<std::size_t>(hi)] = true;
+            hi = j;
+          } else {
+            drop[static_cast<std::size_t>(j)] = true;
+          }
+        }
+        if (lo != i && hi != i) drop[static_cast<std::size_t>(i)] = true;
+      }
+      int w = begin;
+      for (int i = begin; i < num_contacts; ++i) {
+        if (!drop[static_cast<std::size_t>(i)]) contacts[static_cast<std::size_t>(w++)] = contacts[static_cast<std::size_t>(i)];
+      }
+      num_contacts = w;
     };
     // Makes an object's slot dynamic and collects its contacts with every not-yet-dynamic object.
     auto make_dynamic = [&](int obj) {
@@ -602,7 +673,9 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
         if (sb >= 0 && dynamic[static_cast<std::size_t>(sb)]) continue;  // done from b's side
         const double reach = bm.radius_m + bodies_[static_cast<std::size_t>(b)].radius_m + obj_margin;
         if ((s.pose(obj).Translation() - s.pose(b).Translation()).squaredNorm() > reach * reach) continue;
+        const int pair_begin = num_contacts;
         for (int pa = a0; pa < a1; ++pa) add_contacts(slot, pa, parts[static_cast<std::size_t>(pa)], b, obj_margin);
+        prune_pair(pair_begin);
       }
       return true;
     };
@@ -612,7 +685,9 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
       if (!pushable[static_cast<std::size_t>(i)]) continue;
       const double reach = pusher_radius + bodies_[static_cast<std::size_t>(i)].radius_m + margin;
       if ((s.pose(i).Translation() - pusher_center).squaredNorm() > reach * reach) continue;
+      const int pair_begin = num_contacts;
       add_contacts(kPusher, -1, pusher_view, i, margin);
+      prune_pair(pair_begin);
     }
     const int pusher_contacts = num_contacts;
     for (int c = 0; c < pusher_contacts; ++c) {

@@ -185,9 +185,10 @@ struct ReferenceWorld::Impl {
     const models::ShapeDef& def = models::GetShape(scenario.objects[static_cast<std::size_t>(i)].shape);
     btCollisionShape* shape = object_shape[static_cast<std::size_t>(i)];
     btVector3 inertia(0, 0, 0);
-    shape->calculateLocalInertia(def.mass_kg, inertia);
-    btRigidBody::btRigidBodyConstructionInfo info(def.mass_kg, nullptr, shape, inertia);
-    info.m_friction = def.lateral_friction;
+    const double mass = def.mass_kg * config.block_mass_scale;
+    shape->calculateLocalInertia(mass, inertia);
+    btRigidBody::btRigidBodyConstructionInfo info(mass, nullptr, shape, inertia);
+    info.m_friction = def.lateral_friction * config.block_friction_scale;
     info.m_rollingFriction = def.rolling_friction;
     info.m_spinningFriction = def.spinning_friction;
     info.m_startWorldTransform.setOrigin(ToBt(s.p_W));

@@ -222,8 +222,12 @@ cv::Mat FalseColourHeight(const cv::Mat& height_m, double max_m) {
 }
 
 void WritePng(const std::string& path, const cv::Mat& image_rgb) {
-  cv::Mat out = image_rgb;
-  if (image_rgb.channels() == 3) cv::cvtColor(image_rgb, out, cv::COLOR_RGB2BGR);
+  cv::Mat out;
+  if (image_rgb.channels() == 3) {
+    cv::cvtColor(image_rgb, out, cv::COLOR_RGB2BGR);  // into a new buffer: the caller's image is left alone
+  } else {
+    out = image_rgb;
+  }
   bool ok = false;
   try {
     ok = cv::imwrite(path, out);

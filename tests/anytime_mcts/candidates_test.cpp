@@ -26,9 +26,10 @@ TEST(GenerateCandidates, EveryStartLetsTheGripperDescend) {
   auto list = std::make_unique<CandidateList>();
   CandidateConfig cfg;
   GenerateCandidates(model, w.state, cfg, nullptr, list.get());
-  // 4 principal axes + 12 contour points per object, two lengths; some starts are blocked.
-  EXPECT_GT(list->size, 4 * 8 * 2);
-  EXPECT_LE(list->size, 4 * 16 * 2);
+  // 4 principal axes + 12 contour points per object, at each length; some starts are blocked.
+  const int lengths = static_cast<int>(std::count_if(cfg.lengths_m.begin(), cfg.lengths_m.end(), [](double l) { return l > 0; }));
+  EXPECT_GT(list->size, 4 * 8 * lengths);
+  EXPECT_LE(list->size, 4 * 16 * lengths);
   for (int c = 0; c < list->size; ++c) {
     const Candidate& cand = list->items[static_cast<std::size_t>(c)];
     const models::ConvexPolygon pusher = model.PusherFootprint(cand.push.start_W, cand.push.direction_rad);

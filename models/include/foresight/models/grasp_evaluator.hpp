@@ -22,7 +22,7 @@ struct GraspConfig {
   double sure_clearance_m = 0.004;  // clearance at which the score reaches 1
   double min_pad_overlap_m = 0.008; // pads must cover at least this much of the target
   int num_yaws = 16;
-  std::array<double, 5> lateral_offsets_m = {0.0, -0.006, 0.006, -0.012, 0.012};
+  std::array<double, 3> lateral_offsets_m = {0.0, -0.006, 0.006};
 };
 
 struct Grasp {

@@ -43,7 +43,7 @@ struct PushModelConfig {
   double step_m = 0.010;                  // pusher travel per step while in contact
   int guess_iterations = 4;               // Gauss-Seidel sweeps that guess the active set
   int exact_max_rows = 16;                // exact pivoting when the active set has at most this many rows
-  int solver_iterations = 20;             // Gauss-Seidel fallback: at most, per solve
+  int solver_iterations = 10;             // Gauss-Seidel fallback: at most, per solve
   double solver_tolerance = 1e-4;         // stop when impulses change by less than this share
   double contact_margin_m = 0.0005;       // speculative contacts closer than this (plus the step)
   double min_speed_ratio = 0.05;          // speed floor for the reweighting (static friction)
@@ -75,6 +75,12 @@ class PushModel {
  public:
   PushModel(const PlanarScene& scene, const PushParams& params, const PusherGeometry& pusher = {},
             const PushModelConfig& config = {});
+
+  // Replaces the scene (configure time; allocates only when the scene is larger than any before).
+  // Not safe while Predict runs on another thread.
+  void Reset(const PlanarScene& scene);
+  // Reserves room for scenes of up to `objects` objects with `vertices` footprint vertices.
+  void Reserve(int objects, int vertices);
 
   // Predicts the state after `push`. `out` may alias `in`. Thread-safe, allocation-free.
   PushOutcome Predict(const PlanarState& in, const Push& push, PlanarState* out) const;
@@ -123,5 +129,8 @@ int CollidePolygons(const ConvexPolygon& a, const ConvexPolygon& b, double margi
 // Distance `a` can travel along unit `dir` before touching `b` (0 when already touching,
 // +infinity when it never will).
 double SweepDistance(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b);
+// The travel interval [*enter, *exit] along unit `dir` (negative values: backwards) over which
+// `a` overlaps `b`; empty when *enter > *exit.
+void SweepOverlapInterval(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b, double* enter, double* exit);
 
 }  // namespace foresight::models

@@ -34,6 +34,9 @@ struct WorldConfig {
   double gravity_mps2 = 9.8;
   double table_friction = 1.1;   // Bullet multiplies: block-table 0.55
   double finger_friction = 1.0;  // block-finger 0.5
+  // Robustness trials: every block's own friction coefficient and mass are scaled by these.
+  double block_friction_scale = 1.0;
+  double block_mass_scale = 1.0;
   // Settling (published): until every linear speed is below this, at most settle_max_s.
   double settle_speed_mps = 0.005;
   double settle_angular_speed_radps = 0.05;

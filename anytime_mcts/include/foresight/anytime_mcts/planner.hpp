@@ -1,0 +1,182 @@
+// The anytime push planner: Monte Carlo tree search over push sequences with the reduced-order
+// push model, reward = the grasp evaluator's score, returning the best plan within a budget.
+//
+// Data during a search (KataGo-style banner):
+//  - constant: the PlanarScene, the PushModel(s) and GraspEvaluator configured at the call, the
+//    configuration;
+//  - owned by the planner, mutated by the search: the node, state and candidate arenas (one per
+//    tree), reset in O(1) at each call; the thread pool;
+//  - safe from another thread while a search runs: Stop() only.
+//
+// Tree semantics: a node holds the planar state its push led to (closed loop), its grasp score
+// and statistics of sample-wise max backups R(s) = max(grasp(s), discount * R(child)). A node is
+// terminal when its grasp score reaches the grasp threshold, the target left the workspace, or at
+// the maximum depth. Children are the node's candidate pushes in heuristic order, admitted by
+// progressive widening (ceil(k * N^alpha)); UCT selects among admitted ones. The model being
+// deterministic, the plan is the push whose subtree holds the best return found.
+//
+// Parallelism: root-parallel (independent trees, each its own arena and random stream for the
+// candidate order, merged by action) or one shared tree (atomic statistics, expansion claimed by
+// compare-and-swap, virtual loss held by a scope guard). No heap allocation during a search.
+#pragma once
+
+#include "foresight/anytime_mcts/candidates.hpp"
+#include "foresight/anytime_mcts/thread_pool.hpp"
+#include "foresight/models/grasp_evaluator.hpp"
+#include "foresight/models/push_model.hpp"
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+namespace foresight::anytime_mcts {
+
+enum class ParallelMode : std::uint8_t { kRootParallel, kSharedTree };
+
+// Model parameters as weighted particles (uncertainty about friction); each expansion samples
+// one. A single particle of weight 1 is the deterministic model.
+struct ParamParticle {
+  models::PushParams params;
+  double weight = 1.0;
+};
+
+struct PlannerConfig {
+  int threads = 1;
+  ParallelMode mode = ParallelMode::kRootParallel;
+  int max_depth = 4;
+  double discount = 0.8;
+  double grasp_threshold = 0.8;
+  double ucb_c = 0.42;               // exploration constant (sqrt(2) in the published configuration)
+  double widening_k = 2.0;           // admitted children: ceil(k * N^alpha)
+  double widening_alpha = 0.5;
+  // At the root every candidate is kept and, by default, one more is admitted per iteration:
+  // the search covers every single push (as the greedy baseline does) before it deepens.
+  double root_widening_k = 1.0;
+  double root_widening_alpha = 1.0;
+  int max_children = 32;             // candidates kept per node below the root
+  double order_jitter = 0.3;         // per-tree random jitter of the heuristic (root-parallel)
+  std::size_t memory_bytes = 256u << 20;  // all trees together
+  double safety_margin_ms = 0.3;     // the search stops this long before the deadline
+  // A state whose target centre is closer than this to the workspace edge counts as a lost target
+  // (value 0): pushes overshoot the model, and off the workspace the episode is lost.
+  double target_edge_margin_m = 0.05;
+  // Stop as soon as a single push reaches a grasp score of 1: no plan can then do better.
+  bool stop_when_solved = true;
+  std::uint64_t seed = 0;
+  CandidateConfig candidates{};
+  models::PushModelConfig model{};
+  models::GraspConfig grasp{};         // decides "grasp now" at the root
+  // Rewards inside the search: stricter than the decision, so that plans leave room for the
+  // model's error (a push predicted to just free the target often does not in the world).
+  models::GraspConfig search_grasp = StrictGrasp();
+
+  static models::GraspConfig StrictGrasp() {
+    models::GraspConfig g;
+    g.sure_clearance_m = 0.008;
+    return g;
+  }
+};
+
+// What may stop the search: any set limit (at least one must be set).
+struct Budget {
+  std::optional<double> time_ms;          // wall clock from the call
+  std::optional<std::int64_t> iterations; // per tree in root-parallel mode, total in shared mode
+  std::optional<std::int64_t> model_calls;
+};
+
+inline constexpr int kMaxPlanDepth = 8;
+inline constexpr int kMaxThreads = 64;
+
+struct PlanStats {
+  std::int64_t iterations = 0;
+  std::int64_t model_calls = 0;
+  std::int64_t nodes = 0;
+  int depth_reached = 0;
+  double time_used_ms = 0.0;
+  int threads = 1;
+  std::array<std::int64_t, kMaxThreads> per_thread_iterations{};
+  bool node_cap_reached = false;
+  bool used_fallback = false;   // the search never beat the heuristic fallback
+};
+
+struct Plan {
+  enum class Kind : std::uint8_t { kGraspNow, kPush };
+  Kind kind = Kind::kGraspNow;
+  models::Grasp grasp;                             // kGraspNow: pose and score
+  std::array<models::Push, kMaxPlanDepth> pushes{};  // kPush: the first push and its continuation
+  int num_pushes = 0;
+  double expected_value = 0.0;                     // discounted grasp score the plan expects
+  PlanStats stats;
+};
+
+// A planner behind the common interface (MCTS and the baselines).
+class PushPlanner {
+ public:
+  virtual ~PushPlanner() = default;
+  // Always returns a valid plan; the clock starts at the call. Throws std::invalid_argument on an
+  // empty budget or a scene the model cannot take.
+  virtual anytime_mcts::Plan Plan(const models::PlanarWorld& world, const Budget& budget) = 0;
+  // Asks a running Plan() to return as soon as it can; safe from any thread.
+  virtual void Stop() = 0;
+};
+
+class MctsPlanner final : public PushPlanner {
+ public:
+  MctsPlanner(const PlannerConfig& config, std::vector<ParamParticle> particles);
+  ~MctsPlanner() override;
+
+  anytime_mcts::Plan Plan(const models::PlanarWorld& world, const Budget& budget) override;
+  void Stop() override { stop_.store(true, std::memory_order_relaxed); }
+
+  const PlannerConfig& config() const { return config_; }
+  // Node capacity of each tree (from the memory bound).
+  std::int64_t node_capacity() const;
+
+  struct Tree;
+
+ private:
+  PlannerConfig config_;
+  std::vector<ParamParticle> particles_;
+  std::vector<double> particle_cdf_;
+  std::vector<std::unique_ptr<models::PushModel>> models_;  // one per particle
+  models::GraspEvaluator grasps_, search_grasps_;
+  ThreadPool pool_;
+  std::vector<std::unique_ptr<Tree>> trees_;
+  std::atomic<bool> stop_{false};
+};
+
+// Grasps at once, whatever the score (the published grasp-only baseline).
+class GraspOnlyPlanner final : public PushPlanner {
+ public:
+  explicit GraspOnlyPlanner(const models::GraspConfig& grasp = {});
+  anytime_mcts::Plan Plan(const models::PlanarWorld& world, const Budget& budget) override;
+  void Stop() override {}
+
+ private:
+  models::GraspEvaluator grasps_;
+};
+
+// The published DIPN baseline: simulate every candidate push once, take the best post-push grasp
+// score; grasp now when the current score already reaches the threshold.
+class GreedyPlanner final : public PushPlanner {
+ public:
+  GreedyPlanner(const PlannerConfig& config, const models::PushParams& params);
+  anytime_mcts::Plan Plan(const models::PlanarWorld& world, const Budget& budget) override;
+  void Stop() override { stop_.store(true, std::memory_order_relaxed); }
+
+ private:
+  PlannerConfig config_;
+  models::PushModel model_;
+  models::GraspEvaluator grasps_;
+  std::unique_ptr<CandidateList> candidates_;
+  std::atomic<bool> stop_{false};
+};
+
+// The published VFT configuration: 150 iterations, depth 4, UCT constant sqrt(2), discount 0.8,
+// one thread, no deadline.
+PlannerConfig Vft150Config();
+inline constexpr std::int64_t kVft150Iterations = 150;
+
+}  // namespace foresight::anytime_mcts

@@ -1,0 +1,145 @@
+// foresight bench retrieval / summarize: the end-to-end benchmark against the published table.
+#include "cli_util.hpp"
+#include "commands.hpp"
+
+#include "foresight/bench/retrieval.hpp"
+#include "foresight/sim_hil/suites.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+namespace foresight::apps {
+namespace {
+
+struct Shard {
+  int index = 0, count = 1;
+};
+
+Shard ParseShard(const std::string& text) {
+  const std::size_t slash = text.find('/');
+  try {
+    if (slash != std::string::npos) {
+      std::size_t used = 0;
+      const int i = std::stoi(text.substr(0, slash), &used);
+      const int n = std::stoi(text.substr(slash + 1));
+      if (used == slash && n >= 1 && i >= 0 && i < n) return {i, n};
+    }
+  } catch (const std::exception&) {
+  }
+  throw CommandError("--shard: expected I/N with 0 <= I < N (e.g. 0/4), got '" + text + "'");
+}
+
+void RegisterRetrieval(CLI::App& bench) {
+  struct Options {
+    std::string suite = "vft-hard";
+    std::string planner = "mcts";
+    double budget_ms = 200.0;
+    int threads = 2;
+    int trials = 30;
+    int seed = 0;
+    std::string shard = "0/1";
+    std::string out;
+    std::string params = (ConfigDir() / "push_params.yaml").string();
+    double friction = 0.0, mass = 0.0, pose_noise_mm = 0.0, yaw_noise_deg = 0.0;
+    std::optional<std::int64_t> iterations;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = bench.add_subcommand("retrieval", "Run whole retrieval episodes in the reference world; one JSON line per "
+                                                    "trial");
+  sub->add_option("--suite", opt->suite, "vft-simple, vft-hard, pmbs-random-hard or a folder of scenes")->capture_default_str();
+  sub->add_option("--planner", opt->planner, "mcts, greedy, grasp-only or vft150")->capture_default_str();
+  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget")->check(CLI::Range(1.0, 600000.0))->capture_default_str();
+  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget instead of the wall clock (deterministic)");
+  sub->add_option("--threads", opt->threads, "Planner threads")->check(CLI::Range(1, 64))->capture_default_str();
+  sub->add_option("--trials", opt->trials, "Trials per scene")->check(CLI::Range(1, 1000))->capture_default_str();
+  sub->add_option("--seed", opt->seed, "First trial's seed (trial k uses seed + k)")->capture_default_str();
+  sub->add_option("--shard", opt->shard, "Run only episodes i with i % N == I (array jobs)")->capture_default_str();
+  sub->add_option("--out", opt->out, "JSON-lines output file")->required();
+  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--friction-perturbation", opt->friction, "Block friction x U(1-f, 1+f) per trial (e.g. 0.3)");
+  sub->add_option("--mass-perturbation", opt->mass, "Block mass x U(1-m, 1+m) per trial (e.g. 0.5)");
+  sub->add_option("--pose-noise-mm", opt->pose_noise_mm, "Observation position noise sigma");
+  sub->add_option("--yaw-noise-deg", opt->yaw_noise_deg, "Observation yaw noise sigma");
+  sub->callback([opt]() {
+    const Shard shard = ParseShard(opt->shard);
+    bench::EpisodeConfig cfg;
+    try {
+      cfg.planner = bench::ParsePlannerKind(opt->planner);
+    } catch (const std::invalid_argument& e) {
+      throw CommandError(std::string("--planner: ") + e.what());
+    }
+    cfg.budget_ms = opt->budget_ms;
+    cfg.iteration_budget = opt->iterations;
+    cfg.threads = opt->threads;
+    cfg.params = models::LoadPushParams(opt->params);
+    cfg.friction_perturbation = opt->friction;
+    cfg.mass_perturbation = opt->mass;
+    cfg.observation_position_sigma_m = opt->pose_noise_mm / 1000.0;
+    cfg.observation_yaw_sigma_rad = opt->yaw_noise_deg * models::kPi / 180.0;
+    const std::vector<std::filesystem::path> files = sim_hil::SuiteFiles(opt->suite);
+    std::ofstream out(opt->out);
+    if (!out) throw CommandError(opt->out + ": cannot open for writing");
+    int index = 0, ran = 0, ok = 0;
+    for (const auto& file : files) {
+      const sim_hil::Scenario scenario = sim_hil::LoadScenario(file);
+      for (int k = 0; k < opt->trials; ++k, ++index) {
+        if (index % shard.count != shard.index) continue;
+        const bench::EpisodeResult r = bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg);
+        out << bench::ToJson(r).dump() << "\n" << std::flush;
+        ++ran;
+        ok += r.success ? 1 : 0;
+        std::printf("%-12s trial %3d  %-10s actions %2d (pushes %d, grasps %d/%d)  %s\n", file.filename().c_str(), opt->seed + k,
+                    r.planner.c_str(), r.actions, r.pushes, r.grasp_successes, r.grasp_attempts, r.reason.c_str());
+        std::fflush(stdout);
+      }
+    }
+    std::printf("%d episodes, %d successful; wrote %s\n", ran, ok, opt->out.c_str());
+  });
+}
+
+void RegisterSummarize(CLI::App& bench) {
+  struct Options {
+    std::vector<std::string> files;
+    std::string json;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = bench.add_subcommand("summarize", "Merge retrieval JSON-lines files (shards) into the table beside the "
+                                                    "published numbers");
+  sub->add_option("files", opt->files, "JSON-lines files from bench retrieval")->required()->check(CLI::ExistingFile);
+  sub->add_option("--json", opt->json, "Write the summary here");
+  sub->callback([opt]() {
+    std::vector<nlohmann::json> episodes;
+    for (const std::string& f : opt->files) {
+      std::ifstream in(f);
+      std::string line;
+      int n = 0;
+      while (std::getline(in, line)) {
+        ++n;
+        if (line.empty()) continue;
+        try {
+          episodes.push_back(nlohmann::json::parse(line));
+          episodes.back().at("suite");
+        } catch (const std::exception& e) {
+          throw CommandError(f + ":" + std::to_string(n) + ": not a retrieval episode record: " + e.what());
+        }
+      }
+    }
+    std::string md;
+    const nlohmann::json summary = bench::Summarize(episodes, &md);
+    std::printf("%s\n", md.c_str());
+    if (!opt->json.empty()) {
+      WriteJson(opt->json, summary);
+      std::printf("wrote %s\n", opt->json.c_str());
+    }
+  });
+}
+
+}  // namespace
+
+void RegisterBenchRetrieval(CLI::App& bench) {
+  RegisterRetrieval(bench);
+  RegisterSummarize(bench);
+}
+
+}  // namespace foresight::apps

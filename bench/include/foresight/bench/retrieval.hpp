@@ -1,0 +1,112 @@
+// End-to-end retrieval in the reference world (the project's headline): observe, plan within the
+// budget, push or grasp, repeat; and the benchmark sweep over suites with sharding and merging.
+#pragma once
+
+#include "foresight/anytime_mcts/planner.hpp"
+#include "foresight/sim_hil/reference_world.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace foresight::bench {
+
+// Where the planner's view of the world comes from: ground truth now, perception later; the
+// runner does not care which.
+class ObservationSource {
+ public:
+  virtual ~ObservationSource() = default;
+  virtual models::PlanarWorld Observe(const sim_hil::ReferenceWorld& world) = 0;
+};
+
+// The reference world's true poses, optionally with Gaussian pose noise (seeded).
+class GroundTruthObservation final : public ObservationSource {
+ public:
+  explicit GroundTruthObservation(double position_sigma_m = 0.0, double yaw_sigma_rad = 0.0, std::uint64_t seed = 0);
+  models::PlanarWorld Observe(const sim_hil::ReferenceWorld& world) override;
+
+ private:
+  double position_sigma_m_, yaw_sigma_rad_;
+  std::uint64_t seed_;
+  std::uint64_t calls_ = 0;
+};
+
+enum class PlannerKind { kMcts, kGreedy, kGraspOnly, kVft150 };
+PlannerKind ParsePlannerKind(const std::string& name);  // throws std::invalid_argument
+std::string PlannerName(PlannerKind kind);
+
+struct EpisodeConfig {
+  PlannerKind planner = PlannerKind::kMcts;
+  double budget_ms = 200.0;
+  std::optional<std::int64_t> iteration_budget;  // deterministic episodes (no wall clock)
+  int threads = 2;
+  int max_actions = 15;
+  double grasp_threshold = 0.8;
+  models::PushParams params;                     // the planner's model
+  // Robustness knobs, drawn per trial: block friction x U(1 - f, 1 + f), mass x U(1 - m, 1 + m).
+  double friction_perturbation = 0.0;
+  double mass_perturbation = 0.0;
+  double observation_position_sigma_m = 0.0;
+  double observation_yaw_sigma_rad = 0.0;
+};
+
+struct PushRecord {
+  models::Push push;
+  bool blocked = false;                   // the gripper could not descend in the reference world
+  std::vector<models::Pose2> predicted;   // the planner's model, from the observed state
+  std::vector<models::Pose2> observed;    // the reference world after the push
+};
+
+struct GraspRecord {
+  models::Pose2 pose;
+  double score = 0.0;         // the evaluator's
+  bool blocked = false;       // an open finger would land on an object
+  bool success = false;
+  bool target_lifted = false;
+  int pad_contacts = 0;       // target touching 0, 1 or 2 pads after the lift
+  double opening_m = 0.0;
+};
+
+struct EpisodeResult {
+  std::string scene;
+  std::string suite;
+  int trial = 0;
+  std::string planner;
+  double budget_ms = 0.0;
+  int threads = 0;
+  int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
+  bool success = false;
+  std::string reason;  // "success", "max_actions", "target_left_workspace"
+  std::vector<double> decision_ms;
+  std::vector<PushRecord> push_records;
+  std::vector<GraspRecord> grasp_records;
+  // The successful grasp at the top of its lift (for pictures).
+  std::vector<sim_hil::ObjectPose> lift_poses;
+  std::array<sim_hil::PadPose, 2> lift_pads{};
+};
+
+// Called before each action with the world, the plan about to run and the action's index.
+using ActionHook = std::function<void(const sim_hil::ReferenceWorld&, const anytime_mcts::Plan&, int action)>;
+
+// One episode of `scenario` with trial `trial`: start poses perturbed with seed `trial`, the
+// planner seeded with it. `source` may be null (ground truth with the configured noise).
+EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
+                         const EpisodeConfig& config, ObservationSource* source = nullptr,
+                         const ActionHook& hook = {});
+
+// Builds the planner an episode uses.
+std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& config, std::uint64_t seed);
+
+nlohmann::json ToJson(const EpisodeResult& result);
+
+// `foresight bench summarize`: merges JSON-lines results (one object per episode) and returns
+// {"suites": {suite: {planner: {completion, grasp_success, actions_mean, decision_ms_p50,
+// decision_ms_p99, decision_ms_max, episodes, ...}}}}; *markdown receives the table.
+nlohmann::json Summarize(const std::vector<nlohmann::json>& episodes, std::string* markdown);
+
+}  // namespace foresight::bench

@@ -1,0 +1,274 @@
+#include "foresight/bench/retrieval.hpp"
+
+#include "foresight/bench/stats.hpp"
+#include "foresight/models/random.hpp"
+#include "foresight/sim_hil/ground_truth.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace foresight::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The published figures (DESIGN.md §5) beside which ours are shown.
+struct Published {
+  const char* method;
+  const char* simple;
+  const char* hard;
+};
+constexpr Published kPublished[] = {
+    {"DIPN greedy (learned push model, 1 step)", "100% / 100% / 2.30", "100% / 98.3% / 4.31"},
+    {"VFT (learned model + MCTS, GPU, ~2 min per decision)", "100% / 100% / 2.00", "100% / 98.8% / 2.45"},
+};
+
+}  // namespace
+
+GroundTruthObservation::GroundTruthObservation(double position_sigma_m, double yaw_sigma_rad, std::uint64_t seed)
+    : position_sigma_m_(position_sigma_m), yaw_sigma_rad_(yaw_sigma_rad), seed_(seed) {}
+
+models::PlanarWorld GroundTruthObservation::Observe(const sim_hil::ReferenceWorld& world) {
+  models::PlanarWorld w = sim_hil::ObservePlanar(world);
+  if (position_sigma_m_ > 0.0 || yaw_sigma_rad_ > 0.0) {
+    models::RandomStream rng(models::HashKeys(seed_, 0x0b5e, calls_));
+    for (int i = 0; i < w.state.num_objects; ++i) {
+      w.state.pose(i).x_m += position_sigma_m_ * rng.Normal();
+      w.state.pose(i).y_m += position_sigma_m_ * rng.Normal();
+      w.state.pose(i).yaw_rad = models::WrapAngle(w.state.pose(i).yaw_rad + yaw_sigma_rad_ * rng.Normal());
+    }
+  }
+  ++calls_;
+  return w;
+}
+
+PlannerKind ParsePlannerKind(const std::string& name) {
+  if (name == "mcts") return PlannerKind::kMcts;
+  if (name == "greedy") return PlannerKind::kGreedy;
+  if (name == "grasp-only") return PlannerKind::kGraspOnly;
+  if (name == "vft150") return PlannerKind::kVft150;
+  throw std::invalid_argument("unknown planner '" + name + "' (expected mcts, greedy, grasp-only or vft150)");
+}
+
+std::string PlannerName(PlannerKind kind) {
+  switch (kind) {
+    case PlannerKind::kMcts: return "mcts";
+    case PlannerKind::kGreedy: return "greedy";
+    case PlannerKind::kGraspOnly: return "grasp-only";
+    case PlannerKind::kVft150: return "vft150";
+  }
+  return "?";
+}
+
+std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& config, std::uint64_t seed) {
+  anytime_mcts::PlannerConfig pc;
+  pc.threads = config.threads;
+  pc.grasp_threshold = config.grasp_threshold;
+  pc.seed = seed;
+  pc.memory_bytes = 64u << 20;
+  switch (config.planner) {
+    case PlannerKind::kMcts:
+      return std::make_unique<anytime_mcts::MctsPlanner>(pc, std::vector<anytime_mcts::ParamParticle>{{config.params, 1.0}});
+    case PlannerKind::kVft150: {
+      anytime_mcts::PlannerConfig v = anytime_mcts::Vft150Config();
+      v.grasp_threshold = config.grasp_threshold;
+      v.seed = seed;
+      v.memory_bytes = 16u << 20;
+      v.stop_when_solved = false;
+      return std::make_unique<anytime_mcts::MctsPlanner>(v, std::vector<anytime_mcts::ParamParticle>{{config.params, 1.0}});
+    }
+    case PlannerKind::kGreedy:
+      return std::make_unique<anytime_mcts::GreedyPlanner>(pc, config.params);
+    case PlannerKind::kGraspOnly:
+      return std::make_unique<anytime_mcts::GraspOnlyPlanner>(pc.grasp);
+  }
+  return nullptr;
+}
+
+EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
+                         const EpisodeConfig& config, ObservationSource* source, const ActionHook& hook) {
+  EpisodeResult r;
+  r.scene = scenario.source;
+  r.suite = suite;
+  r.trial = trial;
+  r.planner = PlannerName(config.planner);
+  r.budget_ms = config.budget_ms;
+  r.threads = config.planner == PlannerKind::kVft150 ? 1 : config.threads;
+
+  // The trial's world: start poses perturbed with its seed, optionally other physics.
+  sim_hil::WorldConfig wc;
+  models::RandomStream rng(models::HashKeys(static_cast<std::uint64_t>(trial), 0x7e1a1));
+  wc.block_friction_scale = 1.0 + config.friction_perturbation * rng.Uniform(-1.0, 1.0);
+  wc.block_mass_scale = 1.0 + config.mass_perturbation * rng.Uniform(-1.0, 1.0);
+  sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
+  GroundTruthObservation truth(config.observation_position_sigma_m, config.observation_yaw_sigma_rad,
+                               static_cast<std::uint64_t>(trial));
+  ObservationSource& observe = source != nullptr ? *source : truth;
+  std::unique_ptr<anytime_mcts::PushPlanner> planner = MakePlanner(config, static_cast<std::uint64_t>(trial));
+  models::PushModel model(models::PlanarScene{}, config.params);
+
+  anytime_mcts::Budget budget;
+  if (config.planner == PlannerKind::kVft150) {
+    budget.iterations = anytime_mcts::kVft150Iterations;
+  } else if (config.iteration_budget) {
+    budget.iterations = *config.iteration_budget;
+  } else {
+    budget.time_ms = config.budget_ms;
+  }
+
+  r.reason = "max_actions";
+  while (r.actions < config.max_actions) {
+    const int target = world.target_index();
+    if (!world.config().workspace.Contains(world.Pose(target).p_W.head<2>())) {
+      r.reason = "target_left_workspace";
+      break;
+    }
+    const models::PlanarWorld seen = observe.Observe(world);
+    const auto t0 = Clock::now();
+    const anytime_mcts::Plan plan = planner->Plan(seen, budget);
+    r.decision_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    if (hook) hook(world, plan, r.actions);
+    ++r.actions;
+    if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
+      ++r.grasp_attempts;
+      const sim_hil::GraspReport g = world.Grasp({plan.grasp.pose_W.Translation(), plan.grasp.pose_W.yaw_rad});
+      r.grasp_records.push_back({plan.grasp.pose_W, plan.grasp.score, g.status == sim_hil::ActionStatus::kBlockedOnDescent,
+                                 g.success, g.target_lifted, int(g.contact_left) + int(g.contact_right), g.opening_m});
+      if (g.success) {
+        r.lift_poses = g.lifted_poses;
+        r.lift_pads = g.lifted_pads;
+        ++r.grasp_successes;
+        r.success = true;
+        r.reason = "success";
+        break;
+      }
+      continue;
+    }
+    // Execute the first push; record what the model predicted beside what happened.
+    const models::Push& push = plan.pushes[0];
+    PushRecord record;
+    record.push = push;
+    model.Reset(seen.scene);
+    models::PlanarState predicted;
+    model.Predict(seen.state, push, &predicted);
+    const sim_hil::ActionReport report = world.Push({push.start_W, push.direction_rad, push.length_m, push.height_m});
+    record.blocked = report.status == sim_hil::ActionStatus::kBlockedOnDescent;
+    const models::PlanarWorld after = sim_hil::ObservePlanar(world);
+    for (int i = 0; i < seen.state.num_objects; ++i) {
+      record.predicted.push_back(predicted.pose(i));
+      record.observed.push_back(after.state.pose(i));
+    }
+    r.push_records.push_back(std::move(record));
+    ++r.pushes;
+  }
+  if (r.reason == "max_actions" && !world.config().workspace.Contains(world.Pose(world.target_index()).p_W.head<2>())) {
+    r.reason = "target_left_workspace";
+  }
+  return r;
+}
+
+nlohmann::json ToJson(const EpisodeResult& r) {
+  nlohmann::json pushes = nlohmann::json::array();
+  for (const PushRecord& p : r.push_records) {
+    nlohmann::json pred = nlohmann::json::array(), obs = nlohmann::json::array();
+    for (const models::Pose2& q : p.predicted) pred.push_back({q.x_m, q.y_m, q.yaw_rad});
+    for (const models::Pose2& q : p.observed) obs.push_back({q.x_m, q.y_m, q.yaw_rad});
+    pushes.push_back({{"start", {p.push.start_W.x(), p.push.start_W.y()}},
+                      {"direction_rad", p.push.direction_rad},
+                      {"length_m", p.push.length_m},
+                      {"blocked", p.blocked},
+                      {"predicted", pred},
+                      {"observed", obs}});
+  }
+  nlohmann::json grasps = nlohmann::json::array();
+  for (const GraspRecord& g : r.grasp_records) {
+    grasps.push_back({{"pose", {g.pose.x_m, g.pose.y_m, g.pose.yaw_rad}},
+                      {"score", g.score},
+                      {"blocked", g.blocked},
+                      {"success", g.success},
+                      {"target_lifted", g.target_lifted},
+                      {"pad_contacts", g.pad_contacts},
+                      {"opening_m", g.opening_m}});
+  }
+  return {{"scene", r.scene},
+          {"suite", r.suite},
+          {"trial", r.trial},
+          {"planner", r.planner},
+          {"budget_ms", r.budget_ms},
+          {"threads", r.threads},
+          {"actions", r.actions},
+          {"pushes", r.pushes},
+          {"grasp_attempts", r.grasp_attempts},
+          {"grasp_successes", r.grasp_successes},
+          {"success", r.success},
+          {"reason", r.reason},
+          {"decision_ms", r.decision_ms},
+          {"push_records", pushes},
+          {"grasp_records", grasps}};
+}
+
+nlohmann::json Summarize(const std::vector<nlohmann::json>& episodes, std::string* markdown) {
+  struct Acc {
+    int episodes = 0, successes = 0, grasp_attempts = 0, grasp_successes = 0, actions_success = 0, budget_misses = 0;
+    std::vector<double> decision_ms;
+    double budget_ms = 0.0;
+    int threads = 0;
+  };
+  std::map<std::string, std::map<std::string, Acc>> acc;
+  for (const nlohmann::json& e : episodes) {
+    Acc& a = acc[e.at("suite").get<std::string>()][e.at("planner").get<std::string>()];
+    ++a.episodes;
+    const bool ok = e.at("success").get<bool>();
+    a.successes += ok ? 1 : 0;
+    a.grasp_attempts += e.at("grasp_attempts").get<int>();
+    a.grasp_successes += e.at("grasp_successes").get<int>();
+    if (ok) a.actions_success += e.at("actions").get<int>();
+    a.budget_ms = e.at("budget_ms").get<double>();
+    a.threads = e.at("threads").get<int>();
+    for (double ms : e.at("decision_ms")) {
+      a.decision_ms.push_back(ms);
+      if (ms > a.budget_ms + 5.0) ++a.budget_misses;
+    }
+  }
+  nlohmann::json out = {{"suites", nlohmann::json::object()}};
+  std::ostringstream md;
+  for (const auto& [suite, planners] : acc) {
+    md << "\n### " << suite << "\n\n"
+       << "| method | completion | grasp success | actions | decision ms (median / p99 / max) | budget, threads |\n"
+       << "|---|---|---|---|---|---|\n";
+    for (const auto& [planner, a] : planners) {
+      const double completion = a.episodes ? static_cast<double>(a.successes) / a.episodes : 0.0;
+      const double grasp = a.grasp_attempts ? static_cast<double>(a.grasp_successes) / a.grasp_attempts : 0.0;
+      const double actions = a.successes ? static_cast<double>(a.actions_success) / a.successes : 0.0;
+      out["suites"][suite][planner] = {{"episodes", a.episodes},
+                                       {"completion", completion},
+                                       {"grasp_success", grasp},
+                                       {"actions_mean", actions},
+                                       {"decision_ms_p50", Median(a.decision_ms)},
+                                       {"decision_ms_p99", Percentile(a.decision_ms, 99)},
+                                       {"decision_ms_max", a.decision_ms.empty() ? 0.0 : Percentile(a.decision_ms, 100)},
+                                       {"decisions_over_budget_plus_5ms", a.budget_misses},
+                                       {"budget_ms", a.budget_ms},
+                                       {"threads", a.threads}};
+      char line[512];
+      std::snprintf(line, sizeof line, "| Foresight %s | %.1f%% | %.1f%% | %.2f | %.1f / %.1f / %.1f | %s, %d |\n",
+                    planner.c_str(), 100.0 * completion, 100.0 * grasp, actions, Median(a.decision_ms),
+                    Percentile(a.decision_ms, 99), a.decision_ms.empty() ? 0.0 : Percentile(a.decision_ms, 100),
+                    planner == "vft150" ? "150 iterations" : (std::to_string(static_cast<int>(a.budget_ms)) + " ms").c_str(),
+                    a.threads);
+      md << line;
+    }
+    for (const Published& p : kPublished) {
+      const bool hard = suite == "vft-hard", simple = suite == "vft-simple";
+      if (!hard && !simple) continue;
+      md << "| " << p.method << " (published) | " << (hard ? p.hard : p.simple) << " (completion / grasp / actions) | | | | |\n";
+    }
+  }
+  if (markdown) *markdown = md.str();
+  return out;
+}
+
+}  // namespace foresight::bench

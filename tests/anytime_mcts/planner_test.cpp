@@ -1,0 +1,203 @@
+#include "foresight/anytime_mcts/planner.hpp"
+
+#include "alloc_counter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <future>
+
+namespace foresight::anytime_mcts {
+namespace {
+
+using models::ShapeClass;
+
+struct Placed {
+  ShapeClass shape;
+  double x, y, yaw;
+};
+
+models::PlanarWorld MakeWorld(std::initializer_list<Placed> objects) {
+  models::PlanarWorld w;
+  for (const Placed& p : objects) {
+    w.scene.objects.push_back(models::MakeObjectModel(p.shape, Eigen::Matrix3d::Identity(), nullptr));
+    w.state.pose(w.state.num_objects++) = {p.x, p.y, p.yaw};
+  }
+  return w;
+}
+
+// The target cube boxed in by cubes on both y sides and a rect on its +x side; its -x side is
+// open, so one push of a neighbour frees one closing axis.
+models::PlanarWorld Blocked() {
+  return MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
+                    {ShapeClass::kCube, 0.5, 0.047, 0.0},
+                    {ShapeClass::kCube, 0.5, -0.047, 0.0},
+                    {ShapeClass::kRect, 0.547, 0.0, 0.0}});
+}
+
+std::vector<ParamParticle> Particles() { return {{models::DefaultPushParams(), 1.0}}; }
+
+PlannerConfig Config(int threads = 1) {
+  PlannerConfig c;
+  c.threads = threads;
+  c.memory_bytes = 8u << 20;
+  return c;
+}
+
+TEST(MctsPlanner, FindsThePushThatFreesABlockedTarget) {
+  const models::PlanarWorld w = Blocked();
+  const models::GraspEvaluator grasps;
+  ASSERT_LT(grasps.Evaluate(w.scene, w.state).score, 0.8);
+  MctsPlanner planner(Config(), Particles());
+  Budget budget;
+  budget.iterations = 2000;
+  const Plan plan = planner.Plan(w, budget);
+  ASSERT_EQ(plan.kind, Plan::Kind::kPush);
+  ASSERT_GE(plan.num_pushes, 1);
+  EXPECT_GE(plan.expected_value, 0.8 * 0.8 - 1e-9);
+  // Under the planner's own model the first push frees the target.
+  const models::PushModel model(w.scene, models::DefaultPushParams());
+  models::PlanarState after;
+  model.Predict(w.state, plan.pushes[0], &after);
+  EXPECT_GE(grasps.Evaluate(w.scene, after).score, 0.8);
+}
+
+TEST(MctsPlanner, GraspsNowWhenTheTargetIsFree) {
+  const models::PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kRect, 0.6, 0.1, 0.0}});
+  MctsPlanner planner(Config(), Particles());
+  Budget budget;
+  budget.time_ms = 50.0;
+  const Plan plan = planner.Plan(w, budget);
+  EXPECT_EQ(plan.kind, Plan::Kind::kGraspNow);
+  EXPECT_DOUBLE_EQ(plan.grasp.score, 1.0);
+  EXPECT_EQ(plan.stats.iterations, 0);
+}
+
+TEST(MctsPlanner, OneMillisecondBudgetStillGivesAValidPlan) {
+  const models::PlanarWorld w = Blocked();
+  MctsPlanner planner(Config(2), Particles());
+  Budget budget;
+  budget.time_ms = 1.0;
+  const Plan plan = planner.Plan(w, budget);
+  ASSERT_EQ(plan.kind, Plan::Kind::kPush);
+  ASSERT_GE(plan.num_pushes, 1);
+  EXPECT_TRUE(w.scene.workspace.Contains(plan.pushes[0].start_W));
+  EXPECT_GT(plan.pushes[0].length_m, 0.0);
+}
+
+TEST(MctsPlanner, StopsWhenAskedFromAnotherThread) {
+  const models::PlanarWorld w = Blocked();
+  PlannerConfig cfg = Config(2);
+  cfg.stop_when_solved = false;
+  MctsPlanner planner(cfg, Particles());
+  Budget budget;
+  budget.iterations = std::int64_t{1} << 40;  // never reached: only Stop() ends this search
+  auto result = std::async(std::launch::async, [&] { return planner.Plan(w, budget); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  planner.Stop();
+  ASSERT_EQ(result.wait_for(std::chrono::seconds(30)), std::future_status::ready);
+  const Plan plan = result.get();
+  EXPECT_EQ(plan.kind, Plan::Kind::kPush);
+  EXPECT_GT(plan.stats.iterations, 0);
+}
+
+Plan RunDeterministic(int threads, ParallelMode mode) {
+  PlannerConfig cfg = Config(threads);
+  cfg.mode = mode;
+  cfg.seed = 7;
+  cfg.stop_when_solved = false;
+  MctsPlanner planner(cfg, Particles());
+  Budget budget;
+  budget.iterations = 300;
+  return planner.Plan(Blocked(), budget);
+}
+
+void ExpectSamePlan(const Plan& a, const Plan& b) {
+  ASSERT_EQ(a.num_pushes, b.num_pushes);
+  for (int i = 0; i < a.num_pushes; ++i) {
+    EXPECT_EQ(a.pushes[static_cast<std::size_t>(i)].start_W, b.pushes[static_cast<std::size_t>(i)].start_W);
+    EXPECT_EQ(a.pushes[static_cast<std::size_t>(i)].direction_rad, b.pushes[static_cast<std::size_t>(i)].direction_rad);
+    EXPECT_EQ(a.pushes[static_cast<std::size_t>(i)].length_m, b.pushes[static_cast<std::size_t>(i)].length_m);
+  }
+  EXPECT_EQ(a.expected_value, b.expected_value);
+  EXPECT_EQ(a.stats.iterations, b.stats.iterations);
+  EXPECT_EQ(a.stats.model_calls, b.stats.model_calls);
+  EXPECT_EQ(a.stats.nodes, b.stats.nodes);
+}
+
+TEST(MctsPlanner, OneThreadIsDeterministic) {
+  ExpectSamePlan(RunDeterministic(1, ParallelMode::kRootParallel), RunDeterministic(1, ParallelMode::kRootParallel));
+}
+
+TEST(MctsPlanner, RootParallelWithAnIterationBudgetIsDeterministic) {
+  const Plan a = RunDeterministic(2, ParallelMode::kRootParallel);
+  ExpectSamePlan(a, RunDeterministic(2, ParallelMode::kRootParallel));
+  EXPECT_EQ(a.stats.per_thread_iterations[0], 300);
+  EXPECT_EQ(a.stats.per_thread_iterations[1], 300);
+}
+
+TEST(MctsPlanner, SharedTreeSearchesWithTwoThreads) {
+  PlannerConfig cfg = Config(2);
+  cfg.mode = ParallelMode::kSharedTree;
+  cfg.stop_when_solved = false;
+  MctsPlanner planner(cfg, Particles());
+  Budget budget;
+  budget.iterations = 400;
+  const Plan plan = planner.Plan(Blocked(), budget);
+  EXPECT_EQ(plan.kind, Plan::Kind::kPush);
+  EXPECT_EQ(plan.stats.per_thread_iterations[0] + plan.stats.per_thread_iterations[1], 400);
+  EXPECT_GE(plan.expected_value, 0.8 * 0.8 - 1e-9);
+}
+
+TEST(MctsPlanner, SearchAllocatesNothingAfterWarmUp) {
+  const models::PlanarWorld w = Blocked();
+  PlannerConfig cfg = Config(1);
+  cfg.stop_when_solved = false;
+  MctsPlanner planner(cfg, Particles());
+  Budget budget;
+  budget.iterations = 200;
+  planner.Plan(w, budget);
+  const testing::AllocationGuard guard;
+  const Plan plan = planner.Plan(w, budget);
+  EXPECT_EQ(guard.count(), 0u);
+  EXPECT_EQ(plan.stats.iterations, 200);
+}
+
+TEST(MctsPlanner, NodeCapStopsExpansionWithoutFailing) {
+  PlannerConfig cfg = Config(1);
+  cfg.memory_bytes = 64u << 10;  // a few dozen nodes
+  cfg.stop_when_solved = false;
+  MctsPlanner planner(cfg, Particles());
+  Budget budget;
+  budget.iterations = 5000;
+  const Plan plan = planner.Plan(Blocked(), budget);
+  EXPECT_TRUE(plan.stats.node_cap_reached);
+  EXPECT_LE(plan.stats.nodes, planner.node_capacity());
+  EXPECT_EQ(plan.kind, Plan::Kind::kPush);
+  EXPECT_GE(plan.num_pushes, 1);
+}
+
+TEST(MctsPlanner, RejectsAnEmptyBudget) {
+  MctsPlanner planner(Config(), Particles());
+  EXPECT_THROW(planner.Plan(Blocked(), Budget{}), std::invalid_argument);
+}
+
+TEST(GreedyPlanner, PicksTheBestSinglePush) {
+  const models::PlanarWorld w = Blocked();
+  GreedyPlanner greedy(Config(), models::DefaultPushParams());
+  Budget budget;
+  budget.time_ms = 10000.0;
+  const Plan plan = greedy.Plan(w, budget);
+  ASSERT_EQ(plan.kind, Plan::Kind::kPush);
+  EXPECT_GE(plan.expected_value, 0.8 * 0.8 - 1e-9);
+  EXPECT_GT(plan.stats.model_calls, 10);
+}
+
+TEST(GraspOnlyPlanner, AlwaysGrasps) {
+  GraspOnlyPlanner planner;
+  const Plan plan = planner.Plan(Blocked(), Budget{});
+  EXPECT_EQ(plan.kind, Plan::Kind::kGraspNow);
+}
+
+}  // namespace
+}  // namespace foresight::anytime_mcts
