@@ -2,6 +2,7 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 
+#include "foresight/bench/planner_bench.hpp"
 #include "foresight/bench/sim_bench.hpp"
 
 #include <cstdio>
@@ -32,12 +33,31 @@ void RegisterBenchSim(CLI::App& bench) {
   });
 }
 
+void RegisterBenchPlanner(CLI::App& bench) {
+  struct Options {
+    std::string params = (ConfigDir() / "push_params.yaml").string();
+    std::string json;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = bench.add_subcommand("planner", "Planner throughput by threads, deadline overshoot, plan value against "
+                                                  "budget (MCTS, greedy, the published 150-iteration configuration)");
+  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--json", opt->json, "Write the report here");
+  sub->callback([opt]() {
+    bench::PlannerBenchOptions o;
+    o.params = models::LoadPushParams(opt->params);
+    std::printf("bench planner: the 32 published start states\n");
+    PrintReport(bench::RunPlannerBench(o), opt->json);
+  });
+}
+
 }  // namespace
 
 void RegisterBench(CLI::App& app) {
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks (print figures, write JSON)");
   bench->require_subcommand(1);
   RegisterBenchSim(*bench);
+  RegisterBenchPlanner(*bench);
   RegisterBenchCan(*bench);
   RegisterBenchModel(*bench);
   RegisterBenchRetrieval(*bench);

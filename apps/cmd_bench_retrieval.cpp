@@ -43,6 +43,8 @@ void RegisterRetrieval(CLI::App& bench) {
     std::string params = (ConfigDir() / "push_params.yaml").string();
     double friction = 0.0, mass = 0.0, pose_noise_mm = 0.0, yaw_noise_deg = 0.0;
     std::optional<std::int64_t> iterations;
+    std::string observe = "ground-truth";
+    bool clean_depth = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = bench.add_subcommand("retrieval", "Run whole retrieval episodes in the reference world; one JSON line per "
@@ -61,6 +63,10 @@ void RegisterRetrieval(CLI::App& bench) {
   sub->add_option("--mass-perturbation", opt->mass, "Block mass x U(1-m, 1+m) per trial (e.g. 0.5)");
   sub->add_option("--pose-noise-mm", opt->pose_noise_mm, "Observation position noise sigma");
   sub->add_option("--yaw-noise-deg", opt->yaw_noise_deg, "Observation yaw noise sigma");
+  sub->add_option("--observe", opt->observe, "ground-truth, or perception (rendered RGB-D frames through the pipeline)")
+      ->check(CLI::IsMember({"ground-truth", "perception"}))
+      ->capture_default_str();
+  sub->add_flag("--clean-depth", opt->clean_depth, "With --observe perception: frames without the depth noise model");
   sub->callback([opt]() {
     const Shard shard = ParseShard(opt->shard);
     bench::EpisodeConfig cfg;
@@ -85,7 +91,11 @@ void RegisterRetrieval(CLI::App& bench) {
       const sim_hil::Scenario scenario = sim_hil::LoadScenario(file);
       for (int k = 0; k < opt->trials; ++k, ++index) {
         if (index % shard.count != shard.index) continue;
-        const bench::EpisodeResult r = bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg);
+        std::unique_ptr<bench::PerceptionObservation> camera;
+        if (opt->observe == "perception") {
+          camera = std::make_unique<bench::PerceptionObservation>(!opt->clean_depth, static_cast<std::uint64_t>(opt->seed + k));
+        }
+        const bench::EpisodeResult r = bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg, camera.get());
         out << bench::ToJson(r).dump() << "\n" << std::flush;
         ++ran;
         ok += r.success ? 1 : 0;

@@ -4,6 +4,7 @@ add_library(foresight_bench
   src/can_bench.cpp
   src/model_bench.cpp
   src/perception_bench.cpp
+  src/planner_bench.cpp
   src/push_dataset.cpp
   src/retrieval.cpp
   src/sim_bench.cpp

@@ -14,7 +14,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kFixedPoint = 4294967296.0;  // value sums in 32.32 fixed point (order-independent)
-constexpr std::uint64_t kPurposeOrder = 1, kPurposeParticle = 2;
+constexpr std::uint64_t kPurposeOrder = 1, kPurposeParticle = 2, kPurposeRobust = 3;
 
 struct alignas(64) Node {
   std::atomic<std::int32_t> visits{0};
@@ -230,7 +230,24 @@ bool Materialise(MctsPlanner::Tree& tree, Node& parent, Node& child, const Searc
   const bool near_edge = target_xy.x() < ws.x_min_m + edge || target_xy.x() > ws.x_max_m - edge ||
                          target_xy.y() < ws.y_min_m + edge || target_xy.y() > ws.y_max_m - edge;
   const bool target_lost = ((out.left_mask >> ctx.scene->target) & 1u) || near_edge;
-  child.grasp = target_lost ? 0.0f : static_cast<float>(ctx.grasps->Evaluate(*ctx.scene, s).score);
+  double grasp = target_lost ? 0.0 : ctx.grasps->Evaluate(*ctx.scene, s).score;
+  // First pushes: the worst score over predictions from perturbed start poses.
+  if (child.depth == 1 && grasp > 0.0) {
+    models::RandomStream noise(models::HashKeys(tree.seed, kPurposeRobust, static_cast<std::uint64_t>(child.candidate)));
+    for (int k = 1; k < ctx.config->robust_samples && grasp > 0.0; ++k) {
+      models::PlanarState start = tree.states[static_cast<std::size_t>(parent.state)], after;
+      for (int i = 0; i < start.num_objects; ++i) {
+        start.pose(i).x_m += ctx.config->robust_position_sigma_m * noise.Normal();
+        start.pose(i).y_m += ctx.config->robust_position_sigma_m * noise.Normal();
+        start.pose(i).yaw_rad += ctx.config->robust_yaw_sigma_rad * noise.Normal();
+      }
+      const models::PushOutcome o = (*ctx.models)[particle]->Predict(start, tree.candidates[static_cast<std::size_t>(child.candidate)].push, &after);
+      tree.model_calls.fetch_add(1, std::memory_order_relaxed);
+      if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
+      grasp = ((o.left_mask >> ctx.scene->target) & 1u) ? 0.0 : std::min(grasp, ctx.grasps->Evaluate(*ctx.scene, after).score);
+    }
+  }
+  child.grasp = static_cast<float>(grasp);
   child.terminal = target_lost || child.grasp >= ctx.config->grasp_threshold || child.depth >= ctx.config->max_depth;
   int depth = tree.depth_reached.load(std::memory_order_relaxed);
   while (child.depth > depth && !tree.depth_reached.compare_exchange_weak(depth, child.depth, std::memory_order_relaxed)) {

@@ -1,6 +1,10 @@
 #include "foresight/bench/retrieval.hpp"
 
+#include "foresight/bench/perception_bench.hpp"
 #include "foresight/bench/stats.hpp"
+#include "foresight/perception/pipeline.hpp"
+#include "foresight/sim_hil/rgbd_camera.hpp"
+#include "foresight/sim_hil/scene_view.hpp"
 #include "foresight/models/random.hpp"
 #include "foresight/sim_hil/ground_truth.hpp"
 
@@ -43,6 +47,35 @@ models::PlanarWorld GroundTruthObservation::Observe(const sim_hil::ReferenceWorl
   }
   ++calls_;
   return w;
+}
+
+struct PerceptionObservation::Impl {
+  Impl(bool noise, std::uint64_t seed) {
+    camera.noise.enabled = noise;
+    camera.noise.seed = seed;
+  }
+  sim_hil::CameraConfig camera;
+  perception::PerceptionObserver observer;
+  std::uint64_t frames = 0;
+};
+
+PerceptionObservation::PerceptionObservation(bool depth_noise, std::uint64_t seed)
+    : impl_(std::make_unique<Impl>(depth_noise, seed)) {}
+
+PerceptionObservation::~PerceptionObservation() = default;
+
+models::PlanarWorld PerceptionObservation::Observe(const sim_hil::ReferenceWorld& world) {
+  // A fresh noise draw per frame, deterministic in (seed, frame).
+  sim_hil::CameraConfig camera = impl_->camera;
+  camera.noise.seed = models::HashKeys(impl_->camera.noise.seed, impl_->frames++);
+  sim_hil::SceneRenderer renderer(camera);
+  const sim_hil::RgbdFrame frame = renderer.RenderRgbd(sim_hil::RenderBodies(world));
+  const perception::Observation& obs = impl_->observer.Observe(PerceptionInput(frame));
+  problem_.clear();
+  if (obs.status == perception::FrameStatus::kInvalidInput || obs.target_status != perception::TargetStatus::kFound) {
+    problem_ = obs.message.empty() ? "target not found" : std::string(obs.message.view());
+  }
+  return obs.world;
 }
 
 PlannerKind ParsePlannerKind(const std::string& name) {
@@ -107,6 +140,7 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
   GroundTruthObservation truth(config.observation_position_sigma_m, config.observation_yaw_sigma_rad,
                                static_cast<std::uint64_t>(trial));
   ObservationSource& observe = source != nullptr ? *source : truth;
+  if (dynamic_cast<PerceptionObservation*>(source) != nullptr) r.observe = "perception";
   std::unique_ptr<anytime_mcts::PushPlanner> planner = MakePlanner(config, static_cast<std::uint64_t>(trial));
   models::PushModel model(models::PlanarScene{}, config.params);
 
@@ -127,6 +161,10 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
       break;
     }
     const models::PlanarWorld seen = observe.Observe(world);
+    if (seen.scene.target < 0 || seen.scene.target >= seen.state.num_objects) {
+      r.reason = "target_not_found";
+      break;
+    }
     const auto t0 = Clock::now();
     const anytime_mcts::Plan plan = planner->Plan(seen, budget);
     r.decision_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
@@ -205,6 +243,7 @@ nlohmann::json ToJson(const EpisodeResult& r) {
           {"grasp_successes", r.grasp_successes},
           {"success", r.success},
           {"reason", r.reason},
+          {"observe", r.observe},
           {"decision_ms", r.decision_ms},
           {"push_records", pushes},
           {"grasp_records", grasps}};

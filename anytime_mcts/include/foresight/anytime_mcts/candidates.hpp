@@ -19,8 +19,10 @@ struct CandidateConfig {
   double backoff_step_m = 0.002;                 // start moved outward in these steps
   double max_backoff_m = 0.12;
   double push_height_m = 0.01;
-  bool target_only_pushes = false;               // if true, only pushes on objects near the target
-  double near_target_m = 0.25;                   // "near": centre within this of the target's
+  // Only pushes on objects whose centre lies within near_target_m of the target's: far objects
+  // cannot change whether the target can be grasped.
+  bool target_only_pushes = true;
+  double near_target_m = 0.12;
 };
 
 struct Candidate {

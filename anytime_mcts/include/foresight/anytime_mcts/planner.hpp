@@ -51,10 +51,11 @@ struct PlannerConfig {
   double ucb_c = 0.42;               // exploration constant (sqrt(2) in the published configuration)
   double widening_k = 2.0;           // admitted children: ceil(k * N^alpha)
   double widening_alpha = 0.5;
-  // At the root every candidate is kept and, by default, one more is admitted per iteration:
-  // the search covers every single push (as the greedy baseline does) before it deepens.
-  double root_widening_k = 1.0;
-  double root_widening_alpha = 1.0;
+  // At the root every candidate is kept; widening there is faster than below (k = 1, alpha = 1
+  // would try every single push, as the greedy baseline does, before deepening: too slow in dense
+  // scenes, where the good plans need two pushes).
+  double root_widening_k = 2.0;
+  double root_widening_alpha = 0.5;
   int max_children = 32;             // candidates kept per node below the root
   double order_jitter = 0.3;         // per-tree random jitter of the heuristic (root-parallel)
   std::size_t memory_bytes = 256u << 20;  // all trees together
@@ -62,6 +63,12 @@ struct PlannerConfig {
   // A state whose target centre is closer than this to the workspace edge counts as a lost target
   // (value 0): pushes overshoot the model, and off the workspace the episode is lost.
   double target_edge_margin_m = 0.05;
+  // Robust rewards for the first push: its grasp score is the worst over this many predictions
+  // from start poses perturbed by robust_sigma (the nominal one included). The reference world is
+  // chaotic: a push whose outcome flips under a millimetre of pose error is a poor bet.
+  int robust_samples = 3;
+  double robust_position_sigma_m = 0.002;
+  double robust_yaw_sigma_rad = 0.035;
   // Stop as soon as a single push reaches a grasp score of 1: no plan can then do better.
   bool stop_when_solved = true;
   std::uint64_t seed = 0;
@@ -74,7 +81,7 @@ struct PlannerConfig {
 
   static models::GraspConfig StrictGrasp() {
     models::GraspConfig g;
-    g.sure_clearance_m = 0.008;
+    g.sure_clearance_m = 0.012;
     return g;
   }
 };

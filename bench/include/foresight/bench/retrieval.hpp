@@ -36,6 +36,23 @@ class GroundTruthObservation final : public ObservationSource {
   std::uint64_t calls_ = 0;
 };
 
+// The camera -> perception -> planar world path: renders the reference world's RGB-D frame (with
+// the D435-like noise when asked) and runs the perception pipeline on it. Tracks are kept across
+// an episode's frames.
+class PerceptionObservation final : public ObservationSource {
+ public:
+  explicit PerceptionObservation(bool depth_noise = true, std::uint64_t seed = 0);
+  ~PerceptionObservation() override;
+  models::PlanarWorld Observe(const sim_hil::ReferenceWorld& world) override;
+  // Why the last frame gave no usable target (empty when it did).
+  const std::string& problem() const { return problem_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::string problem_;
+};
+
 enum class PlannerKind { kMcts, kGreedy, kGraspOnly, kVft150 };
 PlannerKind ParsePlannerKind(const std::string& name);  // throws std::invalid_argument
 std::string PlannerName(PlannerKind kind);
@@ -81,7 +98,8 @@ struct EpisodeResult {
   int threads = 0;
   int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
   bool success = false;
-  std::string reason;  // "success", "max_actions", "target_left_workspace"
+  std::string reason;  // "success", "max_actions", "target_left_workspace", "target_not_found"
+  std::string observe = "ground-truth";
   std::vector<double> decision_ms;
   std::vector<PushRecord> push_records;
   std::vector<GraspRecord> grasp_records;
