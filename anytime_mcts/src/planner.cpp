@@ -349,6 +349,11 @@ PlannerConfig Vft150Config() {
   c.widening_k = 1.0;
   c.widening_alpha = 1.0;
   c.max_children = kMaxCandidates;
+  c.root_widening_k = 1.0;
+  c.root_widening_alpha = 1.0;
+  c.robust_samples = 1;                 // one prediction per push, as published
+  c.search_grasp = models::GraspConfig{};  // the decision's own grasp score as reward
+  c.candidates.target_only_pushes = false;  // candidates on every object
   c.stop_when_solved = false;
   return c;
 }
@@ -462,11 +467,19 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     if (!scratch) scratch = std::make_unique<CandidateList>();
     Tree& tree = ctx.shared ? *trees_.front() : *trees_[static_cast<std::size_t>(t)];
     std::int64_t mine = 0;
+    // Under a deadline, an iteration is started only if the slowest recent one would still end
+    // in time (a push with many contacts costs milliseconds): the peak decays by 10% an iteration.
+    double peak_s = 0.0;
     while (!OutOfBudget(tree, ctx)) {
+      const Clock::time_point start = Clock::now();
+      if (ctx.has_deadline && start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(peak_s)) >= ctx.deadline) {
+        break;
+      }
       const std::int64_t it = tree.iterations.fetch_add(1, std::memory_order_relaxed);
       if (it >= ctx.max_iterations) break;
       Iterate(tree, ctx, scratch.get(), it);
       ++mine;
+      if (ctx.has_deadline) peak_s = std::max(0.9 * peak_s, std::chrono::duration<double>(Clock::now() - start).count());
     }
     plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = mine;
   };

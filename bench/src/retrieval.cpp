@@ -110,7 +110,6 @@ std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& conf
       v.grasp_threshold = config.grasp_threshold;
       v.seed = seed;
       v.memory_bytes = 16u << 20;
-      v.stop_when_solved = false;
       return std::make_unique<anytime_mcts::MctsPlanner>(v, std::vector<anytime_mcts::ParamParticle>{{config.params, 1.0}});
     }
     case PlannerKind::kGreedy:
