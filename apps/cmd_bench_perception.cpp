@@ -5,6 +5,7 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "foresight/bench/perception_bench.hpp"
+#include "foresight/models/push_params.hpp"
 
 namespace foresight::apps {
 
@@ -12,6 +13,7 @@ void RegisterBenchPerception(CLI::App& bench) {
   struct Options {
     bench::PerceptionBenchOptions bench;
     std::string json;
+    std::string params = (ConfigDir() / "push_params.yaml").string();
     bool quiet = false;
   };
   auto opt = std::make_shared<Options>();
@@ -29,10 +31,24 @@ void RegisterBenchPerception(CLI::App& bench) {
   sub->add_flag(
       "--no-method-comparison", [opt](std::int64_t) { opt->bench.compare_segmentation = false; },
       "Skip running every segmentation method");
+  sub->add_option("--retrieval-trials", opt->bench.retrieval_trials,
+                  "Trials per scene of the end-to-end comparison with ground truth (0 skips it)")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  sub->add_option("--retrieval-suite", opt->bench.retrieval_suite, "Suite of the end-to-end comparison")
+      ->capture_default_str();
+  sub->add_option("--retrieval-iterations", opt->bench.retrieval_iterations,
+                  "Planner iterations per decision in the end-to-end comparison (deterministic)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  sub->add_option("--params", opt->params, "Push model parameters of the planner")
+      ->check(CLI::ExistingFile)
+      ->capture_default_str();
   sub->add_flag("--quiet", opt->quiet, "No line per scene");
   sub->add_option("--json", opt->json, "Write the report here");
   sub->callback([opt]() {
     opt->bench.verbose = !opt->quiet;
+    opt->bench.params = models::LoadPushParams(opt->params);
     std::printf(
         "bench perception: %d published-suite(s), %d random packed scenes (seed %llu), clean and with depth noise\n",
         static_cast<int>(opt->bench.suites.size()), opt->bench.random_scenes,
@@ -53,6 +69,7 @@ void RegisterBenchPerception(CLI::App& bench) {
           c["shape_class_accuracy"].get<double>(), c["target_accuracy"].get<double>(),
           c["ms_per_frame_p50"].get<double>(), c["ms_per_frame_p99"].get<double>());
     }
+    if (report.contains("retrieval")) std::printf("  retrieval %s\n", report["retrieval"].dump().c_str());
     for (const auto& [name, m] : report["segmentation_methods"].items()) {
       std::printf("  segmentation %-26s %s\n", name.c_str(), m.dump().c_str());
     }

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/stats.hpp"
 #include "foresight/models/random.hpp"
 #include "foresight/perception/pipeline.hpp"
@@ -230,6 +231,58 @@ constexpr std::array<Method, 6> kMethods = {
      {"colour_gap_line", perception::SegmentationMethod::kColour, false, true},
      {"colour_watershed_gap_line", perception::SegmentationMethod::kColour, true, true}}};
 
+// Retrieval on the suite with ground truth and with perception in the loop, same trials.
+nlohmann::json RetrievalCost(const PerceptionBenchOptions& opt) {
+  EpisodeConfig config;
+  config.iteration_budget = opt.retrieval_iterations;
+  config.threads = opt.retrieval_threads;
+  config.params = opt.params;
+  struct Side {
+    double actions = 0.0;
+    int episodes = 0, successes = 0;
+  };
+  std::array<Side, 2> sides;  // ground truth, perception
+  int worse = 0, better = 0, not_found = 0;
+  for (const auto& file : sim_hil::SuiteFiles(opt.retrieval_suite)) {
+    const sim_hil::Scenario scenario = sim_hil::LoadScenario(file);
+    for (int trial = 0; trial < opt.retrieval_trials; ++trial) {
+      PerceptionObservation camera(true, static_cast<std::uint64_t>(trial));
+      const EpisodeResult truth = RunEpisode(scenario, opt.retrieval_suite, trial, config);
+      const EpisodeResult seen = RunEpisode(scenario, opt.retrieval_suite, trial, config, &camera);
+      const std::array<const EpisodeResult*, 2> results = {&truth, &seen};
+      for (std::size_t i = 0; i < 2; ++i) {
+        sides[i].actions += results[i]->actions;
+        ++sides[i].episodes;
+        sides[i].successes += results[i]->success ? 1 : 0;
+      }
+      worse += seen.actions > truth.actions ? 1 : 0;
+      better += seen.actions < truth.actions ? 1 : 0;
+      not_found += seen.reason == "target_not_found" ? 1 : 0;
+      if (opt.verbose) {
+        std::printf("  retrieval %-10s trial %d  actions ground truth %d, perception %d (%s)\n",
+                    file.stem().c_str(), trial, truth.actions, seen.actions, seen.reason.c_str());
+      }
+    }
+  }
+  nlohmann::json j;
+  j["suite"] = opt.retrieval_suite;
+  j["trials_per_scene"] = opt.retrieval_trials;
+  j["iterations_per_decision"] = opt.retrieval_iterations;
+  j["threads"] = opt.retrieval_threads;
+  const std::array<const char*, 2> names = {"ground_truth", "perception"};
+  for (std::size_t i = 0; i < 2; ++i) {
+    const Side& s = sides[i];
+    j[names[i]] = {{"episodes", s.episodes},
+                   {"actions_mean", s.episodes ? s.actions / s.episodes : 0.0},
+                   {"completion", s.episodes ? static_cast<double>(s.successes) / s.episodes : 0.0}};
+  }
+  j["episodes_more_actions_with_perception"] = worse;
+  j["episodes_fewer_actions_with_perception"] = better;
+  j["episodes_target_not_found"] = not_found;
+  j["actions_delta"] = sides[0].episodes ? (sides[1].actions - sides[0].actions) / sides[0].episodes : 0.0;
+  return j;
+}
+
 }  // namespace
 
 perception::CameraModel PerceptionCamera(const sim_hil::CameraConfig& camera) {
@@ -372,6 +425,10 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   report["scope"] = "headline figures: the 32 published scenes (vft-simple, vft-hard) rendered with depth noise";
   report["frame"] = "640x480, one core, single thread";
   report["actions_delta_vs_ground_truth"] = nullptr;
+  if (opt.retrieval_trials > 0) {
+    report["retrieval"] = RetrievalCost(opt);
+    report["actions_delta_vs_ground_truth"] = report["retrieval"]["actions_delta"];
+  }
   for (std::size_t c = 0; c < cond_names.size(); ++c) report["conditions"][cond_names[c]] = Figures(tallies[c]);
   for (std::size_t m = 0; m < pipelines.size(); ++m) {
     const char* name = kMethods[kMethods.size() - pipelines.size() + m].name;

@@ -19,12 +19,14 @@ using anytime_mcts::ParallelMode;
 using anytime_mcts::Plan;
 using anytime_mcts::PlannerConfig;
 
-std::vector<models::PlanarWorld> PublishedStates() {
+// The settled start states of the published scenes; *names receives their file stems.
+std::vector<models::PlanarWorld> PublishedStates(std::vector<std::string>* names) {
   std::vector<models::PlanarWorld> states;
   for (const char* suite : {"vft-hard", "vft-simple"}) {
     for (const auto& f : sim_hil::SuiteFiles(suite)) {
       const sim_hil::ReferenceWorld world(sim_hil::LoadScenario(f));
       states.push_back(sim_hil::ObservePlanar(world));
+      names->push_back(f.stem().string());
     }
   }
   return states;
@@ -36,10 +38,30 @@ Budget TimeBudget(double ms) {
   return b;
 }
 
+// One judge for every planner's plan: its pushes played with the nominal model, each state scored
+// by the decision's grasp evaluator (the one that makes the episode runner grasp). A grasp-now
+// plan is worth the score now; a push plan the best discount^k * score after its k-th push
+// (k >= 1), 0 once the target has left the workspace. The planners' own expected values use
+// different rewards (MCTS: strict and robust; greedy: nominal) and are not comparable.
+double JudgedValue(const models::PlanarWorld& world, const Plan& plan, const models::PushModel& model,
+                   const models::GraspEvaluator& grasps, double discount) {
+  if (plan.kind == Plan::Kind::kGraspNow) return grasps.Evaluate(world.scene, world.state).score;
+  models::PlanarState state = world.state;
+  double best = 0.0, factor = 1.0;
+  for (int k = 0; k < plan.num_pushes; ++k) {
+    const models::PushOutcome o = model.Predict(state, plan.pushes[static_cast<std::size_t>(k)], &state);
+    if ((o.left_mask >> world.scene.target) & 1u) break;
+    factor *= discount;
+    best = std::max(best, factor * grasps.Evaluate(world.scene, state).score);
+  }
+  return best;
+}
+
 }  // namespace
 
 nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
-  const std::vector<models::PlanarWorld> states = PublishedStates();
+  std::vector<std::string> names;
+  const std::vector<models::PlanarWorld> states = PublishedStates(&names);
   const std::vector<anytime_mcts::ParamParticle> particles = {{opt.params, 1.0}};
   nlohmann::json j;
   j["states"] = states.size();
@@ -95,21 +117,27 @@ nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
     j["overshoot_ms_max"] = Percentile(all, 100);
   }
 
-  // 3. Plan value: greedy (every single push), the published configuration, MCTS by budget.
+  // 3. Plan value under the common judge: greedy (every single push), the published
+  // configuration, MCTS by budget and parallel mode.
+  const PlannerConfig defaults;
+  std::vector<models::PushModel> judges;
+  for (const models::PlanarWorld& s : states) judges.emplace_back(s.scene, opt.params, models::PusherGeometry{}, defaults.model);
+  const models::GraspEvaluator decision_grasps(defaults.grasp);
+  auto judged = [&](std::size_t i, const Plan& p) { return JudgedValue(states[i], p, judges[i], decision_grasps, defaults.discount); };
   std::vector<double> greedy_values, vft_values, vft_ms;
   {
-    PlannerConfig cfg;
-    anytime_mcts::GreedyPlanner greedy(cfg, opt.params);
+    anytime_mcts::GreedyPlanner greedy(defaults, opt.params);
     MctsPlanner vft(anytime_mcts::Vft150Config(), particles);
     Budget vft_budget;
     vft_budget.iterations = anytime_mcts::kVft150Iterations;
-    for (const models::PlanarWorld& s : states) {
-      greedy_values.push_back(greedy.Plan(s, TimeBudget(1e9)).expected_value);
-      const Plan p = vft.Plan(s, vft_budget);
-      vft_values.push_back(p.expected_value);
+    for (std::size_t i = 0; i < states.size(); ++i) {
+      greedy_values.push_back(judged(i, greedy.Plan(states[i], TimeBudget(1e9))));
+      const Plan p = vft.Plan(states[i], vft_budget);
+      vft_values.push_back(judged(i, p));
       if (p.kind == Plan::Kind::kPush) vft_ms.push_back(p.stats.time_used_ms);
     }
   }
+  j["value_judge"] = "plan played with the nominal model, best discount^k x decision grasp score after push k";
   j["value_greedy_mean"] = Mean(greedy_values);
   j["value_vft150_mean"] = Mean(vft_values);
   j["vft150_ms_median"] = Median(vft_ms);
@@ -124,19 +152,19 @@ nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
     nlohmann::json curve = nlohmann::json::object();
     for (double budget : opt.value_budgets_ms) {
       std::vector<double> values;
-      int ge_greedy = 0;
+      std::vector<std::string> below;
       for (std::size_t i = 0; i < states.size(); ++i) {
-        const double v = planner.Plan(states[i], TimeBudget(budget)).expected_value;
+        const double v = judged(i, planner.Plan(states[i], TimeBudget(budget)));
         values.push_back(v);
-        ge_greedy += v >= greedy_values[i] - 1e-9 ? 1 : 0;
+        if (v < greedy_values[i] - 1e-9) below.push_back(names[i]);
       }
-      curve[std::to_string(static_cast<int>(budget)) + "ms"] = {{"value_mean", Mean(values)},
-                                                                {"ge_greedy_fraction", static_cast<double>(ge_greedy) / static_cast<double>(states.size())}};
+      const double ge = 1.0 - static_cast<double>(below.size()) / static_cast<double>(states.size());
+      curve[std::to_string(static_cast<int>(budget)) + "ms"] = {{"value_mean", Mean(values)}, {"ge_greedy_fraction", ge}, {"below_greedy", below}};
       if (mode == ParallelMode::kRootParallel && budget == 100.0) {
         j["value_mcts_100ms_mean"] = Mean(values);
-        j["mcts_ge_greedy_fraction"] = static_cast<double>(ge_greedy) / static_cast<double>(states.size());
+        j["mcts_ge_greedy_fraction"] = ge;
       }
-      if (opt.verbose) std::printf("  %s-parallel MCTS at %4.0f ms: value %.3f, >= greedy on %d of %zu\n", name.c_str(), budget, Mean(values), ge_greedy, states.size());
+      if (opt.verbose) std::printf("  %s-parallel MCTS at %4.0f ms: value %.3f, >= greedy on %zu of %zu\n", name.c_str(), budget, Mean(values), states.size() - below.size(), states.size());
     }
     j["value_by_budget_" + name] = curve;
   }

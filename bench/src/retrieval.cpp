@@ -9,6 +9,7 @@
 #include "foresight/sim_hil/ground_truth.hpp"
 
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -123,7 +124,7 @@ std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& conf
 EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
                          const EpisodeConfig& config, ObservationSource* source, const ActionHook& hook) {
   EpisodeResult r;
-  r.scene = scenario.source;
+  r.scene = std::filesystem::path(scenario.source).filename().string();  // unique within a suite
   r.suite = suite;
   r.trial = trial;
   r.planner = PlannerName(config.planner);

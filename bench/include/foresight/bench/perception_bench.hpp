@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "foresight/models/push_params.hpp"
 #include "foresight/perception/rgbd_input.hpp"
 #include "foresight/sim_hil/rgbd_camera.hpp"
 #include "foresight/sim_hil/scenario.hpp"
@@ -31,14 +32,23 @@ struct PerceptionBenchOptions {
   int timing_repeats = 5;            // timed Perceive() calls per frame after the measured one
   bool compare_segmentation = true;  // also run every segmentation method (F1 per method)
   bool verbose = true;               // a line per scene
+  // End-to-end cost: retrieval on this suite, each trial run twice (ground truth, then perception
+  // on noisy frames) with the same start poses and planner seed. An iteration budget per decision
+  // keeps the planner deterministic, so the difference is perception's alone. 0 trials skips it.
+  std::string retrieval_suite = "vft-hard";
+  int retrieval_trials = 3;
+  std::int64_t retrieval_iterations = 400;
+  int retrieval_threads = 2;
+  models::PushParams params;  // the planner's model
 };
 
 // Runs the benchmark; returns the JSON report. Headline keys (published scenes with noise):
 // detection_f1, detection_precision, detection_recall, pos_err_mm_median, pos_err_mm_p90,
 // rot_err_deg_median, rot_err_deg_p90, shape_class_accuracy, target_accuracy,
 // ms_per_frame_p50, ms_per_frame_p99, stage_ms_p50, stage_ms_p99; per condition under
-// "conditions"; F1 per method under "segmentation_methods"; actions_delta_vs_ground_truth is
-// null until the episode runner measures it.
+// "conditions"; F1 per method under "segmentation_methods"; actions_delta_vs_ground_truth
+// (perception minus ground truth, mean actions per episode; null when skipped) and the detail
+// under "retrieval".
 nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& options);
 
 }  // namespace foresight::bench

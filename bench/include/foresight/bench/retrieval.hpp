@@ -90,7 +90,7 @@ struct GraspRecord {
 };
 
 struct EpisodeResult {
-  std::string scene;
+  std::string scene;  // scene file name, e.g. "test01.txt"
   std::string suite;
   int trial = 0;
   std::string planner;

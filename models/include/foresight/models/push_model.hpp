@@ -4,9 +4,12 @@
 // contacts have Coulomb friction; chains form when pushed objects push others.
 //
 // Each step the pusher advances by step_m; contacts within a margin become constraints
-// (no penetration, friction cone) on the objects' planar displacements, which minimise the
-// limit-surface dissipation metric; a projected Gauss-Seidel solver finds them. Each object's
-// metric is reweighted by its previous speed so that chains share force the Coulomb way.
+// (no penetration, friction cone) on the planar displacements of the objects they reach (the
+// island is grown lazily from the pusher), which minimise the limit-surface dissipation metric.
+// A few Gauss-Seidel sweeps guess the active set; up to exact_max_rows rows it is then solved
+// exactly by pivoting, beyond that by Gauss-Seidel. Each object's metric is reweighted by its
+// previous speed so that chains share force the Coulomb way. A last step without pusher motion
+// relaxes what the final one left penetrating.
 //
 // Constant after construction; Predict is const, allocation-free and safe to call from many
 // threads at once (all scratch lives on the stack). The PlanarScene is copied in.
