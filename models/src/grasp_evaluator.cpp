@@ -54,6 +54,22 @@ double Clearance(const Footprint& f_W, const Vec2& o, double yaw, double a0, dou
   return clearance;
 }
 
+// Whether a convex target squeezed along +u holds on its +u side: the extreme vertex has an
+// adjacent face within max_face_tilt of square to u, or its corner is blunt enough.
+bool HoldsOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& u) {
+  const int n = p.size();
+  int i = 0;
+  for (int k = 1; k < n; ++k) {
+    if (p[k].dot(u) > p[i].dot(u)) i = k;
+  }
+  const Vec2 prev = p[(i + n - 1) % n], next = p[(i + 1) % n];
+  const Vec2 e_in = (p[i] - prev).normalized(), e_out = (next - p[i]).normalized();
+  const double square = std::cos(config.max_face_tilt_rad);
+  // Outward normals of a counter-clockwise polygon's edges.
+  if (Vec2(e_in.y(), -e_in.x()).dot(u) >= square || Vec2(e_out.y(), -e_out.x()).dot(u) >= square) return true;
+  return std::acos(std::clamp(-e_in.dot(e_out), -1.0, 1.0)) >= config.min_corner_angle_rad;
+}
+
 }  // namespace
 
 GraspEvaluator::GraspEvaluator(const GraspConfig& config) : config_(config) {}
@@ -103,6 +119,10 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   if (overlap < config.min_pad_overlap_m) return g;
   double ua0, ua1;
   if (!BandExtent(target, o, a, b, 0.0, half_pad, &ua0, &ua1)) return g;
+  if (!placed.round_target && target.parts().size() == 1 &&
+      !(HoldsOnSide(config, target.parts()[0], a) && HoldsOnSide(config, target.parts()[0], -a))) {
+    return g;
+  }
 
   // Each pad sweeps from its open position to the target's surface in the band: nothing else
   // may be there, and the clearance to the nearest neighbour sets the score.

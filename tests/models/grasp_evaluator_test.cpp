@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace foresight::models {
 namespace {
 
@@ -67,6 +69,29 @@ TEST(GraspEvaluator, TooWideForTheStrokeIsImpossible) {
   w.scene.objects.push_back(MakeUnknownObjectModel(Footprint(ConvexPolygon::Box(Vec2::Zero(), 0.05, 0.05)), 0.045));
   w.state.pose(w.state.num_objects++) = {0.5, 0.0, 0.0};
   EXPECT_EQ(GraspEvaluator().Evaluate(w.scene, w.state).score, 0.0);
+}
+
+// Measured in the reference world: a lone triangle is lifted only when the closing axis is
+// within about 11 degrees of square to its base; a cube at any axis (it turns flat on the pads).
+TEST(GraspEvaluator, TriangleHoldsOnlySquareToItsBase) {
+  const double yaw = 0.4, deg = kPi / 180.0;
+  const PlanarWorld w = MakeWorld({{ShapeClass::kTriangle, 0.5, 0.0, yaw}});
+  const GraspEvaluator grasps;
+  const Grasp best = grasps.Evaluate(w.scene, w.state);
+  EXPECT_DOUBLE_EQ(best.score, 1.0);
+  EXPECT_NEAR(std::remainder(best.pose_W.yaw_rad - yaw, kPi), 0.0, 1e-9);
+  EXPECT_DOUBLE_EQ(grasps.BestForYaw(w.scene, w.state, yaw + 11.25 * deg).score, 1.0);
+  EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, yaw + 22.5 * deg).score, 0.0);
+  EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, yaw + 135.0 * deg).score, 0.0);  // square to a slanted face
+  EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, yaw - 45.0 * deg).score, 0.0);
+}
+
+TEST(GraspEvaluator, BoxesHoldAtEveryAxis) {
+  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}});
+  const GraspEvaluator grasps;
+  for (double deg : {0.0, 22.5, 45.0, 67.5}) {
+    EXPECT_DOUBLE_EQ(grasps.BestForYaw(w.scene, w.state, deg * kPi / 180.0).score, 1.0) << deg;
+  }
 }
 
 TEST(GraspEvaluator, RemovedTargetScoresZero) {
