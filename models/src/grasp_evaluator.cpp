@@ -54,20 +54,31 @@ double Clearance(const Footprint& f_W, const Vec2& o, double yaw, double a0, dou
   return clearance;
 }
 
-// Whether a convex target squeezed along +u holds on its +u side: the extreme vertex has an
-// adjacent face within max_face_tilt of square to u, or its corner is blunt enough.
-bool HoldsOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& u) {
+// Whether a convex target squeezed along +u by a pad centred on the line o + t u holds on its +u
+// side. Its extreme vertex meets the pad: with a long adjacent face nearly square to u the face
+// turns flat on the pad; a corner of moderate angle turns into one of its faces; a curved side (a
+// run of blunt vertices) must be pressed where its normal is u, on the pad's centre line, or the
+// squeeze swings it out; a sharp corner squirts out.
+bool HoldsOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o, const Vec2& u) {
   const int n = p.size();
   int i = 0;
   for (int k = 1; k < n; ++k) {
     if (p[k].dot(u) > p[i].dot(u)) i = k;
   }
   const Vec2 prev = p[(i + n - 1) % n], next = p[(i + 1) % n];
-  const Vec2 e_in = (p[i] - prev).normalized(), e_out = (next - p[i]).normalized();
+  const Vec2 in = p[i] - prev, out = next - p[i];
   const double square = std::cos(config.max_face_tilt_rad);
   // Outward normals of a counter-clockwise polygon's edges.
-  if (Vec2(e_in.y(), -e_in.x()).dot(u) >= square || Vec2(e_out.y(), -e_out.x()).dot(u) >= square) return true;
-  return std::acos(std::clamp(-e_in.dot(e_out), -1.0, 1.0)) >= config.min_corner_angle_rad;
+  auto flat_face = [&](const Vec2& e) {
+    const double len = e.norm();
+    return len >= config.min_face_length_m && Vec2(e.y(), -e.x()).dot(u) >= square * len;
+  };
+  if (flat_face(in) || flat_face(out)) return true;
+  const double corner = std::acos(std::clamp(-in.normalized().dot(out.normalized()), -1.0, 1.0));
+  if (corner < config.min_corner_angle_rad) return false;
+  if (corner < config.curved_corner_angle_rad) return true;
+  const Vec2 b(-u.y(), u.x());
+  return std::abs((p[i] - o).dot(b)) <= config.curved_side_offset_m;
 }
 
 }  // namespace
@@ -120,7 +131,7 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   double ua0, ua1;
   if (!BandExtent(target, o, a, b, 0.0, half_pad, &ua0, &ua1)) return g;
   if (!placed.round_target && target.parts().size() == 1 &&
-      !(HoldsOnSide(config, target.parts()[0], a) && HoldsOnSide(config, target.parts()[0], -a))) {
+      !(HoldsOnSide(config, target.parts()[0], o, a) && HoldsOnSide(config, target.parts()[0], o, -a))) {
     return g;
   }
 

@@ -86,11 +86,29 @@ TEST(GraspEvaluator, TriangleHoldsOnlySquareToItsBase) {
   EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, yaw - 45.0 * deg).score, 0.0);
 }
 
+// Measured in the reference world: across its 22 mm thickness a lone half cylinder is lifted with
+// the pads centred on its arc, not 6 mm off it.
+TEST(GraspEvaluator, HalfCylinderIsPressedOnTheCentreOfItsArc) {
+  const PlanarWorld w = MakeWorld({{ShapeClass::kHalfCylinder, 0.5, 0.0, 0.0}});
+  const GraspEvaluator grasps;
+  const double across = kPi / 2.0;  // the closing axis square to the flat face
+  const Grasp centred = grasps.BestForYaw(w.scene, w.state, across);
+  EXPECT_DOUBLE_EQ(centred.score, 1.0);
+  EXPECT_NEAR(centred.pose_W.x_m, 0.5, 1e-9);
+  for (double dx : {-0.006, 0.006}) {
+    EXPECT_EQ(grasps.Score(w.scene, w.state, {0.5 + dx, centred.pose_W.y_m, across}).score, 0.0) << dx;
+  }
+}
+
 TEST(GraspEvaluator, BoxesHoldAtEveryAxis) {
   const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}});
   const GraspEvaluator grasps;
   for (double deg : {0.0, 22.5, 45.0, 67.5}) {
-    EXPECT_DOUBLE_EQ(grasps.BestForYaw(w.scene, w.state, deg * kPi / 180.0).score, 1.0) << deg;
+    const Grasp g = grasps.BestForYaw(w.scene, w.state, deg * kPi / 180.0);
+    EXPECT_DOUBLE_EQ(g.score, 1.0) << deg;
+    const Vec2 b(-std::sin(g.pose_W.yaw_rad), std::cos(g.pose_W.yaw_rad));
+    const Vec2 off = g.pose_W.Translation() + 0.006 * b;
+    EXPECT_DOUBLE_EQ(grasps.Score(w.scene, w.state, {off.x(), off.y(), g.pose_W.yaw_rad}).score, 1.0) << deg;
   }
 }
 

@@ -3,11 +3,12 @@
 // offsets of the pads across the target. A grasp needs the open fingers to land clear of every
 // object, each closing pad's path to meet the target before anything else, the target's width
 // across the fingers to fit the 85 mm stroke, the pads to overlap the target, and the squeeze to
-// hold: on each side the target meets its pad with a face nearly square to the closing axis or a
-// corner of at least min_corner_angle_rad (in the reference world a triangle squeezed onto its
-// 45-degree corners squirts out at every axis but the one square to its base). The score in
-// [0, 1] grows with the clearance left to the nearest neighbour and is 1 only with at least
-// sure_clearance_m on both sides.
+// hold: on each side the target meets its pad with a long face nearly square to the closing axis,
+// a corner of moderate angle, or a curved side pressed on the pad's centre line. (Measured in the
+// reference world: a triangle squeezed onto its 45-degree corners squirts out at every axis but
+// the one square to its base; a half cylinder pressed on its arc 6 mm off-centre swings out.)
+// The score in [0, 1] grows with the clearance left to the nearest neighbour and is 1 only with
+// at least sure_clearance_m on both sides.
 //
 // Exact 2-D polygon tests (separating axes), no FCL: at this size they are faster (see
 // bench/micro). Evaluate is const, allocation-free and thread-safe.
@@ -25,8 +26,11 @@ struct GraspConfig {
   double sure_clearance_m = 0.004;  // clearance at which the score reaches 1
   double min_pad_overlap_m = 0.008; // pads must cover at least this much of the target
   // Stable squeeze (convex targets; round and multi-part ones always pass).
-  double max_face_tilt_rad = 15.0 * kPi / 180.0;    // a face this close to square turns flat on the pad
-  double min_corner_angle_rad = 80.0 * kPi / 180.0; // a corner at least this blunt turns into a face
+  double max_face_tilt_rad = 15.0 * kPi / 180.0;       // a face this close to square turns flat on the pad
+  double min_face_length_m = 0.010;                    // shorter edges are facets of a curved side
+  double min_corner_angle_rad = 80.0 * kPi / 180.0;    // sharper corners squirt out
+  double curved_corner_angle_rad = 150.0 * kPi / 180.0; // blunter vertices belong to a curved side
+  double curved_side_offset_m = 0.002;                 // a curved side pressed this close to the pad centre line
   int num_yaws = 16;
   std::array<double, 3> lateral_offsets_m = {0.0, -0.006, 0.006};
 };
