@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace foresight::models {
@@ -54,12 +55,14 @@ double Clearance(const Footprint& f_W, const Vec2& o, double yaw, double a0, dou
   return clearance;
 }
 
-// Whether a convex target squeezed along +u by a pad centred on the line o + t u holds on its +u
-// side. Its extreme vertex meets the pad: with a long adjacent face nearly square to u the face
-// turns flat on the pad; a corner of moderate angle turns into one of its faces; a curved side (a
-// run of blunt vertices) must be pressed where its normal is u, on the pad's centre line, or the
-// squeeze swings it out; a sharp corner squirts out.
-bool HoldsOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o, const Vec2& u) {
+enum class Hold : std::uint8_t { kNone, kFace, kCorner };
+
+// How a convex target squeezed along +u by a pad centred on the line o + t u holds on its +u side.
+// Its extreme vertex meets the pad: with a long adjacent face nearly square to u the face turns
+// flat on the pad; a corner of moderate angle turns into one of its faces; a curved side (a run of
+// blunt vertices) holds only pressed where its normal is u, on the pad's centre line; a sharp
+// corner squirts out.
+Hold HoldOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o, const Vec2& u) {
   const int n = p.size();
   int i = 0;
   for (int k = 1; k < n; ++k) {
@@ -73,12 +76,24 @@ bool HoldsOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& 
     const double len = e.norm();
     return len >= config.min_face_length_m && Vec2(e.y(), -e.x()).dot(u) >= square * len;
   };
-  if (flat_face(in) || flat_face(out)) return true;
+  if (flat_face(in) || flat_face(out)) return Hold::kFace;
   const double corner = std::acos(std::clamp(-in.normalized().dot(out.normalized()), -1.0, 1.0));
-  if (corner < config.min_corner_angle_rad) return false;
-  if (corner < config.curved_corner_angle_rad) return true;
+  if (corner < config.min_corner_angle_rad) return Hold::kNone;
+  if (corner < config.curved_corner_angle_rad) return Hold::kCorner;
   const Vec2 b(-u.y(), u.x());
-  return std::abs((p[i] - o).dot(b)) <= config.curved_side_offset_m;
+  return std::abs((p[i] - o).dot(b)) <= config.centre_line_tolerance_m ? Hold::kCorner : Hold::kNone;
+}
+
+// Whether the squeeze of a convex target along axis a (pads centred on o + t a) holds. Corners on
+// both sides turn the target until faces meet both pads (a box at any axis); a face against a
+// corner or curve does not turn, and holds only if the squeeze passes through the centroid
+// (reference world: a triangle gripped on base and apex 6 mm off it swings out on the lift).
+bool SqueezeHolds(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o, const Vec2& a) {
+  const Hold plus = HoldOnSide(config, p, o, a), minus = HoldOnSide(config, p, o, -a);
+  if (plus == Hold::kNone || minus == Hold::kNone) return false;
+  if ((plus == Hold::kFace) == (minus == Hold::kFace)) return true;
+  const Vec2 b(-a.y(), a.x());
+  return std::abs((p.Centroid() - o).dot(b)) <= config.centre_line_tolerance_m;
 }
 
 }  // namespace
@@ -131,7 +146,7 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   double ua0, ua1;
   if (!BandExtent(target, o, a, b, 0.0, half_pad, &ua0, &ua1)) return g;
   if (!placed.round_target && target.parts().size() == 1 &&
-      !(HoldsOnSide(config, target.parts()[0], o, a) && HoldsOnSide(config, target.parts()[0], o, -a))) {
+      !SqueezeHolds(config, target.parts()[0], o, a)) {
     return g;
   }
 

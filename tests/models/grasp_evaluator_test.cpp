@@ -84,6 +84,12 @@ TEST(GraspEvaluator, TriangleHoldsOnlySquareToItsBase) {
   EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, yaw + 22.5 * deg).score, 0.0);
   EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, yaw + 135.0 * deg).score, 0.0);  // square to a slanted face
   EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, yaw - 45.0 * deg).score, 0.0);
+  // Base and apex 6 mm off the centroid swing out on the lift.
+  const Vec2 across(-std::sin(yaw), std::cos(yaw));
+  for (double d : {-0.006, 0.006}) {
+    const Vec2 c = best.pose_W.Translation() + d * across;
+    EXPECT_EQ(grasps.Score(w.scene, w.state, {c.x(), c.y(), best.pose_W.yaw_rad}).score, 0.0) << d;
+  }
 }
 
 // Measured in the reference world: across its 22 mm thickness a lone half cylinder is lifted with

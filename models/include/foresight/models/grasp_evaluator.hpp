@@ -4,9 +4,11 @@
 // object, each closing pad's path to meet the target before anything else, the target's width
 // across the fingers to fit the 85 mm stroke, the pads to overlap the target, and the squeeze to
 // hold: on each side the target meets its pad with a long face nearly square to the closing axis,
-// a corner of moderate angle, or a curved side pressed on the pad's centre line. (Measured in the
-// reference world: a triangle squeezed onto its 45-degree corners squirts out at every axis but
-// the one square to its base; a half cylinder pressed on its arc 6 mm off-centre swings out.)
+// a corner of moderate angle, or a curved side pressed on the pad's centre line, and a face
+// against a corner is squeezed through the centroid. (Measured in the reference world: a triangle
+// squeezed onto its 45-degree corners squirts out at every axis but the one square to its base,
+// and swings out when gripped on base and apex 6 mm off-centre; a half cylinder pressed on its
+// arc 6 mm off-centre swings out; boxes hold at every axis and offset.)
 // The score in [0, 1] grows with the clearance left to the nearest neighbour and is 1 only with
 // at least sure_clearance_m on both sides.
 //
@@ -30,7 +32,7 @@ struct GraspConfig {
   double min_face_length_m = 0.010;                    // shorter edges are facets of a curved side
   double min_corner_angle_rad = 80.0 * kPi / 180.0;    // sharper corners squirt out
   double curved_corner_angle_rad = 150.0 * kPi / 180.0; // blunter vertices belong to a curved side
-  double curved_side_offset_m = 0.002;                 // a curved side pressed this close to the pad centre line
+  double centre_line_tolerance_m = 0.002;  // a curve, or a face against a corner, this close to the pad centre line
   int num_yaws = 16;
   std::array<double, 3> lateral_offsets_m = {0.0, -0.006, 0.006};
 };
