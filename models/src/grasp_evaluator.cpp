@@ -59,17 +59,21 @@ enum class Hold : std::uint8_t { kNone, kFace, kCorner };
 
 // How a convex target squeezed along +u by a pad centred on the line o + t u holds on its +u side.
 // Its extreme vertex meets the pad: with a long adjacent face nearly square to u the face turns
-// flat on the pad; a corner of moderate angle turns into one of its faces; a curved side (a run of
-// blunt vertices) holds only pressed where its normal is u, on the pad's centre line; a sharp
-// corner squirts out.
+// flat on the pad; a corner of moderate angle between two faces turns into one of them; a curved
+// side (a run of blunt vertices) holds only pressed where its normal is u, on the pad's centre
+// line; a sharp corner, or one next to a curve, squirts out.
 Hold HoldOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o, const Vec2& u) {
   const int n = p.size();
   int i = 0;
   for (int k = 1; k < n; ++k) {
     if (p[k].dot(u) > p[i].dot(u)) i = k;
   }
-  const Vec2 prev = p[(i + n - 1) % n], next = p[(i + 1) % n];
-  const Vec2 in = p[i] - prev, out = next - p[i];
+  // Neighbours at least corner_edge_m away: a slightly tilted body's outline splits each corner
+  // into two vertices a fraction of a millimetre apart.
+  int j = (i + n - 1) % n, k = (i + 1) % n;
+  for (int step = 2; step < n && (p[j] - p[i]).norm() < config.corner_edge_m; ++step) j = (i + n - step) % n;
+  for (int step = 2; step < n && (p[k] - p[i]).norm() < config.corner_edge_m; ++step) k = (i + step) % n;
+  const Vec2 in = p[i] - p[j], out = p[k] - p[i];
   const double square = std::cos(config.max_face_tilt_rad);
   // Outward normals of a counter-clockwise polygon's edges.
   auto flat_face = [&](const Vec2& e) {
@@ -79,7 +83,16 @@ Hold HoldOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o
   if (flat_face(in) || flat_face(out)) return Hold::kFace;
   const double corner = std::acos(std::clamp(-in.normalized().dot(out.normalized()), -1.0, 1.0));
   if (corner < config.min_corner_angle_rad) return Hold::kNone;
-  if (corner < config.curved_corner_angle_rad) return Hold::kCorner;
+  if (corner < config.curved_corner_angle_rad) {
+    // A corner between a face and a curve (a half cylinder's) has no second face to turn onto.
+    auto blunt = [&](int v) {
+      const Vec2 a = (p[v] - p[(v + n - 1) % n]).normalized(), b = (p[(v + 1) % n] - p[v]).normalized();
+      return std::acos(std::clamp(-a.dot(b), -1.0, 1.0)) >= config.curved_corner_angle_rad;
+    };
+    const bool borders_curve = (in.norm() < config.min_face_length_m && blunt(j)) ||
+                               (out.norm() < config.min_face_length_m && blunt(k));
+    return borders_curve ? Hold::kNone : Hold::kCorner;
+  }
   const Vec2 b(-u.y(), u.x());
   return std::abs((p[i] - o).dot(b)) <= config.centre_line_tolerance_m ? Hold::kCorner : Hold::kNone;
 }

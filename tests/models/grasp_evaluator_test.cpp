@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 
 namespace foresight::models {
@@ -94,6 +95,20 @@ TEST(GraspEvaluator, TriangleHoldsOnlySquareToItsBase) {
 
 // Measured in the reference world: across its 22 mm thickness a lone half cylinder is lifted with
 // the pads centred on its arc, not 6 mm off it.
+// A body tilted by a fraction of a degree has an outline whose corners are split in two; the
+// triangle's 45-degree corners must still count as sharp.
+TEST(GraspEvaluator, SlightlyTiltedTriangleStillHoldsOnlySquareToItsBase) {
+  PlanarWorld w;
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(0.01, Eigen::Vector3d(1.0, 1.0, 0.0).normalized()).toRotationMatrix();
+  w.scene.objects.push_back(MakeObjectModel(ShapeClass::kTriangle, tilt, nullptr));
+  w.state.pose(w.state.num_objects++) = {0.5, 0.0, 0.0};
+  ASSERT_GT(w.scene.objects[0].footprint_B.parts()[0].size(), 3);
+  const GraspEvaluator grasps;
+  EXPECT_DOUBLE_EQ(grasps.BestForYaw(w.scene, w.state, 0.0).score, 1.0);
+  EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, 22.5 * kPi / 180.0).score, 0.0);
+  EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, -22.5 * kPi / 180.0).score, 0.0);
+}
+
 TEST(GraspEvaluator, HalfCylinderIsPressedOnTheCentreOfItsArc) {
   const PlanarWorld w = MakeWorld({{ShapeClass::kHalfCylinder, 0.5, 0.0, 0.0}});
   const GraspEvaluator grasps;
@@ -104,6 +119,8 @@ TEST(GraspEvaluator, HalfCylinderIsPressedOnTheCentreOfItsArc) {
   for (double dx : {-0.006, 0.006}) {
     EXPECT_EQ(grasps.Score(w.scene, w.state, {0.5 + dx, centred.pose_W.y_m, across}).score, 0.0) << dx;
   }
+  // Along the flat face the pads meet the two corners where face and arc join: it squirts out.
+  EXPECT_EQ(grasps.BestForYaw(w.scene, w.state, 0.0).score, 0.0);
 }
 
 TEST(GraspEvaluator, BoxesHoldAtEveryAxis) {

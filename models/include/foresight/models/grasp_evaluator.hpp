@@ -30,6 +30,7 @@ struct GraspConfig {
   // Stable squeeze (convex targets; round and multi-part ones always pass).
   double max_face_tilt_rad = 15.0 * kPi / 180.0;       // a face this close to square turns flat on the pad
   double min_face_length_m = 0.010;                    // shorter edges are facets of a curved side
+  double corner_edge_m = 0.003;                        // shorter edges are a corner split by a tilt
   double min_corner_angle_rad = 80.0 * kPi / 180.0;    // sharper corners squirt out
   double curved_corner_angle_rad = 150.0 * kPi / 180.0; // blunter vertices belong to a curved side
   double centre_line_tolerance_m = 0.002;  // a curve, or a face against a corner, this close to the pad centre line
