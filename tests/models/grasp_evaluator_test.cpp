@@ -1,6 +1,7 @@
 #include "foresight/models/grasp_evaluator.hpp"
 
 #include "alloc_counter.hpp"
+#include "planar_worlds.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,19 +11,7 @@
 namespace foresight::models {
 namespace {
 
-struct Placed {
-  ShapeClass shape;
-  double x, y, yaw;
-};
-
-PlanarWorld MakeWorld(std::initializer_list<Placed> objects) {
-  PlanarWorld w;
-  for (const Placed& p : objects) {
-    w.scene.objects.push_back(MakeObjectModel(p.shape, Eigen::Matrix3d::Identity(), nullptr));
-    w.state.pose(w.state.num_objects++) = {p.x, p.y, p.yaw};
-  }
-  return w;
-}
+using foresight::testing::MakeWorld;
 
 TEST(GraspEvaluator, FreeTargetIsSure) {
   const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.3}, {ShapeClass::kRect, 0.4, 0.15, 0.0}});

@@ -1,26 +1,14 @@
 #include "foresight/models/push_model.hpp"
 
 #include "alloc_counter.hpp"
+#include "planar_worlds.hpp"
 
 #include <gtest/gtest.h>
 
 namespace foresight::models {
 namespace {
 
-struct Placed {
-  ShapeClass shape;
-  double x, y, yaw;
-};
-
-PlanarWorld MakeWorld(std::initializer_list<Placed> objects) {
-  PlanarWorld w;
-  for (const Placed& p : objects) {
-    double yaw = 0.0;
-    w.scene.objects.push_back(MakeObjectModel(p.shape, Eigen::Matrix3d::Identity(), &yaw));
-    w.state.pose(w.state.num_objects++) = {p.x, p.y, p.yaw};
-  }
-  return w;
-}
+using foresight::testing::MakeWorld;
 
 PushParams Params() { return DefaultPushParams(); }
 
