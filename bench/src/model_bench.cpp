@@ -14,6 +14,8 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <utility>
+#include <vector>
 
 namespace foresight::bench {
 namespace {
@@ -171,6 +173,7 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
 
   // 3. Grasp evaluator against executed grasps: the best pose per closing axis in each state.
   int g_pos = 0, g_pos_ok = 0, g_ok = 0, g_ok_found = 0, executed = 0;
+  std::vector<std::pair<double, bool>> grasp_clearance_success;  // clearance (-1: infeasible), lifted
   const double threshold = 0.8;
   for (const auto& [st, ws] : grasp_states) {
     sim_hil::ReferenceWorld world(st->scenario);
@@ -186,6 +189,31 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
       const bool sure = g.score >= threshold;
       if (sure) ++g_pos, g_pos_ok += report.success ? 1 : 0;
       if (report.success) ++g_ok, g_ok_found += sure ? 1 : 0;
+      grasp_clearance_success.emplace_back(g.score > 0.0 ? g.clearance_m : -1.0, report.success);
+    }
+  }
+  // The same grasps judged with other sure clearances (the score reaches the threshold at a fixed
+  // share of it): the evidence for choosing GraspConfig::sure_clearance_m.
+  nlohmann::json sweep = nlohmann::json::array();
+  {
+    double lo = 0.0, hi = 1.0;  // the clearance share x with smoothstep(x) = threshold, by bisection
+    for (int i = 0; i < 60; ++i) {
+      const double m = 0.5 * (lo + hi);
+      (m * m * (3.0 - 2.0 * m) < threshold ? lo : hi) = m;
+    }
+    const double x = 0.5 * (lo + hi);
+    for (double sure_mm : {1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 6.0}) {
+      int pos = 0, pos_ok = 0;
+      for (const auto& [clearance, ok] : grasp_clearance_success) {
+        if (clearance >= x * sure_mm / 1000.0) ++pos, pos_ok += ok ? 1 : 0;
+      }
+      sweep.push_back({{"sure_clearance_mm", sure_mm},
+                       {"precision", pos > 0 ? static_cast<double>(pos_ok) / pos : 0.0},
+                       {"recall", g_ok > 0 ? static_cast<double>(pos_ok) / g_ok : 0.0}});
+      if (opt.verbose) {
+        std::printf("  grasps sure at %.1f mm clearance: precision %.3f recall %.3f\n", sure_mm,
+                    sweep.back()["precision"].get<double>(), sweep.back()["recall"].get<double>());
+      }
     }
   }
   if (opt.verbose) std::printf("  grasps: %d executed, %d called sure, %d succeeded\n", executed, g_pos, g_ok);
@@ -256,6 +284,7 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
       {"grasp_threshold", threshold},
       {"grasp_precision", precision},
       {"grasp_recall", recall},
+      {"grasp_sure_clearance_sweep", sweep},
       {"timing", timing},
       {"us_per_push_p50_10obj", us_p50_10},
       {"us_per_push_p50_all_pairs", Median(model_us)},
