@@ -467,8 +467,9 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     if (!scratch) scratch = std::make_unique<CandidateList>();
     Tree& tree = ctx.shared ? *trees_.front() : *trees_[static_cast<std::size_t>(t)];
     std::int64_t mine = 0;
-    // Under a deadline, an iteration is started only if the slowest recent one would still end
-    // in time (a push with many contacts costs milliseconds): the peak decays by 10% an iteration.
+    // Under a deadline, an iteration is started only if the slowest one of this search would
+    // still end in time: a push with many contacts costs milliseconds, and cheap iterations in
+    // between say nothing about the next expansion.
     double peak_s = 0.0;
     while (!OutOfBudget(tree, ctx)) {
       const Clock::time_point start = Clock::now();
@@ -479,7 +480,7 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
       if (it >= ctx.max_iterations) break;
       Iterate(tree, ctx, scratch.get(), it);
       ++mine;
-      if (ctx.has_deadline) peak_s = std::max(0.9 * peak_s, std::chrono::duration<double>(Clock::now() - start).count());
+      if (ctx.has_deadline) peak_s = std::max(peak_s, std::chrono::duration<double>(Clock::now() - start).count());
     }
     plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = mine;
   };

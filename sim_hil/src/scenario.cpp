@@ -18,7 +18,7 @@ constexpr double kTargetColourTolerance = 0.02;
 
 std::string Where(std::string_view source, int line, int field) {
   std::ostringstream s;
-  s << source << ":" << line << ": field " << field + 1 << " (" << kFieldNames[static_cast<std::size_t>(field)]
+  s << source << ": line " << line << ", field " << field + 1 << " (" << kFieldNames[static_cast<std::size_t>(field)]
     << "): ";
   return s.str();
 }
@@ -65,7 +65,7 @@ SceneObject ParseLine(std::string_view text, std::string_view source, int line, 
     }
   }
   if (count != kFieldNames.size()) {
-    throw ScenarioError(std::string(source) + ":" + std::to_string(line) + ": expected 10 fields " +
+    throw ScenarioError(std::string(source) + ": line " + std::to_string(line) + ": expected 10 fields " +
                         "(<shape> r g b x y z roll pitch yaw), found " + std::to_string(count));
   }
 
@@ -125,7 +125,7 @@ Scenario ParseScenario(std::string_view text, std::string_view source, const mod
   }
   const SceneObject& target = scenario.objects.front();
   if ((target.rgb - kTargetRgb).cwiseAbs().maxCoeff() > kTargetColourTolerance) {
-    throw ScenarioError(std::string(source) + ":" + std::to_string(target.line) +
+    throw ScenarioError(std::string(source) + ": line " + std::to_string(target.line) +
                         ": no blue target: the first object must have the target colour " +
                         "RGB (78, 121, 167) / 255 = (0.306, 0.475, 0.655), found (" + Fixed(target.rgb.x()) + ", " +
                         Fixed(target.rgb.y()) + ", " + Fixed(target.rgb.z()) + ")");

@@ -41,37 +41,37 @@ TEST(ParseScenario, FormatRoundTrips) {
 
 TEST(ParseScenario, RejectsUnknownShape) {
   EXPECT_EQ(ErrorOf(std::string(kTarget) + "sphere.urdf 1 0 0 0.5 0 0.02 0 0 0\n"),
-            "scene.txt:2: field 1 (shape): unknown shape 'sphere.urdf' (expected one of cube.urdf, rect.urdf, "
+            "scene.txt: line 2, field 1 (shape): unknown shape 'sphere.urdf' (expected one of cube.urdf, rect.urdf, "
             "half-cube.urdf, cylinder.urdf, half-cylinder.urdf, triangle.urdf, concave.urdf)");
 }
 
 TEST(ParseScenario, RejectsWrongFieldCount) {
   EXPECT_EQ(ErrorOf("cube.urdf 0.3 0.4 0.6 0.5 0.0\n"),
-            "scene.txt:1: expected 10 fields (<shape> r g b x y z roll pitch yaw), found 6");
+            "scene.txt: line 1: expected 10 fields (<shape> r g b x y z roll pitch yaw), found 6");
 }
 
 TEST(ParseScenario, RejectsNonNumericValue) {
   EXPECT_EQ(ErrorOf(std::string(kTarget) + "cube.urdf 1 0 0 0.5 abc 0.02 0 0 0\n"),
-            "scene.txt:2: field 6 (y): 'abc' is not a number");
+            "scene.txt: line 2, field 6 (y): 'abc' is not a number");
 }
 
 TEST(ParseScenario, RejectsNonFiniteValue) {
   EXPECT_EQ(ErrorOf(std::string(kTarget) + "cube.urdf 1 0 0 0.5 0 0.02 0 0 inf\n"),
-            "scene.txt:2: field 10 (yaw): 'inf' is not a finite number");
+            "scene.txt: line 2, field 10 (yaw): 'inf' is not a finite number");
   EXPECT_EQ(ErrorOf(std::string(kTarget) + "cube.urdf 1 0 0 nan 0 0.02 0 0 0\n"),
-            "scene.txt:2: field 5 (x): 'nan' is not a finite number");
+            "scene.txt: line 2, field 5 (x): 'nan' is not a finite number");
 }
 
 TEST(ParseScenario, RejectsObjectOutsideWorkspace) {
   EXPECT_EQ(ErrorOf(std::string(kTarget) + "cube.urdf 1 0 0 0.9 0 0.02 0 0 0\n"),
-            "scene.txt:2: field 5 (x): x = 0.9 m is outside the workspace [0.276, 0.724]");
+            "scene.txt: line 2, field 5 (x): x = 0.9 m is outside the workspace [0.276, 0.724]");
   EXPECT_EQ(ErrorOf(std::string(kTarget) + "cube.urdf 1 0 0 0.5 -0.3 0.02 0 0 0\n"),
-            "scene.txt:2: field 6 (y): y = -0.3 m is outside the workspace [-0.224, 0.224]");
+            "scene.txt: line 2, field 6 (y): y = -0.3 m is outside the workspace [-0.224, 0.224]");
 }
 
 TEST(ParseScenario, RejectsColourOutOfRange) {
   EXPECT_EQ(ErrorOf(std::string(kTarget) + "cube.urdf 1 2 0 0.5 0 0.02 0 0 0\n"),
-            "scene.txt:2: field 3 (g): colour 2 is outside [0, 1]");
+            "scene.txt: line 2, field 3 (g): colour 2 is outside [0, 1]");
 }
 
 TEST(ParseScenario, RejectsEmptyFile) {
@@ -81,7 +81,7 @@ TEST(ParseScenario, RejectsEmptyFile) {
 
 TEST(ParseScenario, RejectsMissingBlueTarget) {
   EXPECT_EQ(ErrorOf("cube.urdf 1 0 0 0.5 0 0.02 0 0 0\n"),
-            "scene.txt:1: no blue target: the first object must have the target colour RGB (78, 121, 167) / 255 = "
+            "scene.txt: line 1: no blue target: the first object must have the target colour RGB (78, 121, 167) / 255 = "
             "(0.306, 0.475, 0.655), found (1, 0, 0)");
 }
 

@@ -33,7 +33,7 @@ struct Scenario {
   std::vector<SceneObject> objects;  // objects[0] is the target
 };
 
-// Bad scene input. what() reads "<source>:<line>: field <n> (<name>): <problem>" or
+// Bad scene input. what() reads "<source>: line <l>, field <n> (<name>): <problem>" or
 // "<source>: <problem>" for whole-file problems.
 class ScenarioError : public std::runtime_error {
  public:
