@@ -50,10 +50,6 @@ struct alignas(64) Node {
     candidate = candidate_index;
     state = -1;
   }
-  double Q() const {
-    const std::int32_t n = visits.load(std::memory_order_relaxed);
-    return n > 0 ? static_cast<double>(value_fp.load(std::memory_order_relaxed)) / kFixedPoint / n : 0.0;
-  }
 };
 
 // Holds one virtual loss on a node for the life of an iteration.
@@ -470,17 +466,15 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     // Under a deadline, an iteration is started only if the slowest one of this search would
     // still end in time: a push with many contacts costs milliseconds, and cheap iterations in
     // between say nothing about the next expansion.
-    double peak_s = 0.0;
+    Clock::duration peak{0};
     while (!OutOfBudget(tree, ctx)) {
       const Clock::time_point start = Clock::now();
-      if (ctx.has_deadline && start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(peak_s)) >= ctx.deadline) {
-        break;
-      }
+      if (ctx.has_deadline && start + peak >= ctx.deadline) break;
       const std::int64_t it = tree.iterations.fetch_add(1, std::memory_order_relaxed);
       if (it >= ctx.max_iterations) break;
       Iterate(tree, ctx, scratch.get(), it);
       ++mine;
-      if (ctx.has_deadline) peak_s = std::max(peak_s, std::chrono::duration<double>(Clock::now() - start).count());
+      if (ctx.has_deadline) peak = std::max(peak, Clock::now() - start);
     }
     plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = mine;
   };

@@ -21,17 +21,6 @@ namespace {
 using models::Vec2;
 constexpr double kDeg = models::kPi / 180.0;
 
-// The published scenes' palette besides the target's blue (sim_hil/scenarios, RGB / 255).
-constexpr std::array<std::array<double, 3>, 9> kPalette = {{{89, 161, 79},
-                                                            {242, 142, 43},
-                                                            {156, 117, 95},
-                                                            {237, 201, 72},
-                                                            {186, 176, 172},
-                                                            {255, 87, 89},
-                                                            {176, 122, 161},
-                                                            {118, 183, 178},
-                                                            {255, 157, 167}}};
-
 // Area centroid of a footprint (parts do not overlap).
 Vec2 Centroid(const models::Footprint& f) {
   Vec2 c = Vec2::Zero();
@@ -309,7 +298,7 @@ sim_hil::Scenario RandomPackedScene(std::uint64_t seed, int n_objects) {
   for (int i = 0; i < n; ++i) {
     sim_hil::SceneObject o;
     o.shape = static_cast<models::ShapeClass>(rng.Below(models::kNumBuiltinShapes));
-    const auto& c = kPalette[rng.Below(kPalette.size())];
+    const auto& c = sim_hil::kPublishedClutterRgb255[rng.Below(sim_hil::kPublishedClutterRgb255.size())];
     o.rgb = i == 0 ? sim_hil::kTargetRgb : Eigen::Vector3d(c[0], c[1], c[2]) / 255.0;
     o.rpy_rad = {0.0, 0.0, rng.Uniform(-models::kPi, models::kPi)};
     const models::Footprint& cross = models::GetShape(o.shape).cross_section_B;

@@ -118,6 +118,7 @@ namespace {
 // The footprints a grasp is checked against, placed once per evaluation.
 struct Placed {
   Footprint target;
+  Vec2 target_centroid = Vec2::Zero();  // area centroid, world frame
   bool round_target = false;  // a cylinder: pads off its centre line let it slip (Bullet)
   std::array<Footprint, kMaxObjects> others;
   std::array<Vec2, kMaxObjects> center;
@@ -128,6 +129,10 @@ struct Placed {
 void Place(const PlanarScene& scene, const PlanarState& state, Placed* p) {
   const int t = scene.target;
   p->target = WorldFootprint(scene, state, t);
+  Vec2 centroid = Vec2::Zero();
+  double area = 0.0;
+  for (const ConvexPolygon& part : p->target.parts()) centroid += part.Area() * part.Centroid(), area += part.Area();
+  p->target_centroid = centroid / area;
   p->round_target = scene.objects[static_cast<std::size_t>(t)].symmetry_order == 0;
   p->num_others = 0;
   for (int j = 0; j < state.num_objects; ++j) {
@@ -186,10 +191,7 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
 Grasp BestForYawPlaced(const GraspConfig& config, const Placed& placed, double yaw_rad) {
   Grasp best;
   const Footprint& target = placed.target;
-  Vec2 centroid = Vec2::Zero();
-  double area = 0.0;
-  for (const ConvexPolygon& p : target.parts()) centroid += p.Area() * p.Centroid(), area += p.Area();
-  centroid /= area;
+  const Vec2& centroid = placed.target_centroid;
   const Vec2 a(std::cos(yaw_rad), std::sin(yaw_rad)), b(-a.y(), a.x());
   double ta0, ta1;
   Extent(target, centroid, a, &ta0, &ta1);

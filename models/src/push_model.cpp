@@ -559,7 +559,6 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     std::array<Vec2, 4> pusher_normals;
     const PolyView pusher_view = MakeView(pusher_poly.vertices().data(), pusher_poly.size(), pusher_normals.data());
     const double margin = step + config_.contact_margin_m;
-    const double obj_margin = step + config_.contact_margin_m;
     const Vec2 pusher_dp = step * dir;
 
     slot_of.fill(-1);
@@ -671,10 +670,10 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
         if (b == obj || !simulated[static_cast<std::size_t>(b)]) continue;
         const int sb = slot_of[static_cast<std::size_t>(b)];
         if (sb >= 0 && dynamic[static_cast<std::size_t>(sb)]) continue;  // done from b's side
-        const double reach = bm.radius_m + bodies_[static_cast<std::size_t>(b)].radius_m + obj_margin;
+        const double reach = bm.radius_m + bodies_[static_cast<std::size_t>(b)].radius_m + margin;
         if ((s.pose(obj).Translation() - s.pose(b).Translation()).squaredNorm() > reach * reach) continue;
         const int pair_begin = num_contacts;
-        for (int pa = a0; pa < a1; ++pa) add_contacts(slot, pa, parts[static_cast<std::size_t>(pa)], b, obj_margin);
+        for (int pa = a0; pa < a1; ++pa) add_contacts(slot, pa, parts[static_cast<std::size_t>(pa)], b, margin);
         prune_pair(pair_begin);
       }
       return true;

@@ -1,6 +1,7 @@
 #include "foresight/anytime_mcts/planner.hpp"
 
 #include "alloc_counter.hpp"
+#include "planar_worlds.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,19 +13,7 @@ namespace {
 
 using models::ShapeClass;
 
-struct Placed {
-  ShapeClass shape;
-  double x, y, yaw;
-};
-
-models::PlanarWorld MakeWorld(std::initializer_list<Placed> objects) {
-  models::PlanarWorld w;
-  for (const Placed& p : objects) {
-    w.scene.objects.push_back(models::MakeObjectModel(p.shape, Eigen::Matrix3d::Identity(), nullptr));
-    w.state.pose(w.state.num_objects++) = {p.x, p.y, p.yaw};
-  }
-  return w;
-}
+using foresight::testing::MakeWorld;
 
 // The target cube boxed in by cubes on both y sides and a rect on its +x side; its -x side is
 // open, so one push of a neighbour frees one closing axis.
@@ -93,9 +82,13 @@ TEST(MctsPlanner, StopsWhenAskedFromAnotherThread) {
   Budget budget;
   budget.iterations = std::int64_t{1} << 40;  // never reached: only Stop() ends this search
   auto result = std::async(std::launch::async, [&] { return planner.Plan(w, budget); });
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  planner.Stop();
-  ASSERT_EQ(result.wait_for(std::chrono::seconds(30)), std::future_status::ready);
+  // Plan() clears a stop that arrives before it has started: keep asking until it returns.
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready &&
+         std::chrono::steady_clock::now() < give_up) {
+    planner.Stop();
+  }
+  ASSERT_EQ(result.wait_for(std::chrono::seconds(0)), std::future_status::ready);
   const Plan plan = result.get();
   EXPECT_EQ(plan.kind, Plan::Kind::kPush);
   EXPECT_GT(plan.stats.iterations, 0);

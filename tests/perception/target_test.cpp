@@ -1,4 +1,5 @@
 #include "foresight/perception/target.hpp"
+#include "foresight/sim_hil/scenario.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,19 +17,10 @@ cv::Vec3b Shaded(const std::array<int, 3>& rgb, double light) {
 
 TEST(HsvRange, HoldsThePublishedTargetUnderShadingAndNoOtherPaletteColour) {
   const HsvRange range;
-  constexpr std::array<std::array<int, 3>, 9> kOthers = {{{89, 161, 79},
-                                                          {242, 142, 43},
-                                                          {156, 117, 95},
-                                                          {237, 201, 72},
-                                                          {186, 176, 172},
-                                                          {255, 87, 89},
-                                                          {176, 122, 161},
-                                                          {118, 183, 178},
-                                                          {255, 157, 167}}};
   for (double light = 0.5; light <= 1.0; light += 0.05) {
     const cv::Vec3b t = Shaded({78, 121, 167}, light);
     EXPECT_TRUE(range.Contains(t[0], t[1], t[2])) << light;
-    for (const auto& other : kOthers) {
+    for (const auto& other : sim_hil::kPublishedClutterRgb255) {
       const cv::Vec3b o = Shaded(other, light);
       EXPECT_FALSE(range.Contains(o[0], o[1], o[2])) << other[0] << "," << other[1] << "," << other[2];
     }

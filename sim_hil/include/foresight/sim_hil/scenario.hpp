@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -19,6 +20,16 @@ namespace foresight::sim_hil {
 
 // The published target colour, RGB (78, 121, 167) / 255.
 inline const Eigen::Vector3d kTargetRgb{78.0 / 255.0, 121.0 / 255.0, 167.0 / 255.0};
+// The published scenes' other block colours, RGB 0 .. 255.
+inline constexpr std::array<std::array<int, 3>, 9> kPublishedClutterRgb255 = {{{89, 161, 79},
+                                                                              {242, 142, 43},
+                                                                              {156, 117, 95},
+                                                                              {237, 201, 72},
+                                                                              {186, 176, 172},
+                                                                              {255, 87, 89},
+                                                                              {176, 122, 161},
+                                                                              {118, 183, 178},
+                                                                              {255, 157, 167}}};
 
 struct SceneObject {
   models::ShapeClass shape = models::ShapeClass::kCube;
