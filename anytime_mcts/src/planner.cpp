@@ -123,6 +123,7 @@ struct SearchContext {
   const PlannerConfig* config;
   const models::PlanarScene* scene;
   const std::vector<std::unique_ptr<models::PushModel>>* models;
+  const std::vector<std::unique_ptr<models::PushModel>>* robust_models;  // empty: nominal only
   const std::vector<double>* particle_cdf;
   const models::GraspEvaluator* grasps;
   const std::atomic<bool>* stop;
@@ -199,6 +200,41 @@ void Expand(MctsPlanner::Tree& tree, Node& node, const SearchContext& ctx, Candi
   node.expand.store(2, std::memory_order_release);
 }
 
+// The target left the workspace, or ended so close to its edge that it counts as lost.
+bool TargetLost(const SearchContext& ctx, const models::PushOutcome& out, const models::PlanarState& s) {
+  const models::Vec2 target_xy = s.pose(ctx.scene->target).Translation();
+  const models::Workspace& ws = ctx.scene->workspace;
+  const double edge = ctx.config->target_edge_margin_m;
+  const bool near_edge = target_xy.x() < ws.x_min_m + edge || target_xy.x() > ws.x_max_m - edge ||
+                         target_xy.y() < ws.y_min_m + edge || target_xy.y() > ws.y_max_m - edge;
+  return ((out.left_mask >> ctx.scene->target) & 1u) || near_edge;
+}
+
+// The worst grasp score over predictions of a first push from perturbed start poses (every other
+// one with the robust friction variant), given the nominal prediction's score.
+double RobustScore(MctsPlanner::Tree& tree, const SearchContext& ctx, const models::GraspEvaluator& grasps,
+                   const models::PlanarState& parent, const models::Push& push, std::int32_t candidate,
+                   std::size_t particle, double nominal) {
+  const PlannerConfig& cfg = *ctx.config;
+  double grasp = nominal;
+  models::RandomStream noise(models::HashKeys(tree.seed, kPurposeRobust, static_cast<std::uint64_t>(candidate)));
+  for (int k = 1; k < cfg.robust_samples && grasp > 0.0; ++k) {
+    models::PlanarState start = parent, after;
+    for (int i = 0; i < start.num_objects; ++i) {
+      start.pose(i).x_m += cfg.robust_position_sigma_m * noise.Normal();
+      start.pose(i).y_m += cfg.robust_position_sigma_m * noise.Normal();
+      start.pose(i).yaw_rad += cfg.robust_yaw_sigma_rad * noise.Normal();
+    }
+    const bool variant = !ctx.robust_models->empty() && k % 2 == 0;
+    const models::PushModel& m = variant ? *(*ctx.robust_models)[particle] : *(*ctx.models)[particle];
+    const models::PushOutcome o = m.Predict(start, push, &after);
+    tree.model_calls.fetch_add(1, std::memory_order_relaxed);
+    if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
+    grasp = ((o.left_mask >> ctx.scene->target) & 1u) ? 0.0 : std::min(grasp, grasps.Evaluate(*ctx.scene, after).score);
+  }
+  return grasp;
+}
+
 // Simulates a claimed child's push; false when the state arena is full.
 bool Materialise(MctsPlanner::Tree& tree, Node& parent, Node& child, const SearchContext& ctx, std::int64_t iteration) {
   const std::int64_t slot = MctsPlanner::Tree::Bump(tree.state_count, 1, tree.capacity);
@@ -220,28 +256,12 @@ bool Materialise(MctsPlanner::Tree& tree, Node& parent, Node& child, const Searc
   tree.model_calls.fetch_add(1, std::memory_order_relaxed);
   if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
   child.state = static_cast<std::int32_t>(slot);
-  const models::Vec2 target_xy = s.pose(ctx.scene->target).Translation();
-  const models::Workspace& ws = ctx.scene->workspace;
-  const double edge = ctx.config->target_edge_margin_m;
-  const bool near_edge = target_xy.x() < ws.x_min_m + edge || target_xy.x() > ws.x_max_m - edge ||
-                         target_xy.y() < ws.y_min_m + edge || target_xy.y() > ws.y_max_m - edge;
-  const bool target_lost = ((out.left_mask >> ctx.scene->target) & 1u) || near_edge;
+  const bool target_lost = TargetLost(ctx, out, s);
   double grasp = target_lost ? 0.0 : ctx.grasps->Evaluate(*ctx.scene, s).score;
   // First pushes: the worst score over predictions from perturbed start poses.
   if (child.depth == 1 && grasp > 0.0) {
-    models::RandomStream noise(models::HashKeys(tree.seed, kPurposeRobust, static_cast<std::uint64_t>(child.candidate)));
-    for (int k = 1; k < ctx.config->robust_samples && grasp > 0.0; ++k) {
-      models::PlanarState start = tree.states[static_cast<std::size_t>(parent.state)], after;
-      for (int i = 0; i < start.num_objects; ++i) {
-        start.pose(i).x_m += ctx.config->robust_position_sigma_m * noise.Normal();
-        start.pose(i).y_m += ctx.config->robust_position_sigma_m * noise.Normal();
-        start.pose(i).yaw_rad += ctx.config->robust_yaw_sigma_rad * noise.Normal();
-      }
-      const models::PushOutcome o = (*ctx.models)[particle]->Predict(start, tree.candidates[static_cast<std::size_t>(child.candidate)].push, &after);
-      tree.model_calls.fetch_add(1, std::memory_order_relaxed);
-      if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
-      grasp = ((o.left_mask >> ctx.scene->target) & 1u) ? 0.0 : std::min(grasp, ctx.grasps->Evaluate(*ctx.scene, after).score);
-    }
+    grasp = RobustScore(tree, ctx, *ctx.grasps, tree.states[static_cast<std::size_t>(parent.state)],
+                        tree.candidates[static_cast<std::size_t>(child.candidate)].push, child.candidate, particle, grasp);
   }
   child.grasp = static_cast<float>(grasp);
   child.terminal = target_lost || child.grasp >= ctx.config->grasp_threshold || child.depth >= ctx.config->max_depth;
@@ -333,6 +353,43 @@ void Iterate(MctsPlanner::Tree& tree, const SearchContext& ctx, CandidateList* s
   path[0]->visits.fetch_add(1, std::memory_order_relaxed);
 }
 
+// Once a first push is known to free the target surely, the first pushes are ranked again by a
+// wider margin: the robust grasp score with sure clearance polish_clearance_m, over the root's
+// candidates split among the threads (candidate c goes to thread c % threads). The nominal model
+// is off by millimetres in single pushes and by centimetres in chains, so of the pushes that
+// all "surely" free the target the one leaving the most room is the best bet.
+struct PolishResult {
+  double margin = -1.0;
+  int child = -1;  // root child index in the first tree
+};
+
+void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const models::GraspEvaluator& margin_grasps,
+                  int thread, int threads, PolishResult* result) {
+  const Node& root = tree.nodes[0];
+  const models::PlanarState& start = tree.states[0];
+  Clock::duration peak{0};
+  for (int c = thread; c < root.num_children; c += threads) {
+    const Clock::time_point t0 = Clock::now();
+    if (ctx.stop->load(std::memory_order_relaxed) || (ctx.has_deadline && t0 + peak >= ctx.deadline)) break;
+    const std::int32_t candidate = tree.nodes[static_cast<std::size_t>(root.first_child + c)].candidate;
+    const models::Push& push = tree.candidates[static_cast<std::size_t>(candidate)].push;
+    models::PlanarState after;
+    const models::PushOutcome out = ctx.models->front()->Predict(start, push, &after);
+    tree.model_calls.fetch_add(1, std::memory_order_relaxed);
+    if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
+    double margin = TargetLost(ctx, out, after) ? 0.0 : margin_grasps.Evaluate(*ctx.scene, after).score;
+    if (margin > result->margin) margin = RobustScore(tree, ctx, margin_grasps, start, push, candidate, 0, margin);
+    if (margin > result->margin) *result = {margin, c};
+    if (ctx.has_deadline) peak = std::max(peak, Clock::now() - t0);
+  }
+}
+
+models::GraspConfig PolishGrasp(const PlannerConfig& config) {
+  models::GraspConfig g = config.search_grasp;
+  if (config.polish_clearance_m > 0.0) g.sure_clearance_m = config.polish_clearance_m;
+  return g;
+}
+
 }  // namespace
 
 PlannerConfig Vft150Config() {
@@ -351,6 +408,8 @@ PlannerConfig Vft150Config() {
   c.search_grasp = models::GraspConfig{};  // the decision's own grasp score as reward
   c.candidates.target_only_pushes = false;  // candidates on every object
   c.stop_when_solved = false;
+  c.polish_clearance_m = 0.0;
+  c.robust_pusher_friction = 0.0;
   return c;
 }
 
@@ -359,6 +418,7 @@ MctsPlanner::MctsPlanner(const PlannerConfig& config, std::vector<ParamParticle>
       particles_(std::move(particles)),
       grasps_(config.grasp),
       search_grasps_(config.search_grasp),
+      polish_grasps_(PolishGrasp(config)),
       pool_(std::max(1, config.threads)) {
   if (config_.threads < 1 || config_.threads > kMaxThreads) {
     throw std::invalid_argument("planner: threads must be in [1, " + std::to_string(kMaxThreads) + "], got " +
@@ -374,6 +434,12 @@ MctsPlanner::MctsPlanner(const PlannerConfig& config, std::vector<ParamParticle>
     particle_cdf_.push_back(total += p.weight);
     models_.push_back(std::make_unique<models::PushModel>(models::PlanarScene{}, p.params, models::PusherGeometry{}, config_.model));
     models_.back()->Reserve(models::kMaxObjects, 2048);
+    if (config_.robust_pusher_friction > 0.0) {
+      models::PushParams variant = p.params;
+      variant.pusher_object_friction = config_.robust_pusher_friction;
+      robust_models_.push_back(std::make_unique<models::PushModel>(models::PlanarScene{}, variant, models::PusherGeometry{}, config_.model));
+      robust_models_.back()->Reserve(models::kMaxObjects, 2048);
+    }
   }
   const int trees = config_.mode == ParallelMode::kRootParallel ? config_.threads : 1;
   for (int t = 0; t < trees; ++t) {
@@ -398,6 +464,7 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   }
   stop_.store(false, std::memory_order_relaxed);
   for (auto& m : models_) m->Reset(world.scene);
+  for (auto& m : robust_models_) m->Reset(world.scene);
   anytime_mcts::Plan plan;
   plan.stats.threads = config_.threads;
 
@@ -415,6 +482,7 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   ctx.config = &config_;
   ctx.scene = &models_.front()->scene();
   ctx.models = &models_;
+  ctx.robust_models = &robust_models_;
   ctx.particle_cdf = &particle_cdf_;
   ctx.grasps = &search_grasps_;
   ctx.stop = &stop_;
@@ -479,6 +547,21 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = mine;
   };
   pool_.Run(threads, job);
+
+  // A sure first push was found: rank the first pushes again by the wider margin.
+  PolishResult polished;
+  if (solved.load() && config_.polish_clearance_m > 0.0 && !stop_.load()) {
+    const double x = std::min(1.0, config_.search_grasp.sure_clearance_m / config_.polish_clearance_m);
+    const double floor = x * x * (3.0 - 2.0 * x);  // the margin score of a just-sure grasp
+    std::array<PolishResult, kMaxThreads> found;
+    found.fill({floor - 1e-9, -1});
+    auto polish = [&](int t) { PolishThread(first_tree, ctx, polish_grasps_, t, threads, &found[static_cast<std::size_t>(t)]); };
+    pool_.Run(threads, polish);
+    for (int t = 0; t < threads; ++t) {
+      const PolishResult& f = found[static_cast<std::size_t>(t)];
+      if (f.child >= 0 && (f.margin > polished.margin || (f.margin == polished.margin && f.child < polished.child))) polished = f;
+    }
+  }
 
   // Merge the trees' root children by action: visits and value sums add up.
   struct Merged {
@@ -545,6 +628,13 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
       }
       n = next;
     }
+  }
+  if (polished.child >= 0) {
+    plan.stats.used_fallback = false;
+    plan.expected_value = config_.discount;
+    plan.pushes[0] = first_tree.candidates[static_cast<std::size_t>(
+        first_tree.nodes[static_cast<std::size_t>(first_tree.nodes[0].first_child + polished.child)].candidate)].push;
+    plan.num_pushes = 1;
   }
   return finish();
 }

@@ -156,6 +156,47 @@ TEST(MctsPlanner, SearchAllocatesNothingAfterWarmUp) {
   EXPECT_EQ(plan.stats.iterations, 200);
 }
 
+TEST(MctsPlanner, SolvedSearchAndItsPolishAllocateNothing) {
+  const models::PlanarWorld w = Blocked();
+  MctsPlanner planner(Config(2), Particles());
+  Budget budget;
+  budget.iterations = 2000;
+  planner.Plan(w, budget);
+  const testing::AllocationGuard guard;
+  const Plan plan = planner.Plan(w, budget);
+  EXPECT_EQ(guard.count(), 0u);
+  EXPECT_LT(plan.stats.iterations, 2 * 2000);  // stopped on the first sure push, then polished
+}
+
+// The grasp score of the target after a push under the nominal model, with sure clearance sure_m.
+double ScoreAfter(const models::PlanarWorld& w, const models::Push& push, double sure_m) {
+  models::GraspConfig g;
+  g.sure_clearance_m = sure_m;
+  const models::PushModel model(w.scene, models::DefaultPushParams());
+  models::PlanarState after;
+  model.Predict(w.state, push, &after);
+  return models::GraspEvaluator(g).Evaluate(w.scene, after).score;
+}
+
+TEST(MctsPlanner, OfTheSureFirstPushesTakesTheOneLeavingTheMostRoom) {
+  const models::PlanarWorld w = Blocked();
+  Budget budget;
+  budget.iterations = 2000;
+  PlannerConfig first_found = Config();
+  first_found.polish_clearance_m = 0.0;
+  const Plan a = MctsPlanner(first_found, Particles()).Plan(w, budget);
+  const Plan b = MctsPlanner(Config(), Particles()).Plan(w, budget);
+  ASSERT_EQ(a.kind, Plan::Kind::kPush);
+  ASSERT_EQ(b.kind, Plan::Kind::kPush);
+  const double sure = Config().search_grasp.sure_clearance_m, wide = Config().polish_clearance_m;
+  // Both free the target surely under the search's strict score; the polished one leaves more room.
+  EXPECT_DOUBLE_EQ(ScoreAfter(w, a.pushes[0], sure), 1.0);
+  EXPECT_DOUBLE_EQ(ScoreAfter(w, b.pushes[0], sure), 1.0);
+  EXPECT_GT(ScoreAfter(w, b.pushes[0], wide), ScoreAfter(w, a.pushes[0], wide));
+  EXPECT_EQ(b.num_pushes, 1);
+  EXPECT_GT(b.stats.model_calls, a.stats.model_calls);
+}
+
 TEST(MctsPlanner, NodeCapStopsExpansionWithoutFailing) {
   PlannerConfig cfg = Config(1);
   cfg.memory_bytes = 64u << 10;  // a few dozen nodes

@@ -69,8 +69,17 @@ struct PlannerConfig {
   int robust_samples = 3;
   double robust_position_sigma_m = 0.002;
   double robust_yaw_sigma_rad = 0.035;
+  // Every other perturbed prediction also uses this pusher-object friction (0: never): whether a
+  // pushed object slides along the fingers or is carried along is what the fitted model (0.05)
+  // gets wrong most often in clutter (vft-simple: 2.19 -> 2.11 actions with 0.3, 10 trials).
+  double robust_pusher_friction = 0.3;
   // Stop as soon as a single push reaches a grasp score of 1: no plan can then do better.
   bool stop_when_solved = true;
+  // Then rank every first push again by its robust grasp score with this sure clearance, and take
+  // the one leaving the most room (0: keep the first sure push found). The model is off by
+  // centimetres in chains: of the pushes that all "surely" free the target the roomiest is the
+  // best bet (vft-simple: 2.11 -> 2.02 actions, 10 trials).
+  double polish_clearance_m = 0.045;
   std::uint64_t seed = 0;
   CandidateConfig candidates{};
   models::PushModelConfig model{};
@@ -148,7 +157,8 @@ class MctsPlanner final : public PushPlanner {
   std::vector<ParamParticle> particles_;
   std::vector<double> particle_cdf_;
   std::vector<std::unique_ptr<models::PushModel>> models_;  // one per particle
-  models::GraspEvaluator grasps_, search_grasps_;
+  std::vector<std::unique_ptr<models::PushModel>> robust_models_;  // per particle, robust friction
+  models::GraspEvaluator grasps_, search_grasps_, polish_grasps_;
   ThreadPool pool_;
   std::vector<std::unique_ptr<Tree>> trees_;
   std::atomic<bool> stop_{false};
