@@ -210,15 +210,17 @@ bool TargetLost(const SearchContext& ctx, const models::PushOutcome& out, const 
   return ((out.left_mask >> ctx.scene->target) & 1u) || near_edge;
 }
 
-// The worst grasp score over predictions of a first push from perturbed start poses (every other
-// one with the robust friction variant), given the nominal prediction's score.
+// The mean grasp score over predictions of a first push: the nominal one and robust_samples - 1
+// from perturbed start poses (every other one with the robust friction variant). A chance that
+// the target comes free, rather than the worst case: a push that frees it in most outcomes is
+// worth more than a second push.
 double RobustScore(MctsPlanner::Tree& tree, const SearchContext& ctx, const models::GraspEvaluator& grasps,
                    const models::PlanarState& parent, const models::Push& push, std::int32_t candidate,
                    std::size_t particle, double nominal) {
   const PlannerConfig& cfg = *ctx.config;
-  double grasp = nominal;
+  double sum = nominal;
   models::RandomStream noise(models::HashKeys(tree.seed, kPurposeRobust, static_cast<std::uint64_t>(candidate)));
-  for (int k = 1; k < cfg.robust_samples && grasp > 0.0; ++k) {
+  for (int k = 1; k < cfg.robust_samples; ++k) {
     models::PlanarState start = parent, after;
     for (int i = 0; i < start.num_objects; ++i) {
       start.pose(i).x_m += cfg.robust_position_sigma_m * noise.Normal();
@@ -230,9 +232,9 @@ double RobustScore(MctsPlanner::Tree& tree, const SearchContext& ctx, const mode
     const models::PushOutcome o = m.Predict(start, push, &after);
     tree.model_calls.fetch_add(1, std::memory_order_relaxed);
     if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
-    grasp = ((o.left_mask >> ctx.scene->target) & 1u) ? 0.0 : std::min(grasp, grasps.Evaluate(*ctx.scene, after).score);
+    sum += ((o.left_mask >> ctx.scene->target) & 1u) ? 0.0 : grasps.Evaluate(*ctx.scene, after).score;
   }
-  return grasp;
+  return sum / std::max(1, cfg.robust_samples);
 }
 
 // Simulates a claimed child's push; false when the state arena is full.
@@ -258,7 +260,7 @@ bool Materialise(MctsPlanner::Tree& tree, Node& parent, Node& child, const Searc
   child.state = static_cast<std::int32_t>(slot);
   const bool target_lost = TargetLost(ctx, out, s);
   double grasp = target_lost ? 0.0 : ctx.grasps->Evaluate(*ctx.scene, s).score;
-  // First pushes: the worst score over predictions from perturbed start poses.
+  // First pushes: the mean score over predictions from perturbed start poses.
   if (child.depth == 1 && grasp > 0.0) {
     grasp = RobustScore(tree, ctx, *ctx.grasps, tree.states[static_cast<std::size_t>(parent.state)],
                         tree.candidates[static_cast<std::size_t>(child.candidate)].push, child.candidate, particle, grasp);
@@ -378,7 +380,11 @@ void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const model
     tree.model_calls.fetch_add(1, std::memory_order_relaxed);
     if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
     double margin = TargetLost(ctx, out, after) ? 0.0 : margin_grasps.Evaluate(*ctx.scene, after).score;
-    if (margin > result->margin) margin = RobustScore(tree, ctx, margin_grasps, start, push, candidate, 0, margin);
+    // The mean over the robust predictions can beat the best found only if this bound does.
+    const int n = std::max(1, ctx.config->robust_samples);
+    if (margin > 0.0 && (margin + n - 1) / n > result->margin) {
+      margin = RobustScore(tree, ctx, margin_grasps, start, push, candidate, 0, margin);
+    }
     if (margin > result->margin) *result = {margin, c};
     if (ctx.has_deadline) peak = std::max(peak, Clock::now() - t0);
   }

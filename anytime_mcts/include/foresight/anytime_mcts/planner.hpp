@@ -63,10 +63,12 @@ struct PlannerConfig {
   // A state whose target centre is closer than this to the workspace edge counts as a lost target
   // (value 0): pushes overshoot the model, and off the workspace the episode is lost.
   double target_edge_margin_m = 0.05;
-  // Robust rewards for the first push: its grasp score is the worst over this many predictions
+  // Robust rewards for the first push: its grasp score is the mean over this many predictions
   // from start poses perturbed by robust_sigma (the nominal one included). The reference world is
-  // chaotic: a push whose outcome flips under a millimetre of pose error is a poor bet.
-  int robust_samples = 3;
+  // chaotic: a push whose outcome flips under a millimetre of pose error is a poor bet, but one
+  // that frees the target in most outcomes beats a second push (vft-hard, 5 trials per scene:
+  // 2.49 actions with the worst of 3, 2.44 with the mean of 4).
+  int robust_samples = 4;
   double robust_position_sigma_m = 0.002;
   double robust_yaw_sigma_rad = 0.035;
   // Every other perturbed prediction also uses this pusher-object friction (0: never): whether a
