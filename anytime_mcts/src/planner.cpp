@@ -219,8 +219,11 @@ double RobustScore(MctsPlanner::Tree& tree, const SearchContext& ctx, const mode
                    std::size_t particle, double nominal) {
   const PlannerConfig& cfg = *ctx.config;
   double sum = nominal;
+  int samples = 1;
   models::RandomStream noise(models::HashKeys(tree.seed, kPurposeRobust, static_cast<std::uint64_t>(candidate)));
-  for (int k = 1; k < cfg.robust_samples; ++k) {
+  for (int k = 1; k < cfg.robust_samples; ++k, ++samples) {
+    // Past the deadline the mean is over the predictions made: a dense push costs a millisecond.
+    if (ctx.has_deadline && Clock::now() >= ctx.deadline) break;
     models::PlanarState start = parent, after;
     for (int i = 0; i < start.num_objects; ++i) {
       start.pose(i).x_m += cfg.robust_position_sigma_m * noise.Normal();
@@ -234,7 +237,7 @@ double RobustScore(MctsPlanner::Tree& tree, const SearchContext& ctx, const mode
     if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
     sum += ((o.left_mask >> ctx.scene->target) & 1u) ? 0.0 : grasps.Evaluate(*ctx.scene, after).score;
   }
-  return sum / std::max(1, cfg.robust_samples);
+  return sum / samples;
 }
 
 // Simulates a claimed child's push; false when the state arena is full.
@@ -384,6 +387,7 @@ void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const model
     const int n = std::max(1, ctx.config->robust_samples);
     if (margin > 0.0 && (margin + n - 1) / n > result->margin) {
       margin = RobustScore(tree, ctx, margin_grasps, start, push, candidate, 0, margin);
+      if (ctx.has_deadline && Clock::now() >= ctx.deadline) break;  // a mean cut short ranks nothing
     }
     if (margin > result->margin) *result = {margin, c};
     if (ctx.has_deadline) peak = std::max(peak, Clock::now() - t0);
