@@ -70,6 +70,21 @@ class VirtualLoss {
   Node* node_ = nullptr;
 };
 
+// 1/n and 1/sqrt(n) for the visit counts UCT sees most: a division and a square root per child
+// were most of a search's time at a root with hundreds of admitted children.
+struct VisitTables {
+  static constexpr int kSize = 8192;
+  std::array<double, kSize> inv{}, inv_sqrt{};
+  VisitTables() {
+    for (int n = 1; n < kSize; ++n) inv[static_cast<std::size_t>(n)] = 1.0 / n, inv_sqrt[static_cast<std::size_t>(n)] = 1.0 / std::sqrt(n);
+  }
+  double Inv(std::int64_t n) const { return n < kSize ? inv[static_cast<std::size_t>(n)] : 1.0 / static_cast<double>(n); }
+  double InvSqrt(std::int64_t n) const {
+    return n < kSize ? inv_sqrt[static_cast<std::size_t>(n)] : 1.0 / std::sqrt(static_cast<double>(n));
+  }
+};
+const VisitTables kVisitTables;
+
 // Identity of a push for merging root-parallel trees by action.
 std::uint64_t ActionKey(const models::Push& p) {
   auto q = [](double v, double unit) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::lround(v / unit))); };
@@ -326,16 +341,16 @@ void Iterate(MctsPlanner::Tree& tree, const SearchContext& ctx, CandidateList* s
     // UCT over ready children; virtual loss counts as visits with zero return. Ties: lowest index.
     const int count = std::min<std::int32_t>(node->admitted.load(std::memory_order_acquire), node->num_children);
     const double parent_n = node->visits.load(std::memory_order_relaxed) + node->virtual_loss.load(std::memory_order_relaxed) + 1.0;
-    const double log_n = std::log(parent_n);
+    const double explore = cfg.ucb_c * std::sqrt(std::log(parent_n));
     Node* best = nullptr;
     double best_u = -std::numeric_limits<double>::infinity();
     for (int c = 0; c < count; ++c) {
       Node& child = tree.nodes[static_cast<std::size_t>(node->first_child + c)];
       if (!child.ready.load(std::memory_order_acquire)) continue;
-      const double v = child.visits.load(std::memory_order_relaxed);
-      const double vl = child.virtual_loss.load(std::memory_order_relaxed);
-      const double w = static_cast<double>(child.value_fp.load(std::memory_order_relaxed)) / kFixedPoint;
-      const double u = w / (v + vl + 1e-9) + cfg.ucb_c * std::sqrt(log_n / (v + vl + 1.0));
+      const std::int64_t visits = static_cast<std::int64_t>(child.visits.load(std::memory_order_relaxed)) +
+                             child.virtual_loss.load(std::memory_order_relaxed);
+      const double w = static_cast<double>(child.value_fp.load(std::memory_order_relaxed)) * (1.0 / kFixedPoint);
+      const double u = (visits > 0 ? w * kVisitTables.Inv(visits) : 0.0) + explore * kVisitTables.InvSqrt(visits + 1);
       if (u > best_u) best_u = u, best = &child;
     }
     if (best == nullptr) break;
