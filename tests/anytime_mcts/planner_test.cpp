@@ -142,30 +142,34 @@ TEST(MctsPlanner, SharedTreeSearchesWithTwoThreads) {
   EXPECT_GE(plan.expected_value, 0.8 * 0.8 - 1e-9);
 }
 
-TEST(MctsPlanner, SearchAllocatesNothingAfterWarmUp) {
+// Plans Blocked() twice with an iteration budget; the second, warmed-up search is counted (on
+// the calling thread, which runs all of a one-thread search).
+Plan PlanWarm(const PlannerConfig& cfg, std::int64_t iterations, std::uint64_t* allocations) {
   const models::PlanarWorld w = Blocked();
-  PlannerConfig cfg = Config(1);
-  cfg.stop_when_solved = false;
   MctsPlanner planner(cfg, Particles());
   Budget budget;
-  budget.iterations = 200;
+  budget.iterations = iterations;
   planner.Plan(w, budget);
   const testing::AllocationGuard guard;
   const Plan plan = planner.Plan(w, budget);
-  EXPECT_EQ(guard.count(), 0u);
+  *allocations = guard.count();
+  return plan;
+}
+
+TEST(MctsPlanner, SearchAllocatesNothingAfterWarmUp) {
+  PlannerConfig cfg = Config(1);
+  cfg.stop_when_solved = false;
+  std::uint64_t allocations = 1;
+  const Plan plan = PlanWarm(cfg, 200, &allocations);
+  EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(plan.stats.iterations, 200);
 }
 
 TEST(MctsPlanner, SolvedSearchAndItsPolishAllocateNothing) {
-  const models::PlanarWorld w = Blocked();
-  MctsPlanner planner(Config(2), Particles());
-  Budget budget;
-  budget.iterations = 2000;
-  planner.Plan(w, budget);
-  const testing::AllocationGuard guard;
-  const Plan plan = planner.Plan(w, budget);
-  EXPECT_EQ(guard.count(), 0u);
-  EXPECT_LT(plan.stats.iterations, 2 * 2000);  // stopped on the first sure push, then polished
+  std::uint64_t allocations = 1;
+  const Plan plan = PlanWarm(Config(1), 2000, &allocations);
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_LT(plan.stats.iterations, 2000);  // stopped on the first sure push, then polished
 }
 
 // The grasp score of the target after a push under the nominal model, with sure clearance sure_m.
