@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <future>
+#include <thread>
 
 namespace foresight::anytime_mcts {
 namespace {
@@ -82,7 +83,9 @@ TEST(MctsPlanner, StopsWhenAskedFromAnotherThread) {
   Budget budget;
   budget.iterations = std::int64_t{1} << 40;  // never reached: only Stop() ends this search
   auto result = std::async(std::launch::async, [&] { return planner.Plan(w, budget); });
-  // Plan() clears a stop that arrives before it has started: keep asking until it returns.
+  // Let the search get going (setting up the trees takes a while under ThreadSanitizer); Plan()
+  // clears a stop that arrives before it has started, so keep asking until it returns.
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready &&
          std::chrono::steady_clock::now() < give_up) {
