@@ -215,6 +215,12 @@ void Expand(MctsPlanner::Tree& tree, Node& node, const SearchContext& ctx, Candi
   node.expand.store(2, std::memory_order_release);
 }
 
+// One model call, counted on the tree and, when a limit spans all trees, on the shared count.
+void CountModelCall(MctsPlanner::Tree& tree, const SearchContext& ctx) {
+  tree.model_calls.fetch_add(1, std::memory_order_relaxed);
+  if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
+}
+
 // The target left the workspace, or ended so close to its edge that it counts as lost.
 bool TargetLost(const SearchContext& ctx, const models::PushOutcome& out, const models::PlanarState& s) {
   const models::Vec2 target_xy = s.pose(ctx.scene->target).Translation();
@@ -248,8 +254,7 @@ double RobustScore(MctsPlanner::Tree& tree, const SearchContext& ctx, const mode
     const bool variant = !ctx.robust_models->empty() && k % 2 == 0;
     const models::PushModel& m = variant ? *(*ctx.robust_models)[particle] : *(*ctx.models)[particle];
     const models::PushOutcome o = m.Predict(start, push, &after);
-    tree.model_calls.fetch_add(1, std::memory_order_relaxed);
-    if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
+    CountModelCall(tree, ctx);
     sum += ((o.left_mask >> ctx.scene->target) & 1u) ? 0.0 : grasps.Evaluate(*ctx.scene, after).score;
   }
   return sum / samples;
@@ -273,8 +278,7 @@ bool Materialise(MctsPlanner::Tree& tree, Node& parent, Node& child, const Searc
   models::PlanarState& s = tree.states[static_cast<std::size_t>(slot)];
   const models::PushOutcome out = (*ctx.models)[particle]->Predict(tree.states[static_cast<std::size_t>(parent.state)],
                                                                   tree.candidates[static_cast<std::size_t>(child.candidate)].push, &s);
-  tree.model_calls.fetch_add(1, std::memory_order_relaxed);
-  if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
+  CountModelCall(tree, ctx);
   child.state = static_cast<std::int32_t>(slot);
   const bool target_lost = TargetLost(ctx, out, s);
   double grasp = target_lost ? 0.0 : ctx.grasps->Evaluate(*ctx.scene, s).score;
@@ -387,6 +391,7 @@ void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const model
                   int thread, int threads, PolishResult* result) {
   const Node& root = tree.nodes[0];
   const models::PlanarState& start = tree.states[0];
+  const int samples = std::max(1, ctx.config->robust_samples);
   Clock::duration peak{0};
   for (int c = thread; c < root.num_children; c += threads) {
     const Clock::time_point t0 = Clock::now();
@@ -395,12 +400,10 @@ void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const model
     const models::Push& push = tree.candidates[static_cast<std::size_t>(candidate)].push;
     models::PlanarState after;
     const models::PushOutcome out = ctx.models->front()->Predict(start, push, &after);
-    tree.model_calls.fetch_add(1, std::memory_order_relaxed);
-    if (ctx.shared_model_calls) ctx.shared_model_calls->fetch_add(1, std::memory_order_relaxed);
+    CountModelCall(tree, ctx);
     double margin = TargetLost(ctx, out, after) ? 0.0 : margin_grasps.Evaluate(*ctx.scene, after).score;
     // The mean over the robust predictions can beat the best found only if this bound does.
-    const int n = std::max(1, ctx.config->robust_samples);
-    if (margin > 0.0 && (margin + n - 1) / n > result->margin) {
+    if (margin > 0.0 && (margin + samples - 1) / samples > result->margin) {
       margin = RobustScore(tree, ctx, margin_grasps, start, push, candidate, 0, margin);
       if (ctx.has_deadline && Clock::now() >= ctx.deadline) break;  // a mean cut short ranks nothing
     }
@@ -576,8 +579,8 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   // A sure first push was found: rank the first pushes again by the wider margin.
   PolishResult polished;
   if (solved.load() && config_.polish_clearance_m > 0.0 && !stop_.load()) {
-    const double x = std::min(1.0, config_.search_grasp.sure_clearance_m / config_.polish_clearance_m);
-    const double floor = x * x * (3.0 - 2.0 * x);  // the margin score of a just-sure grasp
+    // The margin score of a grasp just sure under the search's score.
+    const double floor = models::GraspScoreAtClearance(polish_grasps_.config(), config_.search_grasp.sure_clearance_m);
     std::array<PolishResult, kMaxThreads> found;
     found.fill({floor - 1e-9, -1});
     auto polish = [&](int t) { PolishThread(first_tree, ctx, polish_grasps_, t, threads, &found[static_cast<std::size_t>(t)]); };

@@ -196,10 +196,12 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
   // share of it): the evidence for choosing GraspConfig::sure_clearance_m.
   nlohmann::json sweep = nlohmann::json::array();
   {
-    double lo = 0.0, hi = 1.0;  // the clearance share x with smoothstep(x) = threshold, by bisection
+    models::GraspConfig unit;
+    unit.sure_clearance_m = 1.0;
+    double lo = 0.0, hi = 1.0;  // the clearance share x scoring the threshold, by bisection
     for (int i = 0; i < 60; ++i) {
       const double m = 0.5 * (lo + hi);
-      (m * m * (3.0 - 2.0 * m) < threshold ? lo : hi) = m;
+      (models::GraspScoreAtClearance(unit, m) < threshold ? lo : hi) = m;
     }
     const double x = 0.5 * (lo + hi);
     for (double sure_mm : {1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 6.0}) {

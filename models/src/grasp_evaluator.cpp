@@ -113,6 +113,12 @@ bool SqueezeHolds(const GraspConfig& config, const ConvexPolygon& p, const Vec2&
 
 GraspEvaluator::GraspEvaluator(const GraspConfig& config) : config_(config) {}
 
+double GraspScoreAtClearance(const GraspConfig& config, double clearance_m) {
+  if (clearance_m <= 0.0) return 0.0;
+  const double x = std::min(1.0, clearance_m / config.sure_clearance_m);
+  return x * x * (3.0 - 2.0 * x);
+}
+
 namespace {
 
 // The footprints a grasp is checked against, placed once per evaluation.
@@ -183,8 +189,7 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   }
   g.clearance_m = clearance;
   if (clearance <= 0.0) return g;
-  const double x = std::min(1.0, clearance / config.sure_clearance_m);
-  g.score = x * x * (3.0 - 2.0 * x);  // smooth from 0 (touching) to 1 (sure)
+  g.score = GraspScoreAtClearance(config, clearance);
   return g;
 }
 

@@ -46,6 +46,10 @@ struct Grasp {
   bool feasible() const { return score > 0.0; }
 };
 
+// The score of a feasible grasp with clearance_m to the nearest neighbour: smooth from 0
+// (touching) to 1 at config.sure_clearance_m and beyond.
+double GraspScoreAtClearance(const GraspConfig& config, double clearance_m);
+
 class GraspEvaluator {
  public:
   explicit GraspEvaluator(const GraspConfig& config = {});
