@@ -16,3 +16,9 @@ target_link_libraries(foresight_bench
   PRIVATE foresight::compile_options)
 target_link_libraries(foresight_bench PUBLIC foresight::drivers)
 target_link_libraries(foresight_bench PUBLIC foresight::perception)
+
+# Google Benchmark micro-benchmarks of the model's hot calls (profiling; not the reported figures).
+find_package(benchmark REQUIRED)
+add_executable(foresight_micro micro/model_micro.cpp)
+target_link_libraries(foresight_micro PRIVATE foresight::bench benchmark::benchmark foresight::compile_options)
+target_compile_definitions(foresight_micro PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

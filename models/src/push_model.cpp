@@ -693,6 +693,14 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
       const int obj = slot_obj[static_cast<std::size_t>(contacts[static_cast<std::size_t>(c)].b)];
       if (!dynamic[static_cast<std::size_t>(slot_of[static_cast<std::size_t>(obj)])]) make_dynamic(obj);
     }
+    // Objects that moved in the last step start dynamic too (a chain stays one island), so the
+    // step is not first solved against them as walls, and the relaxing step separates them all.
+    if (num_dynamic > 0 || relaxing) {
+      for (int i = 0; i < n; ++i) {
+        const int slot = slot_of[static_cast<std::size_t>(i)];
+        if (was_moving[static_cast<std::size_t>(i)] && (slot < 0 || !dynamic[static_cast<std::size_t>(slot)])) make_dynamic(i);
+      }
+    }
 
     // Free flight: jump to just before the next contact along the push.
     if (num_dynamic == 0 && relaxing) break;
@@ -773,7 +781,16 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     }
     // Solve exactly; static neighbours the solution presses on become dynamic and it is solved
     // again. Gauss-Seidel is the fallback when pivoting does not settle.
-    auto solve_step = [&]() {
+    // Whether a pressing contact touches a static slot (the island would grow).
+    auto presses_static = [&]() {
+      for (int c = 0; c < num_contacts; ++c) {
+        const Contact& ct = contacts[static_cast<std::size_t>(c)];
+        if (ct.lambda_n > 0.0 && (!dynamic[static_cast<std::size_t>(ct.a)] || !dynamic[static_cast<std::size_t>(ct.b)])) return true;
+      }
+      return false;
+    };
+    // Solves the step; true when it was left unsolved for the island to grow first.
+    auto solve_step = [&](bool may_grow) {
       // A few warm Gauss-Seidel sweeps guess the active set; pivoting then makes it exact.
       for (int q = 0; q < num_slots; ++q) dp[static_cast<std::size_t>(q)] = Vec2::Zero(), dtheta[static_cast<std::size_t>(q)] = 0.0;
       for (int c = 0; c < num_contacts; ++c) {
@@ -806,18 +823,22 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
                          dp.data(), dtheta.data())) {
         dp[kPusherSlot] = Vec2::Zero();
         dtheta[kPusherSlot] = 0.0;
-        return;
+        return false;
       }
-      // Pivoting did not settle: finish with Gauss-Seidel from its guess.
+      // Pivoting did not settle: go on from the Gauss-Seidel guess. When that guess presses on a
+      // static neighbour (typically a body jammed against it) the island grows first and the
+      // step is solved again; otherwise Gauss-Seidel finishes it.
       dp = dp_gs;
       dtheta = dtheta_gs;
       for (int c = 0; c < num_contacts; ++c) {
         contacts[static_cast<std::size_t>(c)].lambda_n = lambda_n_gs[static_cast<std::size_t>(c)];
         contacts[static_cast<std::size_t>(c)].lambda_t = lambda_t_gs[static_cast<std::size_t>(c)];
       }
+      if (may_grow && num_dynamic < kMaxIsland && presses_static()) return true;
       solve(config_.solver_iterations);
+      return false;
     };
-    solve_step();
+    bool unsolved = solve_step(true);
     for (int round = 0; round < kMaxIsland; ++round) {
       bool grew = false;
       for (int c = 0; c < num_contacts; ++c) {
@@ -829,8 +850,9 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
         }
       }
       if (!grew) break;
-      solve_step();
+      unsolved = solve_step(round + 1 < kMaxIsland);
     }
+    if (unsolved) solve(config_.solver_iterations);
     outcome.max_island = std::max(outcome.max_island, num_dynamic);
 
     // Integrate: each object turns about its centre of pressure and translates with it.

@@ -5,7 +5,9 @@
 //
 // Each step the pusher advances by step_m; contacts within a margin become constraints
 // (no penetration, friction cone) on the planar displacements of the objects they reach (the
-// island is grown lazily from the pusher), which minimise the limit-surface dissipation metric.
+// island starts from the pusher's contacts and the objects that moved in the last step, and grows
+// when the solution presses on a static neighbour), which minimise the limit-surface dissipation
+// metric.
 // A few Gauss-Seidel sweeps guess the active set; up to exact_max_rows rows it is then solved
 // exactly by pivoting, beyond that by Gauss-Seidel. Each object's metric is reweighted by its
 // previous speed so that chains share force the Coulomb way. A last step without pusher motion
