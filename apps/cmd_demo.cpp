@@ -52,9 +52,9 @@ void RunDemo(const DemoOptions& opt) {
                   static_cast<long long>(plan.stats.model_calls), plan.stats.time_used_ms);
     } else {
       std::snprintf(caption, sizeof caption, "%d: grasp (score %.2f)", action + 1, plan.grasp.score);
-      std::printf("action %d: grasp at (%.3f, %.3f), closing axis %.0f deg, score %.2f; %.1f ms\n", action + 1,
-                  plan.grasp.pose_W.x_m, plan.grasp.pose_W.y_m, plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi,
-                  plan.grasp.score, plan.stats.time_used_ms);
+      std::printf("action %d: grasp at (%.3f, %.3f), closing axis %.0f deg, fingers open %.0f mm, score %.2f; %.1f ms\n",
+                  action + 1, plan.grasp.pose_W.x_m, plan.grasp.pose_W.y_m, plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi,
+                  1000.0 * plan.grasp.opening_m, plan.grasp.score, plan.stats.time_used_ms);
     }
     frames.push_back(DrawPlan(world, &plan, caption));
     sim_hil::WritePng((out / ("action_" + std::to_string(action + 1) + ".png")).string(), frames.back());

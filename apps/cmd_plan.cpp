@@ -26,7 +26,7 @@ nlohmann::json PlanJson(const anytime_mcts::Plan& plan) {
   return {{"kind", plan.kind == anytime_mcts::Plan::Kind::kGraspNow ? "grasp" : "push"},
           {"expected_value", plan.expected_value},
           {"grasp", {{"x", plan.grasp.pose_W.x_m}, {"y", plan.grasp.pose_W.y_m}, {"yaw_rad", plan.grasp.pose_W.yaw_rad},
-                     {"score", plan.grasp.score}}},
+                     {"opening_m", plan.grasp.opening_m}, {"score", plan.grasp.score}}},
           {"pushes", pushes},
           {"stats", {{"iterations", s.iterations}, {"model_calls", s.model_calls}, {"nodes", s.nodes},
                      {"depth_reached", s.depth_reached}, {"time_used_ms", s.time_used_ms}, {"threads", s.threads},
@@ -81,8 +81,9 @@ void RegisterPlan(CLI::App& app) {
       std::printf("%s\n", PlanJson(plan).dump(2).c_str());
     } else {
       if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
-        std::printf("grasp now at (%.4f, %.4f), closing axis %.1f deg, score %.2f\n", plan.grasp.pose_W.x_m,
-                    plan.grasp.pose_W.y_m, plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi, plan.grasp.score);
+        std::printf("grasp now at (%.4f, %.4f), closing axis %.1f deg, fingers open %.0f mm, score %.2f\n",
+                    plan.grasp.pose_W.x_m, plan.grasp.pose_W.y_m, plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi,
+                    1000.0 * plan.grasp.opening_m, plan.grasp.score);
       } else {
         for (int i = 0; i < plan.num_pushes; ++i) {
           const models::Push& p = plan.pushes[static_cast<std::size_t>(i)];

@@ -29,10 +29,11 @@ void Caption(cv::Mat& image, const std::string& text) {
   cv::putText(image, text, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
 }
 
-void DrawPads(cv::Mat& image, const models::HeightmapGrid& grid, const models::Pose2& grasp) {
+// The open pads (6.35 x 22 mm) of a grasp, opening_m apart.
+void DrawPads(cv::Mat& image, const models::HeightmapGrid& grid, const models::Pose2& grasp, double opening_m) {
   const models::Vec2 a(std::cos(grasp.yaw_rad), std::sin(grasp.yaw_rad)), b(-a.y(), a.x());
   for (double side : {1.0, -1.0}) {
-    const models::Vec2 c = grasp.Translation() + side * (0.0425 + 0.003175) * a;
+    const models::Vec2 c = grasp.Translation() + side * (0.5 * opening_m + 0.003175) * a;
     std::vector<cv::Point> corners;
     for (const auto& [u, v] : {std::pair{-1.0, -1.0}, std::pair{1.0, -1.0}, std::pair{1.0, 1.0}, std::pair{-1.0, 1.0}}) {
       corners.push_back(ToPixel(grid, c + u * 0.003175 * a + v * 0.011 * b));
@@ -53,7 +54,7 @@ cv::Mat DrawPlan(const sim_hil::ReferenceWorld& world, const anytime_mcts::Plan*
       cv::arrowedLine(image, ToPixel(grid, p.start_W), ToPixel(grid, p.End()), colour, i == 0 ? 3 : 1, cv::LINE_AA, 0, 0.2);
     }
   } else if (plan != nullptr) {
-    DrawPads(image, grid, plan->grasp.pose_W);
+    DrawPads(image, grid, plan->grasp.pose_W, plan->grasp.opening_m);
   }
   Caption(image, caption);
   return image;

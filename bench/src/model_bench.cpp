@@ -184,7 +184,7 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
       const models::Grasp g = grasps.BestForYaw(planar.scene, planar.state,
                                                 planar.state.pose(planar.scene.target).yaw_rad + models::kPi * k / distinct);
       world.Restore(ws);
-      const sim_hil::GraspReport report = world.Grasp({g.pose_W.Translation(), g.pose_W.yaw_rad});
+      const sim_hil::GraspReport report = world.Grasp({g.pose_W.Translation(), g.pose_W.yaw_rad, g.opening_m});
       ++executed;
       const bool sure = g.score >= threshold;
       if (sure) ++g_pos, g_pos_ok += report.success ? 1 : 0;

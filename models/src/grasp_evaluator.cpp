@@ -157,14 +157,17 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   const Footprint& target = placed.target;
   const Vec2 a(std::cos(pose_W.yaw_rad), std::sin(pose_W.yaw_rad)), b(-a.y(), a.x());
   const Vec2 o = pose_W.Translation();
-  const double half_open = 0.5 * config.max_opening_m, half_pad = 0.5 * config.pad_width_m;
+  const double half_stroke = 0.5 * config.max_opening_m, half_pad = 0.5 * config.pad_width_m;
 
-  // The target must fit the stroke and sit under both pads.
+  // The target must fit the stroke and sit under both pads; the pads open symmetrically about o
+  // to clear it by open_margin_m.
   double ta0, ta1, tb0, tb1;
   Extent(target, o, a, &ta0, &ta1);
   Extent(target, o, b, &tb0, &tb1);
   g.width_m = ta1 - ta0;
-  if (ta0 < -half_open + config.width_margin_m || ta1 > half_open - config.width_margin_m) return g;
+  if (ta0 < -half_stroke + config.width_margin_m || ta1 > half_stroke - config.width_margin_m) return g;
+  const double half_open = std::min(half_stroke, std::max(-ta0, ta1) + config.open_margin_m);
+  g.opening_m = 2.0 * half_open;
   const double overlap = std::min(tb1, half_pad) - std::max(tb0, -half_pad);
   if (overlap < config.min_pad_overlap_m) return g;
   double ua0, ua1;

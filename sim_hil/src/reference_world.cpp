@@ -443,9 +443,13 @@ ActionReport ReferenceWorld::Push(const PushCommand& command) {
 
 GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
   GraspReport report;
-  if (!Finite({command.center_W.x(), command.center_W.y(), command.yaw_rad})) {
+  if (!Finite({command.center_W.x(), command.center_W.y(), command.yaw_rad, command.opening_m}) ||
+      command.opening_m <= 0.0 || command.opening_m > kMaxOpening_m + 1e-9) {
     report.status = ActionStatus::kInvalid;
-    report.message = "grasp: centre and yaw must be finite";
+    std::ostringstream s;
+    s << "grasp: opening must be in (0, " << kMaxOpening_m << "] m and centre and yaw finite (got opening "
+      << command.opening_m << ")";
+    report.message = s.str();
     report.final_poses = Poses();
     return report;
   }
@@ -454,7 +458,7 @@ GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
   const std::vector<ObjectPose> before = Poses();
   const double t0 = w.time_s;
   const Vec2 axis(std::cos(command.yaw_rad), std::sin(command.yaw_rad));
-  const double pad_offset = 0.5 * kMaxOpening_m + kPadHalfThickness_m;
+  const double pad_offset = 0.5 * command.opening_m + kPadHalfThickness_m;
   const double z = config_.grasp_height_m + kPadHalfHeight_m;
 
   // Descent check: both open pads swept from above every object down to the grasp height.

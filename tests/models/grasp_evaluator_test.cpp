@@ -42,9 +42,10 @@ TEST(GraspEvaluator, NeighboursOnOneAxisLeaveTheOther) {
 }
 
 TEST(GraspEvaluator, ScoreGrowsWithClearance) {
-  // Closing along x, a neighbour just beyond the open pad on the +x side.
+  // Closing along x, a neighbour just beyond the pre-shaped open pad on the +x side.
   auto score_with_gap = [](double gap) {
-    const double x = 0.5 + 0.0425 + 0.00635 + gap + 0.0225;  // pad outer face + gap + half a cube
+    const double half_open = 0.0225 + GraspConfig{}.open_margin_m;  // half a cube + the margin
+    const double x = 0.5 + half_open + 0.00635 + gap + 0.0225;      // pad outer face + gap + half a cube
     const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, x, 0.0, 0.0}});
     return GraspEvaluator().BestForYaw(w.scene, w.state, 0.0).score;
   };
@@ -52,6 +53,22 @@ TEST(GraspEvaluator, ScoreGrowsWithClearance) {
   EXPECT_GT(score_with_gap(0.001), 0.0);
   EXPECT_LT(score_with_gap(0.001), score_with_gap(0.003));
   EXPECT_DOUBLE_EQ(score_with_gap(0.006), 1.0);
+}
+
+TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {
+  // Neighbours 20 mm from the cube on both sides along x: inside the full 85 mm stroke's pads
+  // but beyond pads opened to 45 + 2 x 10 mm.
+  const PlanarWorld w = MakeWorld(
+      {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.565, 0.0, 0.0}, {ShapeClass::kCube, 0.435, 0.0, 0.0}});
+  const Grasp g = GraspEvaluator().BestForYaw(w.scene, w.state, 0.0);
+  EXPECT_GT(g.score, 0.0);
+  EXPECT_NEAR(g.opening_m, 0.045 + 2.0 * GraspConfig{}.open_margin_m, 1e-9);
+  // The same axis with the fingers opened to the whole stroke lands them on the neighbours.
+  GraspConfig wide;
+  wide.open_margin_m = 1.0;
+  const Grasp full = GraspEvaluator(wide).BestForYaw(w.scene, w.state, 0.0);
+  EXPECT_EQ(full.score, 0.0);
+  EXPECT_LT(full.clearance_m, 0.0);
 }
 
 TEST(GraspEvaluator, TooWideForTheStrokeIsImpossible) {

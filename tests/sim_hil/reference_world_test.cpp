@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace foresight::sim_hil {
 namespace {
 
@@ -146,6 +148,31 @@ TEST(ReferenceWorld, GraspFailsWhenBoxedInOnBothFingerSides) {
   EXPECT_FALSE(r.success);
   EXPECT_EQ(r.status, ActionStatus::kBlockedOnDescent);
   EXPECT_FALSE(world.removed(0));
+}
+
+TEST(ReferenceWorld, PreShapedFingersPassBetweenCloseNeighbours) {
+  // Neighbours 20 mm from the cube along the closing axis: fully open pads land on them, pads
+  // opened to 65 mm pass between and hold the cube.
+  const Scenario scenario = MakeScenario(
+      {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.565, 0.0, 0.0}, {ShapeClass::kCube, 0.435, 0.0, 0.0}});
+  ReferenceWorld open_world(scenario);
+  EXPECT_EQ(open_world.Grasp({open_world.Pose(0).p_W.head<2>(), 0.0}).status, ActionStatus::kBlockedOnDescent);
+  ReferenceWorld world(scenario);
+  const GraspReport r = world.Grasp({world.Pose(0).p_W.head<2>(), 0.0, 0.065});
+  EXPECT_EQ(r.status, ActionStatus::kDone);
+  EXPECT_TRUE(r.success);
+  EXPECT_NEAR(r.opening_m, 0.045, 0.002);
+}
+
+TEST(ReferenceWorld, GraspOpeningBeyondTheStrokeIsRefused) {
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.0}}));
+  for (double opening : {0.0, 0.09, std::nan("")}) {
+    const GraspReport r = world.Grasp({world.Pose(0).p_W.head<2>(), 0.0, opening});
+    EXPECT_EQ(r.status, ActionStatus::kInvalid) << opening;
+    EXPECT_FALSE(r.message.empty());
+  }
+  EXPECT_EQ(world.Grasp({world.Pose(0).p_W.head<2>(), 0.0, 0.09}).message,
+            "grasp: opening must be in (0, 0.085] m and centre and yaw finite (got opening 0.09)");
 }
 
 TEST(ReferenceWorld, GraspHoldingNeighboursButNotTheTargetFails) {

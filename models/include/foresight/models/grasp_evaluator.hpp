@@ -9,8 +9,10 @@
 // squeezed onto its 45-degree corners squirts out at every axis but the one square to its base,
 // and swings out when gripped on base and apex 6 mm off-centre; a half cylinder pressed on its
 // arc 6 mm off-centre swings out; boxes hold at every axis and offset.)
-// The score in [0, 1] grows with the clearance left to the nearest neighbour and is 1 only with
-// at least sure_clearance_m on both sides.
+// The fingers are pre-shaped: they open only to the target's width across them plus
+// open_margin_m on each side (the 2F-85 takes any opening), so a neighbour beyond that is no
+// obstacle. The score in [0, 1] grows with the clearance left to the nearest neighbour and is 1
+// only with at least sure_clearance_m on both sides.
 //
 // Exact 2-D polygon tests (separating axes), no FCL: at this size they are faster (see
 // bench/micro). Evaluate is const, allocation-free and thread-safe.
@@ -22,6 +24,7 @@ namespace foresight::models {
 
 struct GraspConfig {
   double max_opening_m = 0.085;
+  double open_margin_m = 0.010;     // pre-shape: pad gap = target width + twice this, at most the stroke
   double pad_width_m = 0.022;       // across the closing axis
   double pad_thickness_m = 0.00635; // along the closing axis
   double width_margin_m = 0.004;    // the target must be narrower than the stroke by twice this
@@ -43,6 +46,7 @@ struct Grasp {
   double score = 0.0;       // [0, 1]
   double clearance_m = 0.0; // to the nearest other object (negative: blocked)
   double width_m = 0.0;     // target width across the fingers
+  double opening_m = 0.0;   // pad gap to open to before descending
   bool feasible() const { return score > 0.0; }
 };
 

@@ -92,6 +92,7 @@ struct PushCommand {
 struct GraspCommand {
   Eigen::Vector2d center_W = Eigen::Vector2d::Zero();  // midpoint between the pads, m
   double yaw_rad = 0.0;  // direction of the closing axis (from one pad to the other)
+  double opening_m = kGripperMaxOpening_m;  // pad gap the fingers open to before descending
 };
 
 enum class ActionStatus : std::uint8_t {
