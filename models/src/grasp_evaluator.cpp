@@ -159,15 +159,12 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   const Vec2 o = pose_W.Translation();
   const double half_stroke = 0.5 * config.max_opening_m, half_pad = 0.5 * config.pad_width_m;
 
-  // The target must fit the stroke and sit under both pads; the pads open symmetrically about o
-  // to clear it by open_margin_m.
+  // The target must fit the stroke and sit under both pads (which open symmetrically about o).
   double ta0, ta1, tb0, tb1;
   Extent(target, o, a, &ta0, &ta1);
   Extent(target, o, b, &tb0, &tb1);
   g.width_m = ta1 - ta0;
   if (ta0 < -half_stroke + config.width_margin_m || ta1 > half_stroke - config.width_margin_m) return g;
-  const double half_open = std::min(half_stroke, std::max(-ta0, ta1) + config.open_margin_m);
-  g.opening_m = 2.0 * half_open;
   const double overlap = std::min(tb1, half_pad) - std::max(tb0, -half_pad);
   if (overlap < config.min_pad_overlap_m) return g;
   double ua0, ua1;
@@ -178,21 +175,31 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   }
 
   // Each pad sweeps from its open position to the target's surface in the band: nothing else
-  // may be there, and the clearance to the nearest neighbour sets the score.
-  const double outer = half_open + config.pad_thickness_m;
-  const double reach = outer + config.sure_clearance_m + half_pad;
-  double clearance = kInf;
-  for (int j = 0; j < placed.num_others; ++j) {
-    const auto k = static_cast<std::size_t>(j);
-    const double r = reach + placed.radius[k];
-    if ((placed.center[k] - o).squaredNorm() > r * r) continue;
-    clearance = std::min(clearance, Clearance(placed.others[k], o, pose_W.yaw_rad, ua1, outer, 0.0, half_pad));
-    clearance = std::min(clearance, Clearance(placed.others[k], o, pose_W.yaw_rad, -outer, ua0, 0.0, half_pad));
-    if (clearance <= 0.0) break;  // blocked: no need to look further
+  // may be there, and the clearance to the nearest neighbour sets the score. The wider opening
+  // is tried first; the narrower one only when that leaves the grasp short of sure.
+  auto clearance_at = [&](double margin) {
+    const double outer = std::min(half_stroke, std::max(-ta0, ta1) + margin) + config.pad_thickness_m;
+    const double reach = outer + config.sure_clearance_m + half_pad;
+    double clearance = kInf;
+    for (int j = 0; j < placed.num_others; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      const double r = reach + placed.radius[k];
+      if ((placed.center[k] - o).squaredNorm() > r * r) continue;
+      clearance = std::min(clearance, Clearance(placed.others[k], o, pose_W.yaw_rad, ua1, outer, 0.0, half_pad));
+      clearance = std::min(clearance, Clearance(placed.others[k], o, pose_W.yaw_rad, -outer, ua0, 0.0, half_pad));
+      if (clearance <= 0.0) break;  // blocked: no need to look further
+    }
+    return clearance;
+  };
+  double margin = config.open_margin_m;
+  g.clearance_m = clearance_at(margin);
+  if (g.clearance_m < config.sure_clearance_m && config.min_open_margin_m < config.open_margin_m) {
+    const double narrow = clearance_at(config.min_open_margin_m);
+    if (narrow > g.clearance_m) g.clearance_m = narrow, margin = config.min_open_margin_m;
   }
-  g.clearance_m = clearance;
-  if (clearance <= 0.0) return g;
-  g.score = GraspScoreAtClearance(config, clearance);
+  g.opening_m = 2.0 * std::min(half_stroke, std::max(-ta0, ta1) + margin);
+  if (g.clearance_m <= 0.0) return g;
+  g.score = GraspScoreAtClearance(config, g.clearance_m);
   return g;
 }
 

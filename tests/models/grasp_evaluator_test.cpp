@@ -42,12 +42,15 @@ TEST(GraspEvaluator, NeighboursOnOneAxisLeaveTheOther) {
 }
 
 TEST(GraspEvaluator, ScoreGrowsWithClearance) {
-  // Closing along x, a neighbour just beyond the pre-shaped open pad on the +x side.
-  auto score_with_gap = [](double gap) {
-    const double half_open = 0.0225 + GraspConfig{}.open_margin_m;  // half a cube + the margin
-    const double x = 0.5 + half_open + 0.00635 + gap + 0.0225;      // pad outer face + gap + half a cube
+  // Closing along x, a neighbour just beyond the pre-shaped open pad on the +x side (one opening
+  // only, so the clearance is measured from that pad).
+  GraspConfig config;
+  config.min_open_margin_m = config.open_margin_m;
+  auto score_with_gap = [&](double gap) {
+    const double half_open = 0.0225 + config.open_margin_m;     // half a cube + the margin
+    const double x = 0.5 + half_open + 0.00635 + gap + 0.0225;  // pad outer face + gap + half a cube
     const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, x, 0.0, 0.0}});
-    return GraspEvaluator().BestForYaw(w.scene, w.state, 0.0).score;
+    return GraspEvaluator(config).BestForYaw(w.scene, w.state, 0.0).score;
   };
   EXPECT_EQ(score_with_gap(-0.001), 0.0);
   EXPECT_GT(score_with_gap(0.001), 0.0);
@@ -56,19 +59,34 @@ TEST(GraspEvaluator, ScoreGrowsWithClearance) {
 }
 
 TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {
-  // Neighbours 20 mm from the cube on both sides along x: inside the full 85 mm stroke's pads
-  // but beyond pads opened to 45 + 2 x 10 mm.
-  const PlanarWorld w = MakeWorld(
-      {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.565, 0.0, 0.0}, {ShapeClass::kCube, 0.435, 0.0, 0.0}});
-  const Grasp g = GraspEvaluator().BestForYaw(w.scene, w.state, 0.0);
-  EXPECT_GT(g.score, 0.0);
-  EXPECT_NEAR(g.opening_m, 0.045 + 2.0 * GraspConfig{}.open_margin_m, 1e-9);
-  // The same axis with the fingers opened to the whole stroke lands them on the neighbours.
-  GraspConfig wide;
-  wide.open_margin_m = 1.0;
-  const Grasp full = GraspEvaluator(wide).BestForYaw(w.scene, w.state, 0.0);
-  EXPECT_EQ(full.score, 0.0);
-  EXPECT_LT(full.clearance_m, 0.0);
+  // Neighbours `gap` from the 45 mm cube on both sides along x: inside the full 85 mm stroke's
+  // pads, beyond pads opened to 45 mm plus the margin on each side.
+  auto grasp_with_gap = [](double gap, const GraspConfig& config) {
+    const double x = 0.0225 + gap + 0.0225;
+    const PlanarWorld w = MakeWorld(
+        {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.5 + x, 0.0, 0.0}, {ShapeClass::kCube, 0.5 - x, 0.0, 0.0}});
+    return GraspEvaluator(config).BestForYaw(w.scene, w.state, 0.0);
+  };
+  const GraspConfig config;
+  // 25 mm: the wide pre-shape (10 mm a side) leaves 8.65 mm to the neighbours: sure.
+  const Grasp wide = grasp_with_gap(0.025, config);
+  EXPECT_DOUBLE_EQ(wide.score, 1.0);
+  EXPECT_NEAR(wide.opening_m, 0.045 + 2.0 * config.open_margin_m, 1e-9);
+  EXPECT_NEAR(wide.clearance_m, 0.025 - config.open_margin_m - 0.00635, 1e-9);
+  // 15 mm: only the narrow one (5 mm a side) clears them, by 3.65 mm.
+  const Grasp narrow = grasp_with_gap(0.015, config);
+  EXPECT_GT(narrow.score, 0.0);
+  EXPECT_NEAR(narrow.opening_m, 0.045 + 2.0 * config.min_open_margin_m, 1e-9);
+  EXPECT_NEAR(narrow.clearance_m, 0.015 - config.min_open_margin_m - 0.00635, 1e-9);
+  // Fingers opened to the whole stroke land on the neighbours at either gap.
+  GraspConfig full;
+  full.open_margin_m = full.min_open_margin_m = 1.0;
+  for (double gap : {0.015, 0.025}) {
+    const Grasp g = grasp_with_gap(gap, full);
+    EXPECT_EQ(g.score, 0.0) << gap;
+    EXPECT_LT(g.clearance_m, 0.0) << gap;
+    EXPECT_NEAR(g.opening_m, 0.085, 1e-9) << gap;
+  }
 }
 
 TEST(GraspEvaluator, TooWideForTheStrokeIsImpossible) {
