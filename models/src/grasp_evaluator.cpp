@@ -177,8 +177,9 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   // Each pad sweeps from its open position to the target's surface in the band: nothing else
   // may be there, and the clearance to the nearest neighbour sets the score. The wider opening
   // is tried first; the narrower one only when that leaves the grasp short of sure.
+  auto half_open = [&](double margin) { return std::min(half_stroke, std::max(-ta0, ta1) + margin); };
   auto clearance_at = [&](double margin) {
-    const double outer = std::min(half_stroke, std::max(-ta0, ta1) + margin) + config.pad_thickness_m;
+    const double outer = half_open(margin) + config.pad_thickness_m;
     const double reach = outer + config.sure_clearance_m + half_pad;
     double clearance = kInf;
     for (int j = 0; j < placed.num_others; ++j) {
@@ -197,7 +198,7 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
     const double narrow = clearance_at(config.min_open_margin_m);
     if (narrow > g.clearance_m) g.clearance_m = narrow, margin = config.min_open_margin_m;
   }
-  g.opening_m = 2.0 * std::min(half_stroke, std::max(-ta0, ta1) + margin);
+  g.opening_m = 2.0 * half_open(margin);
   if (g.clearance_m <= 0.0) return g;
   g.score = GraspScoreAtClearance(config, g.clearance_m);
   return g;

@@ -14,8 +14,9 @@
 // opening), so a neighbour beyond that is no obstacle. The score in [0, 1] grows with the clearance left to the nearest neighbour and is 1
 // only with at least sure_clearance_m on both sides.
 //
-// Exact 2-D polygon tests (separating axes), no FCL: at this size they are faster (see
-// bench/micro). Evaluate is const, allocation-free and thread-safe.
+// Exact 2-D polygon tests (separating axes) on a few small convex polygons per check, no FCL
+// (bench/micro times Evaluate; it has not been compared with FCL). Evaluate is const,
+// allocation-free and thread-safe.
 #pragma once
 
 #include "foresight/models/world_state.hpp"
