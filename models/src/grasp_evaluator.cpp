@@ -154,6 +154,7 @@ void Place(const PlanarScene& scene, const PlanarState& state, Placed* p) {
 Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& pose_W) {
   Grasp g;
   g.pose_W = pose_W;
+  g.opening_m = config.max_opening_m;  // until the pre-shape is known: a grasp ruled out early stays executable
   const Footprint& target = placed.target;
   const Vec2 a(std::cos(pose_W.yaw_rad), std::sin(pose_W.yaw_rad)), b(-a.y(), a.x());
   const Vec2 o = pose_W.Translation();

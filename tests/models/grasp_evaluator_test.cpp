@@ -89,6 +89,23 @@ TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {
   }
 }
 
+TEST(GraspEvaluator, AGraspRuledOutStillCarriesAnExecutableOpening) {
+  // Boxed in on all sides: nothing scores, but a planner that grasps anyway (grasp-only, or a
+  // fallback) must hand the gripper an opening it accepts, not zero.
+  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
+                                   {ShapeClass::kCube, 0.547, 0.0, 0.0},
+                                   {ShapeClass::kCube, 0.453, 0.0, 0.0},
+                                   {ShapeClass::kCube, 0.5, 0.047, 0.0},
+                                   {ShapeClass::kCube, 0.5, -0.047, 0.0}});
+  const Grasp g = GraspEvaluator().Evaluate(w.scene, w.state);
+  EXPECT_EQ(g.score, 0.0);
+  EXPECT_GT(g.opening_m, 0.0);
+  EXPECT_LE(g.opening_m, GraspConfig{}.max_opening_m);
+  PlanarWorld gone = w;
+  gone.state.flags[0] |= kRemoved;
+  EXPECT_DOUBLE_EQ(GraspEvaluator().Evaluate(gone.scene, gone.state).opening_m, GraspConfig{}.max_opening_m);
+}
+
 TEST(GraspEvaluator, TooWideForTheStrokeIsImpossible) {
   PlanarWorld w;
   w.scene.objects.push_back(MakeUnknownObjectModel(Footprint(ConvexPolygon::Box(Vec2::Zero(), 0.05, 0.05)), 0.045));

@@ -48,7 +48,7 @@ struct Grasp {
   double score = 0.0;       // [0, 1]
   double clearance_m = 0.0; // to the nearest other object (negative: blocked)
   double width_m = 0.0;     // target width across the fingers
-  double opening_m = 0.0;   // pad gap to open to before descending
+  double opening_m = 0.085; // pad gap to open to before descending (the whole stroke unless pre-shaped)
   bool feasible() const { return score > 0.0; }
 };
 
