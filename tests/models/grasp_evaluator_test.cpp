@@ -13,6 +13,15 @@ namespace {
 
 using foresight::testing::MakeWorld;
 
+// A 45 mm cube with cubes 2 mm away on all four sides.
+PlanarWorld BoxedIn() {
+  return MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
+                    {ShapeClass::kCube, 0.547, 0.0, 0.0},
+                    {ShapeClass::kCube, 0.453, 0.0, 0.0},
+                    {ShapeClass::kCube, 0.5, 0.047, 0.0},
+                    {ShapeClass::kCube, 0.5, -0.047, 0.0}});
+}
+
 TEST(GraspEvaluator, FreeTargetIsSure) {
   const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.3}, {ShapeClass::kRect, 0.4, 0.15, 0.0}});
   const Grasp g = GraspEvaluator().Evaluate(w.scene, w.state);
@@ -22,11 +31,7 @@ TEST(GraspEvaluator, FreeTargetIsSure) {
 }
 
 TEST(GraspEvaluator, BoxedInOnAllSidesIsImpossible) {
-  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
-                                   {ShapeClass::kCube, 0.547, 0.0, 0.0},
-                                   {ShapeClass::kCube, 0.453, 0.0, 0.0},
-                                   {ShapeClass::kCube, 0.5, 0.047, 0.0},
-                                   {ShapeClass::kCube, 0.5, -0.047, 0.0}});
+  const PlanarWorld w = BoxedIn();
   EXPECT_EQ(GraspEvaluator().Evaluate(w.scene, w.state).score, 0.0);
 }
 
@@ -92,11 +97,7 @@ TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {
 TEST(GraspEvaluator, AGraspRuledOutStillCarriesAnExecutableOpening) {
   // Boxed in on all sides: nothing scores, but a planner that grasps anyway (grasp-only, or a
   // fallback) must hand the gripper an opening it accepts, not zero.
-  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
-                                   {ShapeClass::kCube, 0.547, 0.0, 0.0},
-                                   {ShapeClass::kCube, 0.453, 0.0, 0.0},
-                                   {ShapeClass::kCube, 0.5, 0.047, 0.0},
-                                   {ShapeClass::kCube, 0.5, -0.047, 0.0}});
+  const PlanarWorld w = BoxedIn();
   const Grasp g = GraspEvaluator().Evaluate(w.scene, w.state);
   EXPECT_EQ(g.score, 0.0);
   EXPECT_GT(g.opening_m, 0.0);
