@@ -211,9 +211,11 @@ struct Contact {
 // Exact solve of the contact problem of one step (a linear complementarity problem with
 // Coulomb friction) by active-set pivoting: guess which normals are active and which contacts
 // slide (warm from the previous step), solve the equality system, fix the worst violation,
-// repeat. Returns false when it does not settle (the caller then falls back to Gauss-Seidel).
+// repeat. Returns false when it does not settle or cycles (the caller then falls back to
+// Gauss-Seidel).
 // inv_w / inv_wc2: per-slot compliances (zero for static bodies and the pusher).
 constexpr int kMaxActiveRows = 48;
+constexpr int kMaxCachedContacts = 24;  // larger contact sets skip the coupling cache
 
 double Coupling(const Contact& c1, bool t1, const Contact& c2, bool t2, const double* inv_w, const double* inv_wc2) {
   const Vec2 axis1 = t1 ? Perp(c1.n) : c1.n, axis2 = t2 ? Perp(c2.n) : c2.n;
@@ -264,7 +266,29 @@ bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double*
   std::array<bool, kMaxActiveRows> var_tangent;
   std::array<double, kMaxActiveRows * kMaxActiveRows> K;
   std::array<double, kMaxActiveRows> rhs;
+  // Active sets met so far, hashed: the pivoting rule is deterministic, so meeting one again
+  // means it cycles and would never settle.
+  std::array<std::uint64_t, kMaxContacts + 5> visited;
+  max_pivots = std::min(max_pivots, static_cast<int>(visited.size()) - 1);
+  // Couplings of rows (2 contact + tangent) computed in earlier pivots, kept for later ones: a
+  // pivot changes the rows of one contact only.
+  const int cached_rows = m <= kMaxCachedContacts ? 2 * m : 0;
+  std::array<double, 4 * kMaxCachedContacts * kMaxCachedContacts> cache;
+  std::array<bool, 4 * kMaxCachedContacts * kMaxCachedContacts> cached;
+  std::fill_n(cached.begin(), cached_rows * cached_rows, false);
+  auto coupling = [&](int c1, bool t1, int c2, bool t2) {
+    if (cached_rows == 0) return Coupling(contacts[c1], t1, contacts[c2], t2, inv_w, inv_wc2);
+    const auto k = static_cast<std::size_t>((2 * c1 + (t1 ? 1 : 0)) * cached_rows + 2 * c2 + (t2 ? 1 : 0));
+    if (!cached[k]) cache[k] = Coupling(contacts[c1], t1, contacts[c2], t2, inv_w, inv_wc2), cached[k] = true;
+    return cache[k];
+  };
   for (int pivot = 0; pivot <= max_pivots; ++pivot) {
+    std::uint64_t hash = 14695981039346656037ull;  // FNV-1a over each contact's state
+    for (int c = 0; c < m; ++c) {
+      hash = (hash ^ static_cast<std::uint64_t>((contacts[c].active ? 4 : 0) + contacts[c].slide + 1)) * 1099511628211ull;
+    }
+    if (std::find(visited.begin(), visited.begin() + pivot, hash) != visited.begin() + pivot) return false;
+    visited[static_cast<std::size_t>(pivot)] = hash;
     // Unknowns: the normal impulse of each active contact, the tangent one of each sticking one.
     int nv = 0;
     for (int c = 0; c < m; ++c) {
@@ -275,14 +299,15 @@ bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double*
     }
     // Equations: zero normal gap for active contacts, zero tangential motion for sticking ones.
     for (int i = 0; i < nv; ++i) {
-      const Contact& ci = contacts[var_contact[static_cast<std::size_t>(i)]];
+      const int c_i = var_contact[static_cast<std::size_t>(i)];
       const bool ti = var_tangent[static_cast<std::size_t>(i)];
-      rhs[static_cast<std::size_t>(i)] = ti ? 0.0 : -ci.gap;
+      rhs[static_cast<std::size_t>(i)] = ti ? 0.0 : -contacts[c_i].gap;
       for (int j = 0; j < nv; ++j) {
-        const Contact& cj = contacts[var_contact[static_cast<std::size_t>(j)]];
+        const int c_j = var_contact[static_cast<std::size_t>(j)];
+        const Contact& cj = contacts[c_j];
         const bool tj = var_tangent[static_cast<std::size_t>(j)];
-        double k = Coupling(ci, ti, cj, tj, inv_w, inv_wc2);
-        if (!tj && cj.slide != 0) k += cj.slide * cj.mu * Coupling(ci, ti, cj, true, inv_w, inv_wc2);
+        double k = coupling(c_i, ti, c_j, tj);
+        if (!tj && cj.slide != 0) k += cj.slide * cj.mu * coupling(c_i, ti, c_j, true);
         K[static_cast<std::size_t>(i * nv + j)] = k + (i == j ? kRegularisation : 0.0);
       }
     }
