@@ -22,6 +22,10 @@ void RegisterBenchModel(CLI::App& bench) {
   sub->add_option("--params", opt->params, "Push model parameter file")->capture_default_str()->check(CLI::ExistingFile);
   sub->add_option("--json", opt->json, "Write the report here");
   sub->add_option("--seed", opt->bench.seed, "Seed of the generated scenes and sampled pushes")->capture_default_str();
+  sub->add_option("--threads", opt->bench.threads,
+                  "Threads for the Bullet reference runs (the figures do not depend on it; timing runs on one)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   sub->add_flag("--quick", opt->quick, "A small run (a few minutes) for development; not the reported figures");
   sub->callback([opt]() {
     bench::ModelBenchOptions b = opt->bench;
@@ -36,7 +40,8 @@ void RegisterBenchModel(CLI::App& bench) {
       b.grasp_yaws_per_state = 4;
       b.timing_pushes_per_size = 40;
     }
-    std::printf("bench model: params %s, %d ensemble runs per pair\n", opt->params.c_str(), b.ensemble_runs);
+    std::printf("bench model: params %s, %d ensemble runs per pair, %d threads\n", opt->params.c_str(), b.ensemble_runs,
+                b.threads);
     PrintReport(bench::RunModelBench(b), opt->json);
   });
 }

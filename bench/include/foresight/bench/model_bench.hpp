@@ -24,6 +24,7 @@ struct ModelBenchOptions {
   int timing_pushes_per_size = 150;
   int timing_repeats = 20;
   std::uint64_t seed = 1;
+  int threads = 2;                     // Bullet runs of different states in parallel; timing on one
   bool verbose = true;
 };
 
