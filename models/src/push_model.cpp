@@ -573,9 +573,12 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
   // The push in steps, then one step without pusher motion that relaxes what the last one left
   // overlapping (its linearised rotations).
   bool relaxing = false;
+  int relax_steps = 0;
+  double relax_depth = 0.0;  // deepest overlap the last relaxing step started from
   while (true) {
     if (travelled >= push.length_m - 1e-9) {
-      if (relaxing || outcome.steps == 0) break;
+      if (outcome.steps == 0 || relax_steps >= config_.max_relax_steps) break;
+      if (relaxing && relax_depth <= config_.relax_tolerance_m) break;
       relaxing = true;
     }
     const double step = relaxing ? 0.0 : std::min(config_.step_m, push.length_m - travelled);
@@ -729,6 +732,17 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
 
     // Free flight: jump to just before the next contact along the push.
     if (num_dynamic == 0 && relaxing) break;
+    // Another relaxing step only while the last one left an overlap deeper than the tolerance.
+    if (relaxing) {
+      double deepest = 0.0;
+      for (int c = 0; c < num_contacts; ++c) {
+        const Contact& ct = contacts[static_cast<std::size_t>(c)];
+        if (ct.k_n > 0.0) deepest = std::max(deepest, -ct.gap);
+      }
+      if (relax_steps > 0 && deepest <= config_.relax_tolerance_m) break;
+      ++relax_steps;
+      relax_depth = deepest;
+    }
     if (num_dynamic == 0) {
       double next = kInf;
       const double remaining = push.length_m - travelled;
@@ -902,10 +916,10 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
       dirty[static_cast<std::size_t>(obj)] = true;
       const double norm = std::sqrt(dp[static_cast<std::size_t>(q)].squaredNorm() +
                                     bodies_[static_cast<std::size_t>(obj)].c2_m2 * th * th);
+      moving[static_cast<std::size_t>(obj)] = true;  // relaxing: stays in the island for the next one
       if (relaxing) continue;
       speed_ratio[static_cast<std::size_t>(obj)] = norm / step;
       was_moving[static_cast<std::size_t>(obj)] = norm > 1e-3 * step;
-      moving[static_cast<std::size_t>(obj)] = true;
     }
     num_previous = 0;
     for (int c = 0; c < num_contacts; ++c) {

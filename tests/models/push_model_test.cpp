@@ -92,6 +92,40 @@ TEST(PushModel, FootprintsDoNotOverlapAfterPushes) {
   }
 }
 
+TEST(PushModel, DensePackPushesLeaveNoOverlap) {
+  // A settled 15-object pack (a generated scene of the model benchmark's timing set) and pushes
+  // into it that once left two footprints 1.2-1.7 mm deep in each other.
+  const PlanarWorld w = MakeWorld({{ShapeClass::kTriangle, 0.505564, -0.013530, -0.539826},
+                                   {ShapeClass::kCube, 0.529629, 0.039182, 3.089483},
+                                   {ShapeClass::kCylinder, 0.543945, -0.039170, 0.065485},
+                                   {ShapeClass::kCube, 0.504451, 0.087979, -1.102575},
+                                   {ShapeClass::kCylinder, 0.516401, -0.082674, -2.880984},
+                                   {ShapeClass::kTriangle, 0.476129, -0.055021, 3.032905},
+                                   {ShapeClass::kRect, 0.604408, 0.049852, -2.154193},
+                                   {ShapeClass::kCylinder, 0.546573, 0.106233, 1.525793},
+                                   {ShapeClass::kConcave, 0.412098, 0.011232, -0.962256},
+                                   {ShapeClass::kCylinder, 0.561633, -0.083172, 1.096463},
+                                   {ShapeClass::kHalfCube, 0.396128, -0.036840, 0.352460},
+                                   {ShapeClass::kHalfCube, 0.484878, 0.023609, -2.838359},
+                                   {ShapeClass::kCube, 0.418665, -0.085604, -2.786902},
+                                   {ShapeClass::kCylinder, 0.482161, -0.110859, -0.098310},
+                                   {ShapeClass::kHalfCube, 0.589926, -0.037021, 1.726043}});
+  const PushModel model(w.scene, Params());
+  const Push pushes[] = {{{0.379910, -0.064539}, -0.132091, 0.05, 0.01}, {{0.468149, -0.140174}, 1.481298, 0.05, 0.01},
+                         {{0.483550, -0.140908}, 1.664278, 0.05, 0.01}, {{0.380010, 0.054049}, -0.956227, 0.05, 0.01},
+                         {{0.487109, -0.140716}, 1.735039, 0.05, 0.01}};
+  for (const Push& push : pushes) {
+    PlanarState out;
+    model.Predict(w.state, push, &out);
+    for (int i = 0; i < out.num_objects; ++i) {
+      for (int j = i + 1; j < out.num_objects; ++j) {
+        EXPECT_LT(FootprintOverlapDepth(WorldFootprint(w.scene, out, i), WorldFootprint(w.scene, out, j)), 0.0005)
+            << "push from " << push.start_W.transpose() << " objects " << i << ", " << j;
+      }
+    }
+  }
+}
+
 TEST(PushModel, MirrorSymmetricSceneGivesAMirroredResult) {
   // Mirror about the line y = 0: (x, y, yaw) -> (x, -y, -yaw); cubes are mirror-symmetric.
   const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.01, 0.2}, {ShapeClass::kCube, 0.55, 0.04, -0.1}});

@@ -10,8 +10,9 @@
 // metric.
 // A few Gauss-Seidel sweeps guess the active set; up to exact_max_rows rows it is then solved
 // exactly by pivoting, beyond that by Gauss-Seidel. Each object's metric is reweighted by its
-// previous speed so that chains share force the Coulomb way. A last step without pusher motion
-// relaxes what the final one left penetrating.
+// previous speed so that chains share force the Coulomb way. Steps without pusher motion then
+// relax what the final one left penetrating (a second and later one only while an overlap
+// deeper than relax_tolerance_m is left).
 //
 // Constant after construction; Predict is const, allocation-free and safe to call from many
 // threads at once (all scratch lives on the stack). The PlanarScene is copied in.
@@ -52,6 +53,8 @@ struct PushModelConfig {
   double solver_tolerance = 1e-4;         // stop when impulses change by less than this share
   double contact_margin_m = 0.0005;       // speculative contacts closer than this (plus the step)
   double min_speed_ratio = 0.05;          // speed floor for the reweighting (static friction)
+  int max_relax_steps = 4;                // steps without pusher motion after the push, at most
+  double relax_tolerance_m = 0.0003;      // ... taken while an overlap deeper than this is left
   double moved_distance_m = 0.002;        // "moved" thresholds, as for the reference world
   double moved_angle_rad = 2.0 * kPi / 180.0;
 };
