@@ -414,7 +414,7 @@ void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const model
 
 models::GraspConfig PolishGrasp(const PlannerConfig& config) {
   models::GraspConfig g = config.search_grasp;
-  if (config.polish_clearance_m > 0.0) g.sure_clearance_m = config.polish_clearance_m;
+  if (config.polish_clearance_m > 0.0) g.sure_clearance_m = g.narrow_below_clearance_m = config.polish_clearance_m;
   return g;
 }
 

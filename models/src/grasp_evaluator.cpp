@@ -195,7 +195,7 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   };
   double margin = config.open_margin_m;
   g.clearance_m = clearance_at(margin);
-  if (g.clearance_m < config.sure_clearance_m && config.min_open_margin_m < config.open_margin_m) {
+  if (g.clearance_m < config.narrow_below_clearance_m && config.min_open_margin_m < config.open_margin_m) {
     const double narrow = clearance_at(config.min_open_margin_m);
     if (narrow > g.clearance_m) g.clearance_m = narrow, margin = config.min_open_margin_m;
   }

@@ -38,7 +38,7 @@ TEST(GraspEvaluator, BoxedInOnAllSidesIsImpossible) {
 TEST(GraspEvaluator, NeighboursOnOneAxisLeaveTheOther) {
   // Blocked along x, free along y: the best grasp closes along y.
   const PlanarWorld w = MakeWorld(
-      {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.547, 0.0, 0.0}, {ShapeClass::kCube, 0.453, 0.0, 0.0}});
+      {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.546, 0.0, 0.0}, {ShapeClass::kCube, 0.454, 0.0, 0.0}});
   const Grasp g = GraspEvaluator().Evaluate(w.scene, w.state);
   EXPECT_DOUBLE_EQ(g.score, 1.0);
   EXPECT_NEAR(std::abs(std::sin(g.pose_W.yaw_rad)), 1.0, 1e-9);
@@ -83,6 +83,14 @@ TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {
   EXPECT_GT(narrow.score, 0.0);
   EXPECT_NEAR(narrow.opening_m, 0.045 + 2.0 * config.min_open_margin_m, 1e-9);
   EXPECT_NEAR(narrow.clearance_m, 0.015 - config.min_open_margin_m - 0.00635, 1e-9);
+  // 19.5 mm: the wide one leaves 3.15 mm, sure but under narrow_below_clearance_m (4 mm), so the
+  // narrow one is taken for its 8.15 mm; with the threshold at 3 mm the wide one stays.
+  const Grasp roomier = grasp_with_gap(0.0195, config);
+  EXPECT_DOUBLE_EQ(roomier.score, 1.0);
+  EXPECT_NEAR(roomier.clearance_m, 0.0195 - config.min_open_margin_m - 0.00635, 1e-9);
+  GraspConfig wide_first = config;
+  wide_first.narrow_below_clearance_m = 0.003;
+  EXPECT_NEAR(grasp_with_gap(0.0195, wide_first).opening_m, 0.045 + 2.0 * config.open_margin_m, 1e-9);
   // Fingers opened to the whole stroke land on the neighbours at either gap.
   GraspConfig full;
   full.open_margin_m = full.min_open_margin_m = 1.0;

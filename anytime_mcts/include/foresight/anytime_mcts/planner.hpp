@@ -92,7 +92,7 @@ struct PlannerConfig {
 
   static models::GraspConfig StrictGrasp() {
     models::GraspConfig g;
-    g.sure_clearance_m = 0.012;
+    g.sure_clearance_m = g.narrow_below_clearance_m = 0.012;
     return g;
   }
 };

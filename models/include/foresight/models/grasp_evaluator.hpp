@@ -10,9 +10,10 @@
 // and swings out when gripped on base and apex 6 mm off-centre; a half cylinder pressed on its
 // arc 6 mm off-centre swings out; boxes hold at every axis and offset.)
 // The fingers are pre-shaped: they open only to the target's width across them plus
-// open_margin_m on each side, or min_open_margin_m where that is not sure (the 2F-85 takes any
-// opening), so a neighbour beyond that is no obstacle. The score in [0, 1] grows with the clearance left to the nearest neighbour and is 1
-// only with at least sure_clearance_m on both sides.
+// open_margin_m on each side, or min_open_margin_m where that leaves less clearance than
+// narrow_below_clearance_m and the narrower one leaves more (the 2F-85 takes any opening), so a
+// neighbour beyond that is no obstacle. The score in [0, 1] grows with the clearance left to the
+// nearest neighbour and is 1 only with at least sure_clearance_m on both sides.
 //
 // Exact 2-D polygon tests (separating axes) on a few small convex polygons per check, no FCL
 // (bench/micro times Evaluate; it has not been compared with FCL). Evaluate is const,
@@ -26,11 +27,12 @@ namespace foresight::models {
 struct GraspConfig {
   double max_opening_m = 0.085;
   double open_margin_m = 0.010;     // pre-shape: pad gap = target width + twice this, at most the stroke
-  double min_open_margin_m = 0.005; // ... or this, where the wider opening is not sure
+  double min_open_margin_m = 0.005; // ... or this, where the wider opening leaves less clearance than
+  double narrow_below_clearance_m = 0.004;  // ... this
   double pad_width_m = 0.022;       // across the closing axis
   double pad_thickness_m = 0.00635; // along the closing axis
   double width_margin_m = 0.004;    // the target must be narrower than the stroke by twice this
-  double sure_clearance_m = 0.004;  // clearance at which the score reaches 1
+  double sure_clearance_m = 0.0025; // clearance at which the score reaches 1 (foresight bench model's sweep)
   double min_pad_overlap_m = 0.008; // pads must cover at least this much of the target
   // Stable squeeze (convex targets; round and multi-part ones always pass).
   double max_face_tilt_rad = 15.0 * kPi / 180.0;       // a face this close to square turns flat on the pad
