@@ -177,7 +177,7 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
 
   // Each pad sweeps from its open position to the target's surface in the band: nothing else
   // may be there, and the clearance to the nearest neighbour sets the score. The wider opening
-  // is tried first; the narrower one only when that leaves the grasp short of sure.
+  // is tried first; the narrower one only when that leaves less than narrow_below_clearance_m.
   auto half_open = [&](double margin) { return std::min(half_stroke, std::max(-ta0, ta1) + margin); };
   auto clearance_at = [&](double margin) {
     const double outer = half_open(margin) + config.pad_thickness_m;

@@ -570,8 +570,9 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     dirty[static_cast<std::size_t>(i)] = true;
   };
 
-  // The push in steps, then one step without pusher motion that relaxes what the last one left
-  // overlapping (its linearised rotations).
+  // The push in steps, then steps without pusher motion that relax what the last one left
+  // overlapping (its linearised rotations): the first always, each further one only while the
+  // one before started from an overlap deeper than the tolerance and still finds one.
   bool relaxing = false;
   int relax_steps = 0;
   double relax_depth = 0.0;  // deepest overlap the last relaxing step started from
