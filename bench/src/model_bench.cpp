@@ -193,9 +193,10 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
   };
   const int num_ranking = std::min(opt.ranking_states, static_cast<int>(states.size()));
   std::vector<Ranking> ranking(static_cast<std::size_t>(std::max(num_ranking, 0)));
+  // Published hard scenes first, then generated ones.
+  auto ranking_state = [&](int r) -> const State& { return states[static_cast<std::size_t>(r < 22 ? r : published + (r - 22))]; };
   ParallelFor(pool, num_ranking, [&](int r) {
-    // Published hard scenes first, then generated ones.
-    const State& st = states[static_cast<std::size_t>(r < 22 ? r : published + (r - 22))];
+    const State& st = ranking_state(r);
     sim_hil::ReferenceWorld world(st.scenario);
     const models::PushModel model(st.planar->scene, opt.params);
     auto candidates = std::make_unique<anytime_mcts::CandidateList>();
@@ -233,7 +234,7 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
     regrets.push_back(rk.regret);
     if (std::isfinite(rk.rho)) rhos.push_back(rk.rho);
     if (opt.verbose) {
-      const State& st = states[static_cast<std::size_t>(r < 22 ? r : published + (r - 22))];
+      const State& st = ranking_state(r);
       std::printf("  ranking %-16s %3d candidates  rho %.2f  best %.2f picked %.2f\n", st.name.c_str(), rk.candidates,
                   std::isfinite(rk.rho) ? rk.rho : 0.0, rk.best, rk.picked);
     }
