@@ -253,8 +253,8 @@ Grasp GraspEvaluator::Evaluate(const PlanarScene& scene, const PlanarState& stat
   const int distinct = std::max(1, config_.num_yaws / 2);
   for (int k = 0; k < distinct; ++k) {
     const Grasp g = BestForYawPlaced(config_, placed, state.pose(scene.target).yaw_rad + kPi * k / distinct);
+    // Of sure grasps the roomiest: a neighbour a millimetre past the sure clearance is no margin.
     if (k == 0 || g.score > best.score || (g.score == best.score && g.clearance_m > best.clearance_m)) best = g;
-    if (best.score >= 1.0) break;  // a sure grasp: the first found (in yaw order) is kept
   }
   return best;
 }

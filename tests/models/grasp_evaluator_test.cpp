@@ -57,10 +57,12 @@ TEST(GraspEvaluator, ScoreGrowsWithClearance) {
     const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, x, 0.0, 0.0}});
     return GraspEvaluator(config).BestForYaw(w.scene, w.state, 0.0).score;
   };
+  const double sure = config.sure_clearance_m;
   EXPECT_EQ(score_with_gap(-0.001), 0.0);
-  EXPECT_GT(score_with_gap(0.001), 0.0);
-  EXPECT_LT(score_with_gap(0.001), score_with_gap(0.003));
-  EXPECT_DOUBLE_EQ(score_with_gap(0.006), 1.0);
+  EXPECT_GT(score_with_gap(0.3 * sure), 0.0);
+  EXPECT_LT(score_with_gap(0.3 * sure), score_with_gap(0.8 * sure));
+  EXPECT_LT(score_with_gap(0.8 * sure), 1.0);
+  EXPECT_DOUBLE_EQ(score_with_gap(1.5 * sure), 1.0);
 }
 
 TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {

@@ -32,7 +32,7 @@ struct GraspConfig {
   double pad_width_m = 0.022;       // across the closing axis
   double pad_thickness_m = 0.00635; // along the closing axis
   double width_margin_m = 0.004;    // the target must be narrower than the stroke by twice this
-  double sure_clearance_m = 0.0025; // clearance at which the score reaches 1 (foresight bench model's sweep)
+  double sure_clearance_m = 0.0010; // clearance at which the score reaches 1 (foresight bench model's sweep)
   double min_pad_overlap_m = 0.008; // pads must cover at least this much of the target
   // Stable squeeze (convex targets; round and multi-part ones always pass).
   double max_face_tilt_rad = 15.0 * kPi / 180.0;       // a face this close to square turns flat on the pad
@@ -62,7 +62,8 @@ class GraspEvaluator {
  public:
   explicit GraspEvaluator(const GraspConfig& config = {});
 
-  // Best grasp of scene.target in `state`; score 0 when the target is gone or nothing fits.
+  // Best grasp of scene.target in `state` over the closing axes (of sure ones, the one with the
+  // most clearance); score 0 when the target is gone or nothing fits.
   Grasp Evaluate(const PlanarScene& scene, const PlanarState& state) const;
   // Best grasp with the closing axis at yaw_rad (over the lateral offsets), the stroke centred on
   // the target along that axis.
