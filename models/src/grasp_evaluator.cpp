@@ -97,16 +97,20 @@ Hold HoldOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o
   return std::abs((p[i] - o).dot(b)) <= config.centre_line_tolerance_m ? Hold::kCorner : Hold::kNone;
 }
 
+enum class Squeeze : std::uint8_t { kSlips, kHolds, kFlat };
+
 // Whether the squeeze of a convex target along axis a (pads centred on o + t a) holds. Corners on
 // both sides turn the target until faces meet both pads (a box at any axis); a face against a
 // corner or curve does not turn, and holds only if the squeeze passes through the centroid
 // (reference world: a triangle gripped on base and apex 6 mm off it swings out on the lift).
-bool SqueezeHolds(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o, const Vec2& a) {
+// kFlat: faces meet both pads square, nothing has to turn.
+Squeeze SqueezeOf(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o, const Vec2& a) {
   const Hold plus = HoldOnSide(config, p, o, a), minus = HoldOnSide(config, p, o, -a);
-  if (plus == Hold::kNone || minus == Hold::kNone) return false;
-  if ((plus == Hold::kFace) == (minus == Hold::kFace)) return true;
+  if (plus == Hold::kNone || minus == Hold::kNone) return Squeeze::kSlips;
+  if (plus == Hold::kFace && minus == Hold::kFace) return Squeeze::kFlat;
+  if (plus == minus) return Squeeze::kHolds;
   const Vec2 b(-a.y(), a.x());
-  return std::abs((p.Centroid() - o).dot(b)) <= config.centre_line_tolerance_m;
+  return std::abs((p.Centroid() - o).dot(b)) <= config.centre_line_tolerance_m ? Squeeze::kHolds : Squeeze::kSlips;
 }
 
 }  // namespace
@@ -170,9 +174,10 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
   if (overlap < config.min_pad_overlap_m) return g;
   double ua0, ua1;
   if (!BandExtent(target, o, a, b, 0.0, half_pad, &ua0, &ua1)) return g;
-  if (!placed.round_target && target.parts().size() == 1 &&
-      !SqueezeHolds(config, target.parts()[0], o, a)) {
-    return g;
+  if (!placed.round_target && target.parts().size() == 1) {
+    const Squeeze squeeze = SqueezeOf(config, target.parts()[0], o, a);
+    if (squeeze == Squeeze::kSlips) return g;
+    g.pads_flat = squeeze == Squeeze::kFlat;
   }
 
   // Each pad sweeps from its open position to the target's surface in the band: nothing else
@@ -253,8 +258,12 @@ Grasp GraspEvaluator::Evaluate(const PlanarScene& scene, const PlanarState& stat
   const int distinct = std::max(1, config_.num_yaws / 2);
   for (int k = 0; k < distinct; ++k) {
     const Grasp g = BestForYawPlaced(config_, placed, state.pose(scene.target).yaw_rad + kPi * k / distinct);
-    // Of sure grasps the roomiest: a neighbour a millimetre past the sure clearance is no margin.
-    if (k == 0 || g.score > best.score || (g.score == best.score && g.clearance_m > best.clearance_m)) best = g;
+    // Of sure grasps one whose pads meet faces square (a box squeezed on its corners must turn on
+    // the pads first: 2 of 1475 hard-scene decisions failed so), then the roomiest.
+    const bool better = g.score != best.score ? g.score > best.score
+                        : g.pads_flat != best.pads_flat ? g.pads_flat
+                                                        : g.clearance_m > best.clearance_m;
+    if (k == 0 || better) best = g;
   }
   return best;
 }

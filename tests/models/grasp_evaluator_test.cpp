@@ -65,6 +65,30 @@ TEST(GraspEvaluator, ScoreGrowsWithClearance) {
   EXPECT_DOUBLE_EQ(score_with_gap(1.5 * sure), 1.0);
 }
 
+TEST(GraspEvaluator, PrefersPadsFlatOnFacesToARoomierDiagonal) {
+  // A cube with a half cube (its long side along the axis) beside each face, twice the sure
+  // clearance beyond the narrow pads: both square axes are sure, and the diagonals, whose pads
+  // pass beside the half cubes, are sure with more room. A diagonal squeeze must first turn the
+  // cube on the pads; the square one wins.
+  const GraspEvaluator evaluator;
+  const GraspConfig& c = evaluator.config();
+  const double d = 0.0225 + c.min_open_margin_m + c.pad_thickness_m + 2.0 * c.sure_clearance_m + 0.0225;
+  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kHalfCube, 0.5 + d, 0.0, kPi / 2},
+                                   {ShapeClass::kHalfCube, 0.5 - d, 0.0, kPi / 2}, {ShapeClass::kHalfCube, 0.5, d, 0.0},
+                                   {ShapeClass::kHalfCube, 0.5, -d, 0.0}});
+  const Grasp diagonal = evaluator.BestForYaw(w.scene, w.state, kPi / 4);
+  const Grasp square = evaluator.BestForYaw(w.scene, w.state, 0.0);
+  ASSERT_DOUBLE_EQ(diagonal.score, 1.0);
+  ASSERT_DOUBLE_EQ(square.score, 1.0);
+  EXPECT_FALSE(diagonal.pads_flat);
+  EXPECT_TRUE(square.pads_flat);
+  EXPECT_GT(diagonal.clearance_m, square.clearance_m + 0.002);
+  const Grasp best = evaluator.Evaluate(w.scene, w.state);
+  EXPECT_DOUBLE_EQ(best.score, 1.0);
+  EXPECT_TRUE(best.pads_flat);
+  EXPECT_NEAR(std::sin(2.0 * best.pose_W.yaw_rad), 0.0, 1e-9);
+}
+
 TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {
   // Neighbours `gap` from the 45 mm cube on both sides along x: inside the full 85 mm stroke's
   // pads, beyond pads opened to 45 mm plus the margin on each side.

@@ -51,6 +51,7 @@ struct Grasp {
   double clearance_m = 0.0; // to the nearest other object (negative: blocked)
   double width_m = 0.0;     // target width across the fingers
   double opening_m = 0.085; // pad gap to open to before descending (the whole stroke unless pre-shaped)
+  bool pads_flat = false;   // faces meet both pads square: the squeeze turns nothing (convex targets)
   bool feasible() const { return score > 0.0; }
 };
 
@@ -62,8 +63,9 @@ class GraspEvaluator {
  public:
   explicit GraspEvaluator(const GraspConfig& config = {});
 
-  // Best grasp of scene.target in `state` over the closing axes (of sure ones, the one with the
-  // most clearance); score 0 when the target is gone or nothing fits.
+  // Best grasp of scene.target in `state` over the closing axes (of equal scores, one with the pads
+  // flat on faces, then the one with the most clearance); score 0 when the target is gone or
+  // nothing fits.
   Grasp Evaluate(const PlanarScene& scene, const PlanarState& state) const;
   // Best grasp with the closing axis at yaw_rad (over the lateral offsets), the stroke centred on
   // the target along that axis.
