@@ -2,6 +2,8 @@
 
 #include "commands.hpp"
 
+#include "foresight/sim_hil/reference_world.hpp"
+
 #include <charconv>
 #include <cstdio>
 #include <cmath>
@@ -55,5 +57,16 @@ void PrintReport(const nlohmann::json& report, const std::string& json_path) {
 }
 
 std::filesystem::path ConfigDir() { return FORESIGHT_CONFIG_DIR; }
+
+void AddCollisionMarginOption(CLI::App* sub, std::optional<double>* margin_mm) {
+  sub->add_option("--collision-margin-mm", *margin_mm,
+                  "Objects collide this much larger on every side, as PyBullet's 1 mm hull margin made them in the "
+                  "published scenes (default: 1 for the VFT scenes, 0 otherwise)")
+      ->check(CLI::Range(0.0, 1000.0 * sim_hil::kMaxCollisionMargin_m));
+}
+
+double CollisionMargin_m(const std::optional<double>& margin_mm, double default_m) {
+  return margin_mm ? *margin_mm / 1000.0 : default_m;
+}
 
 }  // namespace foresight::apps

@@ -1,7 +1,10 @@
 // Helpers shared by subcommands: numeric list parsing with clear errors, output folders, JSON.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+
+#include <optional>
 
 #include <filesystem>
 #include <string>
@@ -27,5 +30,10 @@ void PrintReport(const nlohmann::json& report, const std::string& json_path);
 
 // The project's parameter and configuration folder (config/ in the source tree).
 std::filesystem::path ConfigDir();
+
+// --collision-margin-mm on a subcommand that builds a reference world (left unset: the scene's
+// or suite's default), and the margin in metres it asks for.
+void AddCollisionMarginOption(CLI::App* sub, std::optional<double>* margin_mm);
+double CollisionMargin_m(const std::optional<double>& margin_mm, double default_m);
 
 }  // namespace foresight::apps

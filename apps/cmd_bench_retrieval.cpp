@@ -3,6 +3,7 @@
 #include "commands.hpp"
 
 #include "foresight/bench/retrieval.hpp"
+#include "foresight/bench/summary.hpp"
 #include "foresight/sim_hil/suites.hpp"
 
 #include <cstdio>
@@ -45,11 +46,15 @@ void RegisterRetrieval(CLI::App& bench) {
     std::optional<std::int64_t> iterations;
     std::string observe = "ground-truth";
     bool clean_depth = false;
+    std::optional<double> collision_margin_mm;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = bench.add_subcommand("retrieval", "Run whole retrieval episodes in the reference world; one JSON line per "
                                                     "trial");
-  sub->add_option("--suite", opt->suite, "vft-simple, vft-hard, pmbs-random-hard or a folder of scenes")->capture_default_str();
+  sub->add_option("--suite", opt->suite,
+                  "vft-simple, vft-hard (report), pmbs-random-hard (development), dense-dev (development), dense-report "
+                  "(report) or a folder of scenes")
+      ->capture_default_str();
   sub->add_option("--planner", opt->planner, "mcts, greedy, grasp-only or vft150")->capture_default_str();
   sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget")->check(CLI::Range(1.0, 600000.0))->capture_default_str();
   sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget instead of the wall clock (deterministic)");
@@ -67,6 +72,7 @@ void RegisterRetrieval(CLI::App& bench) {
       ->check(CLI::IsMember({"ground-truth", "perception"}))
       ->capture_default_str();
   sub->add_flag("--clean-depth", opt->clean_depth, "With --observe perception: frames without the depth noise model");
+  AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->callback([opt]() {
     const Shard shard = ParseShard(opt->shard);
     bench::EpisodeConfig cfg;
@@ -83,23 +89,28 @@ void RegisterRetrieval(CLI::App& bench) {
     cfg.mass_perturbation = opt->mass;
     cfg.observation_position_sigma_m = opt->pose_noise_mm / 1000.0;
     cfg.observation_yaw_sigma_rad = opt->yaw_noise_deg * models::kPi / 180.0;
-    const std::vector<std::filesystem::path> files = sim_hil::SuiteFiles(opt->suite);
+    cfg.collision_margin_m = CollisionMargin_m(opt->collision_margin_mm, sim_hil::DefaultCollisionMargin_m(opt->suite));
+    const std::vector<sim_hil::Scenario> scenes = sim_hil::LoadSuite(opt->suite);
     std::ofstream out(opt->out);
     if (!out) throw CommandError(opt->out + ": cannot open for writing");
+    std::printf("bench retrieval: %s (%s suite), %zu scenes x %d trials, %s, collision margin %g mm\n", opt->suite.c_str(),
+                std::string(sim_hil::SuiteRoleName(sim_hil::RoleOf(opt->suite))).c_str(), scenes.size(), opt->trials,
+                bench::PlannerLabel(cfg).c_str(), 1000.0 * cfg.collision_margin_m);
     int index = 0, ran = 0, ok = 0;
-    for (const auto& file : files) {
-      const sim_hil::Scenario scenario = sim_hil::LoadScenario(file);
+    for (const sim_hil::Scenario& scenario : scenes) {
+      const std::string name = std::filesystem::path(scenario.source).filename().string();
       for (int k = 0; k < opt->trials; ++k, ++index) {
         if (index % shard.count != shard.index) continue;
         std::unique_ptr<bench::PerceptionObservation> camera;
         if (opt->observe == "perception") {
-          camera = std::make_unique<bench::PerceptionObservation>(!opt->clean_depth, static_cast<std::uint64_t>(opt->seed + k));
+          camera = std::make_unique<bench::PerceptionObservation>(!opt->clean_depth, static_cast<std::uint64_t>(opt->seed + k),
+                                                                  cfg.collision_margin_m);
         }
         const bench::EpisodeResult r = bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg, camera.get());
         out << bench::ToJson(r).dump() << "\n" << std::flush;
         ++ran;
         ok += r.success ? 1 : 0;
-        std::printf("%-12s trial %3d  %-10s actions %2d (pushes %d, grasps %d/%d)  %s\n", file.filename().c_str(), opt->seed + k,
+        std::printf("%-12s trial %3d  %-10s actions %2d (pushes %d, grasps %d/%d)  %s\n", name.c_str(), opt->seed + k,
                     r.planner.c_str(), r.actions, r.pushes, r.grasp_successes, r.grasp_attempts, r.reason.c_str());
         std::fflush(stdout);
       }
@@ -129,14 +140,22 @@ void RegisterSummarize(CLI::App& bench) {
         if (line.empty()) continue;
         try {
           episodes.push_back(nlohmann::json::parse(line));
-          episodes.back().at("suite");
-        } catch (const std::exception& e) {
+          bench::EpisodeRowFromJson(episodes.back(), f + ":" + std::to_string(n));
+        } catch (const nlohmann::json::exception& e) {
           throw CommandError(f + ":" + std::to_string(n) + ": not a retrieval episode record: " + e.what());
+        } catch (const std::runtime_error& e) {
+          throw CommandError(e.what());
         }
       }
     }
+    if (episodes.empty()) throw CommandError("summarize: no episode records in the files given");
     std::string md;
-    const nlohmann::json summary = bench::Summarize(episodes, &md);
+    nlohmann::json summary;
+    try {
+      summary = bench::Summarize(episodes, &md);
+    } catch (const std::runtime_error& e) {
+      throw CommandError(e.what());
+    }
     std::printf("%s\n", md.c_str());
     if (!opt->json.empty()) {
       WriteJson(opt->json, summary);

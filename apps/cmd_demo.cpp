@@ -23,6 +23,7 @@ struct DemoOptions {
   int threads = 2;
   int trial = 0;
   std::string params = (ConfigDir() / "push_params.yaml").string();
+  std::optional<double> collision_margin_mm;
 };
 
 void RunDemo(const DemoOptions& opt) {
@@ -35,8 +36,9 @@ void RunDemo(const DemoOptions& opt) {
   cfg.budget_ms = opt.budget_ms;
   cfg.threads = opt.threads;
   cfg.params = models::LoadPushParams(opt.params);
-  std::printf("scene %s (%zu objects), MCTS with %.0f ms per decision on %d threads\n", file.c_str(),
-              scenario.objects.size(), opt.budget_ms, opt.threads);
+  cfg.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, sim_hil::DefaultCollisionMarginForFile_m(file));
+  std::printf("scene %s (%zu objects, collision margin %g mm), MCTS with %.0f ms per decision on %d threads\n", file.c_str(),
+              scenario.objects.size(), 1000.0 * cfg.collision_margin_m, opt.budget_ms, opt.threads);
 
   std::vector<cv::Mat> frames;
   const bench::ActionHook hook = [&](const sim_hil::ReferenceWorld& world, const anytime_mcts::Plan& plan, int action) {
@@ -61,7 +63,9 @@ void RunDemo(const DemoOptions& opt) {
   };
   const bench::EpisodeResult r = bench::RunEpisode(scenario, "demo", opt.trial, cfg, nullptr, hook);
   if (r.success) {
-    const sim_hil::ReferenceWorld world(scenario);
+    sim_hil::WorldConfig world_config;
+    world_config.collision_margin_m = cfg.collision_margin_m;
+    const sim_hil::ReferenceWorld world(scenario, world_config);
     frames.push_back(DrawBodies(world, r.lift_poses, {r.lift_pads.begin(), r.lift_pads.end()}, "lifted"));
   }
   const cv::Mat strip = Strip(frames);
@@ -85,6 +89,7 @@ void RegisterDemo(CLI::App& app) {
   sub->add_option("--threads", opt->threads, "Planner threads")->check(CLI::Range(1, 64))->capture_default_str();
   sub->add_option("--trial", opt->trial, "Trial seed (start-pose perturbation and planner seed)")->capture_default_str();
   sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->capture_default_str();
+  AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->callback([opt]() { RunDemo(*opt); });
 }
 

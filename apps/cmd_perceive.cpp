@@ -11,6 +11,7 @@
 #include "foresight/bench/perception_bench.hpp"
 #include "foresight/perception/overlay.hpp"
 #include "foresight/perception/pipeline.hpp"
+#include "foresight/sim_hil/suites.hpp"
 #include "foresight/sim_hil/ground_truth.hpp"
 #include "foresight/sim_hil/scene_view.hpp"
 #include "snapshot.hpp"
@@ -24,6 +25,7 @@ struct PerceiveOptions {
   bool depth_noise = false;
   std::string depth, rgb, camera;
   std::string out;
+  std::optional<double> collision_margin_mm;
 };
 
 // Reads the camera file written by `foresight sim` (CameraJson); errors name the file and field.
@@ -128,7 +130,10 @@ void RunPerceive(const PerceiveOptions& opt) {
   if (!opt.scenario.empty()) {
     std::optional<sim_hil::Perturbation> perturbation;
     if (opt.seed) perturbation = sim_hil::Perturbation{*opt.seed};
-    const sim_hil::ReferenceWorld world(sim_hil::LoadScenario(opt.scenario), {}, perturbation);
+    sim_hil::WorldConfig world_config;
+    world_config.collision_margin_m =
+        CollisionMargin_m(opt.collision_margin_mm, sim_hil::DefaultCollisionMarginForFile_m(opt.scenario));
+    const sim_hil::ReferenceWorld world(sim_hil::LoadScenario(opt.scenario), world_config, perturbation);
     sim_hil::CameraConfig camera;
     camera.noise.enabled = opt.depth_noise;
     camera.noise.seed = opt.seed.value_or(0);
@@ -188,6 +193,7 @@ void RegisterPerceive(CLI::App& app) {
   sub->add_option("--camera", opt->camera, "Camera file (camera.json as `foresight sim` writes it)")
       ->check(CLI::ExistingFile);
   sub->add_option("--out", opt->out, "Output folder")->required();
+  AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->callback([opt]() { RunPerceive(*opt); });
 }
 

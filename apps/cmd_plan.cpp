@@ -6,6 +6,7 @@
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/sim_hil/ground_truth.hpp"
 #include "foresight/sim_hil/rgbd_camera.hpp"
+#include "foresight/sim_hil/suites.hpp"
 
 #include <cstdio>
 #include <memory>
@@ -46,6 +47,7 @@ void RegisterPlan(CLI::App& app) {
     bool json = false;
     std::string picture;
     std::string params = (ConfigDir() / "push_params.yaml").string();
+    std::optional<double> collision_margin_mm;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand("plan", "Plan one decision on a scene's settled start state and print the plan");
@@ -57,6 +59,7 @@ void RegisterPlan(CLI::App& app) {
   sub->add_flag("--json", opt->json, "Print the plan as JSON (nothing else on stdout)");
   sub->add_option("--picture", opt->picture, "Write the scene with the planned pushes drawn (PNG)");
   sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->capture_default_str();
+  AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->callback([opt]() {
     bench::EpisodeConfig cfg;
     try {
@@ -67,7 +70,10 @@ void RegisterPlan(CLI::App& app) {
     cfg.threads = opt->threads;
     cfg.params = models::LoadPushParams(opt->params);
     const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt->scenario);
-    const sim_hil::ReferenceWorld world(scenario);
+    sim_hil::WorldConfig world_config;
+    world_config.collision_margin_m =
+        CollisionMargin_m(opt->collision_margin_mm, sim_hil::DefaultCollisionMarginForFile_m(opt->scenario));
+    const sim_hil::ReferenceWorld world(scenario, world_config);
     const models::PlanarWorld planar = sim_hil::ObservePlanar(world);
     const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakePlanner(cfg, opt->seed);
     anytime_mcts::Budget budget;

@@ -4,6 +4,7 @@
 #include "snapshot.hpp"
 
 #include "foresight/sim_hil/reference_world.hpp"
+#include "foresight/sim_hil/suites.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -18,6 +19,7 @@ struct SimOptions {
   std::string out;
   std::optional<std::uint64_t> seed;
   bool depth_noise = false;
+  std::optional<double> collision_margin_mm;
 };
 
 std::string Ids(const std::vector<int>& ids) {
@@ -41,15 +43,18 @@ void RunSim(const SimOptions& opt, const CLI::App& sub) {
   const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
   std::optional<sim_hil::Perturbation> perturbation;
   if (opt.seed) perturbation = sim_hil::Perturbation{*opt.seed};
-  sim_hil::ReferenceWorld world(scenario, {}, perturbation);
+  sim_hil::WorldConfig config;
+  config.collision_margin_m =
+      CollisionMargin_m(opt.collision_margin_mm, sim_hil::DefaultCollisionMarginForFile_m(opt.scenario));
+  sim_hil::ReferenceWorld world(scenario, config, perturbation);
   sim_hil::CameraConfig camera;
   camera.noise.enabled = opt.depth_noise;
   camera.noise.seed = opt.seed.value_or(0);
   sim_hil::SceneRenderer renderer(camera);
   const std::filesystem::path out(opt.out);
   WriteSnapshot(out / "00_initial", world, renderer, "initial");
-  std::printf("scene %s: %d objects settled, target %s at (%.4f, %.4f)\n", scenario.source.c_str(),
-              world.num_objects(), std::string(models::GetShape(scenario.objects[0].shape).name).c_str(),
+  std::printf("scene %s: %d objects settled (collision margin %g mm), target %s at (%.4f, %.4f)\n", scenario.source.c_str(),
+              world.num_objects(), 1000.0 * config.collision_margin_m, std::string(models::GetShape(scenario.objects[0].shape).name).c_str(),
               world.Pose(0).p_W.x(), world.Pose(0).p_W.y());
 
   int step = 0;
@@ -103,6 +108,7 @@ void RegisterSim(CLI::App& app) {
   sub->add_option("--out", opt->out, "Output folder (one subfolder per stage)")->required();
   sub->add_option("--seed", opt->seed, "Perturb start poses by N(0, 1 mm) / N(0, 1 deg) with this seed");
   sub->add_flag("--depth-noise", opt->depth_noise, "Add the D435-like depth noise and holes");
+  AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->add_option("--push", "Push X,Y,DIR_DEG,LEN_M: closed gripper from (X, Y) towards DIR_DEG for LEN_M metres "
                             "(repeatable; actions run in the order given)")
       ->expected(1)

@@ -2,12 +2,14 @@
 add_library(foresight_bench
   src/calibration.cpp
   src/can_bench.cpp
+  src/matching.cpp
   src/model_bench.cpp
   src/perception_bench.cpp
   src/planner_bench.cpp
   src/push_dataset.cpp
   src/retrieval.cpp
   src/sim_bench.cpp
+  src/summary.cpp
   src/stats.cpp)
 add_library(foresight::bench ALIAS foresight_bench)
 target_include_directories(foresight_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

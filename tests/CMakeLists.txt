@@ -11,6 +11,7 @@ foresight_add_test(NAME sim_hil_reference_world_test SOURCES sim_hil/reference_w
 foresight_add_test(NAME sim_hil_rgbd_camera_test SOURCES sim_hil/rgbd_camera_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME models_world_state_test SOURCES models/world_state_test.cpp LIBS foresight::models)
 foresight_add_test(NAME sim_hil_ground_truth_test SOURCES sim_hil/ground_truth_test.cpp LIBS foresight::sim_hil)
+foresight_add_test(NAME sim_hil_dense_generator_test SOURCES sim_hil/dense_generator_test.cpp LIBS foresight::sim_hil)
 
 # drivers: codecs, transports, CANopen master, CiA 402, kinematics, motion (virtual time).
 foreach(_t can_frame can_transport virtual_can_bus cannelloni canopen_codec cia402 device_config bus_load sdo_client
@@ -34,3 +35,8 @@ foreach(_header rgbd_input point_cloud heightmap foreground segmentation instanc
 endforeach()
 foresight_add_test(NAME anytime_mcts_planner_test SOURCES anytime_mcts/planner_test.cpp LIBS foresight::anytime_mcts
                    LABELS threaded)
+# bench: the figures' code (statistics, IoU matching, the retrieval summary and episode runner).
+foreach(_t stats matching summary)
+  foresight_add_test(NAME bench_${_t}_test SOURCES bench/${_t}_test.cpp LIBS foresight::bench)
+endforeach()
+foresight_add_test(NAME bench_retrieval_test SOURCES bench/retrieval_test.cpp LIBS foresight::bench)

@@ -13,6 +13,9 @@ namespace foresight::anytime_mcts {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// The budget's clock, or the steady clock.
+Clock::time_point Now(const TimeSource* clock) { return clock != nullptr ? clock->Now() : Clock::now(); }
 constexpr double kFixedPoint = 4294967296.0;  // value sums in 32.32 fixed point (order-independent)
 constexpr std::uint64_t kPurposeOrder = 1, kPurposeParticle = 2, kPurposeRobust = 3;
 
@@ -143,6 +146,7 @@ struct SearchContext {
   const models::GraspEvaluator* grasps;
   const std::atomic<bool>* stop;
   std::atomic<bool>* solved;  // a one-push plan with a sure grasp was found
+  const TimeSource* clock = nullptr;
   Clock::time_point deadline;
   bool has_deadline = false;
   std::int64_t max_iterations = std::numeric_limits<std::int64_t>::max();
@@ -244,7 +248,7 @@ double RobustScore(MctsPlanner::Tree& tree, const SearchContext& ctx, const mode
   models::RandomStream noise(models::HashKeys(tree.seed, kPurposeRobust, static_cast<std::uint64_t>(candidate)));
   for (int k = 1; k < cfg.robust_samples; ++k, ++samples) {
     // Past the deadline the mean is over the predictions made: a dense push costs a millisecond.
-    if (ctx.has_deadline && Clock::now() >= ctx.deadline) break;
+    if (ctx.has_deadline && Now(ctx.clock) >= ctx.deadline) break;
     models::PlanarState start = parent, after;
     for (int i = 0; i < start.num_objects; ++i) {
       start.pose(i).x_m += cfg.robust_position_sigma_m * noise.Normal();
@@ -303,7 +307,7 @@ bool OutOfBudget(const MctsPlanner::Tree& tree, const SearchContext& ctx) {
   const std::int64_t calls = ctx.shared_model_calls ? ctx.shared_model_calls->load(std::memory_order_relaxed)
                                                     : tree.model_calls.load(std::memory_order_relaxed);
   if (calls >= ctx.max_model_calls) return true;
-  return ctx.has_deadline && Clock::now() >= ctx.deadline;
+  return ctx.has_deadline && Now(ctx.clock) >= ctx.deadline;
 }
 
 // One playout: select (with virtual loss), expand or widen, back up the sample-wise max return.
@@ -394,7 +398,7 @@ void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const model
   const int samples = std::max(1, ctx.config->robust_samples);
   Clock::duration peak{0};
   for (int c = thread; c < root.num_children; c += threads) {
-    const Clock::time_point t0 = Clock::now();
+    const Clock::time_point t0 = Now(ctx.clock);
     if (ctx.stop->load(std::memory_order_relaxed) || (ctx.has_deadline && t0 + peak >= ctx.deadline)) break;
     const std::int32_t candidate = tree.nodes[static_cast<std::size_t>(root.first_child + c)].candidate;
     const models::Push& push = tree.candidates[static_cast<std::size_t>(candidate)].push;
@@ -405,10 +409,10 @@ void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const model
     // The mean over the robust predictions can beat the best found only if this bound does.
     if (margin > 0.0 && (margin + samples - 1) / samples > result->margin) {
       margin = RobustScore(tree, ctx, margin_grasps, start, push, candidate, 0, margin);
-      if (ctx.has_deadline && Clock::now() >= ctx.deadline) break;  // a mean cut short ranks nothing
+      if (ctx.has_deadline && Now(ctx.clock) >= ctx.deadline) break;  // a mean cut short ranks nothing
     }
     if (margin > result->margin) *result = {margin, c};
-    if (ctx.has_deadline) peak = std::max(peak, Clock::now() - t0);
+    if (ctx.has_deadline) peak = std::max(peak, Now(ctx.clock) - t0);
   }
 }
 
@@ -486,7 +490,7 @@ std::int64_t MctsPlanner::node_capacity() const {
 }
 
 Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
-  const Clock::time_point t0 = Clock::now();
+  const Clock::time_point t0 = Now(budget.clock);
   if (!budget.time_ms && !budget.iterations && !budget.model_calls) {
     throw std::invalid_argument("planner: the budget sets no limit (time_ms, iterations or model_calls)");
   }
@@ -501,12 +505,13 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   plan.grasp = now;
   plan.expected_value = now.score;
   auto finish = [&]() {
-    plan.stats.time_used_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    plan.stats.time_used_ms = std::chrono::duration<double, std::milli>(Now(budget.clock) - t0).count();
     return plan;
   };
   if (now.score >= config_.grasp_threshold) return finish();
 
   SearchContext ctx;
+  ctx.clock = budget.clock;
   ctx.config = &config_;
   ctx.scene = &models_.front()->scene();
   ctx.models = &models_;
@@ -564,13 +569,13 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     // between say nothing about the next expansion.
     Clock::duration peak{0};
     while (!OutOfBudget(tree, ctx)) {
-      const Clock::time_point start = Clock::now();
+      const Clock::time_point start = Now(ctx.clock);
       if (ctx.has_deadline && start + peak >= ctx.deadline) break;
       const std::int64_t it = tree.iterations.fetch_add(1, std::memory_order_relaxed);
       if (it >= ctx.max_iterations) break;
       Iterate(tree, ctx, scratch.get(), it);
       ++mine;
-      if (ctx.has_deadline) peak = std::max(peak, Clock::now() - start);
+      if (ctx.has_deadline) peak = std::max(peak, Now(ctx.clock) - start);
     }
     plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = mine;
   };
@@ -669,63 +674,102 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
 
 GraspOnlyPlanner::GraspOnlyPlanner(const models::GraspConfig& grasp) : grasps_(grasp) {}
 
-Plan GraspOnlyPlanner::Plan(const models::PlanarWorld& world, const Budget&) {
-  const Clock::time_point t0 = Clock::now();
+Plan GraspOnlyPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
+  const Clock::time_point t0 = Now(budget.clock);
   anytime_mcts::Plan plan;
   plan.grasp = grasps_.Evaluate(world.scene, world.state);
   plan.expected_value = plan.grasp.score;
-  plan.stats.time_used_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  plan.stats.time_used_ms = std::chrono::duration<double, std::milli>(Now(budget.clock) - t0).count();
   return plan;
+}
+
+PlannerConfig GreedyConfig(int threads) {
+  PlannerConfig c;
+  c.threads = threads;
+  c.candidates.target_only_pushes = false;
+  return c;
 }
 
 GreedyPlanner::GreedyPlanner(const PlannerConfig& config, const models::PushParams& params)
     : config_(config),
       model_(models::PlanarScene{}, params, models::PusherGeometry{}, config.model),
       grasps_(config.grasp),
-      candidates_(std::make_unique<CandidateList>()) {
+      candidates_(std::make_unique<CandidateList>()),
+      pool_(std::clamp(config.threads, 1, kMaxThreads)) {
   model_.Reserve(models::kMaxObjects, 2048);
 }
 
+namespace {
+
+// A greedy thread's best candidate so far: higher score, then more clearance, then lower index.
+struct GreedyBest {
+  double score = -1.0, clearance_m = -std::numeric_limits<double>::infinity();
+  int candidate = -1;
+  bool Beats(const GreedyBest& o) const {
+    if (candidate < 0 || o.candidate < 0) return o.candidate < 0 && candidate >= 0;
+    if (score != o.score) return score > o.score;
+    if (clearance_m != o.clearance_m) return clearance_m > o.clearance_m;
+    return candidate < o.candidate;
+  }
+};
+
+}  // namespace
+
 Plan GreedyPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
-  const Clock::time_point t0 = Clock::now();
+  const Clock::time_point t0 = Now(budget.clock);
   stop_.store(false, std::memory_order_relaxed);
   model_.Reset(world.scene);
   anytime_mcts::Plan plan;
+  plan.stats.threads = pool_.size();
   plan.grasp = grasps_.Evaluate(world.scene, world.state);
   plan.expected_value = plan.grasp.score;
   auto finish = [&]() {
-    plan.stats.time_used_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    plan.stats.time_used_ms = std::chrono::duration<double, std::milli>(Now(budget.clock) - t0).count();
     return plan;
   };
   if (plan.grasp.score >= config_.grasp_threshold) return finish();
   GenerateCandidates(model_, world.state, config_.candidates, nullptr, candidates_.get());
-  const Clock::time_point deadline =
-      budget.time_ms ? t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(
-                                *budget.time_ms - config_.safety_margin_ms))
-                     : Clock::time_point::max();
-  double best = -1.0;
-  for (int c = 0; c < candidates_->size; ++c) {
-    if (c > 0 && (stop_.load(std::memory_order_relaxed) || Clock::now() >= deadline ||
-                  (budget.model_calls && plan.stats.model_calls >= *budget.model_calls))) {
-      break;
+
+  // Every candidate once, interleaved over the threads; a model-call budget is shared by all.
+  const int threads = pool_.size();
+  const std::int64_t max_calls = budget.model_calls.value_or(std::numeric_limits<std::int64_t>::max());
+  std::atomic<std::int64_t> calls{0};
+  std::array<GreedyBest, kMaxThreads> found{};
+  std::array<std::int64_t, kMaxThreads> evaluated{};
+  auto job = [&](int t) {
+    GreedyBest& best = found[static_cast<std::size_t>(t)];
+    for (int c = t; c < candidates_->size; c += threads) {
+      if (stop_.load(std::memory_order_relaxed) || calls.fetch_add(1, std::memory_order_relaxed) >= max_calls) break;
+      models::PlanarState after;
+      const models::PushOutcome out = model_.Predict(world.state, candidates_->items[static_cast<std::size_t>(c)].push, &after);
+      ++evaluated[static_cast<std::size_t>(t)];
+      GreedyBest mine;
+      mine.candidate = c;
+      if ((out.left_mask >> world.scene.target) & 1u) {
+        mine.score = 0.0;
+      } else {
+        const models::Grasp g = grasps_.Evaluate(world.scene, after);
+        mine.score = g.score, mine.clearance_m = g.clearance_m;
+      }
+      if (mine.Beats(best)) best = mine;
     }
-    models::PlanarState after;
-    const models::Push& push = candidates_->items[static_cast<std::size_t>(c)].push;
-    const models::PushOutcome out = model_.Predict(world.state, push, &after);
-    ++plan.stats.model_calls;
-    ++plan.stats.iterations;
-    const double score = (out.left_mask >> world.scene.target) & 1u ? 0.0 : grasps_.Evaluate(world.scene, after).score;
-    if (score > best) {
-      best = score;
-      plan.kind = anytime_mcts::Plan::Kind::kPush;
-      plan.pushes[0] = push;
-      plan.num_pushes = 1;
-      plan.expected_value = config_.discount * score;
-    }
+  };
+  pool_.Run(threads, job);
+  GreedyBest best;
+  for (int t = 0; t < threads; ++t) {
+    const GreedyBest& f = found[static_cast<std::size_t>(t)];
+    plan.stats.model_calls += evaluated[static_cast<std::size_t>(t)];
+    plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = evaluated[static_cast<std::size_t>(t)];
+    if (f.Beats(best)) best = f;
   }
-  plan.stats.nodes = plan.stats.model_calls;
-  plan.stats.depth_reached = plan.num_pushes;
-  plan.stats.per_thread_iterations[0] = plan.stats.iterations;
+  plan.stats.iterations = plan.stats.nodes = plan.stats.model_calls;
+  if (best.candidate >= 0) {
+    plan.kind = anytime_mcts::Plan::Kind::kPush;
+    plan.pushes[0] = candidates_->items[static_cast<std::size_t>(best.candidate)].push;
+    plan.num_pushes = 1;
+    plan.expected_value = config_.discount * best.score;
+    plan.stats.depth_reached = 1;
+  }
   return finish();
 }
 

@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <limits>
 
+#include "foresight/bench/matching.hpp"
 #include "foresight/bench/retrieval.hpp"
+#include "foresight/bench/summary.hpp"
 #include "foresight/bench/stats.hpp"
 #include "foresight/models/random.hpp"
 #include "foresight/perception/pipeline.hpp"
@@ -30,35 +32,6 @@ Vec2 Centroid(const models::Footprint& f) {
     area += p.Area();
   }
   return area > 0.0 ? Vec2(c / area) : c;
-}
-
-struct Box {
-  Vec2 lo, hi;
-};
-Box Bounds(const models::Footprint& f) {
-  Box b{Vec2::Constant(1e9), Vec2::Constant(-1e9)};
-  for (const models::ConvexPolygon& p : f.parts()) {
-    for (const Vec2& v : p.vertices()) b.lo = b.lo.cwiseMin(v), b.hi = b.hi.cwiseMax(v);
-  }
-  return b;
-}
-
-// IoU of two world footprints, sampled on a 1 mm lattice over their joint bounding box.
-double FootprintIou(const models::Footprint& a, const models::Footprint& b) {
-  const Box ba = Bounds(a), bb = Bounds(b);
-  const Vec2 lo = ba.lo.cwiseMax(bb.lo), hi = ba.hi.cwiseMin(bb.hi);
-  if (lo.x() >= hi.x() || lo.y() >= hi.y()) return 0.0;
-  const Vec2 ulo = ba.lo.cwiseMin(bb.lo), uhi = ba.hi.cwiseMax(bb.hi);
-  constexpr double kStep = 0.001;
-  int in_a = 0, in_b = 0, both = 0;
-  for (double x = ulo.x() + 0.5 * kStep; x < uhi.x(); x += kStep) {
-    for (double y = ulo.y() + 0.5 * kStep; y < uhi.y(); y += kStep) {
-      const bool ia = a.Contains({x, y}), ib = b.Contains({x, y});
-      in_a += ia, in_b += ib, both += ia && ib;
-    }
-  }
-  const int uni = in_a + in_b - both;
-  return uni > 0 ? static_cast<double>(both) / uni : 0.0;
 }
 
 // Yaw error when the two footprints do not share a body frame convention (another class, or a
@@ -130,21 +103,9 @@ int Score(const perception::Observation& obs, const models::PlanarWorld& truth, 
   std::vector<models::Footprint> est_W, gt_W;
   for (int i = 0; i < n_est; ++i) est_W.push_back(models::WorldFootprint(obs.world.scene, obs.world.state, i));
   for (int j = 0; j < n_gt; ++j) gt_W.push_back(models::WorldFootprint(truth.scene, truth.state, j));
-  // Greedy matching by decreasing IoU, IoU >= 0.5.
-  std::vector<std::array<double, 3>> pairs;
-  for (int i = 0; i < n_est; ++i) {
-    for (int j = 0; j < n_gt; ++j) {
-      const double iou = FootprintIou(est_W[static_cast<std::size_t>(i)], gt_W[static_cast<std::size_t>(j)]);
-      if (iou >= 0.5) pairs.push_back({iou, static_cast<double>(i), static_cast<double>(j)});
-    }
-  }
-  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a[0] > b[0]; });
-  std::vector<int> est_of_gt(static_cast<std::size_t>(n_gt), -1), gt_of_est(static_cast<std::size_t>(n_est), -1);
-  for (const auto& [iou, fi, fj] : pairs) {
-    const auto i = static_cast<std::size_t>(fi), j = static_cast<std::size_t>(fj);
-    if (gt_of_est[i] >= 0 || est_of_gt[j] >= 0) continue;
-    gt_of_est[i] = static_cast<int>(j), est_of_gt[j] = static_cast<int>(i);
-  }
+  const IouMatching match = MatchByIou(est_W, gt_W, 0.5);
+  const std::vector<int>& gt_of_est = match.truth_of_estimate;
+  const std::vector<int>& est_of_gt = match.estimate_of_truth;
   int tp = 0;
   ++tally->frames;
   tally->gt_objects += n_gt;
@@ -220,55 +181,50 @@ constexpr std::array<Method, 6> kMethods = {
      {"colour_gap_line", perception::SegmentationMethod::kColour, false, true},
      {"colour_watershed_gap_line", perception::SegmentationMethod::kColour, true, true}}};
 
-// Retrieval on the suite with ground truth and with perception in the loop, same trials.
+// Retrieval on the suite with ground truth and with perception in the loop, same trials, at the
+// suite's collision margin; figures by the retrieval summary's definitions.
 nlohmann::json RetrievalCost(const PerceptionBenchOptions& opt) {
   EpisodeConfig config;
   config.iteration_budget = opt.retrieval_iterations;
   config.threads = opt.retrieval_threads;
   config.params = opt.params;
-  struct Side {
-    double actions = 0.0;
-    int episodes = 0, successes = 0;
-  };
-  std::array<Side, 2> sides;  // ground truth, perception
-  int worse = 0, better = 0, not_found = 0;
-  for (const auto& file : sim_hil::SuiteFiles(opt.retrieval_suite)) {
-    const sim_hil::Scenario scenario = sim_hil::LoadScenario(file);
+  config.collision_margin_m = sim_hil::DefaultCollisionMargin_m(opt.retrieval_suite);
+  std::vector<EpisodeRow> truth_rows, seen_rows;
+  int not_found = 0;
+  for (const sim_hil::Scenario& scenario : sim_hil::LoadSuite(opt.retrieval_suite)) {
     for (int trial = 0; trial < opt.retrieval_trials; ++trial) {
-      PerceptionObservation camera(true, static_cast<std::uint64_t>(trial));
+      PerceptionObservation camera(true, static_cast<std::uint64_t>(trial), config.collision_margin_m);
       const EpisodeResult truth = RunEpisode(scenario, opt.retrieval_suite, trial, config);
-      const EpisodeResult seen = RunEpisode(scenario, opt.retrieval_suite, trial, config, &camera);
-      const std::array<const EpisodeResult*, 2> results = {&truth, &seen};
-      for (std::size_t i = 0; i < 2; ++i) {
-        sides[i].actions += results[i]->actions;
-        ++sides[i].episodes;
-        sides[i].successes += results[i]->success ? 1 : 0;
-      }
-      worse += seen.actions > truth.actions ? 1 : 0;
-      better += seen.actions < truth.actions ? 1 : 0;
+      EpisodeResult seen = RunEpisode(scenario, opt.retrieval_suite, trial, config, &camera);
       not_found += seen.reason == "target_not_found" ? 1 : 0;
+      truth_rows.push_back(EpisodeRowFromJson(ToJson(truth), "ground truth"));
+      seen_rows.push_back(EpisodeRowFromJson(ToJson(seen), "perception"));
       if (opt.verbose) {
-        std::printf("  retrieval %-10s trial %d  actions ground truth %d, perception %d (%s)\n",
-                    file.stem().c_str(), trial, truth.actions, seen.actions, seen.reason.c_str());
+        std::printf("  retrieval %-10s trial %d  actions ground truth %d, perception %d (%s)\n", truth.scene.c_str(), trial,
+                    truth.actions, seen.actions, seen.reason.c_str());
       }
     }
   }
   nlohmann::json j;
   j["suite"] = opt.retrieval_suite;
+  j["collision_margin_mm"] = 1000.0 * config.collision_margin_m;
   j["trials_per_scene"] = opt.retrieval_trials;
   j["iterations_per_decision"] = opt.retrieval_iterations;
   j["threads"] = opt.retrieval_threads;
-  const std::array<const char*, 2> names = {"ground_truth", "perception"};
-  for (std::size_t i = 0; i < 2; ++i) {
-    const Side& s = sides[i];
-    j[names[i]] = {{"episodes", s.episodes},
-                   {"actions_mean", s.episodes ? s.actions / s.episodes : 0.0},
-                   {"completion", s.episodes ? static_cast<double>(s.successes) / s.episodes : 0.0}};
+  for (const auto& [name, rows] : {std::pair{"ground_truth", &truth_rows}, std::pair{"perception", &seen_rows}}) {
+    const RetrievalFigures f = ComputeFigures(*rows);
+    j[name] = {{"episodes", f.episodes},
+               {"completion", f.completion},
+               {"actions_mean", f.actions_mean},
+               {"actions_mean_se", f.actions_mean_se},
+               {"actions_per_episode_mean", f.actions_per_episode_mean}};
   }
-  j["episodes_more_actions_with_perception"] = worse;
-  j["episodes_fewer_actions_with_perception"] = better;
+  const PairedFigures paired = ComparePaired(seen_rows, truth_rows);
   j["episodes_target_not_found"] = not_found;
-  j["actions_delta"] = sides[0].episodes ? (sides[1].actions - sides[0].actions) / sides[0].episodes : 0.0;
+  // Perception minus ground truth, on the same trials: per episode, and in VFT's figure.
+  j["actions_per_episode_delta"] = paired.actions_per_episode_diff;
+  j["actions_per_episode_delta_se"] = paired.actions_per_episode_diff_se;
+  j["actions_delta"] = j["perception"]["actions_mean"].get<double>() - j["ground_truth"]["actions_mean"].get<double>();
   return j;
 }
 

@@ -20,17 +20,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The published figures (DESIGN.md §5) beside which ours are shown.
-struct Published {
-  const char* method;
-  const char* simple;
-  const char* hard;
-};
-constexpr Published kPublished[] = {
-    {"DIPN greedy (learned push model, 1 step)", "100% / 100% / 2.30", "100% / 98.3% / 4.31"},
-    {"VFT (learned model + MCTS, GPU, ~2 min per decision)", "100% / 100% / 2.00", "100% / 98.8% / 2.45"},
-};
-
 }  // namespace
 
 GroundTruthObservation::GroundTruthObservation(double position_sigma_m, double yaw_sigma_rad, std::uint64_t seed)
@@ -51,17 +40,18 @@ models::PlanarWorld GroundTruthObservation::Observe(const sim_hil::ReferenceWorl
 }
 
 struct PerceptionObservation::Impl {
-  Impl(bool noise, std::uint64_t seed) {
+  Impl(bool noise, std::uint64_t seed, double margin_m) : collision_margin_m(margin_m) {
     camera.noise.enabled = noise;
     camera.noise.seed = seed;
   }
   sim_hil::CameraConfig camera;
   perception::PerceptionObserver observer;
   std::uint64_t frames = 0;
+  double collision_margin_m;
 };
 
-PerceptionObservation::PerceptionObservation(bool depth_noise, std::uint64_t seed)
-    : impl_(std::make_unique<Impl>(depth_noise, seed)) {}
+PerceptionObservation::PerceptionObservation(bool depth_noise, std::uint64_t seed, double collision_margin_m)
+    : impl_(std::make_unique<Impl>(depth_noise, seed, collision_margin_m)) {}
 
 PerceptionObservation::~PerceptionObservation() = default;
 
@@ -76,7 +66,9 @@ models::PlanarWorld PerceptionObservation::Observe(const sim_hil::ReferenceWorld
   if (obs.status == perception::FrameStatus::kInvalidInput || obs.target_status != perception::TargetStatus::kFound) {
     problem_ = obs.message.empty() ? "target not found" : std::string(obs.message.view());
   }
-  return obs.world;
+  models::PlanarWorld seen = obs.world;
+  for (models::ObjectModel& o : seen.scene.objects) o = models::WithCollisionMargin(o, impl_->collision_margin_m);
+  return seen;
 }
 
 PlannerKind ParsePlannerKind(const std::string& name) {
@@ -97,6 +89,28 @@ std::string PlannerName(PlannerKind kind) {
   return "?";
 }
 
+std::string PlannerLabel(const EpisodeConfig& config) {
+  char buf[160];
+  switch (config.planner) {
+    case PlannerKind::kMcts:
+      if (config.iteration_budget) {
+        std::snprintf(buf, sizeof buf, "MCTS, %lld iterations per decision, %d thread(s)",
+                      static_cast<long long>(*config.iteration_budget), config.threads);
+      } else {
+        std::snprintf(buf, sizeof buf, "MCTS, %g ms per decision, %d thread(s)", config.budget_ms, config.threads);
+      }
+      return buf;
+    case PlannerKind::kGreedy:
+      std::snprintf(buf, sizeof buf, "greedy: every first push on every object, %d thread(s), no deadline", config.threads);
+      return buf;
+    case PlannerKind::kVft150:
+      return "published configuration: 150 iterations, depth 4, 1 thread, no deadline";
+    case PlannerKind::kGraspOnly:
+      return "grasp-only: grasps at once";
+  }
+  return "?";
+}
+
 std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& config, std::uint64_t seed) {
   anytime_mcts::PlannerConfig pc;
   pc.threads = config.threads;
@@ -113,8 +127,11 @@ std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& conf
       v.memory_bytes = 16u << 20;
       return std::make_unique<anytime_mcts::MctsPlanner>(v, std::vector<anytime_mcts::ParamParticle>{{config.params, 1.0}});
     }
-    case PlannerKind::kGreedy:
-      return std::make_unique<anytime_mcts::GreedyPlanner>(pc, config.params);
+    case PlannerKind::kGreedy: {
+      anytime_mcts::PlannerConfig g = anytime_mcts::GreedyConfig(config.threads);
+      g.grasp_threshold = config.grasp_threshold;
+      return std::make_unique<anytime_mcts::GreedyPlanner>(g, config.params);
+    }
     case PlannerKind::kGraspOnly:
       return std::make_unique<anytime_mcts::GraspOnlyPlanner>(pc.grasp);
   }
@@ -122,17 +139,21 @@ std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& conf
 }
 
 EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
-                         const EpisodeConfig& config, ObservationSource* source, const ActionHook& hook) {
+                         const EpisodeConfig& config, ObservationSource* source, const ActionHook& hook,
+                         anytime_mcts::PushPlanner* planner_override) {
   EpisodeResult r;
   r.scene = std::filesystem::path(scenario.source).filename().string();  // unique within a suite
   r.suite = suite;
   r.trial = trial;
   r.planner = PlannerName(config.planner);
+  r.label = PlannerLabel(config);
   r.budget_ms = config.budget_ms;
   r.threads = config.planner == PlannerKind::kVft150 ? 1 : config.threads;
+  r.collision_margin_mm = 1000.0 * config.collision_margin_m;
 
   // The trial's world: start poses perturbed with its seed, optionally other physics.
   sim_hil::WorldConfig wc;
+  wc.collision_margin_m = config.collision_margin_m;
   models::RandomStream rng(models::HashKeys(static_cast<std::uint64_t>(trial), 0x7e1a1));
   wc.block_friction_scale = 1.0 + config.friction_perturbation * rng.Uniform(-1.0, 1.0);
   wc.block_mass_scale = 1.0 + config.mass_perturbation * rng.Uniform(-1.0, 1.0);
@@ -141,7 +162,9 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
                                static_cast<std::uint64_t>(trial));
   ObservationSource& observe = source != nullptr ? *source : truth;
   if (dynamic_cast<PerceptionObservation*>(source) != nullptr) r.observe = "perception";
-  std::unique_ptr<anytime_mcts::PushPlanner> planner = MakePlanner(config, static_cast<std::uint64_t>(trial));
+  std::unique_ptr<anytime_mcts::PushPlanner> owned;
+  if (planner_override == nullptr) owned = MakePlanner(config, static_cast<std::uint64_t>(trial));
+  anytime_mcts::PushPlanner* planner = planner_override != nullptr ? planner_override : owned.get();
   models::PushModel model(models::PlanarScene{}, config.params);
 
   anytime_mcts::Budget budget;
@@ -168,6 +191,8 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
     const auto t0 = Clock::now();
     const anytime_mcts::Plan plan = planner->Plan(seen, budget);
     r.decision_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    r.decision_iterations.push_back(plan.stats.iterations);
+    r.decision_model_calls.push_back(plan.stats.model_calls);
     if (hook) hook(world, plan, r.actions);
     ++r.actions;
     if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
@@ -235,8 +260,10 @@ nlohmann::json ToJson(const EpisodeResult& r) {
           {"suite", r.suite},
           {"trial", r.trial},
           {"planner", r.planner},
+          {"label", r.label},
           {"budget_ms", r.budget_ms},
           {"threads", r.threads},
+          {"collision_margin_mm", r.collision_margin_mm},
           {"actions", r.actions},
           {"pushes", r.pushes},
           {"grasp_attempts", r.grasp_attempts},
@@ -245,69 +272,10 @@ nlohmann::json ToJson(const EpisodeResult& r) {
           {"reason", r.reason},
           {"observe", r.observe},
           {"decision_ms", r.decision_ms},
+          {"decision_iterations", r.decision_iterations},
+          {"decision_model_calls", r.decision_model_calls},
           {"push_records", pushes},
           {"grasp_records", grasps}};
-}
-
-nlohmann::json Summarize(const std::vector<nlohmann::json>& episodes, std::string* markdown) {
-  struct Acc {
-    int episodes = 0, successes = 0, grasp_attempts = 0, grasp_successes = 0, actions_success = 0, budget_misses = 0;
-    std::vector<double> decision_ms;
-    double budget_ms = 0.0;
-    int threads = 0;
-  };
-  std::map<std::string, std::map<std::string, Acc>> acc;
-  for (const nlohmann::json& e : episodes) {
-    Acc& a = acc[e.at("suite").get<std::string>()][e.at("planner").get<std::string>()];
-    ++a.episodes;
-    const bool ok = e.at("success").get<bool>();
-    a.successes += ok ? 1 : 0;
-    a.grasp_attempts += e.at("grasp_attempts").get<int>();
-    a.grasp_successes += e.at("grasp_successes").get<int>();
-    if (ok) a.actions_success += e.at("actions").get<int>();
-    a.budget_ms = e.at("budget_ms").get<double>();
-    a.threads = e.at("threads").get<int>();
-    for (double ms : e.at("decision_ms")) {
-      a.decision_ms.push_back(ms);
-      if (ms > a.budget_ms + 5.0) ++a.budget_misses;
-    }
-  }
-  nlohmann::json out = {{"suites", nlohmann::json::object()}};
-  std::ostringstream md;
-  for (const auto& [suite, planners] : acc) {
-    md << "\n### " << suite << "\n\n"
-       << "| method | completion | grasp success | actions | decision ms (median / p99 / max) | budget, threads |\n"
-       << "|---|---|---|---|---|---|\n";
-    for (const auto& [planner, a] : planners) {
-      const double completion = a.episodes ? static_cast<double>(a.successes) / a.episodes : 0.0;
-      const double grasp = a.grasp_attempts ? static_cast<double>(a.grasp_successes) / a.grasp_attempts : 0.0;
-      const double actions = a.successes ? static_cast<double>(a.actions_success) / a.successes : 0.0;
-      out["suites"][suite][planner] = {{"episodes", a.episodes},
-                                       {"completion", completion},
-                                       {"grasp_success", grasp},
-                                       {"actions_mean", actions},
-                                       {"decision_ms_p50", Median(a.decision_ms)},
-                                       {"decision_ms_p99", Percentile(a.decision_ms, 99)},
-                                       {"decision_ms_max", a.decision_ms.empty() ? 0.0 : Percentile(a.decision_ms, 100)},
-                                       {"decisions_over_budget_plus_5ms", a.budget_misses},
-                                       {"budget_ms", a.budget_ms},
-                                       {"threads", a.threads}};
-      char line[512];
-      std::snprintf(line, sizeof line, "| Foresight %s | %.1f%% | %.1f%% | %.2f | %.1f / %.1f / %.1f | %s, %d |\n",
-                    planner.c_str(), 100.0 * completion, 100.0 * grasp, actions, Median(a.decision_ms),
-                    Percentile(a.decision_ms, 99), a.decision_ms.empty() ? 0.0 : Percentile(a.decision_ms, 100),
-                    planner == "vft150" ? "150 iterations" : (std::to_string(static_cast<int>(a.budget_ms)) + " ms").c_str(),
-                    a.threads);
-      md << line;
-    }
-    for (const Published& p : kPublished) {
-      const bool hard = suite == "vft-hard", simple = suite == "vft-simple";
-      if (!hard && !simple) continue;
-      md << "| " << p.method << " (published) | " << (hard ? p.hard : p.simple) << " (completion / grasp / actions) | | | | |\n";
-    }
-  }
-  if (markdown) *markdown = md.str();
-  return out;
 }
 
 }  // namespace foresight::bench

@@ -53,6 +53,24 @@ ConvexPolygon ConvexPolygon::Box(const Vec2& center, double half_x_m, double hal
   return FromVertices(v);
 }
 
+ConvexPolygon ConvexPolygon::Offset(double d_m) const {
+  // Each vertex moves along its corner's bisector so that both adjacent edges move by d_m.
+  ConvexPolygon out;
+  out.count_ = count_;
+  for (int i = 0; i < count_; ++i) {
+    const Vec2& prev = (*this)[(i + count_ - 1) % count_];
+    const Vec2& cur = (*this)[i];
+    const Vec2& next = (*this)[(i + 1) % count_];
+    Vec2 e0 = cur - prev, e1 = next - cur;
+    if (e0.squaredNorm() < 1e-24) e0 = e1;  // a repeated vertex takes its other edge's normal
+    if (e1.squaredNorm() < 1e-24) e1 = e0;
+    e0.normalize(), e1.normalize();
+    const Vec2 n0(e0.y(), -e0.x()), n1(e1.y(), -e1.x());  // outward normals of a CCW polygon
+    out.vertices_[static_cast<std::size_t>(i)] = cur + (n0 + n1) * (d_m / std::max(1.0 + n0.dot(n1), 1e-3));
+  }
+  return out;
+}
+
 ConvexPolygon ConvexPolygon::Hull(std::span<const Vec2> points) {
   // Andrew's monotone chain over a bounded local copy (no heap).
   constexpr std::size_t kMaxPoints = 256;
@@ -178,6 +196,12 @@ double Footprint::BoundingRadius() const {
 Footprint Footprint::Transformed(const Pose2& X_WB) const {
   Footprint out;
   for (const ConvexPolygon& p : parts()) out.AddPart(p.Transformed(X_WB));
+  return out;
+}
+
+Footprint Footprint::Offset(double d_m) const {
+  Footprint out;
+  for (const ConvexPolygon& p : parts()) out.AddPart(p.Offset(d_m));
   return out;
 }
 

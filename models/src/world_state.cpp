@@ -39,4 +39,12 @@ ObjectModel MakeUnknownObjectModel(const Footprint& footprint_B, double height_m
   return m;
 }
 
+ObjectModel WithCollisionMargin(ObjectModel model, double margin_m) {
+  if (margin_m == 0.0) return model;
+  model.footprint_B = model.footprint_B.Offset(margin_m);
+  model.height_m += 2.0 * margin_m;
+  model.bounding_radius_m = model.footprint_B.BoundingRadius();
+  return model;
+}
+
 }  // namespace foresight::models

@@ -7,7 +7,7 @@ constexpr double kRestingGap_m = 0.005;
 
 models::PlanarWorld Build(const Scenario& scenario, const std::vector<Eigen::Vector3d>& p_W,
                         const std::vector<Eigen::Matrix3d>& R_WB, const std::vector<std::uint8_t>& removed,
-                        const models::Workspace& workspace) {
+                        const models::Workspace& workspace, double collision_margin_m) {
   models::PlanarWorld obs;
   obs.scene.workspace = workspace;
   obs.scene.target = 0;
@@ -17,7 +17,8 @@ models::PlanarWorld Build(const Scenario& scenario, const std::vector<Eigen::Vec
   for (int i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
     double yaw = 0.0;
-    obs.scene.objects.push_back(models::MakeObjectModel(scenario.objects[k].shape, R_WB[k], &yaw));
+    obs.scene.objects.push_back(models::WithCollisionMargin(
+        models::MakeObjectModel(scenario.objects[k].shape, R_WB[k], &yaw), collision_margin_m));
     obs.state.pose(i) = {p_W[k].x(), p_W[k].y(), yaw};
     bottom_z[k] = p_W[k].z() - 0.5 * obs.scene.objects[k].height_m;
     if (!removed.empty() && removed[k]) obs.state.flags[k] |= models::kRemoved;
@@ -51,17 +52,18 @@ models::PlanarWorld ObservePlanar(const ReferenceWorld& world) {
     p.push_back(b.p_W);
     R.push_back(b.R_WB);
   }
-  return Build(world.scenario(), p, R, s.removed, world.config().workspace);
+  return Build(world.scenario(), p, R, s.removed, world.config().workspace, world.config().collision_margin_m);
 }
 
-models::PlanarWorld PlanarFromScenario(const Scenario& scenario, const models::Workspace& workspace) {
+models::PlanarWorld PlanarFromScenario(const Scenario& scenario, const models::Workspace& workspace,
+                                       double collision_margin_m) {
   std::vector<Eigen::Vector3d> p;
   std::vector<Eigen::Matrix3d> R;
   for (const SceneObject& o : scenario.objects) {
     p.push_back(o.p_W);
     R.push_back(QuaternionFromRpy(o.rpy_rad).toRotationMatrix());
   }
-  return Build(scenario, p, R, {}, workspace);
+  return Build(scenario, p, R, {}, workspace, collision_margin_m);
 }
 
 }  // namespace foresight::sim_hil

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace foresight::sim_hil {
 namespace {
@@ -36,23 +37,6 @@ btTransform PlanarTransform(const Vec2& p, double z, double yaw) {
   t.setOrigin(btVector3(p.x(), p.y(), z));
   t.setRotation(btQuaternion(btVector3(0, 0, 1), yaw));
   return t;
-}
-
-// Convex polygon moved inward by `d` (each edge offset along its inward normal), so that a Bullet
-// hull with collision margin d has the true outline.
-models::ConvexPolygon Shrink(const models::ConvexPolygon& poly, double d) {
-  std::array<Vec2, models::kMaxPolygonVertices> v{};
-  const int n = poly.size();
-  for (int i = 0; i < n; ++i) {
-    const Vec2& prev = poly[(i + n - 1) % n];
-    const Vec2& cur = poly[i];
-    const Vec2& next = poly[(i + 1) % n];
-    const Vec2 e0 = (cur - prev).normalized(), e1 = (next - cur).normalized();
-    const Vec2 n0(-e0.y(), e0.x()), n1(-e1.y(), e1.x());  // inward normals of a CCW polygon
-    const Vec2 bisector = n0 + n1;
-    v[static_cast<std::size_t>(i)] = cur + bisector * (d / (1.0 + n0.dot(n1)));
-  }
-  return models::ConvexPolygon::FromVertices({v.data(), static_cast<std::size_t>(n)});
 }
 
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
@@ -108,39 +92,43 @@ struct ReferenceWorld::Impl {
   std::vector<std::uint8_t> removed;
   double time_s = 0.0;
 
-  // A prism hull shrunk by its collision margin, so that its surface is the true outline.
-  static std::unique_ptr<btCollisionShape> MakeHull(const models::ConvexPolygon& polygon, double half_h) {
+  // A prism hull whose surface, Bullet's own hull margin included, lies `margin` outside the true
+  // outline: its points are the outline moved inward by the hull margin less `margin`.
+  static std::unique_ptr<btCollisionShape> MakeHull(const models::ConvexPolygon& polygon, double half_h, double margin) {
     auto hull = std::make_unique<btConvexHullShape>();
-    const models::ConvexPolygon inner = Shrink(polygon, kHullMargin_m);
+    const double inset = kHullMargin_m - margin;
+    const models::ConvexPolygon inner = polygon.Offset(-inset);
     for (const Vec2& v : inner.vertices()) {
-      hull->addPoint(btVector3(v.x(), v.y(), -half_h + kHullMargin_m), false);
-      hull->addPoint(btVector3(v.x(), v.y(), half_h - kHullMargin_m), false);
+      hull->addPoint(btVector3(v.x(), v.y(), -half_h + inset), false);
+      hull->addPoint(btVector3(v.x(), v.y(), half_h - inset), false);
     }
     hull->recalcLocalAabb();
     hull->setMargin(kHullMargin_m);
     return hull;
   }
 
+  // The body's collision shape, grown by the configured collision margin on every side.
   btCollisionShape* MakeShape(const models::ShapeDef& def) {
     auto keep = [this](std::unique_ptr<btCollisionShape> s) {
       shape_storage.push_back(std::move(s));
       return shape_storage.back().get();
     };
+    const double m = config.collision_margin_m;
     const double half_h = 0.5 * def.height_m;
     switch (def.primitive) {
       case models::PrimitiveKind::kBox:
-        return keep(std::make_unique<btBoxShape>(btVector3(def.box.half_x_m, def.box.half_y_m, half_h)));
+        return keep(std::make_unique<btBoxShape>(btVector3(def.box.half_x_m + m, def.box.half_y_m + m, half_h + m)));
       case models::PrimitiveKind::kCylinder:
         return keep(std::make_unique<btCylinderShapeZ>(
-            btVector3(def.cylinder_radius_m, def.cylinder_radius_m, half_h)));
+            btVector3(def.cylinder_radius_m + m, def.cylinder_radius_m + m, half_h + m)));
       case models::PrimitiveKind::kConvexPrism:
-        return keep(MakeHull(def.cross_section_B.part(0), half_h));
+        return keep(MakeHull(def.cross_section_B.part(0), half_h, m));
       case models::PrimitiveKind::kCompoundOfPrisms: {
         auto compound = std::make_unique<btCompoundShape>();
         btTransform identity;
         identity.setIdentity();
         for (const models::ConvexPolygon& part : def.cross_section_B.parts()) {
-          compound->addChildShape(identity, keep(MakeHull(part, half_h)));
+          compound->addChildShape(identity, keep(MakeHull(part, half_h, m)));
         }
         return keep(std::move(compound));
       }
@@ -298,6 +286,12 @@ struct ReferenceWorld::Impl {
 ReferenceWorld::ReferenceWorld(const Scenario& scenario, const WorldConfig& config,
                                const std::optional<Perturbation>& perturbation)
     : scenario_(scenario), config_(config), impl_(std::make_unique<Impl>(config_, scenario_)) {
+  if (!(config_.collision_margin_m >= 0.0 && config_.collision_margin_m <= kMaxCollisionMargin_m)) {
+    std::ostringstream s;
+    s << "reference world: collision margin must be in [0, " << kMaxCollisionMargin_m * 1000.0 << "] mm (got "
+      << config_.collision_margin_m * 1000.0 << " mm)";
+    throw std::invalid_argument(s.str());
+  }
   Impl& w = *impl_;
   const std::size_t n = scenario_.objects.size();
   for (const SceneObject& o : scenario_.objects) w.object_shape.push_back(w.MakeShape(models::GetShape(o.shape)));

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <future>
 #include <thread>
@@ -15,6 +16,9 @@ namespace {
 using models::ShapeClass;
 
 using foresight::testing::MakeWorld;
+
+// A push's identity for comparing plans.
+std::array<double, 4> ActionKeyOf(const models::Push& p) { return {p.start_W.x(), p.start_W.y(), p.direction_rad, p.length_m}; }
 
 // The target cube boxed in by cubes on both y sides and a rect on its +x side; its -x side is
 // open, so one push of a neighbour frees one closing axis.
@@ -63,16 +67,37 @@ TEST(MctsPlanner, GraspsNowWhenTheTargetIsFree) {
   EXPECT_EQ(plan.stats.iterations, 0);
 }
 
-TEST(MctsPlanner, OneMillisecondBudgetStillGivesAValidPlan) {
+// A clock that moves only when read: each Now() call advances it by a fixed step, so a search's
+// use of the time is the same on any machine and under any load.
+class SteppingClock final : public TimeSource {
+ public:
+  explicit SteppingClock(std::chrono::nanoseconds step) : step_(step) {}
+  std::chrono::steady_clock::time_point Now() const override {
+    return std::chrono::steady_clock::time_point(step_ * ticks_.fetch_add(1, std::memory_order_relaxed));
+  }
+  std::int64_t ticks() const { return ticks_.load(); }
+
+ private:
+  std::chrono::nanoseconds step_;
+  mutable std::atomic<std::int64_t> ticks_{1};
+};
+
+TEST(MctsPlanner, OneMillisecondBudgetReturnsAValidPlanWithinItInVirtualTime) {
   const models::PlanarWorld w = Blocked();
   MctsPlanner planner(Config(2), Particles());
+  const SteppingClock clock(std::chrono::microseconds(5));
   Budget budget;
   budget.time_ms = 1.0;
+  budget.clock = &clock;
   const Plan plan = planner.Plan(w, budget);
   ASSERT_EQ(plan.kind, Plan::Kind::kPush);
   ASSERT_GE(plan.num_pushes, 1);
   EXPECT_TRUE(w.scene.workspace.Contains(plan.pushes[0].start_W));
   EXPECT_GT(plan.pushes[0].length_m, 0.0);
+  // The search ran on the budget's clock, stopped in time, and did some work before it.
+  EXPECT_LE(plan.stats.time_used_ms, 1.0);
+  EXPECT_GT(plan.stats.time_used_ms, 0.5);
+  EXPECT_GT(plan.stats.iterations, 0);
 }
 
 TEST(MctsPlanner, StopsWhenAskedFromAnotherThread) {
@@ -223,21 +248,90 @@ TEST(MctsPlanner, RejectsAnEmptyBudget) {
   EXPECT_THROW(planner.Plan(Blocked(), Budget{}), std::invalid_argument);
 }
 
-TEST(GreedyPlanner, PicksTheBestSinglePush) {
-  const models::PlanarWorld w = Blocked();
-  GreedyPlanner greedy(Config(), models::DefaultPushParams());
-  Budget budget;
-  budget.time_ms = 10000.0;
-  const Plan plan = greedy.Plan(w, budget);
-  ASSERT_EQ(plan.kind, Plan::Kind::kPush);
-  EXPECT_GE(plan.expected_value, 0.8 * 0.8 - 1e-9);
-  EXPECT_GT(plan.stats.model_calls, 10);
+// Every candidate greedy considers, scored as it scores them: the best post-push grasp.
+std::vector<models::Grasp> ScoreEveryCandidate(const models::PlanarWorld& w, const PlannerConfig& config,
+                                               CandidateList* candidates) {
+  const models::PushModel model(w.scene, models::DefaultPushParams());
+  const models::GraspEvaluator grasps(config.grasp);
+  GenerateCandidates(model, w.state, config.candidates, nullptr, candidates);
+  std::vector<models::Grasp> scores;
+  for (int c = 0; c < candidates->size; ++c) {
+    models::PlanarState after;
+    model.Predict(w.state, candidates->items[static_cast<std::size_t>(c)].push, &after);
+    scores.push_back(grasps.Evaluate(w.scene, after));
+  }
+  return scores;
 }
 
-TEST(GraspOnlyPlanner, AlwaysGrasps) {
+TEST(GreedyPlanner, EvaluatesEveryCandidateOnEveryObjectAndTakesTheBest) {
+  const models::PlanarWorld w = Blocked();
+  const PlannerConfig config = GreedyConfig(2);
+  auto candidates = std::make_unique<CandidateList>();
+  const std::vector<models::Grasp> scores = ScoreEveryCandidate(w, config, candidates.get());
+  // Best: the highest score, then the most clearance; the first such candidate.
+  std::size_t best = 0;
+  for (std::size_t c = 1; c < scores.size(); ++c) {
+    if (scores[c].score > scores[best].score ||
+        (scores[c].score == scores[best].score && scores[c].clearance_m > scores[best].clearance_m)) {
+      best = c;
+    }
+  }
+  GreedyPlanner greedy(config, models::DefaultPushParams());
+  // A budget of one millisecond on a clock that jumps a second per reading does not cut it short.
+  const SteppingClock clock(std::chrono::seconds(1));
+  Budget budget;
+  budget.time_ms = 1.0;
+  budget.clock = &clock;
+  const Plan plan = greedy.Plan(w, budget);
+  ASSERT_EQ(plan.kind, Plan::Kind::kPush);
+  EXPECT_EQ(plan.stats.model_calls, candidates->size);
+  EXPECT_EQ(plan.stats.threads, 2);
+  EXPECT_GT(plan.stats.per_thread_iterations[1], 0);
+  EXPECT_EQ(ActionKeyOf(plan.pushes[0]), ActionKeyOf(candidates->items[best].push));
+  EXPECT_DOUBLE_EQ(plan.expected_value, config.discount * scores[best].score);
+  // Candidates on every object, a far one too, not only those near the target.
+  const models::PlanarWorld with_far = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
+                                                  {ShapeClass::kCube, 0.5, 0.047, 0.0},
+                                                  {ShapeClass::kCube, 0.5, -0.047, 0.0},
+                                                  {ShapeClass::kRect, 0.547, 0.0, 0.0},
+                                                  {ShapeClass::kCube, 0.33, 0.17, 0.0}});
+  PlannerConfig near = config;
+  near.candidates.target_only_pushes = true;
+  auto all = std::make_unique<CandidateList>(), near_only = std::make_unique<CandidateList>();
+  ScoreEveryCandidate(with_far, config, all.get());
+  ScoreEveryCandidate(with_far, near, near_only.get());
+  EXPECT_GT(all->size, near_only->size);
+  EXPECT_EQ(greedy.Plan(with_far, budget).stats.model_calls, all->size);
+  // One thread chooses the same push.
+  GreedyPlanner one(GreedyConfig(1), models::DefaultPushParams());
+  EXPECT_EQ(ActionKeyOf(one.Plan(w, budget).pushes[0]), ActionKeyOf(plan.pushes[0]));
+}
+
+TEST(GreedyPlanner, AModelCallBudgetCutsItShort) {
+  GreedyPlanner greedy(GreedyConfig(2), models::DefaultPushParams());
+  Budget budget;
+  budget.model_calls = 5;
+  EXPECT_EQ(greedy.Plan(Blocked(), budget).stats.model_calls, 5);
+}
+
+TEST(GraspOnlyPlanner, GraspsTheBestGraspWhereTheOthersWouldPush) {
+  const models::PlanarWorld w = Blocked();
+  const models::Grasp best = models::GraspEvaluator().Evaluate(w.scene, w.state);
+  ASSERT_LT(best.score, 0.8);
+  Budget budget;
+  budget.iterations = 200;
+  ASSERT_EQ(MctsPlanner(Config(), Particles()).Plan(w, budget).kind, Plan::Kind::kPush);
+  ASSERT_EQ(GreedyPlanner(GreedyConfig(1), models::DefaultPushParams()).Plan(w, budget).kind, Plan::Kind::kPush);
   GraspOnlyPlanner planner;
-  const Plan plan = planner.Plan(Blocked(), Budget{});
+  const Plan plan = planner.Plan(w, budget);
   EXPECT_EQ(plan.kind, Plan::Kind::kGraspNow);
+  EXPECT_EQ(plan.num_pushes, 0);
+  // The evaluator's own best grasp of the target, not a default-constructed one.
+  EXPECT_EQ(plan.grasp.pose_W.x_m, best.pose_W.x_m);
+  EXPECT_EQ(plan.grasp.pose_W.y_m, best.pose_W.y_m);
+  EXPECT_EQ(plan.grasp.pose_W.yaw_rad, best.pose_W.yaw_rad);
+  EXPECT_EQ(plan.grasp.opening_m, best.opening_m);
+  EXPECT_NEAR(plan.grasp.pose_W.x_m, 0.5, 0.02);
 }
 
 }  // namespace

@@ -80,5 +80,36 @@ TEST(Footprint, UnionOfPartsTransforms) {
   EXPECT_NEAR(f.BoundingRadius(), std::sqrt(1.5 * 1.5 + 0.25), 1e-12);
 }
 
+
+TEST(ConvexPolygon, OffsetMovesEveryEdgeAlongItsNormal) {
+  const ConvexPolygon box = ConvexPolygon::Box(Vec2(0.5, 0.0), 0.0225, 0.045);
+  const ConvexPolygon grown = box.Offset(0.001);
+  for (const Vec2& dir : {Vec2(1, 0), Vec2(-1, 0), Vec2(0, 1), Vec2(0, -1)}) {
+    EXPECT_NEAR(grown.Support(dir) - box.Support(dir), 0.001, 1e-12) << dir.transpose();
+  }
+  EXPECT_NEAR(grown.Area(), 0.047 * 0.092, 1e-12);
+  // A triangle's corners move further out than its edges, so that each edge moves by d.
+  const std::array<Vec2, 3> tri = {Vec2(0.0225, -0.045), Vec2(0.0225, 0.045), Vec2(-0.0225, 0.0)};
+  const ConvexPolygon t = ConvexPolygon::FromVertices(tri), t2 = t.Offset(0.001);
+  for (int i = 0; i < 3; ++i) {
+    const Vec2 e = (t[(i + 1) % 3] - t[i]).normalized(), n(e.y(), -e.x());
+    EXPECT_NEAR(t2.Support(n) - t.Support(n), 0.001, 1e-12) << "edge " << i;
+  }
+  // Inward and back again is the identity.
+  const ConvexPolygon back = t2.Offset(-0.001);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR((back[i] - t[i]).norm(), 0.0, 1e-12);
+}
+
+TEST(Footprint, OffsetGrowsEveryPart) {
+  Footprint f;
+  f.AddPart(ConvexPolygon::Box(Vec2(-1, 0), 0.5, 0.5));
+  f.AddPart(ConvexPolygon::Box(Vec2(1, 0), 0.5, 0.5));
+  const Footprint g = f.Offset(0.1);
+  ASSERT_EQ(g.num_parts(), 2);
+  EXPECT_NEAR(g.part(0).Area(), 1.2 * 1.2, 1e-12);
+  EXPECT_TRUE(g.Contains(Vec2(1.55, 0.55)));
+  EXPECT_FALSE(f.Contains(Vec2(1.55, 0.55)));
+}
+
 }  // namespace
 }  // namespace foresight::models

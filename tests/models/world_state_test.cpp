@@ -38,5 +38,19 @@ TEST(MakeUnknownObjectModel, IsJustItsPolygon) {
   EXPECT_NEAR(m.bounding_radius_m, std::hypot(0.03, 0.01), 1e-12);
 }
 
+
+TEST(WithCollisionMargin, ACubeWithOneMillimetreCollidesAsA47MillimetreOne) {
+  const ObjectModel cube = MakeObjectModel(ShapeClass::kCube, Eigen::Matrix3d::Identity(), nullptr);
+  const ObjectModel grown = WithCollisionMargin(cube, 0.001);
+  EXPECT_NEAR(grown.footprint_B.Area(), 0.047 * 0.047, 1e-12);
+  EXPECT_NEAR(grown.height_m, 0.047, 1e-12);
+  EXPECT_NEAR(grown.bounding_radius_m, std::hypot(0.0235, 0.0235), 1e-12);
+  EXPECT_EQ(grown.shape_class, ShapeClass::kCube);
+  // No margin: the very same model.
+  const ObjectModel same = WithCollisionMargin(cube, 0.0);
+  EXPECT_EQ(same.footprint_B.Area(), cube.footprint_B.Area());
+  EXPECT_EQ(same.height_m, cube.height_m);
+}
+
 }  // namespace
 }  // namespace foresight::models

@@ -1,6 +1,9 @@
 #include "foresight/sim_hil/reference_world.hpp"
 
+#include "foresight/sim_hil/ground_truth.hpp"
 #include "foresight/sim_hil/suites.hpp"
+
+#include <algorithm>
 
 #include <gtest/gtest.h>
 
@@ -185,6 +188,62 @@ TEST(ReferenceWorld, GraspHoldingNeighboursButNotTheTargetFails) {
   EXPECT_FALSE(r.success);
   EXPECT_FALSE(r.contact_left && r.contact_right);
   EXPECT_FALSE(world.removed(0));
+}
+
+
+// For every object of a suite settled at `margin_m`: the gap to its nearest neighbour in the
+// world's collision geometry (the footprints ObservePlanar reports), sorted.
+std::vector<double> NearestNeighbourGaps(const char* suite, double margin_m) {
+  std::vector<double> gaps;
+  WorldConfig config;
+  config.collision_margin_m = margin_m;
+  for (const auto& file : SuiteFiles(suite)) {
+    const ReferenceWorld world(LoadScenario(file), config);
+    const models::PlanarWorld w = ObservePlanar(world);
+    for (int i = 0; i < w.state.num_objects; ++i) {
+      double depth = -1.0;
+      for (int j = 0; j < w.state.num_objects; ++j) {
+        if (j != i) depth = std::max(depth, models::FootprintOverlapDepth(models::WorldFootprint(w.scene, w.state, i),
+                                                                          models::WorldFootprint(w.scene, w.state, j)));
+      }
+      gaps.push_back(-depth);
+    }
+  }
+  std::sort(gaps.begin(), gaps.end());
+  return gaps;
+}
+
+TEST(ReferenceWorld, PublishedNeighboursTouchAtTheOneMillimetreMarginOnly) {
+  // The hard scenes were settled in PyBullet with its 1 mm hull margin: with the same margin most
+  // blocks rest against a neighbour; at true dimensions they sit about 2 mm apart.
+  const std::vector<double> at_1mm = NearestNeighbourGaps("vft-hard", 0.001);
+  const std::vector<double> at_0mm = NearestNeighbourGaps("vft-hard", 0.0);
+  auto share_within = [](const std::vector<double>& gaps, double d) {
+    return static_cast<double>(std::count_if(gaps.begin(), gaps.end(), [d](double g) { return g < d; })) /
+           static_cast<double>(gaps.size());
+  };
+  EXPECT_LT(at_1mm[at_1mm.size() / 2], 0.0002);
+  EXPECT_GT(share_within(at_1mm, 0.0002), 0.7);
+  EXPECT_GT(at_0mm[at_0mm.size() / 2], 0.0015);
+  EXPECT_LT(share_within(at_0mm, 0.0002), 0.05);
+}
+
+TEST(ReferenceWorld, CollisionMarginGrowsEveryBodyAndIsChecked) {
+  // A cube rests 1 mm higher and a grasp across it closes 2 mm wider.
+  WorldConfig config;
+  config.collision_margin_m = 0.001;
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.0}}), config);
+  EXPECT_NEAR(world.Pose(0).p_W.z(), 0.0235, 2e-4);
+  const GraspReport r = world.Grasp({world.Pose(0).p_W.head<2>(), 0.0});
+  EXPECT_TRUE(r.success);
+  EXPECT_NEAR(r.opening_m, 0.047, 0.002);
+  config.collision_margin_m = 0.006;
+  try {
+    ReferenceWorld bad(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.0}}), config);
+    FAIL() << "a 6 mm margin was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "reference world: collision margin must be in [0, 5] mm (got 6 mm)");
+  }
 }
 
 }  // namespace

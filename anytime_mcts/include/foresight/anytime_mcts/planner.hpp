@@ -26,6 +26,7 @@
 #include "foresight/models/push_model.hpp"
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -97,11 +98,20 @@ struct PlannerConfig {
   }
 };
 
+// The clock a search measures Budget::time_ms on: the steady clock, or one a test or a lockstep
+// simulation supplies. Now() is called from every search thread: thread-safe, allocation-free.
+class TimeSource {
+ public:
+  virtual ~TimeSource() = default;
+  virtual std::chrono::steady_clock::time_point Now() const = 0;
+};
+
 // What may stop the search: any set limit (at least one must be set).
 struct Budget {
-  std::optional<double> time_ms;          // wall clock from the call
+  std::optional<double> time_ms;          // from the call, on `clock`
   std::optional<std::int64_t> iterations; // per tree in root-parallel mode, total in shared mode
   std::optional<std::int64_t> model_calls;
+  const TimeSource* clock = nullptr;      // null: std::chrono::steady_clock; must outlive Plan()
 };
 
 inline constexpr int kMaxPlanDepth = 8;
@@ -177,8 +187,11 @@ class GraspOnlyPlanner final : public PushPlanner {
   models::GraspEvaluator grasps_;
 };
 
-// The published DIPN baseline: simulate every candidate push once, take the best post-push grasp
-// score; grasp now when the current score already reaches the threshold.
+// The published DIPN baseline: grasp now when the current score reaches the threshold, else
+// simulate every candidate push once (config.threads share them) and take the best post-push
+// grasp score; of equal scores the one whose best grasp comes closest to fitting (most clearance),
+// then the first generated. It evaluates every candidate whatever the budget says: only Stop() or
+// Budget::model_calls cut it short, and PlanStats::time_used_ms reports what it took.
 class GreedyPlanner final : public PushPlanner {
  public:
   GreedyPlanner(const PlannerConfig& config, const models::PushParams& params);
@@ -190,8 +203,12 @@ class GreedyPlanner final : public PushPlanner {
   models::PushModel model_;
   models::GraspEvaluator grasps_;
   std::unique_ptr<CandidateList> candidates_;
+  ThreadPool pool_;
   std::atomic<bool> stop_{false};
 };
+
+// The greedy baseline as published: candidate pushes on every object, not only near the target.
+PlannerConfig GreedyConfig(int threads);
 
 // The published VFT configuration: 150 iterations, depth 4, UCT constant sqrt(2), discount 0.8,
 // one thread, no deadline.

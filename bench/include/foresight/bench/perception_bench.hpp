@@ -32,7 +32,7 @@ struct PerceptionBenchOptions {
   int timing_repeats = 5;            // timed Perceive() calls per frame after the measured one
   bool compare_segmentation = true;  // also run every segmentation method (F1 per method)
   bool verbose = true;               // a line per scene
-  // End-to-end cost: retrieval on this suite, each trial run twice (ground truth, then perception
+  // End-to-end cost: retrieval on this suite (at its default collision margin), each trial run twice (ground truth, then perception
   // on noisy frames) with the same start poses and planner seed. An iteration budget per decision
   // keeps the planner deterministic, so the difference is perception's alone. 0 trials skips it.
   std::string retrieval_suite = "vft-hard";
@@ -47,8 +47,9 @@ struct PerceptionBenchOptions {
 // rot_err_deg_median, rot_err_deg_p90, shape_class_accuracy, target_accuracy,
 // ms_per_frame_p50, ms_per_frame_p99, stage_ms_p50, stage_ms_p99; per condition under
 // "conditions"; F1 per method under "segmentation_methods"; actions_delta_vs_ground_truth
-// (perception minus ground truth, mean actions per episode; null when skipped) and the detail
-// under "retrieval".
+// (perception minus ground truth in the retrieval summary's actions figure, all actions over
+// successful episodes; null when skipped) and the detail under "retrieval", the per-episode
+// paired difference with its standard error included.
 nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& options);
 
 }  // namespace foresight::bench

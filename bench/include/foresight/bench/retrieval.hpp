@@ -38,10 +38,11 @@ class GroundTruthObservation final : public ObservationSource {
 
 // The camera -> perception -> planar world path: renders the reference world's RGB-D frame (with
 // the D435-like noise when asked) and runs the perception pipeline on it. Tracks are kept across
-// an episode's frames.
+// an episode's frames. The camera sees true dimensions; the perceived footprints are grown by
+// the world's collision margin, which the planner must know as it knows the gripper's size.
 class PerceptionObservation final : public ObservationSource {
  public:
-  explicit PerceptionObservation(bool depth_noise = true, std::uint64_t seed = 0);
+  explicit PerceptionObservation(bool depth_noise = true, std::uint64_t seed = 0, double collision_margin_m = 0.0);
   ~PerceptionObservation() override;
   models::PlanarWorld Observe(const sim_hil::ReferenceWorld& world) override;
   // Why the last frame gave no usable target (empty when it did).
@@ -70,7 +71,12 @@ struct EpisodeConfig {
   double mass_perturbation = 0.0;
   double observation_position_sigma_m = 0.0;
   double observation_yaw_sigma_rad = 0.0;
+  double collision_margin_m = 0.0;  // the reference world's (sim_hil::WorldConfig)
 };
+
+// What ran, in words: "MCTS, 200 ms per decision, 2 threads", "greedy: every first push on every
+// object, 2 threads, no deadline", "published configuration: 150 iterations, depth 4, 1 thread".
+std::string PlannerLabel(const EpisodeConfig& config);
 
 struct PushRecord {
   models::Push push;
@@ -96,11 +102,15 @@ struct EpisodeResult {
   std::string planner;
   double budget_ms = 0.0;
   int threads = 0;
+  double collision_margin_mm = 0.0;
+  std::string label;  // PlannerLabel
   int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
   bool success = false;
   std::string reason;  // "success", "max_actions", "target_left_workspace", "target_not_found"
   std::string observe = "ground-truth";
   std::vector<double> decision_ms;
+  std::vector<std::int64_t> decision_iterations;   // PlanStats::iterations (per tree when root-parallel)
+  std::vector<std::int64_t> decision_model_calls;  // all threads together
   std::vector<PushRecord> push_records;
   std::vector<GraspRecord> grasp_records;
   // The successful grasp at the top of its lift (for pictures).
@@ -112,19 +122,18 @@ struct EpisodeResult {
 using ActionHook = std::function<void(const sim_hil::ReferenceWorld&, const anytime_mcts::Plan&, int action)>;
 
 // One episode of `scenario` with trial `trial`: start poses perturbed with seed `trial`, the
-// planner seeded with it. `source` may be null (ground truth with the configured noise).
+// planner seeded with it. `source` may be null (ground truth with the configured noise);
+// `planner` may be null (MakePlanner(config, trial)). Every push and every grasp attempt is an
+// action, a blocked one too; the episode ends when the target is lifted ("success"), after
+// config.max_actions actions ("max_actions"), when the target's centre is outside the workspace
+// ("target_left_workspace") or when the observation has no target ("target_not_found").
 EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
                          const EpisodeConfig& config, ObservationSource* source = nullptr,
-                         const ActionHook& hook = {});
+                         const ActionHook& hook = {}, anytime_mcts::PushPlanner* planner = nullptr);
 
 // Builds the planner an episode uses.
 std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& config, std::uint64_t seed);
 
 nlohmann::json ToJson(const EpisodeResult& result);
-
-// `foresight bench summarize`: merges JSON-lines results (one object per episode) and returns
-// {"suites": {suite: {planner: {completion, grasp_success, actions_mean, decision_ms_p50,
-// decision_ms_p99, decision_ms_max, episodes, ...}}}}; *markdown receives the table.
-nlohmann::json Summarize(const std::vector<nlohmann::json>& episodes, std::string* markdown);
 
 }  // namespace foresight::bench

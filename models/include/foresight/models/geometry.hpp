@@ -63,6 +63,10 @@ class ConvexPolygon {
   ConvexPolygon Transformed(const Pose2& X_WB) const;  // vertices mapped from B to W
   // Distance of the polygon boundary from p along +dir (dir unit): the support value max(v.dir).
   double Support(const Vec2& dir) const;
+  // Every edge moved outward by d_m along its normal (d_m < 0: inward), corners kept sharp: the
+  // polygon as a body with a collision margin d_m collides. |d_m| must stay well below the
+  // polygon's inradius.
+  ConvexPolygon Offset(double d_m) const;
 
  private:
   std::array<Vec2, kMaxPolygonVertices> vertices_{};
@@ -96,6 +100,9 @@ class Footprint {
   bool Contains(const Vec2& p) const;
   double BoundingRadius() const;  // about the body origin
   Footprint Transformed(const Pose2& X_WB) const;
+  // Every part offset by d_m (ConvexPolygon::Offset). Parts that touched overlap afterwards by a
+  // strip 2 d_m wide, as the child shapes of a Bullet compound with a margin do.
+  Footprint Offset(double d_m) const;
 
  private:
   std::array<ConvexPolygon, kMaxFootprintParts> parts_{};

@@ -35,6 +35,10 @@ struct ObjectModel {
 ObjectModel MakeObjectModel(ShapeClass shape_class, const Eigen::Matrix3d& R_WB, double* yaw_rad);
 // An object known only by its measured outline (perception): its own polygon parts.
 ObjectModel MakeUnknownObjectModel(const Footprint& footprint_B, double height_m);
+// The object as it collides in a world whose bodies carry a collision margin of margin_m (the
+// published PyBullet scenes: 1 mm): footprint offset outward by the margin, height grown by twice
+// the margin (a 45 mm cube collides as a 47 mm one). margin_m = 0 returns the model unchanged.
+ObjectModel WithCollisionMargin(ObjectModel model, double margin_m);
 
 struct PlanarScene {
   std::vector<ObjectModel> objects;  // allocated at configure time, read-only during a search

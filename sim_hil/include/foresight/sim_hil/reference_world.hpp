@@ -48,8 +48,14 @@ struct WorldConfig {
   double lift_height_m = 0.2;
   double lift_speed_mps = 0.2;
   double max_push_length_m = 0.15;
+  // Every object collides as if this much larger on every side (a 45 mm cube as a 47 mm one at
+  // 1 mm), as PyBullet's mesh hulls do with their collision margin: the published scenes were
+  // settled that way, so their neighbours touch only with it (docs/reference-world.md). Rendering
+  // keeps the true dimensions. In [0, kMaxCollisionMargin_m].
+  double collision_margin_m = 0.0;
   models::Workspace workspace{};
 };
+inline constexpr double kMaxCollisionMargin_m = 0.005;
 
 // Start-pose perturbation of a trial (DESIGN.md §9): every object's x, y and yaw get independent
 // Gaussian noise from a generator seeded with `seed`, before settling.
@@ -135,7 +141,8 @@ class ReferenceWorld {
   // are no longer simulated and keep their last pose.
   bool removed(int object) const;
 
-  // Loads the scene, places objects one at a time (perturbed if asked) and settles each.
+  // Loads the scene, places objects one at a time (perturbed if asked) and settles each. Throws
+  // std::invalid_argument when config.collision_margin_m is out of range.
   ReferenceWorld(const Scenario& scenario, const WorldConfig& config = {},
                  const std::optional<Perturbation>& perturbation = std::nullopt);
   ~ReferenceWorld();

@@ -1,0 +1,65 @@
+// `foresight bench summarize`: the retrieval figures of a set of episode records, by the published
+// definitions (docs/benchmark-protocol.md), with their standard errors and intervals, and the
+// paired differences of planners run on the same trials.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace foresight::bench {
+
+// The fields of one episode record (a `bench retrieval` JSON line) that the figures use.
+struct EpisodeRow {
+  std::string suite, scene, planner, label, observe;
+  int trial = 0;
+  double collision_margin_mm = 0.0;
+  double budget_ms = 0.0;
+  int threads = 0;
+  int actions = 0, grasp_attempts = 0, grasp_successes = 0;
+  bool success = false;
+  std::vector<double> decision_ms;
+};
+// Reads a record; throws std::runtime_error naming `where` and the missing or mistyped key.
+EpisodeRow EpisodeRowFromJson(const nlohmann::json& record, const std::string& where);
+
+// Figures of one group of episodes (one suite at one margin, one planner configuration).
+struct RetrievalFigures {
+  int episodes = 0, successes = 0;
+  double completion = 0.0;                   // successes / episodes
+  std::array<double, 2> completion_ci95{};   // Wilson
+  int grasp_attempts = 0, grasp_successes = 0;
+  double grasp_success = 0.0;                // grasp successes / grasp attempts (0 without attempts)
+  std::array<double, 2> grasp_success_ci95{};
+  // VFT's figure: all episodes' actions / successful episodes (failed episodes cost); NaN when
+  // no episode succeeded.
+  double actions_mean = 0.0, actions_mean_se = 0.0;
+  double actions_per_episode_mean = 0.0, actions_per_episode_se = 0.0;  // all episodes' actions / episodes
+  double actions_per_success_mean = 0.0;  // successful episodes' actions / successful episodes
+  int decisions = 0, decisions_over_budget_plus_5ms = 0;
+  double decision_ms_p50 = 0.0, decision_ms_p99 = 0.0, decision_ms_max = 0.0;
+};
+RetrievalFigures ComputeFigures(const std::vector<EpisodeRow>& episodes);
+
+// Two planners on the same trials (matched by scene and trial): per-episode differences a - b.
+struct PairedFigures {
+  int pairs = 0;
+  double actions_per_episode_diff = 0.0, actions_per_episode_diff_se = 0.0;
+  double actions_per_episode_ratio = 0.0, actions_per_episode_ratio_se = 0.0;  // mean(a) / mean(b)
+  double completion_diff = 0.0, completion_diff_se = 0.0;
+};
+PairedFigures ComparePaired(const std::vector<EpisodeRow>& a, const std::vector<EpisodeRow>& b);
+
+// Groups the records by suite and collision margin ("vft-hard@1mm") and by planner (with
+// "+perception" when observed through the camera), and returns
+//   {"suites": {group: {planner: {<RetrievalFigures as snake_case keys>, label, role,
+//                                  collision_margin_mm, budget_ms, threads, observe}}},
+//    "paired": {group: {"mcts-greedy": {<PairedFigures>}, ...}}, "definitions": {...}};
+// *markdown receives the tables. Throws std::runtime_error when a group mixes budgets or thread
+// counts, or holds one (scene, trial) twice (overlapping shards).
+nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string* markdown);
+
+}  // namespace foresight::bench

@@ -1,0 +1,65 @@
+#include "foresight/bench/matching.hpp"
+
+#include <algorithm>
+#include <tuple>
+
+namespace foresight::bench {
+namespace {
+
+using models::Vec2;
+
+struct Box {
+  Vec2 lo, hi;
+};
+Box Bounds(const models::Footprint& f) {
+  Box b{Vec2::Constant(1e9), Vec2::Constant(-1e9)};
+  for (const models::ConvexPolygon& p : f.parts()) {
+    for (const Vec2& v : p.vertices()) b.lo = b.lo.cwiseMin(v), b.hi = b.hi.cwiseMax(v);
+  }
+  return b;
+}
+
+}  // namespace
+
+double FootprintIou(const models::Footprint& a, const models::Footprint& b) {
+  const Box ba = Bounds(a), bb = Bounds(b);
+  const Vec2 lo = ba.lo.cwiseMax(bb.lo), hi = ba.hi.cwiseMin(bb.hi);
+  if (lo.x() >= hi.x() || lo.y() >= hi.y()) return 0.0;
+  const Vec2 ulo = ba.lo.cwiseMin(bb.lo), uhi = ba.hi.cwiseMax(bb.hi);
+  constexpr double kStep = 0.001;
+  int in_a = 0, in_b = 0, both = 0;
+  for (double x = ulo.x() + 0.5 * kStep; x < uhi.x(); x += kStep) {
+    for (double y = ulo.y() + 0.5 * kStep; y < uhi.y(); y += kStep) {
+      const bool ia = a.Contains({x, y}), ib = b.Contains({x, y});
+      in_a += ia, in_b += ib, both += ia && ib;
+    }
+  }
+  const int uni = in_a + in_b - both;
+  return uni > 0 ? static_cast<double>(both) / uni : 0.0;
+}
+
+IouMatching MatchByIou(const std::vector<models::Footprint>& estimates_W, const std::vector<models::Footprint>& truths_W,
+                       double min_iou) {
+  const int n_est = static_cast<int>(estimates_W.size()), n_gt = static_cast<int>(truths_W.size());
+  std::vector<std::tuple<double, int, int>> pairs;  // (-IoU, estimate, truth): sorts best first
+  for (int i = 0; i < n_est; ++i) {
+    for (int j = 0; j < n_gt; ++j) {
+      const double iou = FootprintIou(estimates_W[static_cast<std::size_t>(i)], truths_W[static_cast<std::size_t>(j)]);
+      if (iou >= min_iou) pairs.emplace_back(-iou, i, j);
+    }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  IouMatching m;
+  m.truth_of_estimate.assign(static_cast<std::size_t>(n_est), -1);
+  m.estimate_of_truth.assign(static_cast<std::size_t>(n_gt), -1);
+  for (const auto& [neg_iou, i, j] : pairs) {
+    int& t = m.truth_of_estimate[static_cast<std::size_t>(i)];
+    int& e = m.estimate_of_truth[static_cast<std::size_t>(j)];
+    if (t >= 0 || e >= 0) continue;
+    t = j, e = i;
+    ++m.matched;
+  }
+  return m;
+}
+
+}  // namespace foresight::bench
