@@ -43,7 +43,8 @@ void RegisterRetrieval(CLI::App& bench) {
     std::string out;
     std::string params = (ConfigDir() / "push_params.yaml").string();
     double friction = 0.0, mass = 0.0, pose_noise_mm = 0.0, yaw_noise_deg = 0.0;
-    std::optional<std::int64_t> iterations;
+    std::optional<std::int64_t> iterations, model_calls;
+    std::vector<std::string> settings;
     std::string observe = "ground-truth";
     bool clean_depth = false;
     std::optional<double> collision_margin_mm;
@@ -58,6 +59,12 @@ void RegisterRetrieval(CLI::App& bench) {
   sub->add_option("--planner", opt->planner, "mcts, greedy, grasp-only or vft150")->capture_default_str();
   sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget")->check(CLI::Range(1.0, 600000.0))->capture_default_str();
   sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget instead of the wall clock (deterministic)");
+  sub->add_option("--model-calls", opt->model_calls, "Per-decision model-call budget instead of the wall clock (deterministic)")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{100000000}));
+  sub->add_option("--set", opt->settings,
+                  "NAME=VALUE: a planner or grasp setting changed for a development sweep (repeatable; named in the "
+                  "label): robust_samples, robust_pusher_friction, polish_clearance_mm, sure_clearance_mm, "
+                  "prefer_pads_flat, search_sure_clearance_mm, near_target_mm, root_widening_k");
   sub->add_option("--threads", opt->threads, "Planner threads")->check(CLI::Range(1, 64))->capture_default_str();
   sub->add_option("--trials", opt->trials, "Trials per scene")->check(CLI::Range(1, 1000))->capture_default_str();
   sub->add_option("--seed", opt->seed, "First trial's seed (trial k uses seed + k)")->capture_default_str();
@@ -83,6 +90,14 @@ void RegisterRetrieval(CLI::App& bench) {
     }
     cfg.budget_ms = opt->budget_ms;
     cfg.iteration_budget = opt->iterations;
+    cfg.model_call_budget = opt->model_calls;
+    for (const std::string& s : opt->settings) {
+      try {
+        cfg.overrides.push_back(bench::ParseSettingOverride(s));
+      } catch (const std::invalid_argument& e) {
+        throw CommandError(std::string("--set ") + e.what());
+      }
+    }
     cfg.threads = opt->threads;
     cfg.params = models::LoadPushParams(opt->params);
     cfg.friction_perturbation = opt->friction;

@@ -8,6 +8,7 @@
 #include "foresight/models/random.hpp"
 #include "foresight/sim_hil/ground_truth.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <cmath>
@@ -89,6 +90,69 @@ std::string PlannerName(PlannerKind kind) {
   return "?";
 }
 
+const std::vector<std::string> kSettingNames = {"robust_samples",           "robust_pusher_friction", "polish_clearance_mm",
+                                                "sure_clearance_mm",        "prefer_pads_flat",       "search_sure_clearance_mm",
+                                                "near_target_mm",           "root_widening_k"};
+
+SettingOverride ParseSettingOverride(const std::string& text) {
+  const std::size_t eq = text.find('=');
+  const std::string name = text.substr(0, eq);
+  std::string known;
+  for (const std::string& n : kSettingNames) known += (known.empty() ? "" : ", ") + n;
+  if (eq == std::string::npos || std::find(kSettingNames.begin(), kSettingNames.end(), name) == kSettingNames.end()) {
+    throw std::invalid_argument("'" + text + "': expected NAME=VALUE with NAME one of " + known);
+  }
+  const std::string value = text.substr(eq + 1);
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != value.size() || !std::isfinite(v)) {
+    throw std::invalid_argument("'" + text + "': the value '" + value + "' is not a finite number");
+  }
+  return {name, v};
+}
+
+namespace {
+
+// Applies development-sweep overrides to a planner configuration (the decision's and the search's
+// grasp settings included).
+void ApplyOverrides(const std::vector<SettingOverride>& overrides, anytime_mcts::PlannerConfig* c) {
+  for (const SettingOverride& o : overrides) {
+    if (o.name == "robust_samples") c->robust_samples = static_cast<int>(o.value);
+    if (o.name == "robust_pusher_friction") c->robust_pusher_friction = o.value;
+    if (o.name == "polish_clearance_mm") c->polish_clearance_m = o.value / 1000.0;
+    if (o.name == "sure_clearance_mm") c->grasp.sure_clearance_m = o.value / 1000.0;
+    if (o.name == "prefer_pads_flat") c->grasp.prefer_pads_flat = c->search_grasp.prefer_pads_flat = o.value != 0.0;
+    if (o.name == "search_sure_clearance_mm") c->search_grasp.sure_clearance_m = c->search_grasp.narrow_below_clearance_m = o.value / 1000.0;
+    if (o.name == "near_target_mm") {
+      c->candidates.target_only_pushes = o.value > 0.0;
+      c->candidates.near_target_m = o.value / 1000.0;
+    }
+    if (o.name == "root_widening_k") c->root_widening_k = o.value;
+  }
+}
+
+std::string OverridesText(const std::vector<SettingOverride>& overrides) {
+  const std::string s = SettingsText(overrides);
+  return s.empty() ? s : " [" + s + "]";
+}
+
+}  // namespace
+
+std::string SettingsText(const std::vector<SettingOverride>& overrides) {
+  std::string s;
+  for (const SettingOverride& o : overrides) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%s%s=%g", s.empty() ? "" : ", ", o.name.c_str(), o.value);
+    s += buf;
+  }
+  return s;
+}
+
 std::string PlannerLabel(const EpisodeConfig& config) {
   char buf[160];
   switch (config.planner) {
@@ -96,13 +160,16 @@ std::string PlannerLabel(const EpisodeConfig& config) {
       if (config.iteration_budget) {
         std::snprintf(buf, sizeof buf, "MCTS, %lld iterations per decision, %d thread(s)",
                       static_cast<long long>(*config.iteration_budget), config.threads);
+      } else if (config.model_call_budget) {
+        std::snprintf(buf, sizeof buf, "MCTS, %lld model calls per decision, %d thread(s)",
+                      static_cast<long long>(*config.model_call_budget), config.threads);
       } else {
         std::snprintf(buf, sizeof buf, "MCTS, %g ms per decision, %d thread(s)", config.budget_ms, config.threads);
       }
-      return buf;
+      return buf + OverridesText(config.overrides);
     case PlannerKind::kGreedy:
       std::snprintf(buf, sizeof buf, "greedy: every first push on every object, %d thread(s), no deadline", config.threads);
-      return buf;
+      return buf + OverridesText(config.overrides);
     case PlannerKind::kVft150:
       return "published configuration: 150 iterations, depth 4, 1 thread, no deadline";
     case PlannerKind::kGraspOnly:
@@ -117,6 +184,7 @@ std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& conf
   pc.grasp_threshold = config.grasp_threshold;
   pc.seed = seed;
   pc.memory_bytes = 64u << 20;
+  ApplyOverrides(config.overrides, &pc);
   switch (config.planner) {
     case PlannerKind::kMcts:
       return std::make_unique<anytime_mcts::MctsPlanner>(pc, std::vector<anytime_mcts::ParamParticle>{{config.params, 1.0}});
@@ -130,6 +198,7 @@ std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& conf
     case PlannerKind::kGreedy: {
       anytime_mcts::PlannerConfig g = anytime_mcts::GreedyConfig(config.threads);
       g.grasp_threshold = config.grasp_threshold;
+      ApplyOverrides(config.overrides, &g);
       return std::make_unique<anytime_mcts::GreedyPlanner>(g, config.params);
     }
     case PlannerKind::kGraspOnly:
@@ -147,6 +216,7 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
   r.trial = trial;
   r.planner = PlannerName(config.planner);
   r.label = PlannerLabel(config);
+  r.settings = SettingsText(config.overrides);
   r.budget_ms = config.budget_ms;
   r.threads = config.planner == PlannerKind::kVft150 ? 1 : config.threads;
   r.collision_margin_mm = 1000.0 * config.collision_margin_m;
@@ -172,6 +242,8 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
     budget.iterations = anytime_mcts::kVft150Iterations;
   } else if (config.iteration_budget) {
     budget.iterations = *config.iteration_budget;
+  } else if (config.model_call_budget) {
+    budget.model_calls = *config.model_call_budget;
   } else {
     budget.time_ms = config.budget_ms;
   }
@@ -261,6 +333,7 @@ nlohmann::json ToJson(const EpisodeResult& r) {
           {"trial", r.trial},
           {"planner", r.planner},
           {"label", r.label},
+          {"settings", r.settings},
           {"budget_ms", r.budget_ms},
           {"threads", r.threads},
           {"collision_margin_mm", r.collision_margin_mm},

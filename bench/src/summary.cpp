@@ -28,7 +28,7 @@ constexpr Published kPublished[] = {
 // Planners in the order the tables list them; others follow alphabetically.
 int PlannerRank(const std::string& key) {
   static const char* kOrder[] = {"mcts", "vft150", "greedy", "grasp-only"};
-  const std::string base = key.substr(0, key.find('+'));
+  const std::string base = key.substr(0, key.find_first_of("+["));
   for (int i = 0; i < 4; ++i) {
     if (base == kOrder[i]) return i;
   }
@@ -52,7 +52,10 @@ std::string MarginText(double mm) {
 }
 
 std::string GroupKey(const EpisodeRow& e) { return e.suite + "@" + MarginText(e.collision_margin_mm) + "mm"; }
-std::string PlannerKey(const EpisodeRow& e) { return e.observe == "ground-truth" ? e.planner : e.planner + "+" + e.observe; }
+std::string PlannerKey(const EpisodeRow& e) {
+  const std::string base = e.settings.empty() ? e.planner : e.planner + "[" + e.settings + "]";
+  return e.observe == "ground-truth" ? base : base + "+" + e.observe;
+}
 
 nlohmann::json ToJson(const RetrievalFigures& f) {
   return {{"episodes", f.episodes},
@@ -124,6 +127,7 @@ EpisodeRow EpisodeRowFromJson(const nlohmann::json& j, const std::string& where)
   e.scene = Field<std::string>(j, "scene", where);
   e.planner = Field<std::string>(j, "planner", where);
   e.label = Field<std::string>(j, "label", where);
+  e.settings = Field<std::string>(j, "settings", where);
   e.observe = Field<std::string>(j, "observe", where);
   e.trial = Field<int>(j, "trial", where);
   e.collision_margin_mm = Field<double>(j, "collision_margin_mm", where);

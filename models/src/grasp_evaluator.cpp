@@ -213,9 +213,9 @@ Grasp ScorePlaced(const GraspConfig& config, const Placed& placed, const Pose2& 
 // Whether g beats best: a higher score; of equal feasible scores pads flat on faces (a body
 // squeezed on its corners must turn on the pads first, and a cube gripped across its diagonal
 // failed so in the reference world), then more clearance.
-bool Better(const Grasp& g, const Grasp& best) {
+bool Better(const GraspConfig& config, const Grasp& g, const Grasp& best) {
   if (g.score != best.score) return g.score > best.score;
-  if (g.feasible() && g.pads_flat != best.pads_flat) return g.pads_flat;
+  if (config.prefer_pads_flat && g.feasible() && g.pads_flat != best.pads_flat) return g.pads_flat;
   return g.clearance_m > best.clearance_m;
 }
 
@@ -232,7 +232,7 @@ Grasp BestForYawPlaced(const GraspConfig& config, const Placed& placed, double y
     // Centre the stroke on the target along the closing axis; shift the pads across it.
     const Vec2 c = centroid + 0.5 * (ta0 + ta1) * a + offset * b;
     const Grasp g = ScorePlaced(config, placed, {c.x(), c.y(), WrapAngle(yaw_rad)});
-    if (first || Better(g, best)) best = g;
+    if (first || Better(config, g, best)) best = g;
     first = false;
     if (best.score >= 1.0 && offset == 0.0) break;  // centred and sure: nothing scores higher
   }
@@ -267,7 +267,7 @@ Grasp GraspEvaluator::Evaluate(const PlanarScene& scene, const PlanarState& stat
   const int distinct = std::max(1, config_.num_yaws / 2);
   for (int k = 0; k < distinct; ++k) {
     const Grasp g = BestForYawPlaced(config_, placed, state.pose(scene.target).yaw_rad + kPi * k / distinct);
-    if (k == 0 || Better(g, best)) best = g;
+    if (k == 0 || Better(config_, g, best)) best = g;
   }
   return best;
 }

@@ -131,6 +131,31 @@ TEST(PlannerLabel, SaysWhatRan) {
   EXPECT_EQ(PlannerLabel(c), "greedy: every first push on every object, 2 thread(s), no deadline");
   c.planner = PlannerKind::kVft150;
   EXPECT_EQ(PlannerLabel(c), "published configuration: 150 iterations, depth 4, 1 thread, no deadline");
+  c.planner = PlannerKind::kMcts;
+  c.threads = 1;
+  c.model_call_budget = 800;
+  c.overrides = {ParseSettingOverride("robust_samples=1"), ParseSettingOverride("sure_clearance_mm=2.5")};
+  EXPECT_EQ(PlannerLabel(c), "MCTS, 800 model calls per decision, 1 thread(s) [robust_samples=1, sure_clearance_mm=2.5]");
+  EXPECT_EQ(SettingsText(c.overrides), "robust_samples=1, sure_clearance_mm=2.5");
+}
+
+TEST(ParseSettingOverride, NamesWhatIsWrong) {
+  EXPECT_EQ(ParseSettingOverride("polish_clearance_mm=0").value, 0.0);
+  try {
+    ParseSettingOverride("robust=2");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "'robust=2': expected NAME=VALUE with NAME one of robust_samples, robust_pusher_friction, "
+                 "polish_clearance_mm, sure_clearance_mm, prefer_pads_flat, search_sure_clearance_mm, near_target_mm, "
+                 "root_widening_k");
+  }
+  try {
+    ParseSettingOverride("robust_samples=two");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "'robust_samples=two': the value 'two' is not a finite number");
+  }
 }
 
 }  // namespace

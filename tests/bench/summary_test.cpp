@@ -14,6 +14,7 @@ nlohmann::json Record(const std::string& planner, const std::string& scene, int 
           {"scene", scene},
           {"planner", planner},
           {"label", planner + " label"},
+          {"settings", ""},
           {"observe", "ground-truth"},
           {"trial", trial},
           {"collision_margin_mm", margin_mm},

@@ -58,10 +58,27 @@ enum class PlannerKind { kMcts, kGreedy, kGraspOnly, kVft150 };
 PlannerKind ParsePlannerKind(const std::string& name);  // throws std::invalid_argument
 std::string PlannerName(PlannerKind kind);
 
+// A planner or grasp setting changed from its default for a development sweep, by name.
+struct SettingOverride {
+  std::string name;
+  double value = 0.0;
+};
+// Parses "NAME=VALUE" for one of kSettingNames; throws std::invalid_argument naming the text and
+// the known names.
+SettingOverride ParseSettingOverride(const std::string& text);
+// "name=value, ..." in the order given; empty for none.
+std::string SettingsText(const std::vector<SettingOverride>& overrides);
+// robust_samples, robust_pusher_friction, polish_clearance_mm, sure_clearance_mm,
+// prefer_pads_flat (0 or 1), search_sure_clearance_mm, near_target_mm (0: every object),
+// root_widening_k.
+extern const std::vector<std::string> kSettingNames;
+
 struct EpisodeConfig {
   PlannerKind planner = PlannerKind::kMcts;
   double budget_ms = 200.0;
   std::optional<std::int64_t> iteration_budget;  // deterministic episodes (no wall clock)
+  std::optional<std::int64_t> model_call_budget;  // deterministic too: model calls per decision
+  std::vector<SettingOverride> overrides;       // applied in MakePlanner; named in the label
   int threads = 2;
   int max_actions = 15;
   double grasp_threshold = 0.8;
@@ -103,7 +120,8 @@ struct EpisodeResult {
   double budget_ms = 0.0;
   int threads = 0;
   double collision_margin_mm = 0.0;
-  std::string label;  // PlannerLabel
+  std::string label;     // PlannerLabel
+  std::string settings;  // SettingsText of the overrides
   int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
   bool success = false;
   std::string reason;  // "success", "max_actions", "target_left_workspace", "target_not_found"

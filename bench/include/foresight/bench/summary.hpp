@@ -14,7 +14,7 @@ namespace foresight::bench {
 
 // The fields of one episode record (a `bench retrieval` JSON line) that the figures use.
 struct EpisodeRow {
-  std::string suite, scene, planner, label, observe;
+  std::string suite, scene, planner, label, settings, observe;
   int trial = 0;
   double collision_margin_mm = 0.0;
   double budget_ms = 0.0;
@@ -53,8 +53,9 @@ struct PairedFigures {
 };
 PairedFigures ComparePaired(const std::vector<EpisodeRow>& a, const std::vector<EpisodeRow>& b);
 
-// Groups the records by suite and collision margin ("vft-hard@1mm") and by planner (with
-// "+perception" when observed through the camera), and returns
+// Groups the records by suite and collision margin ("vft-hard@1mm") and by planner (with its
+// development-sweep settings in brackets, "mcts[robust_samples=1]", and "+perception" when
+// observed through the camera), and returns
 //   {"suites": {group: {planner: {<RetrievalFigures as snake_case keys>, label, role,
 //                                  collision_margin_mm, budget_ms, threads, observe}}},
 //    "paired": {group: {"mcts-greedy": {<PairedFigures>}, ...}}, "definitions": {...}};

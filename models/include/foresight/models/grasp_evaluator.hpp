@@ -43,6 +43,8 @@ struct GraspConfig {
   double centre_line_tolerance_m = 0.002;  // a curve, or a face against a corner, this close to the pad centre line
   int num_yaws = 16;
   std::array<double, 3> lateral_offsets_m = {0.0, -0.006, 0.006};
+  // Of equally scored grasps, one with the pads flat on faces first (else: the most clearance).
+  bool prefer_pads_flat = true;
 };
 
 struct Grasp {
@@ -64,8 +66,8 @@ class GraspEvaluator {
   explicit GraspEvaluator(const GraspConfig& config = {});
 
   // Best grasp of scene.target in `state` over the closing axes (of equal scores, one with the pads
-  // flat on faces, then the one with the most clearance); score 0 when the target is gone or
-  // nothing fits.
+  // flat on faces if config.prefer_pads_flat, then the one with the most clearance); score 0 when
+  // the target is gone or nothing fits.
   Grasp Evaluate(const PlanarScene& scene, const PlanarState& state) const;
   // Best grasp with the closing axis at yaw_rad (over the lateral offsets), the stroke centred on
   // the target along that axis.
