@@ -21,7 +21,7 @@ if(FORESIGHT_BUILD_TESTS)
   include(ForesightTesting)
 endif()
 
-# Modules in dependency order (DESIGN.md §2); each folder is one library.
+# Modules in dependency order (ARCHITECTURE.md, module rules); each folder is one library.
 add_subdirectory(models)
 add_subdirectory(drivers)
 add_subdirectory(perception)

@@ -1,4 +1,4 @@
-# CAN transports, CANopen master, CiA 402 drives, UR5e kinematics and motion (DESIGN.md §2).
+# CAN transports, CANopen master, CiA 402 drives, UR5e kinematics and motion (ARCHITECTURE.md).
 add_library(foresight_drivers
   src/bus_load.cpp
   src/can_frame.cpp

@@ -1,5 +1,5 @@
-# Real-kernel SocketCAN test (DESIGN.md §8): the host kernel has no CAN, so these binaries run
-# inside Debian's kernel booted under QEMU by run_kernel_tests.sh. Label: kernel.
+# Real-kernel SocketCAN test (docs/drivers.md, testing SocketCAN): the host kernel has no CAN, so
+# these binaries run inside Debian's kernel booted under QEMU by run_kernel_tests.sh. Label: kernel.
 add_executable(drivers_socketcan_transport_test ../drivers/socketcan_transport_test.cpp)
 target_link_libraries(drivers_socketcan_transport_test PRIVATE foresight::drivers GTest::gtest GTest::gtest_main
                       foresight::compile_options)

@@ -1,8 +1,8 @@
 #!/bin/sh
-# Real-kernel SocketCAN test (DESIGN.md §8). Boots Debian's own kernel under QEMU (TCG, no KVM
-# needed) with a busybox initramfs holding the CAN modules, our test binaries and can-utils, runs
-# tests/kernel/init.sh inside, and writes the serial log. The kernel package is downloaded once
-# with apt-get and cached under the build folder.
+# Real-kernel SocketCAN test (docs/drivers.md, testing SocketCAN). Boots Debian's own kernel under
+# QEMU (TCG, no KVM needed) with a busybox initramfs holding the CAN modules, our test binaries and
+# can-utils, runs tests/kernel/init.sh inside, and writes the serial log. The kernel package is
+# downloaded once with apt-get and cached under the build folder.
 #
 #   run_kernel_tests.sh boot WORK_DIR SOCKETCAN_TEST PROBE CONFIG   boot and run everything
 #   run_kernel_tests.sh check WORK_DIR NAME                        did test NAME pass in that run?

@@ -1,8 +1,8 @@
-// Candidate pushes for a planar state, generated the published way (DESIGN.md §3): per object,
-// 4 pushes along its principal axes and pushes from points on its contour, each aimed at the
-// object's centre, the start moved outward until the gripper clears every object; starts
-// outside the workspace are dropped; optionally a push that continues the previous one. Each
-// direction is offered at every configured length.
+// Candidate pushes for a planar state, generated the published way (docs/published-setup.md, the
+// published push): per object, 4 pushes along its principal axes and pushes from points on its
+// contour, each aimed at the object's centre, the start moved outward until the gripper clears
+// every object; starts outside the workspace are dropped; optionally a push that continues the
+// previous one. Each direction is offered at every configured length.
 #pragma once
 
 #include "foresight/models/push_model.hpp"

@@ -1,7 +1,8 @@
-// The block shapes of the published benchmark (DESIGN.md §3), defined from their dimensions and
-// shared by the reference world (Bullet bodies, rendering) and the planar model (footprints).
-// Every block is a right prism: a planar cross-section (union of convex parts) extruded over
-// z in [-height/2, +height/2] of the body frame, whose origin is the bounding-box centre.
+// The block shapes of the published benchmark (docs/published-setup.md, block footprints), defined
+// from their dimensions and shared by the reference world (Bullet bodies, rendering) and the planar
+// model (footprints). Every block is a right prism: a planar cross-section (union of convex parts)
+// extruded over z in [-height/2, +height/2] of the body frame, whose origin is the bounding-box
+// centre.
 #pragma once
 
 #include "foresight/models/geometry.hpp"
@@ -26,8 +27,8 @@ enum class ShapeClass : std::uint8_t {
 };
 inline constexpr int kNumBuiltinShapes = 7;
 
-// How the reference world builds the body: primitives wherever the shape allows (DESIGN.md §6);
-// convex hulls (one per cross-section part) otherwise.
+// How the reference world builds the body: primitives wherever the shape allows
+// (docs/published-setup.md, reference costs); convex hulls (one per cross-section part) otherwise.
 enum class PrimitiveKind : std::uint8_t { kBox, kCylinder, kConvexPrism, kCompoundOfPrisms };
 
 struct BoxPart {

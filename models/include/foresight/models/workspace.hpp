@@ -1,5 +1,5 @@
-// The published workspace and its top-down grid (DESIGN.md §3). World frame W: robot base at the
-// origin, z up, metres; the table top is z = 0.
+// The published workspace and its top-down grid (docs/published-setup.md, frame and setup). World
+// frame W: robot base at the origin, z up, metres; the table top is z = 0.
 #pragma once
 
 #include "foresight/models/geometry.hpp"

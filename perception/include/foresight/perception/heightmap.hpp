@@ -1,9 +1,9 @@
 // Stage 2: point cloud -> top-down heightmap and colour map over the workspace grid.
 //
 // Input: PointCloud (world frame) and the frame's colour image (may be empty). Output: per grid
-// cell (DESIGN.md §3 mapping: x = x_min + res * row, y = y_min + res * col; the cell is the
-// square centred there) the highest and lowest point above the table and the colour of the
-// highest. Cells that no point reached are filled from their neighbours when most neighbours
+// cell (docs/published-setup.md oracle heightmap: x = x_min + res * row, y = y_min + res * col; the
+// cell is the square centred there) the highest and lowest point above the table and the colour of
+// the highest. Cells that no point reached are filled from their neighbours when most neighbours
 // were observed (D435 holes inside a surface), else left unobserved (NaN).
 #pragma once
 

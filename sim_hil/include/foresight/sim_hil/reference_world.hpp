@@ -1,8 +1,8 @@
-// The reference world: a Bullet rigid-body simulation of the published setup (DESIGN.md §3), the
-// judge every model and plan is measured against. Objects are Bullet primitives where the shape
-// allows (boxes, cylinders, compounds of boxes), convex hulls otherwise. A floating kinematic
-// wrist carries a Robotiq 2F-85-like pair of finger pads for two primitives: a straight push with
-// the closed gripper and a top-down grasp.
+// The reference world: a Bullet rigid-body simulation of the published setup
+// (docs/published-setup.md), the judge every model and plan is measured against. Objects are Bullet
+// primitives where the shape allows (boxes, cylinders, compounds of boxes), convex hulls otherwise.
+// A floating kinematic wrist carries a Robotiq 2F-85-like pair of finger pads for two primitives: a
+// straight push with the closed gripper and a top-down grasp.
 //
 // Determinism: every primitive and Restore() start from a freshly built Bullet world holding
 // exactly the saved state, so an outcome is a pure function of (state, command, config).
@@ -41,7 +41,7 @@ struct WorldConfig {
   double settle_speed_mps = 0.005;
   double settle_angular_speed_radps = 0.05;
   double settle_max_s = 2.0;
-  double push_speed_mps = 0.05;   // quasi-static (DESIGN.md §3)
+  double push_speed_mps = 0.05;   // quasi-static (docs/published-setup.md, simulating the gripper)
   double grasp_close_speed_mps = 0.05;
   double grasp_force_n = 40.0;    // per pad, motor force limit
   double grasp_height_m = 0.005;  // finger-pad bottom above the table during a grasp
@@ -57,8 +57,8 @@ struct WorldConfig {
 };
 inline constexpr double kMaxCollisionMargin_m = 0.005;
 
-// Start-pose perturbation of a trial (DESIGN.md §9): every object's x, y and yaw get independent
-// Gaussian noise from a generator seeded with `seed`, before settling.
+// Start-pose perturbation of a trial (docs/benchmark-protocol.md, trial k): every object's x, y
+// and yaw get independent Gaussian noise from a generator seeded with `seed`, before settling.
 struct Perturbation {
   std::uint64_t seed = 0;
   double position_sigma_m = 0.001;

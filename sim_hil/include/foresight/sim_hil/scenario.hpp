@@ -1,4 +1,5 @@
-// Scene files of the published benchmark (DESIGN.md §4): one object per line,
+// Scene files of the published benchmark (docs/published-setup.md, scene files). One object
+// per line:
 //   <shape file>  r g b  x y z  roll pitch yaw
 // colour in [0, 1], position in metres (world frame W), fixed-axis roll-pitch-yaw in radians
 // (R = Rz(yaw) Ry(pitch) Rx(roll)). Line 1 is the target, which must be the blue one.
