@@ -170,15 +170,15 @@ TEST(MctsPlanner, SharedTreeSearchesWithTwoThreads) {
   EXPECT_GE(plan.expected_value, 0.8 * 0.8 - 1e-9);
 }
 
-// Plans Blocked() twice with an iteration budget; the second, warmed-up search is counted (on
-// the calling thread, which runs all of a one-thread search).
+// Plans Blocked() twice with an iteration budget; the second, warmed-up search is counted on
+// every thread (malloc and new alike).
 Plan PlanWarm(const PlannerConfig& cfg, std::int64_t iterations, std::uint64_t* allocations) {
   const models::PlanarWorld w = Blocked();
   MctsPlanner planner(cfg, Particles());
   Budget budget;
   budget.iterations = iterations;
   planner.Plan(w, budget);
-  const testing::AllocationGuard guard;
+  const testing::ProcessAllocationGuard guard;
   const Plan plan = planner.Plan(w, budget);
   *allocations = guard.count();
   return plan;
@@ -191,6 +191,15 @@ TEST(MctsPlanner, SearchAllocatesNothingAfterWarmUp) {
   const Plan plan = PlanWarm(cfg, 200, &allocations);
   EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(plan.stats.iterations, 200);
+}
+
+TEST(MctsPlanner, TwoThreadSearchAllocatesNothingAfterWarmUp) {
+  PlannerConfig cfg = Config(2);
+  cfg.stop_when_solved = false;
+  std::uint64_t allocations = 1;
+  const Plan plan = PlanWarm(cfg, 200, &allocations);
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(plan.stats.per_thread_iterations[1], 200);
 }
 
 TEST(MctsPlanner, SolvedSearchAndItsPolishAllocateNothing) {

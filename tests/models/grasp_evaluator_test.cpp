@@ -65,12 +65,14 @@ TEST(GraspEvaluator, ScoreGrowsWithClearance) {
   EXPECT_DOUBLE_EQ(score_with_gap(1.5 * sure), 1.0);
 }
 
-TEST(GraspEvaluator, PrefersPadsFlatOnFacesToARoomierDiagonal) {
+TEST(GraspEvaluator, PrefersPadsFlatOnFacesToARoomierDiagonalWhenAsked) {
   // A cube with a half cube (its long side along the axis) beside each face, twice the sure
   // clearance beyond the narrow pads: both square axes are sure, and the diagonals, whose pads
-  // pass beside the half cubes, are sure with more room. A diagonal squeeze must first turn the
-  // cube on the pads; the square one wins.
-  const GraspEvaluator evaluator;
+  // pass beside the half cubes, are sure with more room. With prefer_pads_flat the square axis
+  // wins; by default the roomier diagonal does.
+  GraspConfig flat_first;
+  flat_first.prefer_pads_flat = true;
+  const GraspEvaluator evaluator(flat_first);
   const GraspConfig& c = evaluator.config();
   const double d = 0.0225 + c.min_open_margin_m + c.pad_thickness_m + 2.0 * c.sure_clearance_m + 0.0225;
   const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kHalfCube, 0.5 + d, 0.0, kPi / 2},
@@ -87,6 +89,10 @@ TEST(GraspEvaluator, PrefersPadsFlatOnFacesToARoomierDiagonal) {
   EXPECT_DOUBLE_EQ(best.score, 1.0);
   EXPECT_TRUE(best.pads_flat);
   EXPECT_NEAR(std::sin(2.0 * best.pose_W.yaw_rad), 0.0, 1e-9);
+  const Grasp roomiest = GraspEvaluator().Evaluate(w.scene, w.state);
+  EXPECT_DOUBLE_EQ(roomiest.score, 1.0);
+  EXPECT_FALSE(roomiest.pads_flat);
+  EXPECT_DOUBLE_EQ(roomiest.clearance_m, diagonal.clearance_m);
 }
 
 TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {

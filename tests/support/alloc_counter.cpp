@@ -1,49 +1,71 @@
 #include "alloc_counter.hpp"
 
+#include <atomic>
 #include <cstddef>
-#include <cstdlib>
-#include <new>
 
 namespace {
-thread_local std::uint64_t g_allocations = 0;
+// Initial-exec TLS of the executable: reading it allocates nothing, even inside malloc.
+thread_local std::uint64_t g_thread_allocations = 0;
+std::atomic<std::uint64_t> g_process_allocations{0};
 
-void* Allocate(std::size_t size, std::size_t alignment) {
-  ++g_allocations;
-  if (size == 0) size = 1;
-  void* p = alignment > alignof(std::max_align_t) ? std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment)
-                                                  : std::malloc(size);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
+void Count() {
+  ++g_thread_allocations;
+  g_process_allocations.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
 
 namespace foresight::testing {
-std::uint64_t ThreadAllocationCount() { return g_allocations; }
+std::uint64_t ThreadAllocationCount() { return g_thread_allocations; }
+std::uint64_t ProcessAllocationCount() { return g_process_allocations.load(std::memory_order_relaxed); }
 }  // namespace foresight::testing
 
-void* operator new(std::size_t size) { return Allocate(size, 0); }
-void* operator new[](std::size_t size) { return Allocate(size, 0); }
-void* operator new(std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
-void* operator new[](std::size_t size, std::align_val_t a) { return Allocate(size, static_cast<std::size_t>(a)); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// The sanitizers own malloc: count through their hook, installed before main.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+namespace {
+void OnMalloc(const volatile void*, std::size_t) { Count(); }
+void OnFree(const volatile void*) {}
+const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(OnMalloc, OnFree);
+}  // namespace
+#else
+// glibc's own allocator under its internal names; these definitions in the executable take
+// precedence over libc's for every caller, shared libraries included.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t size) {
+  Count();
+  return __libc_malloc(size);
 }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
+void* calloc(std::size_t n, std::size_t size) {
+  Count();
+  return __libc_calloc(n, size);
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void* realloc(void* p, std::size_t size) {
+  Count();
+  return __libc_realloc(p, size);
+}
+void* memalign(std::size_t alignment, std::size_t size) {
+  Count();
+  return __libc_memalign(alignment, size);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  Count();
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  if (alignment < sizeof(void*) || (alignment & (alignment - 1)) != 0) return 22;  // EINVAL
+  Count();
+  void* p = __libc_memalign(alignment, size);
+  if (p == nullptr) return 12;  // ENOMEM
+  *out = p;
+  return 0;
+}
+void free(void* p) { __libc_free(p); }
+}
+#endif

@@ -44,7 +44,8 @@ struct GraspConfig {
   int num_yaws = 16;
   std::array<double, 3> lateral_offsets_m = {0.0, -0.006, 0.006};
   // Of equally scored grasps, one with the pads flat on faces first (else: the most clearance).
-  bool prefer_pads_flat = true;
+  // Off: the development suites do not separate the two rules (docs/benchmark-protocol.md).
+  bool prefer_pads_flat = false;
 };
 
 struct Grasp {
