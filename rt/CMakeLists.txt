@@ -1,0 +1,13 @@
+# The controller (ARCHITECTURE.md): real-time cycle, clocks, wait-free buffers between threads.
+# The only module that sees planner, perception and drivers together; nothing here includes sim_hil.
+find_path(FORESIGHT_READERWRITERQUEUE_INCLUDE readerwriterqueue/readerwriterqueue.h REQUIRED)
+add_library(foresight_rt
+  src/clock.cpp
+  src/cycle_thread.cpp
+  src/realtime.cpp)
+add_library(foresight::rt ALIAS foresight_rt)
+target_include_directories(foresight_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${FORESIGHT_READERWRITERQUEUE_INCLUDE})
+find_package(Threads REQUIRED)
+target_link_libraries(foresight_rt
+  PUBLIC foresight::drivers foresight::perception foresight::anytime_mcts Threads::Threads
+  PRIVATE foresight::compile_options)

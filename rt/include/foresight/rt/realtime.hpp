@@ -1,0 +1,38 @@
+// Best-effort real-time settings, as the cycle thread asks for them: SCHED_FIFO at a priority, a
+// CPU to run on, the process's memory locked and malloc kept from returning memory to the kernel,
+// and a prefaulted stack. Each refusal (no CAP_SYS_NICE or rtprio limit, no memlock limit, a CPU
+// that does not exist) is reported once as a warning saying what was refused, why, and what to
+// grant; nothing here fails the caller. Configure-time calls: they may allocate (the warnings).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace foresight::rt {
+
+struct RealtimeOptions {
+  int fifo_priority = 80;                 // 1-99; 0 keeps the normal scheduler
+  int cpu = -1;                           // pin the thread to this CPU; -1: any
+  bool lock_memory = true;                // mlockall(MCL_CURRENT | MCL_FUTURE) and mallopt
+  std::size_t prefault_stack_bytes = 256 * 1024;
+};
+
+struct RealtimeReport {
+  bool fifo = false;           // SCHED_FIFO granted at the asked priority
+  bool pinned = false;         // affinity set
+  bool memory_locked = false;  // mlockall succeeded
+  std::vector<std::string> warnings;  // one per refusal, ready to print
+};
+
+// Throws std::invalid_argument for a priority outside 0-99 or a cpu below -1.
+void ValidateRealtimeOptions(const RealtimeOptions& options);
+
+// Locks the process's memory and tunes malloc (no trimming, no mmap for large blocks), so that
+// pages touched once stay resident. Call once, before the real-time threads start.
+RealtimeReport LockProcessMemory();
+
+// Applies the scheduling, affinity and stack prefault to the calling thread.
+RealtimeReport ApplyToThisThread(const RealtimeOptions& options);
+
+}  // namespace foresight::rt

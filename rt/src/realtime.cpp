@@ -1,0 +1,86 @@
+#include "foresight/rt/realtime.hpp"
+
+#include <malloc.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <alloca.h>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+namespace foresight::rt {
+namespace {
+
+std::string Reason(int err) { return std::string(std::strerror(err)); }
+
+// Touches `bytes` of stack below the caller so that the pages are mapped before the cycle runs.
+[[gnu::noinline]] void PrefaultStack(std::size_t bytes) {
+  auto* p = static_cast<volatile unsigned char*>(alloca(bytes));
+  const long page = sysconf(_SC_PAGESIZE);
+  for (std::size_t i = 0; i < bytes; i += static_cast<std::size_t>(page > 0 ? page : 4096)) p[i] = 0;
+}
+
+}  // namespace
+
+void ValidateRealtimeOptions(const RealtimeOptions& o) {
+  if (o.fifo_priority < 0 || o.fifo_priority > 99) {
+    throw std::invalid_argument("real-time options: fifo_priority must be in 0-99 (0: normal scheduling), got " +
+                                std::to_string(o.fifo_priority));
+  }
+  if (o.cpu < -1) throw std::invalid_argument("real-time options: cpu must be -1 (any) or a CPU index, got " + std::to_string(o.cpu));
+  if (o.prefault_stack_bytes > (8u << 20)) {
+    throw std::invalid_argument("real-time options: prefault_stack_bytes must be at most 8 MiB, got " +
+                                std::to_string(o.prefault_stack_bytes));
+  }
+}
+
+RealtimeReport LockProcessMemory() {
+  RealtimeReport r;
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    r.memory_locked = true;
+  } else {
+    r.warnings.push_back("mlockall refused (" + Reason(errno) +
+                         "): memory is not locked and a page fault may delay a cycle; raise the memlock limit "
+                         "(ulimit -l unlimited, or LimitMEMLOCK=infinity in the service)");
+  }
+  // Keep freed memory in the process: no trimming and no mmap'ed blocks that return to the kernel.
+  mallopt(M_TRIM_THRESHOLD, -1);
+  mallopt(M_MMAP_MAX, 0);
+  return r;
+}
+
+RealtimeReport ApplyToThisThread(const RealtimeOptions& o) {
+  ValidateRealtimeOptions(o);
+  RealtimeReport r;
+  if (o.fifo_priority > 0) {
+    sched_param p{};
+    p.sched_priority = o.fifo_priority;
+    const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p);
+    if (err == 0) {
+      r.fifo = true;
+    } else {
+      r.warnings.push_back("SCHED_FIFO priority " + std::to_string(o.fifo_priority) + " refused (" + Reason(err) +
+                           "): the cycle runs under the normal scheduler; grant CAP_SYS_NICE or an rtprio limit "
+                           "(ulimit -r 99, or LimitRTPRIO=99 in the service)");
+    }
+  }
+  if (o.cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(static_cast<std::size_t>(o.cpu), &set);
+    const int err = o.cpu < CPU_SETSIZE ? pthread_setaffinity_np(pthread_self(), sizeof set, &set) : EINVAL;
+    if (err == 0) {
+      r.pinned = true;
+    } else {
+      r.warnings.push_back("pinning to CPU " + std::to_string(o.cpu) + " refused (" + Reason(err) +
+                           "): the thread may run on any CPU; choose one that exists and is allowed (nproc, taskset)");
+    }
+  }
+  if (o.prefault_stack_bytes > 0) PrefaultStack(o.prefault_stack_bytes);
+  return r;
+}
+
+}  // namespace foresight::rt
