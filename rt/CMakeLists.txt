@@ -3,6 +3,7 @@
 find_path(FORESIGHT_READERWRITERQUEUE_INCLUDE readerwriterqueue/readerwriterqueue.h REQUIRED)
 add_library(foresight_rt
   src/clock.cpp
+  src/control_cycle.cpp
   src/cycle_thread.cpp
   src/realtime.cpp)
 add_library(foresight::rt ALIAS foresight_rt)

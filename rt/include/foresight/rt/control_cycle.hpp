@@ -1,0 +1,118 @@
+// One control cycle of the controller (ros2_control's controller manager: read -> update ->
+// write): RobotHardware::Read, the newest commands from the mission, MotionGenerator::Step, set
+// points held to the joint limits and the tool workspace box, RobotHardware::Write, the robot
+// state published to the mission; in lockstep, the plant on the other side of the bus is then
+// advanced by one period. Runs on the cycle thread: after construction nothing here allocates,
+// locks, logs or throws.
+//
+// Data: the hardware, the motion generator and the plant are owned elsewhere and must outlive
+// this object; the command queue and the state buffer are its only links to other threads.
+#pragma once
+
+#include "foresight/drivers/motion.hpp"
+#include "foresight/drivers/robot_hardware.hpp"
+#include "foresight/rt/cycle_thread.hpp"
+#include "foresight/rt/spsc_queue.hpp"
+#include "foresight/rt/triple_buffer.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+
+namespace foresight::rt {
+
+// What the mission asks of the cycle. Primitives run in order after any queued before them.
+struct ControlCommand {
+  enum class Kind : std::uint8_t {
+    kConfigure,   // bring the devices up (heartbeat, SDO script, NMT start)
+    kActivate,    // enable the drives; the motion generator starts from the actual positions
+    kRecover,     // fault reset and configure again
+    kMotion,      // queue `primitives[0, count)`
+    kHold,        // drop queued motion and hold where the set point is
+    kResetEStop,  // clear a latched e-stop (the drives need kActivate again)
+  };
+  static constexpr int kMaxPrimitives = 8;
+  Kind kind = Kind::kHold;
+  std::uint64_t id = 0;  // echoed in RobotState::command_done when its motion has finished
+  std::array<drivers::Primitive, kMaxPrimitives> primitives{};
+  int count = 0;
+};
+
+// The tool point's allowed box in the robot base frame: a set point that would take the tool
+// point out of it is never sent (the arm holds and RobotState::setpoint_refused latches until
+// kHold); a tool that starts outside may move in.
+struct ToolBox {
+  Eigen::Vector3d min_m{0.15, -0.45, 0.0};
+  Eigen::Vector3d max_m{0.85, 0.45, 0.60};
+  bool Contains(const Eigen::Vector3d& p) const {
+    return (p.array() >= min_m.array()).all() && (p.array() <= max_m.array()).all();
+  }
+};
+
+// What the cycle publishes every period.
+struct RobotState {
+  std::int64_t cycle = 0;
+  std::int64_t time_ns = 0;
+  drivers::JointVector q_actual_rad = drivers::JointVector::Zero();
+  drivers::JointVector q_command_rad = drivers::JointVector::Zero();
+  Eigen::Vector3d p_BT_m = Eigen::Vector3d::Zero();  // tool point of the actual joints
+  drivers::GripperStatus gripper{};
+  drivers::LifecycleState arm = drivers::LifecycleState::kUnconfigured;
+  drivers::LifecycleState gripper_state = drivers::LifecycleState::kUnconfigured;
+  drivers::MotionStatus motion = drivers::MotionStatus::kIdle;
+  drivers::MotionError motion_error = drivers::MotionError::kNone;
+  std::uint64_t command_done = 0;  // the last motion command whose primitives all finished
+  bool arm_stopped = false;        // the hardware holds after a fault
+  bool estop_latched = false;
+  bool setpoint_refused = false;
+  drivers::FaultRecord fault{};
+  std::uint64_t commands_dropped = 0;  // motion commands refused: the generator's queue was full
+};
+
+// Stands on the other side of the bus in lockstep (drive emulators, a simulator): advanced to the
+// end of each cycle after Write. Null on the robot.
+class LockstepPlant {
+ public:
+  virtual ~LockstepPlant() = default;
+  virtual void AdvanceTo(std::int64_t now_ns) = 0;
+};
+
+struct ControlConfig {
+  ToolBox tool_box{};
+  double gripper_force_n = 40.0;  // for kOpenGripper (moving freely)
+};
+
+class ControlCycle final : public CycleTask {
+ public:
+  ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGenerator& motion, const drivers::Ur5eKinematics& kinematics,
+               SpscQueue<ControlCommand>& commands, TripleBuffer<RobotState>& state, const ControlConfig& config = {},
+               LockstepPlant* plant = nullptr);
+
+  void Cycle(const CycleTiming& timing) override;
+
+  // From any thread (a signal handler included): latch an e-stop; the next cycle stops the arm.
+  void RequestEStop() { estop_request_.store(true, std::memory_order_relaxed); }
+
+ private:
+  void TakeCommands(std::int64_t now_ns);
+  void Update();
+  void Publish(const CycleTiming& timing);
+
+  drivers::RobotHardware& hardware_;
+  drivers::MotionGenerator& motion_;
+  const drivers::Ur5eKinematics& kinematics_;
+  SpscQueue<ControlCommand>& commands_;
+  TripleBuffer<RobotState>& state_;
+  ControlConfig config_;
+  LockstepPlant* plant_;
+  std::atomic<bool> estop_request_{false};
+  bool estop_latched_ = false;
+  bool setpoint_refused_ = false;
+  bool was_active_ = false;
+  std::uint64_t pending_id_ = 0, done_id_ = 0, dropped_ = 0;
+  drivers::MotionOutput last_{};
+};
+
+}  // namespace foresight::rt

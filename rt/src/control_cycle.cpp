@@ -1,0 +1,106 @@
+#include "foresight/rt/control_cycle.hpp"
+
+namespace foresight::rt {
+
+ControlCycle::ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGenerator& motion,
+                           const drivers::Ur5eKinematics& kinematics, SpscQueue<ControlCommand>& commands,
+                           TripleBuffer<RobotState>& state, const ControlConfig& config, LockstepPlant* plant)
+    : hardware_(hardware), motion_(motion), kinematics_(kinematics), commands_(commands), state_(state), config_(config), plant_(plant) {}
+
+void ControlCycle::Cycle(const CycleTiming& timing) {
+  const std::int64_t now_ns = timing.scheduled.time_since_epoch().count();
+  hardware_.Read(now_ns);
+  if (estop_request_.exchange(false, std::memory_order_relaxed)) estop_latched_ = true;
+  TakeCommands(now_ns);
+  Update();
+  hardware_.Write();
+  Publish(timing);
+  if (plant_ != nullptr) plant_->AdvanceTo(now_ns + static_cast<std::int64_t>(hardware_.cycle_period_s() * 1e9 + 0.5));
+}
+
+void ControlCycle::TakeCommands(std::int64_t now_ns) {
+  ControlCommand c;
+  while (commands_.TryPop(&c)) {
+    switch (c.kind) {
+      case ControlCommand::Kind::kConfigure: hardware_.Configure(now_ns); break;
+      case ControlCommand::Kind::kActivate: hardware_.Activate(); break;
+      case ControlCommand::Kind::kRecover: hardware_.Recover(now_ns); break;
+      case ControlCommand::Kind::kHold:
+        motion_.Reset(motion_.setpoint_rad());
+        setpoint_refused_ = false;
+        done_id_ = pending_id_;
+        break;
+      case ControlCommand::Kind::kResetEStop: estop_latched_ = false; break;
+      case ControlCommand::Kind::kMotion: {
+        // A command that does not fit whole is refused whole: no half-executed action.
+        bool fits = !estop_latched_ && !setpoint_refused_;
+        for (int i = 0; fits && i < c.count; ++i) fits = motion_.Enqueue(c.primitives[static_cast<std::size_t>(i)]);
+        if (fits) {
+          pending_id_ = c.id;
+        } else {
+          motion_.Reset(motion_.setpoint_rad());
+          ++dropped_;
+        }
+        break;
+      }
+    }
+  }
+}
+
+void ControlCycle::Update() {
+  const bool active = hardware_.arm_state() == drivers::LifecycleState::kActive && !hardware_.arm_stopped();
+  // On activation (and after any stop) motion starts from where the joints are.
+  if (active && !was_active_) motion_.Reset(hardware_.arm_positions_rad());
+  was_active_ = active;
+  if (!active) return;
+  if (estop_latched_) {
+    // Hold the last set point; queued motion is dropped.
+    motion_.Reset(motion_.setpoint_rad());
+    hardware_.SetArmTargets(motion_.setpoint_rad());
+    return;
+  }
+  const drivers::JointVector held = motion_.setpoint_rad();
+  drivers::MotionOutput out = setpoint_refused_ ? drivers::MotionOutput{held, drivers::MotionStatus::kIdle}
+                                                : motion_.Step(hardware_.gripper_status().moving);
+  // Joint limits and the tool box: a set point outside the limits, or one that would take the tool
+  // out of the box, is never sent (a start outside the box may move in).
+  const bool in_limits = (out.q_rad.array() >= kinematics_.min_position_rad().array()).all() &&
+                         (out.q_rad.array() <= kinematics_.max_position_rad().array()).all();
+  const bool leaves_box = config_.tool_box.Contains(kinematics_.Forward(held).translation()) &&
+                          !config_.tool_box.Contains(kinematics_.Forward(out.q_rad).translation());
+  if (!setpoint_refused_ && (!in_limits || leaves_box)) {
+    setpoint_refused_ = true;
+    motion_.Reset(held);
+    out.q_rad = held;
+    out.gripper_command = false;
+  }
+  hardware_.SetArmTargets(out.q_rad);
+  if (out.gripper_command) {
+    hardware_.CommandGripper(out.opening_mm, out.closing ? out.force_n : config_.gripper_force_n);
+  }
+  if (motion_.idle() && out.status == drivers::MotionStatus::kIdle) done_id_ = pending_id_;
+  last_ = out;
+}
+
+void ControlCycle::Publish(const CycleTiming& timing) {
+  RobotState& s = state_.Back();
+  s.cycle = timing.index;
+  s.time_ns = timing.scheduled.time_since_epoch().count();
+  s.q_actual_rad = hardware_.arm_positions_rad();
+  s.q_command_rad = hardware_.arm_commanded_rad();
+  s.p_BT_m = kinematics_.Forward(s.q_actual_rad).translation();
+  s.gripper = hardware_.gripper_status();
+  s.arm = hardware_.arm_state();
+  s.gripper_state = hardware_.gripper_state();
+  s.motion = last_.status;
+  s.motion_error = motion_.error();
+  s.command_done = done_id_;
+  s.arm_stopped = hardware_.arm_stopped();
+  s.estop_latched = estop_latched_;
+  s.setpoint_refused = setpoint_refused_;
+  s.fault = hardware_.first_fault();
+  s.commands_dropped = dropped_;
+  state_.Publish();
+}
+
+}  // namespace foresight::rt
