@@ -1,6 +1,7 @@
 add_library(foresight_anytime_mcts
   src/candidates.cpp
   src/planner.cpp
+  src/planner_factory.cpp
   src/thread_pool.cpp)
 add_library(foresight::anytime_mcts ALIAS foresight_anytime_mcts)
 target_include_directories(foresight_anytime_mcts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -84,7 +84,7 @@ void RegisterRetrieval(CLI::App& bench) {
     const Shard shard = ParseShard(opt->shard);
     bench::EpisodeConfig cfg;
     try {
-      cfg.planner = bench::ParsePlannerKind(opt->planner);
+      cfg.planner = anytime_mcts::ParsePlannerKind(opt->planner);
     } catch (const std::invalid_argument& e) {
       throw CommandError(std::string("--planner: ") + e.what());
     }

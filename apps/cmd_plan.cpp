@@ -63,7 +63,7 @@ void RegisterPlan(CLI::App& app) {
   sub->callback([opt]() {
     bench::EpisodeConfig cfg;
     try {
-      cfg.planner = bench::ParsePlannerKind(opt->planner);
+      cfg.planner = anytime_mcts::ParsePlannerKind(opt->planner);
     } catch (const std::invalid_argument& e) {
       throw CommandError(std::string("--planner: ") + e.what());
     }
@@ -75,13 +75,8 @@ void RegisterPlan(CLI::App& app) {
         CollisionMargin_m(opt->collision_margin_mm, sim_hil::DefaultCollisionMarginForFile_m(opt->scenario));
     const sim_hil::ReferenceWorld world(scenario, world_config);
     const models::PlanarWorld planar = sim_hil::ObservePlanar(world);
-    const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakePlanner(cfg, opt->seed);
-    anytime_mcts::Budget budget;
-    if (cfg.planner == bench::PlannerKind::kVft150) {
-      budget.iterations = anytime_mcts::kVft150Iterations;
-    } else {
-      budget.time_ms = opt->budget_ms;
-    }
+    const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(cfg, opt->seed);
+    const anytime_mcts::Budget budget = anytime_mcts::DecisionBudget(cfg.planner, opt->budget_ms, std::nullopt, std::nullopt);
     const anytime_mcts::Plan plan = planner->Plan(planar, budget);
     if (opt->json) {
       std::printf("%s\n", PlanJson(plan).dump(2).c_str());

@@ -27,6 +27,7 @@ foresight_add_test(NAME models_push_model_test SOURCES models/push_model_test.cp
 foresight_add_test(NAME models_push_params_test SOURCES models/push_params_test.cpp LIBS foresight::models)
 foresight_add_test(NAME models_grasp_evaluator_test SOURCES models/grasp_evaluator_test.cpp LIBS foresight::models)
 foresight_add_test(NAME anytime_mcts_candidates_test SOURCES anytime_mcts/candidates_test.cpp LIBS foresight::anytime_mcts)
+foresight_add_test(NAME anytime_mcts_planner_factory_test SOURCES anytime_mcts/planner_factory_test.cpp LIBS foresight::anytime_mcts)
 target_compile_definitions(models_push_params_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 # perception: one test per public header; frames.hpp renders frames with the reference camera.
 foreach(_header rgbd_input point_cloud heightmap foreground segmentation instance_fit target tracking pipeline overlay)

@@ -72,24 +72,6 @@ models::PlanarWorld PerceptionObservation::Observe(const sim_hil::ReferenceWorld
   return seen;
 }
 
-PlannerKind ParsePlannerKind(const std::string& name) {
-  if (name == "mcts") return PlannerKind::kMcts;
-  if (name == "greedy") return PlannerKind::kGreedy;
-  if (name == "grasp-only") return PlannerKind::kGraspOnly;
-  if (name == "vft150") return PlannerKind::kVft150;
-  throw std::invalid_argument("unknown planner '" + name + "' (expected mcts, greedy, grasp-only or vft150)");
-}
-
-std::string PlannerName(PlannerKind kind) {
-  switch (kind) {
-    case PlannerKind::kMcts: return "mcts";
-    case PlannerKind::kGreedy: return "greedy";
-    case PlannerKind::kGraspOnly: return "grasp-only";
-    case PlannerKind::kVft150: return "vft150";
-  }
-  return "?";
-}
-
 const std::vector<std::string> kSettingNames = {"robust_samples",           "robust_pusher_friction", "polish_clearance_mm",
                                                 "sure_clearance_mm",        "prefer_pads_flat",       "search_sure_clearance_mm",
                                                 "near_target_mm",           "root_widening_k"};
@@ -178,33 +160,14 @@ std::string PlannerLabel(const EpisodeConfig& config) {
   return "?";
 }
 
-std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& config, std::uint64_t seed) {
+std::unique_ptr<anytime_mcts::PushPlanner> MakeEpisodePlanner(const EpisodeConfig& config, std::uint64_t seed) {
   anytime_mcts::PlannerConfig pc;
   pc.threads = config.threads;
   pc.grasp_threshold = config.grasp_threshold;
   pc.seed = seed;
   pc.memory_bytes = 64u << 20;
   ApplyOverrides(config.overrides, &pc);
-  switch (config.planner) {
-    case PlannerKind::kMcts:
-      return std::make_unique<anytime_mcts::MctsPlanner>(pc, std::vector<anytime_mcts::ParamParticle>{{config.params, 1.0}});
-    case PlannerKind::kVft150: {
-      anytime_mcts::PlannerConfig v = anytime_mcts::Vft150Config();
-      v.grasp_threshold = config.grasp_threshold;
-      v.seed = seed;
-      v.memory_bytes = 16u << 20;
-      return std::make_unique<anytime_mcts::MctsPlanner>(v, std::vector<anytime_mcts::ParamParticle>{{config.params, 1.0}});
-    }
-    case PlannerKind::kGreedy: {
-      anytime_mcts::PlannerConfig g = anytime_mcts::GreedyConfig(config.threads);
-      g.grasp_threshold = config.grasp_threshold;
-      ApplyOverrides(config.overrides, &g);
-      return std::make_unique<anytime_mcts::GreedyPlanner>(g, config.params);
-    }
-    case PlannerKind::kGraspOnly:
-      return std::make_unique<anytime_mcts::GraspOnlyPlanner>(pc.grasp);
-  }
-  return nullptr;
+  return anytime_mcts::MakePlanner(config.planner, pc, config.params);
 }
 
 EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
@@ -214,7 +177,7 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
   r.scene = std::filesystem::path(scenario.source).filename().string();  // unique within a suite
   r.suite = suite;
   r.trial = trial;
-  r.planner = PlannerName(config.planner);
+  r.planner = anytime_mcts::PlannerName(config.planner);
   r.label = PlannerLabel(config);
   r.settings = SettingsText(config.overrides);
   r.budget_ms = config.budget_ms;
@@ -233,20 +196,12 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
   ObservationSource& observe = source != nullptr ? *source : truth;
   if (dynamic_cast<PerceptionObservation*>(source) != nullptr) r.observe = "perception";
   std::unique_ptr<anytime_mcts::PushPlanner> owned;
-  if (planner_override == nullptr) owned = MakePlanner(config, static_cast<std::uint64_t>(trial));
+  if (planner_override == nullptr) owned = MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
   anytime_mcts::PushPlanner* planner = planner_override != nullptr ? planner_override : owned.get();
   models::PushModel model(models::PlanarScene{}, config.params);
 
-  anytime_mcts::Budget budget;
-  if (config.planner == PlannerKind::kVft150) {
-    budget.iterations = anytime_mcts::kVft150Iterations;
-  } else if (config.iteration_budget) {
-    budget.iterations = *config.iteration_budget;
-  } else if (config.model_call_budget) {
-    budget.model_calls = *config.model_call_budget;
-  } else {
-    budget.time_ms = config.budget_ms;
-  }
+  const anytime_mcts::Budget budget =
+      anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);
 
   r.reason = "max_actions";
   while (r.actions < config.max_actions) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "foresight/anytime_mcts/planner.hpp"
+#include "foresight/anytime_mcts/planner_factory.hpp"
 #include "foresight/sim_hil/reference_world.hpp"
 
 #include <nlohmann/json.hpp>
@@ -54,9 +55,7 @@ class PerceptionObservation final : public ObservationSource {
   std::string problem_;
 };
 
-enum class PlannerKind { kMcts, kGreedy, kGraspOnly, kVft150 };
-PlannerKind ParsePlannerKind(const std::string& name);  // throws std::invalid_argument
-std::string PlannerName(PlannerKind kind);
+using anytime_mcts::PlannerKind;
 
 // A planner or grasp setting changed from its default for a development sweep, by name.
 struct SettingOverride {
@@ -78,7 +77,7 @@ struct EpisodeConfig {
   double budget_ms = 200.0;
   std::optional<std::int64_t> iteration_budget;  // deterministic episodes (no wall clock)
   std::optional<std::int64_t> model_call_budget;  // deterministic too: model calls per decision
-  std::vector<SettingOverride> overrides;       // applied in MakePlanner; named in the label
+  std::vector<SettingOverride> overrides;       // applied in MakeEpisodePlanner; named in the label
   int threads = 2;
   int max_actions = 15;
   double grasp_threshold = 0.8;
@@ -141,7 +140,7 @@ using ActionHook = std::function<void(const sim_hil::ReferenceWorld&, const anyt
 
 // One episode of `scenario` with trial `trial`: start poses perturbed with seed `trial`, the
 // planner seeded with it. `source` may be null (ground truth with the configured noise);
-// `planner` may be null (MakePlanner(config, trial)). Every push and every grasp attempt is an
+// `planner` may be null (MakeEpisodePlanner(config, trial)). Every push and every grasp attempt is an
 // action, a blocked one too; the episode ends when the target is lifted ("success"), after
 // config.max_actions actions ("max_actions"), when the target's centre is outside the workspace
 // ("target_left_workspace") or when the observation has no target ("target_not_found").
@@ -149,8 +148,9 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
                          const EpisodeConfig& config, ObservationSource* source = nullptr,
                          const ActionHook& hook = {}, anytime_mcts::PushPlanner* planner = nullptr);
 
-// Builds the planner an episode uses.
-std::unique_ptr<anytime_mcts::PushPlanner> MakePlanner(const EpisodeConfig& config, std::uint64_t seed);
+// The planner an episode uses: anytime_mcts::MakePlanner with the episode's threads, grasp
+// threshold, seed and development overrides.
+std::unique_ptr<anytime_mcts::PushPlanner> MakeEpisodePlanner(const EpisodeConfig& config, std::uint64_t seed);
 
 nlohmann::json ToJson(const EpisodeResult& result);
 
