@@ -205,13 +205,14 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
     Add(&groups[group][planner], std::move(row), group, planner);
   }
   nlohmann::json out = {{"suites", nlohmann::json::object()}, {"paired", nlohmann::json::object()}};
-  out["definitions"] = {
+  // As [key, definition] pairs, so that no object but a figures row holds a figure's key.
+  out["definitions"] = nlohmann::json::array({
       {"actions_mean", "all episodes' actions / successful episodes (VFT's evaluation script); SE by the delta method"},
       {"actions_per_episode_mean", "all episodes' actions / episodes; SE of the mean"},
       {"completion", "successful episodes / episodes; 95% Wilson interval"},
       {"grasp_success", "grasps that lifted the target / grasp attempts"},
       {"paired", "a - b over the trials both planners ran (same scene, same trial seed)"},
-      {"standard_errors", "over episodes, the scenes held fixed"}};
+      {"standard_errors", "over episodes, the scenes held fixed"}});
   std::ostringstream md;
   for (const auto& [group, planners] : groups) {
     std::vector<std::string> order;

@@ -68,6 +68,9 @@ TEST(Summarize, KnownEpisodesGiveKnownFigures) {
   EXPECT_NE(md.find("| Foresight mcts label | 4 | 75.0%"), std::string::npos) << md;
   EXPECT_NE(md.find("mcts − greedy on the same 4 trials: actions per episode -0.750"), std::string::npos) << md;
   EXPECT_NE(md.find("VFT (published"), std::string::npos);
+  // Only figure rows hold figure keys (readers find rows by them).
+  ASSERT_TRUE(s["definitions"].is_array());
+  EXPECT_EQ(s["definitions"][0][0], "actions_mean");
 }
 
 TEST(Summarize, ShardsMergeToTheWholeAndMarginsStayApart) {

@@ -58,7 +58,8 @@ PairedFigures ComparePaired(const std::vector<EpisodeRow>& a, const std::vector<
 // observed through the camera), and returns
 //   {"suites": {group: {planner: {<RetrievalFigures as snake_case keys>, label, role,
 //                                  collision_margin_mm, budget_ms, threads, observe}}},
-//    "paired": {group: {"mcts-greedy": {<PairedFigures>}, ...}}, "definitions": {...}};
+//    "paired": {group: {"mcts-greedy": {<PairedFigures>}, ...}},
+//    "definitions": [[key, definition], ...]};
 // *markdown receives the tables. Throws std::runtime_error when a group mixes budgets or thread
 // counts, or holds one (scene, trial) twice (overlapping shards).
 nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string* markdown);
