@@ -5,6 +5,7 @@ add_library(foresight_rt
   src/clock.cpp
   src/control_cycle.cpp
   src/cycle_thread.cpp
+  src/mission.cpp
   src/realtime.cpp)
 add_library(foresight::rt ALIAS foresight_rt)
 target_include_directories(foresight_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${FORESIGHT_READERWRITERQUEUE_INCLUDE})

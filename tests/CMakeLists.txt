@@ -46,5 +46,6 @@ foreach(_t clock triple_buffer spsc_queue cycle_thread)
   foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt LABELS threaded)
 endforeach()
 # The control cycle against emulated drives (tests may use sim_hil; rt itself does not).
-foresight_add_test(NAME rt_control_cycle_test SOURCES rt/control_cycle_test.cpp LIBS foresight::rt foresight::sim_hil
-                   LABELS threaded)
+foreach(_t control_cycle mission)
+  foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt foresight::sim_hil LABELS threaded)
+endforeach()

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <ctime>
+#include <thread>
 
 namespace foresight::rt {
 
@@ -19,6 +20,7 @@ TimePoint WallClock::SleepUntil(TimePoint deadline) {
 }
 
 TimePoint VirtualClock::SleepUntil(TimePoint deadline) {
+  while (held_.load(std::memory_order_acquire)) std::this_thread::yield();
   std::int64_t now = now_ns_.load(std::memory_order_relaxed);
   const std::int64_t target = deadline.time_since_epoch().count();
   while (now < target && !now_ns_.compare_exchange_weak(now, target, std::memory_order_acq_rel)) {

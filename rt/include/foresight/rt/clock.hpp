@@ -30,15 +30,18 @@ class WallClock final : public Clock {
 };
 
 // Starts at `start` and moves only forward: SleepUntil jumps to its deadline, Advance by a step.
+// While held (lockstep: the controller is deciding), SleepUntil waits until released.
 class VirtualClock final : public Clock {
  public:
   explicit VirtualClock(TimePoint start = TimePoint(std::chrono::seconds(1))) : now_ns_(start.time_since_epoch().count()) {}
   TimePoint Now() const override { return TimePoint(Nanoseconds(now_ns_.load(std::memory_order_acquire))); }
   TimePoint SleepUntil(TimePoint deadline) override;
   void Advance(Nanoseconds step);
+  void Hold(bool held) { held_.store(held, std::memory_order_release); }
 
  private:
   std::atomic<std::int64_t> now_ns_;
+  std::atomic<bool> held_{false};
 };
 
 }  // namespace foresight::rt

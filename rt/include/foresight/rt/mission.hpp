@@ -1,0 +1,93 @@
+// The mission (not real-time): the retrieval task as a state machine over the control cycle.
+// Bring the drives up -> move home -> observe -> decide (grasp when the planner says so, else its
+// first push) -> turn the decision into motion primitives -> execute them through the cycle ->
+// observe and verify -> repeat, until the target is held (done), or 15 actions, a lost target, a
+// refused set point or a fault (failed, with the reason).
+//
+// Primitives (the tool point is the middle of the pads' bottom edge; the closing axis is the
+// tool's x axis, turned by the yaw about the base z axis):
+//  push:  close the fingers -> move above the start at the safe height, closing axis along the
+//         push -> descend to the push height -> push line -> lift to the safe height;
+//  grasp: open to Grasp::opening_m -> move above at the safe height, closing axis at the grasp
+//         yaw -> descend to the grasp height -> close with the force limit -> lift.
+// The planner works in the world frame W, the arm in its base frame B: X_BW maps one to the other.
+//
+// One thread. The queue, the state buffer, the clock, the observer and the planner must outlive
+// the mission; it is the state buffer's only reader.
+#pragma once
+
+#include "foresight/anytime_mcts/planner.hpp"
+#include "foresight/rt/clock.hpp"
+#include "foresight/rt/control_cycle.hpp"
+#include "foresight/rt/observer.hpp"
+
+#include <string>
+#include <vector>
+
+namespace foresight::rt {
+
+struct MissionConfig {
+  double safe_height_m = 0.15;       // tool point above the table for moves over the scene
+  double push_height_m = 0.01;       // tool point above the table while pushing
+  double grasp_height_m = 0.005;     // ... while closing on the target
+  double lift_height_m = 0.20;       // lift of a grasp, above the grasp height
+  double push_speed_m_s = 0.05;      // quasi-static
+  double grasp_force_n = 40.0;
+  Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};  // tool point between actions, out of the camera's way
+  double home_yaw_rad = 0.0;
+  int max_actions = 15;
+  anytime_mcts::Budget budget;       // per decision (time_ms counts from the request)
+  std::int64_t step_timeout_ns = 60'000'000'000;  // bring-up, one action's motion
+  Eigen::Vector2d p_BW_m = Eigen::Vector2d::Zero();  // the world origin in the base frame (planar)
+  double yaw_BW_rad = 0.0;
+};
+
+struct MissionAction {
+  bool grasp = false;
+  models::Push push;       // W
+  models::Grasp planned;   // W, for a grasp
+  double decision_ms = 0.0;
+  bool held = false;       // a grasp that holds the target
+};
+
+struct MissionResult {
+  bool success = false;
+  std::string reason;  // "success", "max_actions", "target_not_found", "setpoint_refused", "fault: ...", "timeout: ..."
+  int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
+  std::vector<MissionAction> log;
+};
+
+class Mission {
+ public:
+  Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCommand>& commands, TripleBuffer<RobotState>& state,
+          Observer& observer, anytime_mcts::PushPlanner& planner);
+
+  // Runs the whole task; blocks until it ends. Prints nothing: the result says what happened.
+  MissionResult Run();
+  // Lockstep: the cycle's virtual clock, held while the mission observes and decides.
+  void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
+
+  // The motion of one decision, in the arm's base frame (public for tests and pictures).
+  ControlCommand PushCommand(const models::Push& push_W, std::uint64_t id) const;
+  ControlCommand GraspCommand(const models::Grasp& grasp_W, std::uint64_t id) const;
+  ControlCommand HomeCommand(std::uint64_t id) const;
+
+ private:
+  enum class Wait : std::uint8_t { kDone, kRefused, kFault, kTimeout };
+  bool BringUp(MissionResult* result);
+  Wait Execute(const ControlCommand& command, MissionResult* result);
+  void Send(const ControlCommand& command);
+  Eigen::Vector2d ToBase(const models::Vec2& p_W) const;
+  double YawToBase(double yaw_W) const;
+
+  MissionConfig config_;
+  Clock& clock_;
+  SpscQueue<ControlCommand>& commands_;
+  TripleBuffer<RobotState>& state_;
+  Observer& observer_;
+  anytime_mcts::PushPlanner& planner_;
+  VirtualClock* lockstep_ = nullptr;
+  std::uint64_t next_id_ = 1;
+};
+
+}  // namespace foresight::rt

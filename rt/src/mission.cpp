@@ -1,0 +1,165 @@
+#include "foresight/rt/mission.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+namespace foresight::rt {
+namespace {
+
+using drivers::LifecycleState;
+using drivers::Primitive;
+
+ControlCommand Motion(std::uint64_t id, std::initializer_list<Primitive> primitives) {
+  ControlCommand c;
+  c.kind = ControlCommand::Kind::kMotion;
+  c.id = id;
+  for (const Primitive& p : primitives) c.primitives[static_cast<std::size_t>(c.count++)] = p;
+  return c;
+}
+
+ControlCommand Lifecycle(ControlCommand::Kind kind) {
+  ControlCommand c;
+  c.kind = kind;
+  return c;
+}
+
+}  // namespace
+
+Mission::Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCommand>& commands,
+                 TripleBuffer<RobotState>& state, Observer& observer, anytime_mcts::PushPlanner& planner)
+    : config_(config), clock_(clock), commands_(commands), state_(state), observer_(observer), planner_(planner) {}
+
+Eigen::Vector2d Mission::ToBase(const models::Vec2& p_W) const {
+  const double c = std::cos(config_.yaw_BW_rad), s = std::sin(config_.yaw_BW_rad);
+  return config_.p_BW_m + Eigen::Vector2d(c * p_W.x() - s * p_W.y(), s * p_W.x() + c * p_W.y());
+}
+
+double Mission::YawToBase(double yaw_W) const { return models::WrapAngle(yaw_W + config_.yaw_BW_rad); }
+
+ControlCommand Mission::PushCommand(const models::Push& push, std::uint64_t id) const {
+  const Eigen::Vector2d start = ToBase(push.start_W);
+  const Eigen::Vector2d end = ToBase(push.start_W + push.length_m * push.Direction());
+  const double yaw = YawToBase(push.direction_rad);
+  return Motion(id, {Primitive::CloseGripper(config_.grasp_force_n),
+                     Primitive::MoveAbove(start.x(), start.y(), config_.safe_height_m, yaw),
+                     Primitive::Descend(config_.push_height_m), Primitive::PushLine(end.x(), end.y(), config_.push_speed_m_s),
+                     Primitive::Lift(config_.safe_height_m)});
+}
+
+ControlCommand Mission::GraspCommand(const models::Grasp& grasp, std::uint64_t id) const {
+  const Eigen::Vector2d c = ToBase(grasp.pose_W.Translation());
+  return Motion(id, {Primitive::OpenGripper(1000.0 * grasp.opening_m),
+                     Primitive::MoveAbove(c.x(), c.y(), config_.safe_height_m, YawToBase(grasp.pose_W.yaw_rad)),
+                     Primitive::Descend(config_.grasp_height_m), Primitive::CloseGripper(config_.grasp_force_n),
+                     Primitive::Lift(config_.grasp_height_m + config_.lift_height_m)});
+}
+
+ControlCommand Mission::HomeCommand(std::uint64_t id) const {
+  const Eigen::Vector3d& h = config_.home_B_m;
+  return Motion(id, {Primitive::MoveAbove(h.x(), h.y(), h.z(), config_.home_yaw_rad)});
+}
+
+void Mission::Send(const ControlCommand& command) {
+  // The queue is short and the cycle drains it every period: wait for room rather than drop.
+  while (!commands_.TryPush(command)) std::this_thread::yield();
+}
+
+Mission::Wait Mission::Execute(const ControlCommand& command, MissionResult* result) {
+  Send(command);
+  const TimePoint deadline = clock_.Now() + Nanoseconds(config_.step_timeout_ns);
+  for (;;) {
+    const RobotState& s = state_.Read();
+    if (s.arm_stopped || s.fault.reason != drivers::FaultReason::kNone || s.estop_latched) {
+      result->reason = s.estop_latched ? "fault: e-stop" : "fault: the arm stopped";
+      return Wait::kFault;
+    }
+    if (s.setpoint_refused) {
+      result->reason = "setpoint_refused";
+      return Wait::kRefused;
+    }
+    if (s.motion_error != drivers::MotionError::kNone) {
+      result->reason = s.motion_error == drivers::MotionError::kUnreachable ? "fault: a motion target is out of reach"
+                                                                           : "fault: a motion breaks a joint limit";
+      return Wait::kFault;
+    }
+    if (s.command_done == command.id) return Wait::kDone;
+    if (clock_.Now() > deadline) {
+      result->reason = "timeout: motion " + std::to_string(command.id) + " did not finish";
+      return Wait::kTimeout;
+    }
+    std::this_thread::yield();
+  }
+}
+
+bool Mission::BringUp(MissionResult* result) {
+  auto wait_for = [&](LifecycleState wanted, const char* what) {
+    const TimePoint deadline = clock_.Now() + Nanoseconds(config_.step_timeout_ns);
+    for (;;) {
+      const RobotState& s = state_.Read();
+      if (s.arm == wanted && s.gripper_state == wanted) return true;
+      if (s.arm == LifecycleState::kError || s.gripper_state == LifecycleState::kError) {
+        result->reason = std::string("fault: the drives failed to ") + what;
+        return false;
+      }
+      if (clock_.Now() > deadline) {
+        result->reason = std::string("timeout: the drives did not ") + what;
+        return false;
+      }
+      std::this_thread::yield();
+    }
+  };
+  Send(Lifecycle(ControlCommand::Kind::kConfigure));
+  if (!wait_for(LifecycleState::kInactive, "configure")) return false;
+  Send(Lifecycle(ControlCommand::Kind::kActivate));
+  if (!wait_for(LifecycleState::kActive, "activate")) return false;
+  return Execute(HomeCommand(next_id_++), result) == Wait::kDone;
+}
+
+MissionResult Mission::Run() {
+  MissionResult r;
+  if (!BringUp(&r)) return r;
+  r.reason = "max_actions";
+  while (r.actions < config_.max_actions) {
+    // In lockstep the world waits while the controller looks and decides, as the arm would.
+    if (lockstep_ != nullptr) lockstep_->Hold(true);
+    const Observation seen = observer_.Observe(clock_.Now().time_since_epoch().count());
+    const auto t0 = std::chrono::steady_clock::now();
+    const anytime_mcts::Plan plan = seen.target_found ? planner_.Plan(seen.world, config_.budget) : anytime_mcts::Plan{};
+    MissionAction action;
+    action.decision_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (lockstep_ != nullptr) lockstep_->Hold(false);
+    if (!seen.target_found) {
+      r.reason = "target_not_found";
+      break;
+    }
+    ++r.actions;
+    if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
+      action.grasp = true;
+      action.planned = plan.grasp;
+      ++r.grasp_attempts;
+      const Wait done = Execute(GraspCommand(plan.grasp, next_id_++), &r);
+      if (done == Wait::kDone) action.held = observer_.Observe(clock_.Now().time_since_epoch().count()).target_held;
+      r.log.push_back(action);
+      if (done != Wait::kDone) return r;
+      if (action.held) {
+        ++r.grasp_successes;
+        r.success = true;
+        r.reason = "success";
+        break;
+      }
+      // Let go of whatever the fingers hold, then go home and look again.
+      const ControlCommand release = Motion(next_id_++, {Primitive::OpenGripper(85.0)});
+      if (Execute(release, &r) != Wait::kDone) return r;
+    } else {
+      action.push = plan.pushes[0];
+      ++r.pushes;
+      r.log.push_back(action);
+      if (Execute(PushCommand(plan.pushes[0], next_id_++), &r) != Wait::kDone) return r;
+    }
+    if (Execute(HomeCommand(next_id_++), &r) != Wait::kDone) return r;
+  }
+  return r;
+}
+
+}  // namespace foresight::rt
