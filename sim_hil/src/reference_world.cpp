@@ -206,6 +206,7 @@ struct ReferenceWorld::Impl {
   }
 
   void Rebuild(const WorldState& state) {
+    RemovePadRig(&arm);
     DestroyWorld();
     CreateWorld();
     removed = state.removed;
@@ -279,6 +280,83 @@ struct ReferenceWorld::Impl {
     world->contactTest(&probe, cb);
     return cb.hits;
   }
+
+  // A kinematic wrist (no contacts) with two dynamic pads on sliders along its x axis, the pads
+  // `pad_offset` from the wrist's centre at X_pads; each slider's motor moves its pad under a force
+  // limit.
+  struct PadRig {
+    std::unique_ptr<btRigidBody> wrist;
+    std::array<std::unique_ptr<btRigidBody>, 2> pads;
+    std::array<std::unique_ptr<btSliderConstraint>, 2> sliders;
+    double pad_offset = 0.0;
+  };
+
+  void AddPadRig(const btTransform& X_wrist, const std::array<btTransform, 2>& X_pads, double pad_offset, PadRig* rig) {
+    rig->pad_offset = pad_offset;
+    rig->wrist = MakeKinematic(&wrist_shape, X_wrist);
+    world->addRigidBody(rig->wrist.get(), btBroadphaseProxy::DefaultFilter, 0);
+    for (int i = 0; i < 2; ++i) {
+      btVector3 inertia;
+      pad_shape.calculateLocalInertia(kPadMass_kg, inertia);
+      btRigidBody::btRigidBodyConstructionInfo info(kPadMass_kg, nullptr, &pad_shape, inertia);
+      info.m_friction = config.finger_friction;
+      info.m_startWorldTransform = X_pads[static_cast<std::size_t>(i)];
+      auto& pad = rig->pads[static_cast<std::size_t>(i)];
+      pad = std::make_unique<btRigidBody>(info);
+      pad->setFlags(pad->getFlags() | BT_DISABLE_WORLD_GRAVITY);
+      pad->setActivationState(DISABLE_DEACTIVATION);
+      pad->setUserIndex(-3 - i);
+      world->addRigidBody(pad.get());
+      pad->setGravity(btVector3(0, 0, 0));
+      btTransform frame_in_wrist;
+      frame_in_wrist.setIdentity();
+      frame_in_wrist.setRotation(btQuaternion(btVector3(0, 0, 1), i == 0 ? 0.0 : models::kPi));
+      btTransform frame_in_pad;
+      frame_in_pad.setIdentity();
+      frame_in_pad.setOrigin(btVector3(-pad_offset, 0, 0));
+      auto& slider = rig->sliders[static_cast<std::size_t>(i)];
+      slider = std::make_unique<btSliderConstraint>(*rig->wrist, *pad, frame_in_wrist, frame_in_pad, true);
+      slider->setLowerLinLimit(kPadHalfThickness_m - pad_offset);
+      slider->setUpperLinLimit(0.0);
+      slider->setLowerAngLimit(0.0);
+      slider->setUpperAngLimit(0.0);
+      slider->setPoweredLinMotor(true);
+      world->addConstraint(slider.get(), true);
+    }
+  }
+
+  void RemovePadRig(PadRig* rig) {
+    if (!rig->wrist) return;
+    for (auto& s : rig->sliders) world->removeConstraint(s.get());
+    for (auto& p : rig->pads) world->removeRigidBody(p.get());
+    world->removeRigidBody(rig->wrist.get());
+    DeleteKinematic(rig->wrist);
+    for (auto& s : rig->sliders) s.reset();
+    for (auto& p : rig->pads) p.reset();
+  }
+
+  // The gap between the pads' inner faces (the pads level with each other).
+  static double Opening(const PadRig& rig) {
+    const btVector3 d = rig.pads[0]->getWorldTransform().getOrigin() - rig.pads[1]->getWorldTransform().getOrigin();
+    return std::sqrt(d.x() * d.x() + d.y() * d.y()) - 2 * kPadHalfThickness_m;
+  }
+
+  // Whether `object` touches each pad.
+  void PadContacts(int object, bool* left, bool* right) const {
+    *left = *right = false;
+    btDispatcher* contacts = world->getDispatcher();
+    for (int m = 0; m < contacts->getNumManifolds(); ++m) {
+      const btPersistentManifold* manifold = contacts->getManifoldByIndexInternal(m);
+      const int a = manifold->getBody0()->getUserIndex(), b = manifold->getBody1()->getUserIndex();
+      const int other = a == object ? b : (b == object ? a : 0);
+      bool touching = false;
+      for (int c = 0; c < manifold->getNumContacts(); ++c) touching |= manifold->getContactPoint(c).getDistance() < 1e-3;
+      if (touching && other == -3) *left = true;
+      if (touching && other == -4) *right = true;
+    }
+  }
+
+  PadRig arm;  // the controller-driven gripper while attached
 
   std::vector<BodyState> last_state;  // poses of objects not in the Bullet world
 };
@@ -475,47 +553,19 @@ GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
 
   // Kinematic wrist (no contacts) carrying two dynamic pads on sliders along the closing axis;
   // each slider's motor closes its pad under a force limit.
-  btTransform X_wrist = PlanarTransform(command.center_W, z, command.yaw_rad);
-  std::unique_ptr<btRigidBody> wrist = w.MakeKinematic(&w.wrist_shape, X_wrist);
-  w.world->addRigidBody(wrist.get(), btBroadphaseProxy::DefaultFilter, 0);
-  std::array<std::unique_ptr<btRigidBody>, 2> pads;
-  std::array<std::unique_ptr<btSliderConstraint>, 2> sliders;
-  for (int i = 0; i < 2; ++i) {
-    const double side = i == 0 ? 1.0 : -1.0;
-    const double yaw = i == 0 ? command.yaw_rad : command.yaw_rad + models::kPi;
-    btVector3 inertia;
-    w.pad_shape.calculateLocalInertia(kPadMass_kg, inertia);
-    btRigidBody::btRigidBodyConstructionInfo info(kPadMass_kg, nullptr, &w.pad_shape, inertia);
-    info.m_friction = config_.finger_friction;
-    info.m_startWorldTransform = PlanarTransform(command.center_W + side * pad_offset * axis, z, yaw);
-    auto& pad = pads[static_cast<std::size_t>(i)];
-    pad = std::make_unique<btRigidBody>(info);
-    pad->setFlags(pad->getFlags() | BT_DISABLE_WORLD_GRAVITY);
-    pad->setActivationState(DISABLE_DEACTIVATION);
-    pad->setUserIndex(-3 - i);
-    w.world->addRigidBody(pad.get());
-    pad->setGravity(btVector3(0, 0, 0));
-    btTransform frame_in_wrist;
-    frame_in_wrist.setIdentity();
-    frame_in_wrist.setRotation(btQuaternion(btVector3(0, 0, 1), i == 0 ? 0.0 : models::kPi));
-    btTransform frame_in_pad;
-    frame_in_pad.setIdentity();
-    frame_in_pad.setOrigin(btVector3(-pad_offset, 0, 0));
-    auto& slider = sliders[static_cast<std::size_t>(i)];
-    slider = std::make_unique<btSliderConstraint>(*wrist, *pad, frame_in_wrist, frame_in_pad, true);
-    slider->setLowerLinLimit(kPadHalfThickness_m - pad_offset);
-    slider->setUpperLinLimit(0.0);
-    slider->setLowerAngLimit(0.0);
-    slider->setUpperAngLimit(0.0);
-    slider->setPoweredLinMotor(true);
+  Impl::PadRig rig;
+  w.AddPadRig(PlanarTransform(command.center_W, z, command.yaw_rad),
+              {PlanarTransform(command.center_W + pad_offset * axis, z, command.yaw_rad),
+               PlanarTransform(command.center_W - pad_offset * axis, z, command.yaw_rad + models::kPi)},
+              pad_offset, &rig);
+  for (auto& slider : rig.sliders) {
     slider->setMaxLinMotorForce(config_.grasp_force_n);
     slider->setTargetLinMotorVelocity(-config_.grasp_close_speed_mps);
-    w.world->addConstraint(slider.get(), true);
   }
-  auto opening = [&]() {
-    const btVector3 d = pads[0]->getWorldTransform().getOrigin() - pads[1]->getWorldTransform().getOrigin();
-    return std::sqrt(d.x() * d.x() + d.y() * d.y()) - 2 * kPadHalfThickness_m;
-  };
+  std::unique_ptr<btRigidBody>& wrist = rig.wrist;
+  std::array<std::unique_ptr<btRigidBody>, 2>& pads = rig.pads;
+  std::array<std::unique_ptr<btSliderConstraint>, 2>& sliders = rig.sliders;
+  auto opening = [&]() { return Impl::Opening(rig); };
 
   // Close until both pads stop (or the stroke is used up).
   const int max_close_steps = static_cast<int>(std::ceil((kMaxOpening_m / (2 * config_.grasp_close_speed_mps) + 0.5) /
@@ -542,16 +592,7 @@ GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
   const ObjectPose target_pose = Pose(target);
   report.target_lifted = target_pose.p_W.z() - before[static_cast<std::size_t>(target)].p_W.z() >
                          0.5 * config_.lift_height_m;
-  btDispatcher* dispatcher = w.world->getDispatcher();
-  for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
-    const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(m);
-    const int a = manifold->getBody0()->getUserIndex(), b = manifold->getBody1()->getUserIndex();
-    const int other = a == target ? b : (b == target ? a : 0);
-    bool touching = false;
-    for (int c = 0; c < manifold->getNumContacts(); ++c) touching |= manifold->getContactPoint(c).getDistance() < 1e-3;
-    if (touching && other == -3) report.contact_left = true;
-    if (touching && other == -4) report.contact_right = true;
-  }
+  w.PadContacts(target, &report.contact_left, &report.contact_right);
   report.success = report.target_lifted && report.contact_left && report.contact_right;
   report.lifted_poses = Poses();
   for (int i = 0; i < 2; ++i) {
@@ -569,14 +610,65 @@ GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
     for (auto& s : sliders) s->setTargetLinMotorVelocity(config_.grasp_close_speed_mps);
     for (int k = 0; k < 96; ++k) w.Step();
   }
-  for (auto& s : sliders) w.world->removeConstraint(s.get());
-  for (auto& p : pads) w.world->removeRigidBody(p.get());
-  w.world->removeRigidBody(wrist.get());
-  Impl::DeleteKinematic(wrist);
+  w.RemovePadRig(&rig);
   w.Settle();
   report.sim_time_s = w.time_s - t0;
   Summarise(before, Poses(), *this, &report);
   return report;
 }
+
+namespace {
+
+// The wrist body's frame from the tool frame: at the pads' centre height, z up, x the closing axis.
+btTransform WristFromTool(const Eigen::Isometry3d& X_WT) {
+  const Eigen::Isometry3d X =
+      X_WT * Eigen::Translation3d(0.0, 0.0, -kPadHalfHeight_m) * Eigen::AngleAxisd(models::kPi, Eigen::Vector3d::UnitX());
+  const Eigen::Quaterniond q(X.linear());
+  btTransform t;
+  t.setOrigin(ToBt(X.translation()));
+  t.setRotation(btQuaternion(q.x(), q.y(), q.z(), q.w()));
+  return t;
+}
+
+}  // namespace
+
+void ReferenceWorld::AttachArmGripper(const ArmGripperCommand& start) {
+  Impl& w = *impl_;
+  Restore(Save());
+  const btTransform X_wrist = WristFromTool(start.X_WT);
+  const double offset = 0.5 * kMaxOpening_m + kPadHalfThickness_m;
+  std::array<btTransform, 2> X_pads;
+  for (int i = 0; i < 2; ++i) {
+    X_pads[static_cast<std::size_t>(i)] = X_wrist;
+    X_pads[static_cast<std::size_t>(i)].setOrigin(X_wrist * btVector3(i == 0 ? offset : -offset, 0, 0));
+    X_pads[static_cast<std::size_t>(i)].setRotation(X_wrist.getRotation() * btQuaternion(btVector3(0, 0, 1), i == 0 ? 0.0 : models::kPi));
+  }
+  w.AddPadRig(X_wrist, X_pads, offset, &w.arm);
+  for (auto& s : w.arm.sliders) s->setMaxLinMotorForce(start.force_n);
+}
+
+ArmGripperState ReferenceWorld::StepArm(const ArmGripperCommand& command) {
+  Impl& w = *impl_;
+  ArmGripperState state;
+  if (!w.arm.wrist) return state;
+  Impl::MoveKinematic(w.arm.wrist.get(), WristFromTool(command.X_WT));
+  // Each pad towards its share of the commanded gap, no faster than 0.2 m/s, under the force limit.
+  constexpr double kMaxPadSpeed_mps = 0.2;
+  const double opening = std::clamp(command.opening_m, 0.0, kMaxOpening_m);
+  const double dt = config_.time_step_s;
+  const double velocity = std::clamp((0.5 * (opening - Impl::Opening(w.arm))) / dt, -kMaxPadSpeed_mps, kMaxPadSpeed_mps);
+  for (auto& s : w.arm.sliders) {
+    s->setMaxLinMotorForce(command.force_n);
+    s->setTargetLinMotorVelocity(velocity);
+  }
+  w.Step();
+  state.opening_m = Impl::Opening(w.arm);
+  w.PadContacts(target_index(), &state.target_left, &state.target_right);
+  return state;
+}
+
+void ReferenceWorld::DetachArmGripper() { impl_->RemovePadRig(&impl_->arm); }
+
+bool ReferenceWorld::arm_attached() const { return impl_->arm.wrist != nullptr; }
 
 }  // namespace foresight::sim_hil

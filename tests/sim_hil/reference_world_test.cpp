@@ -246,5 +246,67 @@ TEST(ReferenceWorld, CollisionMarginGrowsEveryBodyAndIsChecked) {
   }
 }
 
+// The controller's tool pose: top-down, closing axis at `yaw` (drivers::Ur5eKinematics::TopDownPose).
+Eigen::Isometry3d ToolPose(double x, double y, double z, double yaw) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translate(Eigen::Vector3d(x, y, z));
+  X.rotate(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(models::kPi, Eigen::Vector3d::UnitX()));
+  return X;
+}
+
+// Moves the arm gripper in a straight line at `speed` (one pose per world step), holding the opening.
+ArmGripperState MoveArm(ReferenceWorld& world, const Eigen::Vector3d& from, const Eigen::Vector3d& to, double yaw,
+                        double speed_mps, double opening_m) {
+  const int steps = std::max(1, static_cast<int>(std::ceil((to - from).norm() / (speed_mps * world.config().time_step_s))));
+  ArmGripperState s;
+  for (int k = 1; k <= steps; ++k) {
+    const Eigen::Vector3d p = from + (to - from) * (static_cast<double>(k) / steps);
+    s = world.StepArm({ToolPose(p.x(), p.y(), p.z(), yaw), opening_m, 40.0});
+  }
+  return s;
+}
+
+TEST(ReferenceWorld, ArmGripperPushesWhereTheControllerMovesIt) {
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.35, 0.15, 0.3}}));
+  const ObjectPose cube0 = world.Pose(0), far0 = world.Pose(1);
+  world.AttachArmGripper({ToolPose(0.42, 0.0, 0.10, 0.0), 0.0, 40.0});
+  ASSERT_TRUE(world.arm_attached());
+  // Close, descend behind the cube, push 10 cm along +x at the push speed, lift.
+  for (int k = 0; k < 240; ++k) world.StepArm({ToolPose(0.42, 0.0, 0.10, 0.0), 0.0, 40.0});
+  MoveArm(world, {0.42, 0.0, 0.10}, {0.42, 0.0, 0.01}, 0.0, 0.1, 0.0);
+  const ArmGripperState closed = MoveArm(world, {0.42, 0.0, 0.01}, {0.52, 0.0, 0.01}, 0.0, 0.05, 0.0);
+  MoveArm(world, {0.52, 0.0, 0.01}, {0.52, 0.0, 0.10}, 0.0, 0.1, 0.0);
+  EXPECT_NEAR(closed.opening_m, 0.0, 1e-3);
+  for (int k = 0; k < 480; ++k) world.StepArm({ToolPose(0.52, 0.0, 0.10, 0.0), 0.0, 40.0});
+  // As world.Push: the pads' front face (6.35 mm ahead of the tool point) meets the cube's back face.
+  const double contact_offset = (cube0.p_W.x() - 0.0225) - (0.42 + 0.00635);
+  EXPECT_NEAR(world.Pose(0).p_W.x() - cube0.p_W.x(), 0.1 - contact_offset, 0.004);
+  EXPECT_NEAR(world.Pose(0).p_W.y(), cube0.p_W.y(), 0.003);
+  EXPECT_LT((world.Pose(1).p_W - far0.p_W).norm(), 1e-4);
+  world.DetachArmGripper();
+  EXPECT_FALSE(world.arm_attached());
+}
+
+TEST(ReferenceWorld, ArmGripperGraspsAndLiftsWithTheCommandedOpening) {
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.3}, {ShapeClass::kRect, 0.4, 0.15, 0.0}}));
+  const ObjectPose cube = world.Pose(0);
+  const double x = cube.p_W.x(), y = cube.p_W.y(), yaw = cube.yaw_rad;
+  world.AttachArmGripper({ToolPose(x, y, 0.12, yaw), kGripperMaxOpening_m, 40.0});
+  ArmGripperState s = MoveArm(world, {x, y, 0.12}, {x, y, 0.12}, yaw, 0.1, 0.065);  // pre-shape
+  for (int k = 0; k < 120; ++k) s = world.StepArm({ToolPose(x, y, 0.12, yaw), 0.065, 40.0});
+  EXPECT_NEAR(s.opening_m, 0.065, 1e-3);
+  MoveArm(world, {x, y, 0.12}, {x, y, 0.005}, yaw, 0.1, 0.065);
+  for (int k = 0; k < 240; ++k) s = world.StepArm({ToolPose(x, y, 0.005, yaw), 0.0, 40.0});
+  EXPECT_NEAR(s.opening_m, 0.045, 0.002);  // stopped on the 45 mm cube
+  EXPECT_TRUE(s.target_left && s.target_right);
+  s = MoveArm(world, {x, y, 0.005}, {x, y, 0.205}, yaw, 0.2, 0.0);
+  EXPECT_GT(world.Pose(0).p_W.z() - cube.p_W.z(), 0.15);
+  EXPECT_TRUE(s.target_left && s.target_right);
+  // Opening lets go: the cube falls back to the table.
+  for (int k = 0; k < 480; ++k) s = world.StepArm({ToolPose(x, y, 0.205, yaw), kGripperMaxOpening_m, 40.0});
+  EXPECT_NEAR(world.Pose(0).p_W.z(), cube.p_W.z(), 0.005);
+  EXPECT_FALSE(s.target_left || s.target_right);
+}
+
 }  // namespace
 }  // namespace foresight::sim_hil

@@ -135,6 +135,19 @@ struct GraspReport : ActionReport {
   std::array<PadPose, 2> lifted_pads{};
 };
 
+// The controller-driven gripper (arm mode). Tool frame T: origin at the middle of the pads' bottom
+// edge, x the closing axis, z pointing down into the table (drivers::Ur5eKinematics::TopDownPose).
+struct ArmGripperCommand {
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  double opening_m = kGripperMaxOpening_m;  // pad gap the fingers move to
+  double force_n = 40.0;                    // per pad: the fingers stop on anything that resists more
+};
+
+struct ArmGripperState {
+  double opening_m = 0.0;          // actual pad gap
+  bool target_left = false, target_right = false;  // the target touches each pad
+};
+
 class ReferenceWorld {
  public:
   // A successful grasp removes the target from the scene (the robot holds it); removed objects
@@ -171,6 +184,16 @@ class ReferenceWorld {
   // Objects overlapping the closed-gripper pads at `command`'s start, from its height up to
   // above every object (the descent path). Empty when the descent is clear.
   std::vector<int> PushDescentBlockers(const PushCommand& command) const;
+
+  // Arm mode: a kinematic wrist that follows the commanded tool pose every step and two pads on
+  // force-limited sliders that follow the commanded opening (at most 0.2 m/s), so that contacts
+  // come from the controller's motions. Attach places it at `start` (open, away from objects);
+  // StepArm advances the world by one time step; Detach removes it. Push, Grasp and Restore
+  // detach it first.
+  void AttachArmGripper(const ArmGripperCommand& start);
+  ArmGripperState StepArm(const ArmGripperCommand& command);
+  void DetachArmGripper();
+  bool arm_attached() const;
 
  private:
   struct Impl;
