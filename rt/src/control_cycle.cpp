@@ -18,6 +18,12 @@ void ControlCycle::Cycle(const CycleTiming& timing) {
   if (plant_ != nullptr) plant_->AdvanceTo(now_ns + static_cast<std::int64_t>(hardware_.cycle_period_s() * 1e9 + 0.5));
 }
 
+bool ControlCycle::MissionEvent(const RobotState& a, const RobotState& b) {
+  return a.command_done != b.command_done || a.arm != b.arm || a.gripper_state != b.gripper_state ||
+         a.arm_stopped != b.arm_stopped || a.estop_latched != b.estop_latched || a.setpoint_refused != b.setpoint_refused ||
+         a.motion_error != b.motion_error || a.fault.reason != b.fault.reason;
+}
+
 void ControlCycle::TakeCommands(std::int64_t now_ns) {
   ControlCommand c;
   while (commands_.TryPop(&c)) {
@@ -100,7 +106,11 @@ void ControlCycle::Publish(const CycleTiming& timing) {
   s.setpoint_refused = setpoint_refused_;
   s.fault = hardware_.first_fault();
   s.commands_dropped = dropped_;
+  const bool event = MissionEvent(published_, s);
+  published_ = s;
   state_.Publish();
+  // Published before held: the mission sees this state once it sees the hold.
+  if (lockstep_ != nullptr && event) lockstep_->Hold(true);
 }
 
 }  // namespace foresight::rt

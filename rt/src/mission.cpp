@@ -43,7 +43,7 @@ ControlCommand Mission::PushCommand(const models::Push& push, std::uint64_t id) 
   const double yaw = YawToBase(push.direction_rad);
   return Motion(id, {Primitive::CloseGripper(config_.grasp_force_n),
                      Primitive::MoveAbove(start.x(), start.y(), config_.safe_height_m, yaw),
-                     Primitive::Descend(config_.push_height_m), Primitive::PushLine(end.x(), end.y(), config_.push_speed_m_s),
+                     Primitive::Descend(push.height_m), Primitive::PushLine(end.x(), end.y(), config_.push_speed_m_s),
                      Primitive::Lift(config_.safe_height_m)});
 }
 
@@ -63,51 +63,63 @@ ControlCommand Mission::HomeCommand(std::uint64_t id) const {
 void Mission::Send(const ControlCommand& command) {
   // The queue is short and the cycle drains it every period: wait for room rather than drop.
   while (!commands_.TryPush(command)) std::this_thread::yield();
+  // Lockstep: the command is queued, so time may go on; the cycle holds it again at its next event.
+  if (lockstep_ != nullptr) lockstep_->Hold(false);
 }
 
-Mission::Wait Mission::Execute(const ControlCommand& command, MissionResult* result) {
-  Send(command);
-  const TimePoint deadline = clock_.Now() + Nanoseconds(config_.step_timeout_ns);
+template <class Done>
+bool Mission::Await(Done done, std::int64_t timeout_ns) {
+  const TimePoint deadline = clock_.Now() + Nanoseconds(timeout_ns);
   for (;;) {
-    const RobotState& s = state_.Read();
-    if (s.arm_stopped || s.fault.reason != drivers::FaultReason::kNone || s.estop_latched) {
-      result->reason = s.estop_latched ? "fault: e-stop" : "fault: the arm stopped";
-      return Wait::kFault;
+    // Lockstep: judge the state only where the cycle stopped time, and let time go on otherwise.
+    if (lockstep_ == nullptr || lockstep_->held()) {
+      if (done(state_.Read())) return true;
+      if (lockstep_ != nullptr) lockstep_->Hold(false);
     }
-    if (s.setpoint_refused) {
-      result->reason = "setpoint_refused";
-      return Wait::kRefused;
-    }
-    if (s.motion_error != drivers::MotionError::kNone) {
-      result->reason = s.motion_error == drivers::MotionError::kUnreachable ? "fault: a motion target is out of reach"
-                                                                           : "fault: a motion breaks a joint limit";
-      return Wait::kFault;
-    }
-    if (s.command_done == command.id) return Wait::kDone;
-    if (clock_.Now() > deadline) {
-      result->reason = "timeout: motion " + std::to_string(command.id) + " did not finish";
-      return Wait::kTimeout;
-    }
+    if (clock_.Now() > deadline) return false;
     std::this_thread::yield();
   }
 }
 
+Mission::Wait Mission::Execute(const ControlCommand& command, MissionResult* result) {
+  Send(command);
+  Wait outcome = Wait::kTimeout;
+  const bool ended = Await(
+      [&](const RobotState& s) {
+        if (s.arm_stopped || s.fault.reason != drivers::FaultReason::kNone || s.estop_latched) {
+          result->reason = s.estop_latched ? "fault: e-stop" : "fault: the arm stopped";
+          outcome = Wait::kFault;
+        } else if (s.setpoint_refused) {
+          result->reason = "setpoint_refused";
+          outcome = Wait::kRefused;
+        } else if (s.motion_error != drivers::MotionError::kNone) {
+          result->reason = s.motion_error == drivers::MotionError::kUnreachable ? "fault: a motion target is out of reach"
+                                                                               : "fault: a motion breaks a joint limit";
+          outcome = Wait::kFault;
+        } else if (s.command_done == command.id) {
+          outcome = Wait::kDone;
+        } else {
+          return false;
+        }
+        return true;
+      },
+      config_.step_timeout_ns);
+  if (!ended) result->reason = "timeout: motion " + std::to_string(command.id) + " did not finish";
+  return ended ? outcome : Wait::kTimeout;
+}
+
 bool Mission::BringUp(MissionResult* result) {
   auto wait_for = [&](LifecycleState wanted, const char* what) {
-    const TimePoint deadline = clock_.Now() + Nanoseconds(config_.step_timeout_ns);
-    for (;;) {
-      const RobotState& s = state_.Read();
-      if (s.arm == wanted && s.gripper_state == wanted) return true;
-      if (s.arm == LifecycleState::kError || s.gripper_state == LifecycleState::kError) {
-        result->reason = std::string("fault: the drives failed to ") + what;
-        return false;
-      }
-      if (clock_.Now() > deadline) {
-        result->reason = std::string("timeout: the drives did not ") + what;
-        return false;
-      }
-      std::this_thread::yield();
-    }
+    bool failed = false;
+    const bool ended = Await(
+        [&](const RobotState& s) {
+          failed = s.arm == LifecycleState::kError || s.gripper_state == LifecycleState::kError;
+          return failed || (s.arm == wanted && s.gripper_state == wanted);
+        },
+        config_.step_timeout_ns);
+    if (ended && !failed) return true;
+    result->reason = std::string(failed ? "fault: the drives failed to " : "timeout: the drives did not ") + what;
+    return false;
   };
   Send(Lifecycle(ControlCommand::Kind::kConfigure));
   if (!wait_for(LifecycleState::kInactive, "configure")) return false;
@@ -122,17 +134,20 @@ MissionResult Mission::Run() {
   r.reason = "max_actions";
   while (r.actions < config_.max_actions) {
     // In lockstep the world waits while the controller looks and decides, as the arm would.
-    if (lockstep_ != nullptr) lockstep_->Hold(true);
     const Observation seen = observer_.Observe(clock_.Now().time_since_epoch().count());
-    const auto t0 = std::chrono::steady_clock::now();
-    const anytime_mcts::Plan plan = seen.target_found ? planner_.Plan(seen.world, config_.budget) : anytime_mcts::Plan{};
-    MissionAction action;
-    action.decision_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (lockstep_ != nullptr) lockstep_->Hold(false);
-    if (!seen.target_found) {
+    const int target = seen.world.scene.target;
+    if (!seen.target_found || target < 0 || target >= seen.world.state.num_objects) {
       r.reason = "target_not_found";
       break;
     }
+    if (!seen.world.scene.workspace.Contains(seen.world.state.pose(target).Translation())) {
+      r.reason = "target_left_workspace";
+      break;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const anytime_mcts::Plan plan = planner_.Plan(seen.world, config_.budget);
+    MissionAction action;
+    action.decision_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ++r.actions;
     if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
       action.grasp = true;

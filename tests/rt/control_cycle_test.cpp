@@ -82,6 +82,27 @@ TEST(ControlCycle, AnEStopHoldsTheArmWithinOneCycleUntilReset) {
   EXPECT_FALSE(rig.state.Front().estop_latched);
 }
 
+TEST(ControlCycle, HoldsTheLockstepClockExactlyAtTheEventsTheMissionWaitsFor) {
+  Rig rig;
+  VirtualClock clock;
+  rig.cycle.SetLockstepClock(&clock);
+  // Idle cycles change nothing the mission waits for: time runs on.
+  for (int k = 0; k < 20; ++k) rig.Step();
+  EXPECT_FALSE(clock.held());
+  rig.BringUp();  // lifecycle transitions
+  EXPECT_TRUE(clock.held());
+  clock.Hold(false);
+  rig.SendMotion(3, {Primitive::Lift(0.32)});
+  int held_at = -1;
+  for (int k = 0; k < 2000 && held_at < 0; ++k) {
+    rig.Step();
+    if (clock.held()) held_at = k;
+  }
+  // The first hold is the cycle that reported the motion done, and it is in the state published.
+  ASSERT_GE(held_at, 1);
+  EXPECT_EQ(rig.state.Front().command_done, 3u);
+}
+
 TEST(ControlCycle, AllocatesNothingOnTheCycleThreadAfterStart) {
   Rig rig;
   rig.BringUp();

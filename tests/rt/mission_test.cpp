@@ -33,10 +33,13 @@ class ScriptedPlanner final : public anytime_mcts::PushPlanner {
   std::vector<anytime_mcts::Plan> script_;
 };
 
-Observation Seen(bool found, bool held = false) {
+// The target alone at (x, y) of the world frame (the workspace is x 0.276..0.724, y -0.224..0.224).
+Observation Seen(bool found, bool held = false, double x = 0.5, double y = 0.0) {
   Observation o;
   o.target_found = found;
   o.target_held = held;
+  o.world.state.num_objects = 1;
+  o.world.state.pose(0) = {x, y, 0.0};
   return o;
 }
 
@@ -69,9 +72,12 @@ MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner
   mc.budget.iterations = 1;
   Mission mission(mc, clock, rig.commands, rig.state, observer, planner);
   mission.SetLockstepClock(&clock);
+  rig.cycle.SetLockstepClock(&clock);
+  clock.Hold(true);  // the protocol: time starts when the mission has sent its first command
   CycleThread thread(clock, cc);
   thread.Start(rig.cycle);
   const MissionResult r = mission.Run();
+  clock.Hold(false);
   thread.Stop();
   return r;
 }
@@ -116,13 +122,22 @@ TEST(Mission, AFailedGraspLetsGoAndTriesAgainUpToTheActionCap) {
   EXPECT_EQ(r.grasp_attempts, 15);
 }
 
-TEST(Mission, EndsWhenTheTargetIsNotSeenOrAMotionIsOutOfReach) {
+TEST(Mission, EndsWhenTheTargetIsNotSeenOrOutOfTheWorkspaceOrAMotionIsOutOfReach) {
   {
     Rig rig;
     ScriptedObserver observer({Seen(false)});
     ScriptedPlanner planner({GraspPlan(0.45, 0.0, 0.0, 0.065)});
     const MissionResult r = RunMission(rig, observer, planner);
     EXPECT_EQ(r.reason, "target_not_found");
+    EXPECT_EQ(r.actions, 0);
+    EXPECT_EQ(planner.calls, 0u);
+  }
+  {
+    Rig rig;
+    ScriptedObserver observer({Seen(true, false, 0.80, 0.0)});  // pushed past the workspace's far edge
+    ScriptedPlanner planner({GraspPlan(0.45, 0.0, 0.0, 0.065)});
+    const MissionResult r = RunMission(rig, observer, planner);
+    EXPECT_EQ(r.reason, "target_left_workspace");
     EXPECT_EQ(r.actions, 0);
     EXPECT_EQ(planner.calls, 0u);
   }

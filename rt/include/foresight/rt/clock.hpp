@@ -30,7 +30,10 @@ class WallClock final : public Clock {
 };
 
 // Starts at `start` and moves only forward: SleepUntil jumps to its deadline, Advance by a step.
-// While held (lockstep: the controller is deciding), SleepUntil waits until released.
+// While held, SleepUntil waits until released. Lockstep protocol: only the cycle thread holds
+// (ControlCycle at a state change the mission waits for, a simulated plant when an observation is
+// due), only the mission releases (once it has queued what it decided); so every exchange between
+// them happens at a virtual time fixed by the episode, never by thread timing.
 class VirtualClock final : public Clock {
  public:
   explicit VirtualClock(TimePoint start = TimePoint(std::chrono::seconds(1))) : now_ns_(start.time_since_epoch().count()) {}
@@ -38,6 +41,8 @@ class VirtualClock final : public Clock {
   TimePoint SleepUntil(TimePoint deadline) override;
   void Advance(Nanoseconds step);
   void Hold(bool held) { held_.store(held, std::memory_order_release); }
+  // What the holder did before Hold(true) is visible to a thread that sees held() == true.
+  bool held() const { return held_.load(std::memory_order_acquire); }
 
  private:
   std::atomic<std::int64_t> now_ns_;

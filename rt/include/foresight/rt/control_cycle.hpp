@@ -11,6 +11,7 @@
 
 #include "foresight/drivers/motion.hpp"
 #include "foresight/drivers/robot_hardware.hpp"
+#include "foresight/rt/clock.hpp"
 #include "foresight/rt/cycle_thread.hpp"
 #include "foresight/rt/spsc_queue.hpp"
 #include "foresight/rt/triple_buffer.hpp"
@@ -94,11 +95,15 @@ class ControlCycle final : public CycleTask {
 
   // From any thread (a signal handler included): latch an e-stop; the next cycle stops the arm.
   void RequestEStop() { estop_request_.store(true, std::memory_order_relaxed); }
+  // Lockstep: hold this clock at the end of every cycle whose state changed in a way the mission
+  // waits for (a command done, a lifecycle transition, a stop, a fault, a refusal).
+  void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
 
  private:
   void TakeCommands(std::int64_t now_ns);
   void Update();
   void Publish(const CycleTiming& timing);
+  static bool MissionEvent(const RobotState& before, const RobotState& after);
 
   drivers::RobotHardware& hardware_;
   drivers::MotionGenerator& motion_;
@@ -107,6 +112,8 @@ class ControlCycle final : public CycleTask {
   TripleBuffer<RobotState>& state_;
   ControlConfig config_;
   LockstepPlant* plant_;
+  VirtualClock* lockstep_ = nullptr;
+  RobotState published_{};  // the previous cycle's state, for MissionEvent
   std::atomic<bool> estop_request_{false};
   bool estop_latched_ = false;
   bool setpoint_refused_ = false;

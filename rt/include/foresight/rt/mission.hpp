@@ -1,13 +1,13 @@
 // The mission (not real-time): the retrieval task as a state machine over the control cycle.
 // Bring the drives up -> move home -> observe -> decide (grasp when the planner says so, else its
 // first push) -> turn the decision into motion primitives -> execute them through the cycle ->
-// observe and verify -> repeat, until the target is held (done), or 15 actions, a lost target, a
-// refused set point or a fault (failed, with the reason).
+// observe and verify -> repeat, until the target is held (done), or 15 actions, a lost target (not
+// seen, or out of the workspace), a refused set point or a fault (failed, with the reason).
 //
 // Primitives (the tool point is the middle of the pads' bottom edge; the closing axis is the
 // tool's x axis, turned by the yaw about the base z axis):
 //  push:  close the fingers -> move above the start at the safe height, closing axis along the
-//         push -> descend to the push height -> push line -> lift to the safe height;
+//         push -> descend to the push's height -> push line -> lift to the safe height;
 //  grasp: open to Grasp::opening_m -> move above at the safe height, closing axis at the grasp
 //         yaw -> descend to the grasp height -> close with the force limit -> lift.
 // The planner works in the world frame W, the arm in its base frame B: X_BW maps one to the other.
@@ -28,7 +28,6 @@ namespace foresight::rt {
 
 struct MissionConfig {
   double safe_height_m = 0.15;       // tool point above the table for moves over the scene
-  double push_height_m = 0.01;       // tool point above the table while pushing
   double grasp_height_m = 0.005;     // ... while closing on the target
   double lift_height_m = 0.20;       // lift of a grasp, above the grasp height
   double push_speed_m_s = 0.05;      // quasi-static
@@ -52,7 +51,9 @@ struct MissionAction {
 
 struct MissionResult {
   bool success = false;
-  std::string reason;  // "success", "max_actions", "target_not_found", "setpoint_refused", "fault: ...", "timeout: ..."
+  // "success", "max_actions", "target_not_found", "target_left_workspace", "setpoint_refused", "fault: ...",
+  // "timeout: ..."
+  std::string reason;
   int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
   std::vector<MissionAction> log;
 };
@@ -64,7 +65,8 @@ class Mission {
 
   // Runs the whole task; blocks until it ends. Prints nothing: the result says what happened.
   MissionResult Run();
-  // Lockstep: the cycle's virtual clock, held while the mission observes and decides.
+  // Lockstep (VirtualClock's protocol): the clock the cycle holds at its events. It must be held
+  // when Run starts, and Run returns with it held; release it before stopping the cycle thread.
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
 
   // The motion of one decision, in the arm's base frame (public for tests and pictures).
@@ -77,6 +79,9 @@ class Mission {
   bool BringUp(MissionResult* result);
   Wait Execute(const ControlCommand& command, MissionResult* result);
   void Send(const ControlCommand& command);
+  // Until `done(state)` holds (true) or the timeout passes on the clock (false).
+  template <class Done>
+  bool Await(Done done, std::int64_t timeout_ns);
   Eigen::Vector2d ToBase(const models::Vec2& p_W) const;
   double YawToBase(double yaw_W) const;
 
