@@ -17,5 +17,5 @@ target_link_libraries(foresight PRIVATE
   foresight::anytime_mcts foresight::bench foresight::sim_hil foresight::models
   CLI11::CLI11 nlohmann_json::nlohmann_json opencv_imgcodecs foresight::compile_options)
 target_compile_definitions(foresight PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-target_link_libraries(foresight PRIVATE foresight::drivers)
+target_link_libraries(foresight PRIVATE foresight::drivers foresight::rt)
 target_link_libraries(foresight PRIVATE foresight::perception opencv_imgproc)

@@ -46,6 +46,7 @@ void RegisterRetrieval(CLI::App& bench) {
     std::optional<std::int64_t> iterations, model_calls;
     std::vector<std::string> settings;
     std::string observe = "ground-truth";
+    std::string through = "harness";
     bool clean_depth = false;
     std::optional<double> collision_margin_mm;
   };
@@ -79,6 +80,11 @@ void RegisterRetrieval(CLI::App& bench) {
       ->check(CLI::IsMember({"ground-truth", "perception"}))
       ->capture_default_str();
   sub->add_flag("--clean-depth", opt->clean_depth, "With --observe perception: frames without the depth noise model");
+  sub->add_option("--through", opt->through,
+                  "harness (world.Push / world.Grasp), controller (rt::Controller drives the emulated arm over CAN, "
+                  "in lockstep), or both (each trial both ways, for the comparison)")
+      ->check(CLI::IsMember({"harness", "controller", "both"}))
+      ->capture_default_str();
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->callback([opt]() {
     const Shard shard = ParseShard(opt->shard);
@@ -105,6 +111,9 @@ void RegisterRetrieval(CLI::App& bench) {
     cfg.observation_position_sigma_m = opt->pose_noise_mm / 1000.0;
     cfg.observation_yaw_sigma_rad = opt->yaw_noise_deg * models::kPi / 180.0;
     cfg.collision_margin_m = CollisionMargin_m(opt->collision_margin_mm, sim_hil::DefaultCollisionMargin_m(opt->suite));
+    if (opt->through != "harness" && opt->observe != "ground-truth") {
+      throw CommandError("--through " + opt->through + ": the controller observes ground truth so far (no --observe)");
+    }
     const std::vector<sim_hil::Scenario> scenes = sim_hil::LoadSuite(opt->suite);
     std::ofstream out(opt->out);
     if (!out) throw CommandError(opt->out + ": cannot open for writing");
@@ -121,13 +130,18 @@ void RegisterRetrieval(CLI::App& bench) {
           camera = std::make_unique<bench::PerceptionObservation>(!opt->clean_depth, static_cast<std::uint64_t>(opt->seed + k),
                                                                   cfg.collision_margin_m);
         }
-        const bench::EpisodeResult r = bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg, camera.get());
-        out << bench::ToJson(r).dump() << "\n" << std::flush;
-        ++ran;
-        ok += r.success ? 1 : 0;
-        std::printf("%-12s trial %3d  %-10s actions %2d (pushes %d, grasps %d/%d)  %s\n", name.c_str(), opt->seed + k,
-                    r.planner.c_str(), r.actions, r.pushes, r.grasp_successes, r.grasp_attempts, r.reason.c_str());
-        std::fflush(stdout);
+        std::vector<bench::EpisodeResult> results;
+        if (opt->through != "controller") results.push_back(bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg, camera.get()));
+        if (opt->through != "harness") results.push_back(bench::RunControllerEpisode(scenario, opt->suite, opt->seed + k, cfg));
+        for (const bench::EpisodeResult& r : results) {
+          out << bench::ToJson(r).dump() << "\n" << std::flush;
+          ++ran;
+          ok += r.success ? 1 : 0;
+          std::printf("%-12s trial %3d  %-10s %-10s actions %2d (pushes %d, grasps %d/%d)  %s\n", name.c_str(),
+                      opt->seed + k, r.planner.c_str(), r.through.c_str(), r.actions, r.pushes, r.grasp_successes,
+                      r.grasp_attempts, r.reason.c_str());
+          std::fflush(stdout);
+        }
       }
     }
     std::printf("%d episodes, %d successful; wrote %s\n", ran, ok, opt->out.c_str());

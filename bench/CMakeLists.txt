@@ -2,6 +2,7 @@
 add_library(foresight_bench
   src/calibration.cpp
   src/can_bench.cpp
+  src/controller_episode.cpp
   src/matching.cpp
   src/model_bench.cpp
   src/perception_bench.cpp
@@ -9,6 +10,7 @@ add_library(foresight_bench
   src/push_dataset.cpp
   src/retrieval.cpp
   src/sim_bench.cpp
+  src/sim_robot.cpp
   src/summary.cpp
   src/stats.cpp)
 add_library(foresight::bench ALIAS foresight_bench)
@@ -17,7 +19,7 @@ target_link_libraries(foresight_bench
   PUBLIC foresight::sim_hil foresight::anytime_mcts nlohmann_json::nlohmann_json
   PRIVATE foresight::compile_options)
 target_link_libraries(foresight_bench PUBLIC foresight::drivers)
-target_link_libraries(foresight_bench PUBLIC foresight::perception)
+target_link_libraries(foresight_bench PUBLIC foresight::perception foresight::rt)
 
 # Google Benchmark micro-benchmarks of the model's hot calls (profiling; not the reported figures).
 find_package(benchmark REQUIRED)

@@ -4,6 +4,7 @@ find_path(FORESIGHT_READERWRITERQUEUE_INCLUDE readerwriterqueue/readerwriterqueu
 add_library(foresight_rt
   src/clock.cpp
   src/control_cycle.cpp
+  src/controller.cpp
   src/cycle_thread.cpp
   src/mission.cpp
   src/realtime.cpp)

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <filesystem>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -170,9 +171,8 @@ std::unique_ptr<anytime_mcts::PushPlanner> MakeEpisodePlanner(const EpisodeConfi
   return anytime_mcts::MakePlanner(config.planner, pc, config.params);
 }
 
-EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
-                         const EpisodeConfig& config, ObservationSource* source, const ActionHook& hook,
-                         anytime_mcts::PushPlanner* planner_override) {
+EpisodeResult EpisodeHeader(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
+                            const EpisodeConfig& config) {
   EpisodeResult r;
   r.scene = std::filesystem::path(scenario.source).filename().string();  // unique within a suite
   r.suite = suite;
@@ -183,14 +183,24 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
   r.budget_ms = config.budget_ms;
   r.threads = config.planner == PlannerKind::kVft150 ? 1 : config.threads;
   r.collision_margin_mm = 1000.0 * config.collision_margin_m;
+  return r;
+}
 
+sim_hil::WorldConfig TrialWorldConfig(const EpisodeConfig& config, int trial) {
   // The trial's world: start poses perturbed with its seed, optionally other physics.
   sim_hil::WorldConfig wc;
   wc.collision_margin_m = config.collision_margin_m;
   models::RandomStream rng(models::HashKeys(static_cast<std::uint64_t>(trial), 0x7e1a1));
   wc.block_friction_scale = 1.0 + config.friction_perturbation * rng.Uniform(-1.0, 1.0);
   wc.block_mass_scale = 1.0 + config.mass_perturbation * rng.Uniform(-1.0, 1.0);
-  sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
+  return wc;
+}
+
+EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
+                         const EpisodeConfig& config, ObservationSource* source, const ActionHook& hook,
+                         anytime_mcts::PushPlanner* planner_override) {
+  EpisodeResult r = EpisodeHeader(scenario, suite, trial, config);
+  sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
   GroundTruthObservation truth(config.observation_position_sigma_m, config.observation_yaw_sigma_rad,
                                static_cast<std::uint64_t>(trial));
   ObservationSource& observe = source != nullptr ? *source : truth;
@@ -283,7 +293,7 @@ nlohmann::json ToJson(const EpisodeResult& r) {
                       {"pad_contacts", g.pad_contacts},
                       {"opening_m", g.opening_m}});
   }
-  return {{"scene", r.scene},
+  nlohmann::json j = {{"scene", r.scene},
           {"suite", r.suite},
           {"trial", r.trial},
           {"planner", r.planner},
@@ -303,7 +313,19 @@ nlohmann::json ToJson(const EpisodeResult& r) {
           {"decision_iterations", r.decision_iterations},
           {"decision_model_calls", r.decision_model_calls},
           {"push_records", pushes},
-          {"grasp_records", grasps}};
+          {"grasp_records", grasps},
+          {"through", r.through}};
+  if (r.through == "controller") {
+    j["cycles"] = r.cycles;
+    j["overruns"] = r.overruns;
+    j["motion_s"] = r.motion_s;
+    j["plan_latency_ms"] = r.decision_ms;
+    char hash[17];
+    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.frames_hash));
+    j["can_frames_hash"] = hash;
+  }
+  return j;
 }
+
 
 }  // namespace foresight::bench

@@ -28,7 +28,7 @@ constexpr Published kPublished[] = {
 // Planners in the order the tables list them; others follow alphabetically.
 int PlannerRank(const std::string& key) {
   static const char* kOrder[] = {"mcts", "vft150", "greedy", "grasp-only"};
-  const std::string base = key.substr(0, key.find_first_of("+["));
+  const std::string base = key.substr(0, key.find_first_of("+[@"));
   for (int i = 0; i < 4; ++i) {
     if (base == kOrder[i]) return i;
   }
@@ -54,7 +54,8 @@ std::string MarginText(double mm) {
 std::string GroupKey(const EpisodeRow& e) { return e.suite + "@" + MarginText(e.collision_margin_mm) + "mm"; }
 std::string PlannerKey(const EpisodeRow& e) {
   const std::string base = e.settings.empty() ? e.planner : e.planner + "[" + e.settings + "]";
-  return e.observe == "ground-truth" ? base : base + "+" + e.observe;
+  const std::string observed = e.observe == "ground-truth" ? base : base + "+" + e.observe;
+  return e.through == "harness" ? observed : observed + "@" + e.through;
 }
 
 nlohmann::json ToJson(const RetrievalFigures& f) {
@@ -129,6 +130,10 @@ EpisodeRow EpisodeRowFromJson(const nlohmann::json& j, const std::string& where)
   e.label = Field<std::string>(j, "label", where);
   e.settings = Field<std::string>(j, "settings", where);
   e.observe = Field<std::string>(j, "observe", where);
+  if (j.contains("through")) e.through = Field<std::string>(j, "through", where);
+  if (e.through != "harness" && e.through != "controller") {
+    throw std::runtime_error(where + ": through must be \"harness\" or \"controller\", got \"" + e.through + "\"");
+  }
   e.trial = Field<int>(j, "trial", where);
   e.collision_margin_mm = Field<double>(j, "collision_margin_mm", where);
   e.budget_ms = Field<double>(j, "budget_ms", where);
@@ -234,8 +239,11 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
       j["budget_ms"] = first.budget_ms;
       j["threads"] = first.threads;
       j["observe"] = first.observe;
+      j["through"] = first.through;
       out["suites"][group][name] = j;
-      md << Row("Foresight " + first.label + (first.observe == "ground-truth" ? "" : ", observed by " + first.observe), f);
+      md << Row("Foresight " + first.label + (first.observe == "ground-truth" ? "" : ", observed by " + first.observe) +
+                    (first.through == "controller" ? ", through the controller" : ""),
+                f);
     }
     for (const Published& p : kPublished) {
       const bool hard = any.suite == "vft-hard", simple = any.suite == "vft-simple";

@@ -9,6 +9,9 @@ namespace {
 
 // Margin on the sampled joint-rate bound for Cartesian lines (covers the curvature term).
 constexpr double kLineMargin = 0.8;
+// Between two of a line's samples (at most a few mm apart) no joint turns this much except across
+// a singularity, where the nearest inverse-kinematics solution switches branch.
+constexpr double kMaxJointStepPerSample_rad = 0.2;
 constexpr int kGripperMinCycles = 3;
 
 }  // namespace
@@ -163,6 +166,10 @@ bool MotionGenerator::StartLine(const Eigen::Vector3d& p_goal, double speed_m_s)
     JointVector q;
     if (!kinematics_.Inverse(X, q_prev, q)) {
       Fail(MotionError::kUnreachable);
+      return false;
+    }
+    if (((q - q_prev).cwiseAbs().array() > kMaxJointStepPerSample_rad).any()) {
+      Fail(MotionError::kSingular);
       return false;
     }
     max_rate = max_rate.cwiseMax((q - q_prev).cwiseAbs() / ds);

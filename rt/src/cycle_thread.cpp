@@ -47,6 +47,7 @@ void CycleThread::Loop(CycleTask& task) {
   std::int64_t index = 0, run = 0;
   while (!stop_.load(std::memory_order_relaxed)) {
     const TimePoint woke = clock_.SleepUntil(next);
+    if (stop_.load(std::memory_order_relaxed)) break;
     task.Cycle({index, next, woke});
     const TimePoint done = clock_.Now();
     StoreMax(max_wake_ns_, (woke - next).count());

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <thread>
 
 namespace foresight::rt {
@@ -22,6 +23,22 @@ ControlCommand Lifecycle(ControlCommand::Kind kind) {
   ControlCommand c;
   c.kind = kind;
   return c;
+}
+
+// "fault: wrist_2 emergency (code 0x8611)": which device stopped the arm, and why.
+std::string DescribeFault(const RobotState& s, const std::vector<std::string>& names) {
+  if (s.estop_latched) return "fault: e-stop";
+  if (s.fault.reason == drivers::FaultReason::kNone) return "fault: the arm stopped";
+  const int n = s.fault.node;
+  // Node -1: the arm as a whole (a set point jump: code is the joint), or the bus.
+  const bool arm = s.fault.reason == drivers::FaultReason::kSetPointJump || s.fault.reason == drivers::FaultReason::kDependency;
+  const std::string device = n >= 0 && n < static_cast<int>(names.size()) ? names[static_cast<std::size_t>(n)]
+                             : n >= 0                                     ? "node " + std::to_string(n)
+                             : arm                                        ? std::string("the arm")
+                                                                          : std::string("the bus");
+  char code[24];
+  std::snprintf(code, sizeof code, " (code 0x%x)", static_cast<unsigned>(s.fault.code));
+  return "fault: " + device + " " + drivers::FaultReasonName(s.fault.reason) + code;
 }
 
 }  // namespace
@@ -52,7 +69,7 @@ ControlCommand Mission::GraspCommand(const models::Grasp& grasp, std::uint64_t i
   return Motion(id, {Primitive::OpenGripper(1000.0 * grasp.opening_m),
                      Primitive::MoveAbove(c.x(), c.y(), config_.safe_height_m, YawToBase(grasp.pose_W.yaw_rad)),
                      Primitive::Descend(config_.grasp_height_m), Primitive::CloseGripper(config_.grasp_force_n),
-                     Primitive::Lift(config_.grasp_height_m + config_.lift_height_m)});
+                     Primitive::Lift(config_.safe_height_m)});
 }
 
 ControlCommand Mission::HomeCommand(std::uint64_t id) const {
@@ -87,14 +104,15 @@ Mission::Wait Mission::Execute(const ControlCommand& command, MissionResult* res
   const bool ended = Await(
       [&](const RobotState& s) {
         if (s.arm_stopped || s.fault.reason != drivers::FaultReason::kNone || s.estop_latched) {
-          result->reason = s.estop_latched ? "fault: e-stop" : "fault: the arm stopped";
+          result->reason = DescribeFault(s, config_.node_names);
           outcome = Wait::kFault;
         } else if (s.setpoint_refused) {
           result->reason = "setpoint_refused";
           outcome = Wait::kRefused;
         } else if (s.motion_error != drivers::MotionError::kNone) {
           result->reason = s.motion_error == drivers::MotionError::kUnreachable ? "fault: a motion target is out of reach"
-                                                                               : "fault: a motion breaks a joint limit";
+                           : s.motion_error == drivers::MotionError::kSingular  ? "fault: a motion line passes a singularity"
+                                                                                : "fault: a motion breaks a joint limit";
           outcome = Wait::kFault;
         } else if (s.command_done == command.id) {
           outcome = Wait::kDone;
@@ -148,12 +166,16 @@ MissionResult Mission::Run() {
     const anytime_mcts::Plan plan = planner_.Plan(seen.world, config_.budget);
     MissionAction action;
     action.decision_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    action.iterations = plan.stats.iterations;
+    action.model_calls = plan.stats.model_calls;
     ++r.actions;
     if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
       action.grasp = true;
       action.planned = plan.grasp;
       ++r.grasp_attempts;
-      const Wait done = Execute(GraspCommand(plan.grasp, next_id_++), &r);
+      // Grasp, then carry whatever the fingers hold home, and look.
+      Wait done = Execute(GraspCommand(plan.grasp, next_id_++), &r);
+      if (done == Wait::kDone) done = Execute(HomeCommand(next_id_++), &r);
       if (done == Wait::kDone) action.held = observer_.Observe(clock_.Now().time_since_epoch().count()).target_held;
       r.log.push_back(action);
       if (done != Wait::kDone) return r;

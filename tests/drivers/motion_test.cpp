@@ -111,6 +111,31 @@ TEST(MotionGenerator, PushUsesThePushSpeed) {
   EXPECT_NEAR(max_speed, limits.push_speed_m_s, 1e-6);
 }
 
+TEST(MotionGenerator, ALineThroughTheElbowSingularityIsRefusedBeforeItMoves) {
+  // A push, home, then a grasp at the workspace's far edge and a lift straight up (a controller
+  // episode on a published scene): the lift stretches the arm until the elbow is straight, where
+  // the nearest inverse-kinematics solution switches branch and the joints would jump.
+  const Ur5eKinematics k(0.174);
+  MotionGenerator g(k, MotionLimits{}, kDt);
+  JointVector q_ref, q0;
+  q_ref << 0.0, -1.6, 1.6, -1.57, -1.57, 0.0;
+  ASSERT_TRUE(k.Inverse(Ur5eKinematics::TopDownPose({0.45, 0.0, 0.3}, 0.0), q_ref, q0));
+  g.Reset(q0);
+  const double yaw = -0.230, x = 0.468 + 0.15 * std::cos(yaw), y = 0.0322 + 0.15 * std::sin(yaw);
+  for (const Primitive& p : {Primitive::MoveAbove(0.468, 0.0322, 0.15, yaw), Primitive::Descend(0.01), Primitive::PushLine(x, y),
+                             Primitive::Lift(0.15), Primitive::MoveAbove(0.45, 0.0, 0.3, 0.0),
+                             Primitive::MoveAbove(0.6688, 0.0072, 0.15, 1.524), Primitive::Descend(0.005)}) {
+    ASSERT_TRUE(g.Enqueue(p));
+  }
+  const std::vector<JointVector> before = RunToEnd(g);
+  ASSERT_EQ(g.error(), MotionError::kNone);
+  ASSERT_TRUE(g.Enqueue(Primitive::Lift(0.205)));
+  const MotionOutput out = g.Step(false);
+  EXPECT_EQ(out.status, MotionStatus::kFailed);
+  EXPECT_EQ(g.error(), MotionError::kSingular);
+  EXPECT_EQ(out.q_rad, before.back());
+}
+
 TEST(MotionGenerator, UnreachableTargetFailsAndHolds) {
   const Ur5eKinematics k(0.174);
   MotionGenerator g(k, MotionLimits{}, kDt);

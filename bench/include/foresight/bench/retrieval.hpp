@@ -125,6 +125,12 @@ struct EpisodeResult {
   bool success = false;
   std::string reason;  // "success", "max_actions", "target_left_workspace", "target_not_found"
   std::string observe = "ground-truth";
+  std::string through = "harness";  // or "controller": rt::Controller moved the emulated arm
+  // Through the controller only: control cycles run, overrunning cycles (wall-clock runs), time the
+  // wrist moved, the hash of every CAN frame on the bus (bit-identical episodes have equal hashes).
+  std::int64_t cycles = 0, overruns = 0;
+  double motion_s = 0.0;
+  std::uint64_t frames_hash = 0;
   std::vector<double> decision_ms;
   std::vector<std::int64_t> decision_iterations;   // PlanStats::iterations (per tree when root-parallel)
   std::vector<std::int64_t> decision_model_calls;  // all threads together
@@ -148,9 +154,22 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
                          const EpisodeConfig& config, ObservationSource* source = nullptr,
                          const ActionHook& hook = {}, anytime_mcts::PushPlanner* planner = nullptr);
 
+// The same episode through the controller: rt::Controller in lockstep (virtual time) with
+// bench::SimRobot, so that every push and grasp happens because the controller moved the emulated
+// arm over the virtual CAN bus. The same planner, budget and trial world as RunEpisode; ground
+// truth of the settled scene. Reasons as RunEpisode's, or the mission's fault / timeout reasons.
+EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
+                                   const EpisodeConfig& config);
+
 // The planner an episode uses: anytime_mcts::MakePlanner with the episode's threads, grasp
 // threshold, seed and development overrides.
 std::unique_ptr<anytime_mcts::PushPlanner> MakeEpisodePlanner(const EpisodeConfig& config, std::uint64_t seed);
+
+// What every episode of `scenario` trial `trial` under `config` starts with: its names and settings.
+EpisodeResult EpisodeHeader(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
+                            const EpisodeConfig& config);
+// The trial's world settings (collision margin, perturbed physics); start poses: Perturbation{trial}.
+sim_hil::WorldConfig TrialWorldConfig(const EpisodeConfig& config, int trial);
 
 nlohmann::json ToJson(const EpisodeResult& result);
 

@@ -15,6 +15,7 @@ namespace foresight::bench {
 // The fields of one episode record (a `bench retrieval` JSON line) that the figures use.
 struct EpisodeRow {
   std::string suite, scene, planner, label, settings, observe;
+  std::string through = "harness";  // "controller": through rt::Controller (records without the key: harness)
   int trial = 0;
   double collision_margin_mm = 0.0;
   double budget_ms = 0.0;

@@ -60,7 +60,9 @@ enum class MotionStatus : std::uint8_t {
   kFailed,       // a primitive was unreachable or broke a limit: holding, queue cleared
 };
 
-enum class MotionError : std::uint8_t { kNone, kUnreachable, kJointLimit };
+// kSingular: a Cartesian line passes a singularity (the inverse kinematics change branch, the
+// joints would jump), so it is refused before it starts.
+enum class MotionError : std::uint8_t { kNone, kUnreachable, kJointLimit, kSingular };
 
 struct MotionOutput {
   JointVector q_rad = JointVector::Zero();  // the set point for this cycle

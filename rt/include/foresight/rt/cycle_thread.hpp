@@ -57,6 +57,9 @@ class CycleThread {
   RealtimeReport Start(CycleTask& task);
   // Asks the loop to finish its current cycle and joins it. Safe to call twice.
   void Stop();
+  // Asks without joining: a loop asleep on a held VirtualClock then runs no further cycle once
+  // the clock is released (lockstep: the episode ends at a fixed cycle). Stop() afterwards.
+  void RequestStop() { stop_.store(true, std::memory_order_relaxed); }
   bool running() const { return thread_.joinable(); }
 
   // A consistent-enough snapshot from any thread (each counter is read atomically).

@@ -9,7 +9,9 @@
 //  push:  close the fingers -> move above the start at the safe height, closing axis along the
 //         push -> descend to the push's height -> push line -> lift to the safe height;
 //  grasp: open to Grasp::opening_m -> move above at the safe height, closing axis at the grasp
-//         yaw -> descend to the grasp height -> close with the force limit -> lift.
+//         yaw -> descend to the grasp height -> close with the force limit -> lift to the safe
+//         height; then carry it home (straight up further would stretch the arm into its elbow
+//         singularity at the workspace's far edge) and look whether the target came along.
 // The planner works in the world frame W, the arm in its base frame B: X_BW maps one to the other.
 //
 // One thread. The queue, the state buffer, the clock, the observer and the planner must outlive
@@ -29,7 +31,6 @@ namespace foresight::rt {
 struct MissionConfig {
   double safe_height_m = 0.15;       // tool point above the table for moves over the scene
   double grasp_height_m = 0.005;     // ... while closing on the target
-  double lift_height_m = 0.20;       // lift of a grasp, above the grasp height
   double push_speed_m_s = 0.05;      // quasi-static
   double grasp_force_n = 40.0;
   Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};  // tool point between actions, out of the camera's way
@@ -39,6 +40,7 @@ struct MissionConfig {
   std::int64_t step_timeout_ns = 60'000'000'000;  // bring-up, one action's motion
   Eigen::Vector2d p_BW_m = Eigen::Vector2d::Zero();  // the world origin in the base frame (planar)
   double yaw_BW_rad = 0.0;
+  std::vector<std::string> node_names;  // by node index, to name a faulty device (Controller fills it)
 };
 
 struct MissionAction {
@@ -46,6 +48,7 @@ struct MissionAction {
   models::Push push;       // W
   models::Grasp planned;   // W, for a grasp
   double decision_ms = 0.0;
+  std::int64_t iterations = 0, model_calls = 0;  // the planner's (PlanStats)
   bool held = false;       // a grasp that holds the target
 };
 

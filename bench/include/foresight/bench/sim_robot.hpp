@@ -1,0 +1,86 @@
+// The simulated robot on the other side of the controller's bus, in one process: the drive
+// emulators on a virtual CAN bus, the reference world in arm mode, and the observer the mission
+// sees. The world obeys the controller: each physics step the gripper's pose is the UR5e forward
+// kinematics of the emulated joints, and the pad gap follows the emulated gripper drive; a gripper
+// stopped by an object in the world is stopped there on the drive too.
+//
+// Time: the plant advances with the control cycle (LockstepPlant). Physics steps fall at
+// k x WorldConfig::time_step_s (1/480 s) from the start; between two of them the emulators hold
+// the last CSP set point (applied at SYNC) and integrate their first-order response to each step's
+// time, so a 4 ms period covers one or two physics steps and nothing is interpolated.
+//
+// Observation (ground truth): the first physics step at or after the asked time at which every
+// object has settled (the reference world's settle speeds, at most settle_max_s); in lockstep the
+// plant then holds the virtual clock, so the mission sees it at a fixed virtual time.
+#pragma once
+
+#include "foresight/drivers/device_config.hpp"
+#include "foresight/drivers/ur5e_kinematics.hpp"
+#include "foresight/drivers/virtual_can_bus.hpp"
+#include "foresight/rt/control_cycle.hpp"
+#include "foresight/rt/observer.hpp"
+#include "foresight/sim_hil/drive_emulator.hpp"
+#include "foresight/sim_hil/reference_world.hpp"
+
+#include <atomic>
+#include <cstdint>
+
+namespace foresight::bench {
+
+struct SimRobotOptions {
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();  // the arm's base in the world (published: the origin)
+  Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};               // tool point at power-up
+  double gripper_force_n = 40.0;                           // per pad in the world
+  std::int64_t start_ns = 0;                               // the controller clock's start
+};
+
+class SimRobot final : public rt::LockstepPlant, public rt::Observer {
+ public:
+  // The world, the bus and the configuration must outlive this object. Adds two ports to the bus
+  // (the drives', and a listener that hashes every frame on the wire) and attaches the arm gripper.
+  // Throws std::runtime_error when the home pose is out of reach.
+  SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, const drivers::DeviceConfig& config,
+           const SimRobotOptions& options, rt::VirtualClock* lockstep);
+
+  // Cycle thread.
+  void AdvanceTo(std::int64_t now_ns) override;
+  // Mission thread: ground truth of the settled scene (see above).
+  rt::Observation Observe(std::int64_t not_before_ns) override;
+
+  // Between runs (no thread running).
+  std::uint64_t frames_hash() const { return frames_hash_; }  // FNV-1a over every frame on the wire
+  std::uint64_t frames_seen() const { return frames_seen_; }
+  double motion_s() const { return motion_s_; }               // time the wrist moved faster than 1 mm/s
+  sim_hil::DriveEmulatorSet& drives() { return drives_; }
+
+ private:
+  void PhysicsStep(std::int64_t t_ns);
+  void CoupleGripper(double world_opening_m);
+  void Listen();
+  bool Settled() const;
+
+  sim_hil::ReferenceWorld& world_;
+  drivers::VirtualCanBus& bus_;
+  const drivers::DeviceConfig& config_;
+  SimRobotOptions options_;
+  rt::VirtualClock* lockstep_;
+  drivers::Ur5eKinematics kinematics_;
+  drivers::VirtualCanPort& drive_port_;
+  drivers::VirtualCanPort& listener_;
+  sim_hil::DriveEmulatorSet drives_;
+  int gripper_node_;
+  std::int64_t step_ = 0;  // physics steps done
+  sim_hil::ArmGripperState arm_{};
+  Eigen::Vector3d last_tool_W_ = Eigen::Vector3d::Zero();
+  double object_width_mm_ = -1.0;  // what the gripper drive is told it holds
+  double target_start_z_m_ = 0.0;
+  std::uint64_t frames_hash_ = 1469598103934665603ull, frames_seen_ = 0;
+  double motion_s_ = 0.0;
+  // Observation handshake: the mission asks, the cycle thread fills and flags.
+  std::atomic<std::int64_t> observe_after_ns_{-1};
+  std::int64_t observe_asked_ns_ = 0;
+  std::atomic<bool> observed_{false};
+  rt::Observation observation_;
+};
+
+}  // namespace foresight::bench

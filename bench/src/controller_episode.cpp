@@ -1,0 +1,64 @@
+#include "foresight/bench/retrieval.hpp"
+#include "foresight/bench/sim_robot.hpp"
+#include "foresight/rt/controller.hpp"
+
+#include <filesystem>
+
+namespace foresight::bench {
+
+EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
+                                   const EpisodeConfig& config) {
+  EpisodeResult r = EpisodeHeader(scenario, suite, trial, config);
+  r.through = "controller";
+  sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
+  const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
+
+  // The controller and the simulated robot on one virtual bus, in lockstep on one virtual clock.
+  rt::ControllerConfig cc;
+  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
+  cc.realtime.fifo_priority = 0;  // lockstep: nothing to gain from real-time scheduling
+  cc.realtime.lock_memory = false;
+  cc.mission.max_actions = config.max_actions;
+  cc.mission.budget =
+      anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);
+  rt::VirtualClock clock(rt::TimePoint(rt::Nanoseconds(0)));
+  drivers::VirtualCanBus bus(drivers::VirtualBusOptions{.seed = static_cast<std::uint64_t>(trial) + 1});
+  drivers::VirtualCanPort& master = bus.AddPort();
+  SimRobotOptions so;
+  so.home_B_m = cc.mission.home_B_m;
+  SimRobot robot(world, bus, cc.devices, so, &clock);
+  rt::Controller controller(cc, master, clock, robot, *planner, &robot, &clock);
+  const rt::ControllerReport report = controller.Run();
+
+  const rt::MissionResult& m = report.mission;
+  r.actions = m.actions;
+  r.pushes = m.pushes;
+  r.grasp_attempts = m.grasp_attempts;
+  r.grasp_successes = m.grasp_successes;
+  r.success = m.success;
+  r.reason = m.reason;
+  for (const rt::MissionAction& a : m.log) {
+    r.decision_ms.push_back(a.decision_ms);
+    r.decision_iterations.push_back(a.iterations);
+    r.decision_model_calls.push_back(a.model_calls);
+    if (a.grasp) {
+      GraspRecord g;
+      g.pose = a.planned.pose_W;
+      g.score = a.planned.score;
+      g.success = a.held;
+      g.opening_m = a.planned.opening_m;
+      r.grasp_records.push_back(g);
+    } else {
+      PushRecord p;
+      p.push = a.push;
+      r.push_records.push_back(p);
+    }
+  }
+  r.cycles = report.cycle.cycles;
+  r.overruns = report.cycle.overruns;
+  r.motion_s = robot.motion_s();
+  r.frames_hash = robot.frames_hash();
+  return r;
+}
+
+}  // namespace foresight::bench

@@ -1,0 +1,147 @@
+#include "foresight/bench/sim_robot.hpp"
+
+#include "foresight/sim_hil/ground_truth.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+namespace foresight::bench {
+namespace {
+
+// The emulated axes start where the arm would stand with its tool at home, pointing down.
+sim_hil::DriveEmulatorOptions EmulatorOptions(const drivers::DeviceConfig& config, const Eigen::Vector3d& home_B_m) {
+  const drivers::Ur5eKinematics kinematics(config.arm.tool_length_m);
+  drivers::JointVector q_ref, q;
+  q_ref << 0.0, -1.6, 1.6, -1.57, -1.57, 0.0;
+  if (!kinematics.Inverse(drivers::Ur5eKinematics::TopDownPose(home_B_m, 0.0), q_ref, q)) {
+    throw std::runtime_error("sim robot: the home pose is out of the arm's reach");
+  }
+  sim_hil::DriveEmulatorOptions o;
+  for (int j = 0; j < drivers::kArmJoints; ++j) o.initial_joint_rad[static_cast<std::size_t>(j)] = q[j];
+  o.initial_opening_mm = 1000.0 * sim_hil::kGripperMaxOpening_m;
+  return o;
+}
+
+void HashFrame(const drivers::CanFrame& f, std::uint64_t* h) {
+  auto mix = [h](std::uint64_t byte) { *h = (*h ^ byte) * 1099511628211ull; };
+  for (int k = 0; k < 4; ++k) mix((f.id >> (8 * k)) & 0xFF);
+  mix(static_cast<std::uint64_t>(f.dlc) | (f.extended ? 0x10u : 0u) | (f.remote ? 0x20u : 0u) | (f.error ? 0x40u : 0u));
+  for (int k = 0; k < f.dlc && k < 8; ++k) mix(f.data[static_cast<std::size_t>(k)]);
+  for (int k = 0; k < 8; ++k) mix((static_cast<std::uint64_t>(f.timestamp_ns) >> (8 * k)) & 0xFF);
+}
+
+}  // namespace
+
+SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, const drivers::DeviceConfig& config,
+                   const SimRobotOptions& options, rt::VirtualClock* lockstep)
+    : world_(world),
+      bus_(bus),
+      config_(config),
+      options_(options),
+      lockstep_(lockstep),
+      kinematics_(config.arm.tool_length_m),
+      drive_port_(bus.AddPort()),
+      listener_(bus.AddPort()),
+      drives_(config, drive_port_, EmulatorOptions(config, options.home_B_m)),
+      gripper_node_(config.GripperNode()) {
+  if (gripper_node_ < 0) throw std::runtime_error("sim robot: the device configuration has no gripper");
+  drivers::JointVector q;
+  for (int j = 0; j < drivers::kArmJoints; ++j) q[j] = drives_.drive(config_.AxisNode(j)).position();
+  const Eigen::Isometry3d X_WT = options_.X_WB * kinematics_.Forward(q);
+  world_.AttachArmGripper({X_WT, sim_hil::kGripperMaxOpening_m, options_.gripper_force_n});
+  last_tool_W_ = X_WT.translation();
+  target_start_z_m_ = world_.Pose(world_.target_index()).p_W.z();
+}
+
+void SimRobot::AdvanceTo(std::int64_t now_ns) {
+  const double dt_s = world_.config().time_step_s;
+  for (;;) {
+    const std::int64_t t = options_.start_ns + std::llround(static_cast<double>(step_ + 1) * dt_s * 1e9);
+    if (t > now_ns) break;
+    PhysicsStep(t);
+  }
+  // The drives answer this cycle's SYNC before the controller's next Read.
+  bus_.AdvanceTo(now_ns);
+  drives_.Step(now_ns);
+  Listen();
+}
+
+void SimRobot::PhysicsStep(std::int64_t t_ns) {
+  bus_.AdvanceTo(t_ns);
+  drives_.Step(t_ns);
+  Listen();
+  drivers::JointVector q;
+  for (int j = 0; j < drivers::kArmJoints; ++j) q[j] = drives_.drive(config_.AxisNode(j)).position();
+  const Eigen::Isometry3d X_WT = options_.X_WB * kinematics_.Forward(q);
+  // A gripper held open by an object keeps pushing towards its target at the force limit.
+  const sim_hil::DriveEmulator& gripper = drives_.drive(gripper_node_);
+  const double opening_mm = object_width_mm_ >= 0.0 ? gripper.target() : gripper.position();
+  arm_ = world_.StepArm({X_WT, 1e-3 * opening_mm, options_.gripper_force_n});
+  ++step_;
+  CoupleGripper(arm_.opening_m);
+  const double dt_s = world_.config().time_step_s;
+  if ((X_WT.translation() - last_tool_W_).norm() > 1e-3 * dt_s) motion_s_ += dt_s;
+  last_tool_W_ = X_WT.translation();
+
+  // A pending observation: the first settled step at or after the asked time.
+  const std::int64_t after = observe_after_ns_.load(std::memory_order_acquire);
+  if (after < 0 || t_ns < after) return;
+  const bool timed_out = static_cast<double>(t_ns - after) * 1e-9 > world_.config().settle_max_s;
+  if (!timed_out && !Settled()) return;
+  observation_ = rt::Observation{};
+  observation_.world = sim_hil::ObservePlanar(world_);
+  observation_.capture_ns = t_ns;
+  observation_.target_found = true;
+  const bool lifted = world_.Pose(world_.target_index()).p_W.z() - target_start_z_m_ > 0.05;
+  observation_.target_held = lifted && arm_.target_left && arm_.target_right;
+  observe_after_ns_.store(-1, std::memory_order_relaxed);
+  observed_.store(true, std::memory_order_release);
+  if (lockstep_ != nullptr) lockstep_->Hold(true);
+}
+
+void SimRobot::CoupleGripper(double world_opening_m) {
+  sim_hil::DriveEmulator& gripper = drives_.drive(gripper_node_);
+  const double world_mm = 1000.0 * world_opening_m, drive_mm = gripper.position(), target_mm = gripper.target();
+  // Opened past what it held: nothing between the fingers any more.
+  if (object_width_mm_ >= 0.0 && target_mm >= object_width_mm_) {
+    object_width_mm_ = -1.0;
+    gripper.SetObjectWidth(-1.0);
+  }
+  // Closing, and the world's pads stopped more than 1 mm wider than the drive: an object.
+  if (object_width_mm_ < 0.0 && target_mm < drive_mm && world_mm > drive_mm + 1.0) {
+    object_width_mm_ = world_mm;
+    gripper.SetObjectWidth(world_mm);
+  }
+}
+
+void SimRobot::Listen() {
+  drivers::CanFrame f;
+  while (listener_.Receive(f) == drivers::ReceiveStatus::kFrame) {
+    HashFrame(f, &frames_hash_);
+    ++frames_seen_;
+  }
+}
+
+bool SimRobot::Settled() const {
+  const sim_hil::WorldConfig& c = world_.config();
+  const sim_hil::WorldState s = world_.Save();
+  for (std::size_t i = 0; i < s.objects.size(); ++i) {
+    if (i < s.removed.size() && s.removed[i] != 0) continue;
+    if (s.objects[i].v_W.norm() >= c.settle_speed_mps || s.objects[i].w_W.norm() >= c.settle_angular_speed_radps) return false;
+  }
+  return true;
+}
+
+rt::Observation SimRobot::Observe(std::int64_t not_before_ns) {
+  observed_.store(false, std::memory_order_relaxed);
+  observe_after_ns_.store(not_before_ns, std::memory_order_release);
+  // Lockstep: let time run until the plant has the frame (it then holds the clock itself).
+  while (!observed_.load(std::memory_order_acquire)) {
+    if (lockstep_ != nullptr && lockstep_->held() && !observed_.load(std::memory_order_acquire)) lockstep_->Hold(false);
+    std::this_thread::yield();
+  }
+  return observation_;
+}
+
+}  // namespace foresight::bench

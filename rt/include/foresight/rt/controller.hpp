@@ -1,0 +1,61 @@
+// The controller as one object: the robot's hardware interface over a CAN transport, the motion
+// generator, the control cycle on its fixed-rate thread and the mission on the calling thread,
+// joined by a command queue and a state buffer. On the robot: a SocketCAN transport, the wall
+// clock, a camera observer. In simulation: a virtual bus, a virtual clock in lockstep with the
+// plant on the other side of the bus. Nothing else differs.
+#pragma once
+
+#include "foresight/drivers/device_config.hpp"
+#include "foresight/rt/control_cycle.hpp"
+#include "foresight/rt/cycle_thread.hpp"
+#include "foresight/rt/mission.hpp"
+
+#include <memory>
+
+namespace foresight::rt {
+
+struct ControllerConfig {
+  drivers::DeviceConfig devices;  // the bus, the drives (config/drives.yaml)
+  RealtimeOptions realtime{};     // the cycle thread's; the period is the bus's cycle rate
+  ControlConfig control{};
+  MissionConfig mission{};
+};
+
+// What a run measured besides the mission's result.
+struct ControllerReport {
+  MissionResult mission;
+  CycleStats cycle;
+  RealtimeReport realtime;
+  std::int64_t start_ns = 0, end_ns = 0;  // the mission's run on the controller's clock
+};
+
+class Controller {
+ public:
+  // Everything passed by reference must outlive the controller. `lockstep`: the virtual clock the
+  // cycle holds and the mission releases (VirtualClock's protocol); null on the wall clock.
+  Controller(const ControllerConfig& config, drivers::CanTransport& transport, Clock& clock, Observer& observer,
+             anytime_mcts::PushPlanner& planner, LockstepPlant* plant = nullptr, VirtualClock* lockstep = nullptr);
+  ~Controller();
+
+  // Starts the cycle thread, runs the mission to its end, stops the thread.
+  ControllerReport Run();
+  // From any thread or a signal handler: latch an e-stop (the mission then ends with a fault).
+  void RequestEStop() { cycle_.RequestEStop(); }
+
+  const drivers::Ur5eKinematics& kinematics() const { return kinematics_; }
+
+ private:
+  ControllerConfig config_;
+  Clock& clock_;
+  VirtualClock* lockstep_;
+  drivers::Ur5eKinematics kinematics_;
+  drivers::RobotHardware hardware_;
+  drivers::MotionGenerator motion_;
+  SpscQueue<ControlCommand> commands_;
+  TripleBuffer<RobotState> state_;
+  ControlCycle cycle_;
+  Mission mission_;
+  CycleThread thread_;
+};
+
+}  // namespace foresight::rt

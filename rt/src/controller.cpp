@@ -1,0 +1,58 @@
+#include "foresight/rt/controller.hpp"
+
+namespace foresight::rt {
+namespace {
+
+CycleConfig CycleFrom(const ControllerConfig& c) {
+  CycleConfig cc;
+  cc.period = Nanoseconds(c.devices.bus.CyclePeriodNs());
+  cc.realtime = c.realtime;
+  return cc;
+}
+
+MissionConfig MissionFrom(const ControllerConfig& c) {
+  MissionConfig m = c.mission;
+  m.node_names.clear();
+  for (const drivers::NodeConfig& n : c.devices.nodes) m.node_names.push_back(n.name);
+  return m;
+}
+
+}  // namespace
+
+Controller::Controller(const ControllerConfig& config, drivers::CanTransport& transport, Clock& clock, Observer& observer,
+                       anytime_mcts::PushPlanner& planner, LockstepPlant* plant, VirtualClock* lockstep)
+    : config_(config),
+      clock_(clock),
+      lockstep_(lockstep),
+      kinematics_(config_.devices.arm.tool_length_m),
+      hardware_(config_.devices, transport),
+      motion_(kinematics_, drivers::MotionLimitsFromConfig(config_.devices), 1.0 / config_.devices.bus.cycle_rate_hz),
+      commands_(16),
+      cycle_(hardware_, motion_, kinematics_, commands_, state_, config_.control, plant),
+      mission_(MissionFrom(config_), clock, commands_, state_, observer, planner),
+      thread_(clock, CycleFrom(config_)) {
+  cycle_.SetLockstepClock(lockstep_);
+  mission_.SetLockstepClock(lockstep_);
+}
+
+Controller::~Controller() {
+  if (lockstep_ != nullptr) lockstep_->Hold(false);  // a held clock would keep the loop from stopping
+  thread_.Stop();
+}
+
+ControllerReport Controller::Run() {
+  ControllerReport report;
+  // Lockstep: time starts when the mission has sent its first command.
+  if (lockstep_ != nullptr) lockstep_->Hold(true);
+  report.realtime = thread_.Start(cycle_);
+  report.start_ns = clock_.Now().time_since_epoch().count();
+  report.mission = mission_.Run();
+  report.end_ns = clock_.Now().time_since_epoch().count();
+  thread_.RequestStop();
+  if (lockstep_ != nullptr) lockstep_->Hold(false);
+  thread_.Stop();
+  report.cycle = thread_.stats();
+  return report;
+}
+
+}  // namespace foresight::rt

@@ -1,0 +1,55 @@
+// Episodes through the controller: rt::Controller in lockstep with bench::SimRobot (virtual time,
+// iteration budgets, fixed seeds).
+#include "foresight/bench/sim_robot.hpp"
+
+#include "foresight/bench/retrieval.hpp"
+#include "foresight/sim_hil/suites.hpp"
+
+#include <gtest/gtest.h>
+
+namespace foresight::bench {
+namespace {
+
+EpisodeConfig Deterministic() {
+  EpisodeConfig c;
+  c.planner = PlannerKind::kMcts;
+  c.iteration_budget = 40;
+  c.threads = 1;
+  c.collision_margin_m = 0.001;
+  return c;
+}
+
+TEST(SimRobot, AnEpisodeThroughTheControllerRetrievesTheTargetOfASimpleScene) {
+  const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
+  const EpisodeResult r = RunControllerEpisode(scene, "vft-simple", 0, Deterministic());
+  EXPECT_TRUE(r.success) << r.reason;
+  EXPECT_EQ(r.through, "controller");
+  EXPECT_GE(r.actions, 1);
+  EXPECT_EQ(r.grasp_successes, 1);
+  ASSERT_EQ(r.decision_ms.size(), static_cast<std::size_t>(r.actions));
+  // The arm moved, over many control cycles, and the bus carried its frames.
+  EXPECT_GT(r.motion_s, 1.0);
+  EXPECT_GT(r.cycles, 1000);
+  EXPECT_NE(r.frames_hash, 0u);
+}
+
+TEST(SimRobot, TheSameSeedGivesABitIdenticalEpisodeAndCanLog) {
+  const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-hard")[0]);
+  const EpisodeResult a = RunControllerEpisode(scene, "vft-hard", 3, Deterministic());
+  const EpisodeResult b = RunControllerEpisode(scene, "vft-hard", 3, Deterministic());
+  EXPECT_EQ(a.frames_hash, b.frames_hash);
+  EXPECT_EQ(a.cycles, b.cycles);
+  EXPECT_EQ(a.reason, b.reason);
+  EXPECT_EQ(a.actions, b.actions);
+  ASSERT_EQ(a.push_records.size(), b.push_records.size());
+  for (std::size_t i = 0; i < a.push_records.size(); ++i) {
+    EXPECT_EQ(a.push_records[i].push.start_W, b.push_records[i].push.start_W);
+    EXPECT_EQ(a.push_records[i].push.direction_rad, b.push_records[i].push.direction_rad);
+  }
+  // Another trial (other start poses) is another episode.
+  const EpisodeResult c = RunControllerEpisode(scene, "vft-hard", 4, Deterministic());
+  EXPECT_NE(a.frames_hash, c.frames_hash);
+}
+
+}  // namespace
+}  // namespace foresight::bench
