@@ -11,6 +11,7 @@ add_executable(foresight
   cmd_demo.cpp
   cmd_plan.cpp
   cmd_perceive.cpp
+  cmd_run.cpp
   cmd_sim.cpp
   snapshot.cpp)
 target_link_libraries(foresight PRIVATE

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   foresight::apps::RegisterPlan(app);
   foresight::apps::RegisterPerceive(app);
   foresight::apps::RegisterSim(app);
+  foresight::apps::RegisterRun(app);
   foresight::apps::RegisterBench(app);
   try {
     app.parse(argc, argv);

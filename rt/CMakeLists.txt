@@ -7,7 +7,8 @@ add_library(foresight_rt
   src/controller.cpp
   src/cycle_thread.cpp
   src/mission.cpp
-  src/realtime.cpp)
+  src/realtime.cpp
+  src/robot_config.cpp)
 add_library(foresight::rt ALIAS foresight_rt)
 target_include_directories(foresight_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${FORESIGHT_READERWRITERQUEUE_INCLUDE})
 find_package(Threads REQUIRED)

@@ -41,6 +41,22 @@ std::string DescribeFault(const RobotState& s, const std::vector<std::string>& n
   return "fault: " + device + " " + drivers::FaultReasonName(s.fault.reason) + code;
 }
 
+std::string DescribeDecision(int index, const anytime_mcts::Plan& plan, const MissionAction& a) {
+  char line[256];
+  if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
+    std::snprintf(line, sizeof line, "action %d: grasp at (%.3f, %.3f) m, yaw %.1f deg, opening %.1f mm, score %.2f "
+                  "(decided in %.1f ms, %lld iterations)", index, plan.grasp.pose_W.x_m, plan.grasp.pose_W.y_m,
+                  plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi, 1000.0 * plan.grasp.opening_m, plan.grasp.score,
+                  a.decision_ms, static_cast<long long>(a.iterations));
+  } else {
+    const models::Push& p = plan.pushes[0];
+    std::snprintf(line, sizeof line, "action %d: push from (%.3f, %.3f) m at %.1f deg for %.3f m "
+                  "(decided in %.1f ms, %lld iterations)", index, p.start_W.x(), p.start_W.y(),
+                  p.direction_rad * 180.0 / models::kPi, p.length_m, a.decision_ms, static_cast<long long>(a.iterations));
+  }
+  return line;
+}
+
 }  // namespace
 
 Mission::Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCommand>& commands,
@@ -169,6 +185,7 @@ MissionResult Mission::Run() {
     action.iterations = plan.stats.iterations;
     action.model_calls = plan.stats.model_calls;
     ++r.actions;
+    if (log_) log_(DescribeDecision(r.actions, plan, action));
     if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
       action.grasp = true;
       action.planned = plan.grasp;
@@ -179,6 +196,7 @@ MissionResult Mission::Run() {
       if (done == Wait::kDone) action.held = observer_.Observe(clock_.Now().time_since_epoch().count()).target_held;
       r.log.push_back(action);
       if (done != Wait::kDone) return r;
+      if (log_) log_(std::string("  grasp ") + (action.held ? "holds the target" : "missed: the target is not between the fingers"));
       if (action.held) {
         ++r.grasp_successes;
         r.success = true;

@@ -41,6 +41,7 @@ class Controller {
   ControllerReport Run();
   // From any thread or a signal handler: latch an e-stop (the mission then ends with a fault).
   void RequestEStop() { cycle_.RequestEStop(); }
+  void SetLog(MissionLog log) { mission_.SetLog(std::move(log)); }
 
   const drivers::Ur5eKinematics& kinematics() const { return kinematics_; }
 

@@ -23,6 +23,7 @@
 #include "foresight/rt/control_cycle.hpp"
 #include "foresight/rt/observer.hpp"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,9 @@ struct MissionResult {
   std::vector<MissionAction> log;
 };
 
+// Called on the mission thread with one line per decision, action and outcome (printing, logs).
+using MissionLog = std::function<void(const std::string& line)>;
+
 class Mission {
  public:
   Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCommand>& commands, TripleBuffer<RobotState>& state,
@@ -71,6 +75,7 @@ class Mission {
   // Lockstep (VirtualClock's protocol): the clock the cycle holds at its events. It must be held
   // when Run starts, and Run returns with it held; release it before stopping the cycle thread.
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
+  void SetLog(MissionLog log) { log_ = std::move(log); }
 
   // The motion of one decision, in the arm's base frame (public for tests and pictures).
   ControlCommand PushCommand(const models::Push& push_W, std::uint64_t id) const;
@@ -95,6 +100,7 @@ class Mission {
   Observer& observer_;
   anytime_mcts::PushPlanner& planner_;
   VirtualClock* lockstep_ = nullptr;
+  MissionLog log_;
   std::uint64_t next_id_ = 1;
 };
 

@@ -1,0 +1,156 @@
+// foresight run: the controller process. With --sim the simulated robot (reference world, drive
+// emulators on a virtual CAN bus) runs in the same process, in lockstep on a virtual clock.
+#include "cli_util.hpp"
+#include "commands.hpp"
+
+#include "foresight/anytime_mcts/planner_factory.hpp"
+#include "foresight/bench/sim_robot.hpp"
+#include "foresight/rt/robot_config.hpp"
+#include "foresight/sim_hil/scenario.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+
+namespace foresight::apps {
+namespace {
+
+struct RunOptions {
+  std::string config = (ConfigDir() / "robot.yaml").string();
+  std::optional<double> budget_ms;
+  std::optional<int> threads;
+  std::optional<std::int64_t> iterations;
+  bool sim = false;
+  std::string scenario;
+  int trial = 0;
+  std::optional<double> collision_margin_mm;
+  std::string json;
+};
+
+// SIGINT / SIGTERM / SIGUSR1: an e-stop request (latched; the mission then ends with a fault).
+std::atomic<rt::Controller*> g_controller{nullptr};
+extern "C" void OnStopSignal(int) {
+  if (rt::Controller* c = g_controller.load()) c->RequestEStop();
+}
+
+nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario) {
+  nlohmann::json actions = nlohmann::json::array();
+  for (const rt::MissionAction& a : r.mission.log) {
+    nlohmann::json j = {{"kind", a.grasp ? "grasp" : "push"}, {"decision_ms", a.decision_ms}, {"iterations", a.iterations}};
+    if (a.grasp) {
+      j["pose_W"] = {a.planned.pose_W.x_m, a.planned.pose_W.y_m, a.planned.pose_W.yaw_rad};
+      j["opening_m"] = a.planned.opening_m;
+      j["held"] = a.held;
+    } else {
+      j["start_W"] = {a.push.start_W.x(), a.push.start_W.y()};
+      j["direction_rad"] = a.push.direction_rad;
+      j["length_m"] = a.push.length_m;
+    }
+    actions.push_back(j);
+  }
+  return {{"scenario", scenario},
+          {"success", r.mission.success},
+          {"reason", r.mission.reason},
+          {"actions", r.mission.actions},
+          {"pushes", r.mission.pushes},
+          {"grasp_attempts", r.mission.grasp_attempts},
+          {"log", actions},
+          {"cycles", r.cycle.cycles},
+          {"overruns", r.cycle.overruns},
+          {"skipped_periods", r.cycle.skipped_periods},
+          {"longest_overrun_run", r.cycle.longest_overrun_run},
+          {"controller_time_s", 1e-9 * static_cast<double>(r.end_ns - r.start_ns)},
+          {"realtime", {{"fifo", r.realtime.fifo}, {"pinned", r.realtime.pinned}, {"memory_locked", r.realtime.memory_locked}}}};
+}
+
+void Run(const RunOptions& opt) {
+  rt::RobotConfig config = [&] {
+    try {
+      return rt::LoadRobotConfig(opt.config);
+    } catch (const rt::RobotConfigError& e) {
+      throw CommandError(e.what());
+    }
+  }();
+  if (opt.budget_ms) config.budget_ms = *opt.budget_ms;
+  if (opt.threads) config.threads = *opt.threads;
+  if (!opt.sim) {
+    throw CommandError("run: on a robot the controller needs a camera source, and none is built yet (shared memory "
+                       "and PNG replay are next); run the simulated robot with --sim --scenario FILE");
+  }
+  if (opt.scenario.empty()) throw CommandError("run --sim: --scenario FILE is required");
+  const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
+
+  anytime_mcts::PlannerConfig pc;
+  pc.threads = config.threads;
+  pc.grasp_threshold = config.grasp_threshold;
+  pc.seed = static_cast<std::uint64_t>(opt.trial);
+  pc.memory_bytes = 64u << 20;
+  const anytime_mcts::PlannerKind kind = anytime_mcts::ParsePlannerKind(config.planner);
+  const std::unique_ptr<anytime_mcts::PushPlanner> planner =
+      anytime_mcts::MakePlanner(kind, pc, models::LoadPushParams(config.push_params_path));
+  config.controller.mission.budget = anytime_mcts::DecisionBudget(kind, config.budget_ms, opt.iterations, std::nullopt);
+
+  // The simulated robot: lockstep, so no real-time scheduling is asked for.
+  sim_hil::WorldConfig wc;
+  wc.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, 0.001);
+  sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
+  config.controller.realtime.fifo_priority = 0;
+  config.controller.realtime.lock_memory = false;
+  rt::VirtualClock clock(rt::TimePoint(rt::Nanoseconds(0)));
+  drivers::VirtualCanBus bus(drivers::VirtualBusOptions{.seed = static_cast<std::uint64_t>(opt.trial) + 1});
+  drivers::VirtualCanPort& master = bus.AddPort();
+  bench::SimRobotOptions so;
+  so.home_B_m = config.controller.mission.home_B_m;
+  bench::SimRobot robot(world, bus, config.controller.devices, so, &clock);
+  rt::Controller controller(config.controller, master, clock, robot, *planner, &robot, &clock);
+  controller.SetLog([](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  });
+  char budget[64];
+  if (opt.iterations) {
+    std::snprintf(budget, sizeof budget, "%lld iterations", static_cast<long long>(*opt.iterations));
+  } else {
+    std::snprintf(budget, sizeof budget, "%g ms", config.budget_ms);
+  }
+  std::printf("run: %s, simulated robot (lockstep), %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
+              anytime_mcts::PlannerName(kind).c_str(), budget, config.threads);
+  g_controller.store(&controller);
+  for (int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, OnStopSignal);
+  const rt::ControllerReport report = controller.Run();
+  g_controller.store(nullptr);
+  for (int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, SIG_DFL);
+
+  std::printf("%lld control cycles, %lld overrun(s); %.1f s on the controller's clock\n",
+              static_cast<long long>(report.cycle.cycles), static_cast<long long>(report.cycle.overruns),
+              1e-9 * static_cast<double>(report.end_ns - report.start_ns));
+  if (!opt.json.empty()) WriteJson(opt.json, Summary(report, opt.scenario));
+  // The last line says what happened; a failed retrieval is an error (exit status 1).
+  if (!report.mission.success) {
+    throw CommandError("not retrieved after " + std::to_string(report.mission.actions) + " action(s): " + report.mission.reason);
+  }
+  std::printf("retrieved after %d action(s)\n", report.mission.actions);
+}
+
+}  // namespace
+
+void RegisterRun(CLI::App& app) {
+  auto opt = std::make_shared<RunOptions>();
+  CLI::App* sub = app.add_subcommand("run", "The controller: retrieve the target (on a robot, or --sim with the "
+                                            "simulated robot over a virtual CAN bus)");
+  sub->add_option("--config", opt->config, "The robot configuration")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget (overrides planner.budget_ms)")->check(CLI::Range(1.0, 600000.0));
+  sub->add_option("--threads", opt->threads, "Planner threads (overrides planner.threads)")->check(CLI::Range(1, 64));
+  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget instead of the clock (bit-identical runs)")
+      ->check(CLI::Range(1, 100000000));
+  sub->add_flag("--sim", opt->sim, "Run the simulated robot in this process, in lockstep");
+  sub->add_option("--scenario", opt->scenario, "With --sim: the scene file")->check(CLI::ExistingFile);
+  sub->add_option("--trial", opt->trial, "With --sim: the trial seed (start-pose perturbation, planner seed)")->capture_default_str();
+  AddCollisionMarginOption(sub, &opt->collision_margin_mm);
+  sub->add_option("--json", opt->json, "Write a JSON summary here");
+  sub->callback([opt]() { Run(*opt); });
+}
+
+}  // namespace foresight::apps

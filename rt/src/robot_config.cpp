@@ -1,0 +1,125 @@
+#include "foresight/rt/robot_config.hpp"
+
+#include "foresight/drivers/yaml_reader.hpp"
+
+#include <fstream>
+#include <sstream>
+
+namespace foresight::rt {
+namespace {
+
+using Reader = drivers::YamlReader<RobotConfigError>;
+
+Eigen::Vector3d Vector3(const Reader& r, const YAML::Node& node, const std::string& path, double limit) {
+  if (!node.IsSequence() || node.size() != 3) r.Fail(node, path, "expected [x, y, z]");
+  Eigen::Vector3d v;
+  for (int i = 0; i < 3; ++i) v[i] = r.Number(node[static_cast<std::size_t>(i)], path, -limit, limit);
+  return v;
+}
+
+void ReadCycle(const Reader& r, const YAML::Node& n, RealtimeOptions* o) {
+  r.CheckKeys(n, "cycle", {"fifo_priority", "cpu", "lock_memory"});
+  o->fifo_priority = static_cast<int>(r.Integer(r.Required(n, "cycle", "fifo_priority"), "cycle.fifo_priority", 0, 99));
+  r.Optional(n, "cpu", [&](const YAML::Node& v) { o->cpu = static_cast<int>(r.Integer(v, "cycle.cpu", -1, 1023)); });
+  r.Optional(n, "lock_memory", [&](const YAML::Node& v) {
+    if (!v.IsScalar() || (v.Scalar() != "true" && v.Scalar() != "false")) r.Fail(v, "cycle.lock_memory", "expected true or false");
+    o->lock_memory = v.Scalar() == "true";
+  });
+}
+
+void ReadMission(const Reader& r, const YAML::Node& n, MissionConfig* m) {
+  const std::string p = "mission";
+  r.CheckKeys(n, p, {"safe_height_m", "grasp_height_m", "push_speed_m_s", "grasp_force_n", "home_B_m", "home_yaw_rad",
+                     "max_actions", "step_timeout_s", "world_in_base"});
+  m->safe_height_m = r.Number(r.Required(n, p, "safe_height_m"), p + ".safe_height_m", 0.05, 0.5);
+  m->grasp_height_m = r.Number(r.Required(n, p, "grasp_height_m"), p + ".grasp_height_m", 0.0, 0.05);
+  m->push_speed_m_s = r.Number(r.Required(n, p, "push_speed_m_s"), p + ".push_speed_m_s", 0.001, 0.25);
+  m->grasp_force_n = r.Number(r.Required(n, p, "grasp_force_n"), p + ".grasp_force_n", 1.0, 235.0);
+  m->home_B_m = Vector3(r, r.Required(n, p, "home_B_m"), p + ".home_B_m", 1.0);
+  m->home_yaw_rad = r.Number(r.Required(n, p, "home_yaw_rad"), p + ".home_yaw_rad", -3.15, 3.15);
+  m->max_actions = static_cast<int>(r.Integer(r.Required(n, p, "max_actions"), p + ".max_actions", 1, 100));
+  m->step_timeout_ns =
+      static_cast<std::int64_t>(1e9 * r.Number(r.Required(n, p, "step_timeout_s"), p + ".step_timeout_s", 1.0, 600.0));
+  const YAML::Node w = r.Required(n, p, "world_in_base");
+  r.CheckKeys(w, p + ".world_in_base", {"x_m", "y_m", "yaw_rad"});
+  m->p_BW_m.x() = r.Number(r.Required(w, p + ".world_in_base", "x_m"), p + ".world_in_base.x_m", -2.0, 2.0);
+  m->p_BW_m.y() = r.Number(r.Required(w, p + ".world_in_base", "y_m"), p + ".world_in_base.y_m", -2.0, 2.0);
+  m->yaw_BW_rad = r.Number(r.Required(w, p + ".world_in_base", "yaw_rad"), p + ".world_in_base.yaw_rad", -3.15, 3.15);
+}
+
+void ReadPlanner(const Reader& r, const YAML::Node& n, RobotConfig* c) {
+  r.CheckKeys(n, "planner", {"kind", "budget_ms", "threads", "grasp_threshold"});
+  const YAML::Node kind = r.Required(n, "planner", "kind");
+  if (!kind.IsScalar()) r.Fail(kind, "planner.kind", "expected mcts, greedy, grasp-only or vft150");
+  const std::string k = kind.Scalar();
+  if (k != "mcts" && k != "greedy" && k != "grasp-only" && k != "vft150") {
+    r.Fail(kind, "planner.kind", "expected mcts, greedy, grasp-only or vft150, got '" + k + "'");
+  }
+  c->planner = k;
+  c->budget_ms = r.Number(r.Required(n, "planner", "budget_ms"), "planner.budget_ms", 1.0, 600000.0);
+  c->threads = static_cast<int>(r.Integer(r.Required(n, "planner", "threads"), "planner.threads", 1, 64));
+  c->grasp_threshold = r.Number(r.Required(n, "planner", "grasp_threshold"), "planner.grasp_threshold", 0.0, 1.0);
+}
+
+}  // namespace
+
+RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir) {
+  const Reader r(source_name);
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml_text));
+  } catch (const YAML::ParserException& e) {
+    throw RobotConfigError(std::string(source_name) + ":" + std::to_string(e.mark.line + 1) + ":" +
+                           std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+  }
+  const std::string top = "(top level)";
+  if (!root.IsMap()) r.Fail(root, top, "expected a mapping");
+  r.CheckKeys(root, top, {"devices", "push_params", "can", "cycle", "mission", "tool_box", "planner", "estop"});
+  RobotConfig c;
+  auto path_of = [&](const char* key) {
+    const YAML::Node v = r.Required(root, top, key);
+    if (!v.IsScalar() || v.Scalar().empty()) r.Fail(v, key, "expected a file name");
+    const std::filesystem::path file = base_dir / v.Scalar();
+    if (!std::filesystem::is_regular_file(file)) r.Fail(v, key, "no such file: " + file.string());
+    return file;
+  };
+  c.devices_path = path_of("devices");
+  c.push_params_path = path_of("push_params");
+  const YAML::Node can = r.Required(root, top, "can");
+  r.CheckKeys(can, "can", {"interface"});
+  const YAML::Node iface = r.Required(can, "can", "interface");
+  if (!iface.IsScalar() || iface.Scalar().empty() || iface.Scalar().size() > 15) {
+    r.Fail(iface, "can.interface", "expected an interface name (at most 15 characters), got '" + Reader::Text(iface) + "'");
+  }
+  c.can_interface = iface.Scalar();
+  ReadCycle(r, r.Required(root, top, "cycle"), &c.controller.realtime);
+  ReadMission(r, r.Required(root, top, "mission"), &c.controller.mission);
+  const YAML::Node box = r.Required(root, top, "tool_box");
+  r.CheckKeys(box, "tool_box", {"min_m", "max_m"});
+  c.controller.control.tool_box.min_m = Vector3(r, r.Required(box, "tool_box", "min_m"), "tool_box.min_m", 2.0);
+  c.controller.control.tool_box.max_m = Vector3(r, r.Required(box, "tool_box", "max_m"), "tool_box.max_m", 2.0);
+  if (!(c.controller.control.tool_box.min_m.array() < c.controller.control.tool_box.max_m.array()).all()) {
+    r.Fail(box, "tool_box", "min_m must be below max_m on every axis");
+  }
+  ReadPlanner(r, r.Required(root, top, "planner"), &c);
+  r.Optional(root, "estop", [&](const YAML::Node& e) {
+    r.CheckKeys(e, "estop", {"can_id"});
+    c.estop_can_id = static_cast<std::uint32_t>(r.Integer(r.Required(e, "estop", "can_id"), "estop.can_id", 0x001, 0x7FF, true));
+  });
+  try {
+    c.controller.devices = drivers::LoadDeviceConfig(c.devices_path);
+  } catch (const drivers::DeviceConfigError& e) {
+    throw RobotConfigError(std::string(source_name) + ": devices: " + e.what());
+  }
+  return c;
+}
+
+RobotConfig LoadRobotConfig(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw RobotConfigError(path.string() + ": cannot read the robot configuration");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseRobotConfig(text.str(), path.string(), path.parent_path());
+}
+
+}  // namespace foresight::rt
