@@ -57,6 +57,7 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   r.cycles = report.cycle.cycles;
   r.overruns = report.cycle.overruns;
   r.motion_s = robot.motion_s();
+  r.cycle_compute_us_p99 = report.cycle_compute_us_p99;
   r.frames_hash = robot.frames_hash();
   return r;
 }

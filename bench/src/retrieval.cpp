@@ -320,6 +320,7 @@ nlohmann::json ToJson(const EpisodeResult& r) {
     j["overruns"] = r.overruns;
     j["motion_s"] = r.motion_s;
     j["plan_latency_ms"] = r.decision_ms;
+    j["cycle_compute_us_p99"] = r.cycle_compute_us_p99;
     char hash[17];
     std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.frames_hash));
     j["can_frames_hash"] = hash;

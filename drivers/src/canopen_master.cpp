@@ -37,6 +37,12 @@ void CanopenMaster::Send(const CanFrame& frame) {
   if (st == SendStatus::kQueueFull || st == SendStatus::kBusOff || st == SendStatus::kError) ++counters_.send_failures;
 }
 
+void CanopenMaster::ProduceHeartbeat(std::int64_t now_ns) {
+  if (config_.bus.master_heartbeat_ms <= 0 || now_ns < next_heartbeat_ns_) return;
+  Send(EncodeHeartbeat(config_.bus.master_node_id, NmtState::kOperational));
+  next_heartbeat_ns_ = now_ns + static_cast<std::int64_t>(config_.bus.master_heartbeat_ms) * 1'000'000;
+}
+
 void CanopenMaster::SendNmt(NmtCommand command, int node) {
   const std::uint8_t id = node < 0 ? 0 : config_.nodes[static_cast<std::size_t>(node)].node_id;
   Send(EncodeNmt(command, id));

@@ -171,7 +171,17 @@ DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view sour
 
   // bus: bitrate, cycle rate, SYNC id, SDO timeout.
   const YAML::Node bus = r.Required(root, "(top level)", "bus");
-  r.CheckKeys(bus, "bus", {"bitrate_bps", "cycle_rate_hz", "sync_cob_id", "sdo_timeout_ms"});
+  r.CheckKeys(bus, "bus", {"bitrate_bps", "cycle_rate_hz", "sync_cob_id", "sdo_timeout_ms", "master_node_id",
+                           "master_heartbeat_ms", "master_heartbeat_timeout_ms"});
+  r.Optional(bus, "master_node_id", [&](const YAML::Node& v) {
+    config.bus.master_node_id = static_cast<std::uint8_t>(r.Integer(v, "bus.master_node_id", 1, 127));
+  });
+  r.Optional(bus, "master_heartbeat_ms", [&](const YAML::Node& v) {
+    config.bus.master_heartbeat_ms = static_cast<int>(r.Integer(v, "bus.master_heartbeat_ms", 1, 1000));
+  });
+  r.Optional(bus, "master_heartbeat_timeout_ms", [&](const YAML::Node& v) {
+    config.bus.master_heartbeat_timeout_ms = static_cast<int>(r.Integer(v, "bus.master_heartbeat_timeout_ms", 0, 10000));
+  });
   config.bus.bitrate_bps = static_cast<double>(r.Integer(r.Required(bus, "bus", "bitrate_bps"), "bus.bitrate_bps", 10000, 1000000));
   config.bus.cycle_rate_hz = r.Number(r.Required(bus, "bus", "cycle_rate_hz"), "bus.cycle_rate_hz", 1.0, 8000.0);
   r.Optional(bus, "sync_cob_id", [&](const YAML::Node& v) {

@@ -9,6 +9,7 @@ namespace {
 // Dictionary entries the configure scripts touch (CiA 301 / CiA 402).
 constexpr std::uint16_t kDeviceType = 0x1000;
 constexpr std::uint16_t kProducerHeartbeatTime = 0x1017;
+constexpr std::uint16_t kConsumerHeartbeatTime = 0x1016;
 constexpr std::uint16_t kModesOfOperation = 0x6060;
 constexpr std::uint16_t kFollowingErrorWindow = 0x6065;
 constexpr std::uint16_t kProfileVelocity = 0x6081;
@@ -67,6 +68,10 @@ RobotHardware::RobotHardware(const DeviceConfig& config, CanTransport& transport
     const int node = static_cast<int>(i);
     master_.AddSdoStep(node, SdoStep{kDeviceType, 0, kCia402Profile, 4, true, 0xFFFF});
     master_.AddSdoStep(node, SdoStep{kProducerHeartbeatTime, 0, static_cast<std::uint32_t>(n.heartbeat_period_ms), 2, false, 0});
+    // The drive watches the controller's heartbeat: (node id << 16) | consumer time in ms.
+    const std::uint32_t consumer = (static_cast<std::uint32_t>(config.bus.master_node_id) << 16) |
+                                   static_cast<std::uint32_t>(config.bus.master_heartbeat_timeout_ms);
+    if (config.bus.master_heartbeat_timeout_ms > 0) master_.AddSdoStep(node, SdoStep{kConsumerHeartbeatTime, 1, consumer, 4, false, 0});
     if (n.role == NodeRole::kArmAxis) {
       master_.AddSdoStep(node, SdoStep{kModesOfOperation, 0, static_cast<std::uint8_t>(kModeCyclicSynchronousPosition), 1, false, 0});
       const auto window = static_cast<std::uint32_t>(std::lround(n.axis.following_error_limit_rad * n.axis.counts_per_rad));
@@ -238,8 +243,10 @@ HardwareStatus RobotHardware::Write() {
     std::uint16_t cw = d.drive.Update(pd.statusword);
     if (n.role == NodeRole::kArmAxis) {
       pd.modes_of_operation = kModeCyclicSynchronousPosition;
-      // Not enabled: the target follows the actual position, so enabling cannot jump.
-      if (d.drive.hold_target()) d.commanded = ActualRad(i);
+      // Not enabled: the target follows the actual position, so enabling cannot jump. While the
+      // arm is stopped it keeps the held set point instead (a drive that dropped out mid-motion
+      // lags it), and the copy happens once Recover has released the arm, before any enable.
+      if (d.drive.hold_target() && !arm_stopped_) d.commanded = ActualRad(i);
       pd.target_position = static_cast<std::int32_t>(std::lround(d.commanded * n.axis.counts_per_rad));
     } else {
       pd.modes_of_operation = kModeProfilePosition;
@@ -249,6 +256,7 @@ HardwareStatus RobotHardware::Write() {
     pd.controlword = cw;
   }
   master_.SendOutputs();
+  master_.ProduceHeartbeat(now_ns_);
   return master_.bus_off() ? HardwareStatus::kError : HardwareStatus::kOk;
 }
 

@@ -1,5 +1,7 @@
 #include "foresight/rt/control_cycle.hpp"
 
+#include <chrono>
+
 namespace foresight::rt {
 
 ControlCycle::ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGenerator& motion,
@@ -7,13 +9,27 @@ ControlCycle::ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGene
                            TripleBuffer<RobotState>& state, const ControlConfig& config, LockstepPlant* plant)
     : hardware_(hardware), motion_(motion), kinematics_(kinematics), commands_(commands), state_(state), config_(config), plant_(plant) {}
 
+double ComputeHistogram::QuantileUs(double q) const {
+  if (count_ == 0) return 0.0;
+  const double wanted = q * static_cast<double>(count_);
+  std::int64_t seen = 0;
+  for (int b = 0; b < kBins; ++b) {
+    seen += bins_[static_cast<std::size_t>(b)];
+    if (static_cast<double>(seen) >= wanted) return b + 1.0;
+  }
+  return kBins;
+}
+
 void ControlCycle::Cycle(const CycleTiming& timing) {
   const std::int64_t now_ns = timing.scheduled.time_since_epoch().count();
+  // The work itself on the wall clock, whatever clock schedules the cycle (lockstep included).
+  const auto work_start = std::chrono::steady_clock::now();
   hardware_.Read(now_ns);
   if (estop_request_.exchange(false, std::memory_order_relaxed)) estop_latched_ = true;
   TakeCommands(now_ns);
   Update();
   hardware_.Write();
+  compute_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - work_start).count());
   Publish(timing);
   if (plant_ != nullptr) plant_->AdvanceTo(now_ns + static_cast<std::int64_t>(hardware_.cycle_period_s() * 1e9 + 0.5));
 }
@@ -76,6 +92,10 @@ void ControlCycle::Update() {
                           !config_.tool_box.Contains(kinematics_.Forward(out.q_rad).translation());
   if (!setpoint_refused_ && (!in_limits || leaves_box)) {
     setpoint_refused_ = true;
+    refused_joint_ = -1;
+    for (int j = 0; j < drivers::kArmJoints && !in_limits; ++j) {
+      if (out.q_rad[j] < kinematics_.min_position_rad()[j] || out.q_rad[j] > kinematics_.max_position_rad()[j]) refused_joint_ = j;
+    }
     motion_.Reset(held);
     out.q_rad = held;
     out.gripper_command = false;
@@ -104,6 +124,7 @@ void ControlCycle::Publish(const CycleTiming& timing) {
   s.arm_stopped = hardware_.arm_stopped();
   s.estop_latched = estop_latched_;
   s.setpoint_refused = setpoint_refused_;
+  s.refused_joint = refused_joint_;
   s.fault = hardware_.first_fault();
   s.commands_dropped = dropped_;
   const bool event = MissionEvent(published_, s);

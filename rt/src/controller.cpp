@@ -52,6 +52,9 @@ ControllerReport Controller::Run() {
   if (lockstep_ != nullptr) lockstep_->Hold(false);
   thread_.Stop();
   report.cycle = thread_.stats();
+  report.cycle_compute_us_p50 = cycle_.compute().QuantileUs(0.50);
+  report.cycle_compute_us_p99 = cycle_.compute().QuantileUs(0.99);
+  report.cycle_compute_us_max = cycle_.compute().QuantileUs(1.0);
   return report;
 }
 

@@ -123,7 +123,8 @@ Mission::Wait Mission::Execute(const ControlCommand& command, MissionResult* res
           result->reason = DescribeFault(s, config_.node_names);
           outcome = Wait::kFault;
         } else if (s.setpoint_refused) {
-          result->reason = "setpoint_refused";
+          result->reason = s.refused_joint < 0 ? "setpoint_refused: the tool would leave its box"
+                                               : "setpoint_refused: joint " + std::to_string(s.refused_joint) + " past its limit";
           outcome = Wait::kRefused;
         } else if (s.motion_error != drivers::MotionError::kNone) {
           result->reason = s.motion_error == drivers::MotionError::kUnreachable ? "fault: a motion target is out of reach"
@@ -190,9 +191,8 @@ MissionResult Mission::Run() {
       action.grasp = true;
       action.planned = plan.grasp;
       ++r.grasp_attempts;
-      // Grasp, then carry whatever the fingers hold home, and look.
-      Wait done = Execute(GraspCommand(plan.grasp, next_id_++), &r);
-      if (done == Wait::kDone) done = Execute(HomeCommand(next_id_++), &r);
+      // Grasp and lift, then look whether the target came along (the arm holds still meanwhile).
+      const Wait done = Execute(GraspCommand(plan.grasp, next_id_++), &r);
       if (done == Wait::kDone) action.held = observer_.Observe(clock_.Now().time_since_epoch().count()).target_held;
       r.log.push_back(action);
       if (done != Wait::kDone) return r;
@@ -203,7 +203,7 @@ MissionResult Mission::Run() {
         r.reason = "success";
         break;
       }
-      // Let go of whatever the fingers hold, then go home and look again.
+      // Let go of whatever the fingers hold where they are, then go home and look again.
       const ControlCommand release = Motion(next_id_++, {Primitive::OpenGripper(85.0)});
       if (Execute(release, &r) != Wait::kDone) return r;
     } else {

@@ -14,6 +14,7 @@ using drivers::NmtState;
 // Object dictionary entries the server knows (CiA 301 / CiA 402).
 constexpr std::uint32_t kDeviceTypeServo402 = 0x00020192;
 constexpr std::uint16_t kEmcyFollowingError = 0x8611;
+constexpr std::uint16_t kEmcyHeartbeat = 0x8130;  // life guard or heartbeat error
 constexpr double kTargetWindowMm = 0.5;
 constexpr std::int16_t kMovingTorquePermille = 50;
 
@@ -24,7 +25,7 @@ struct ObjectInfo {
 };
 
 constexpr ObjectInfo kObjects[] = {
-    {0x1000, 4, false}, {0x1001, 1, false}, {0x1017, 2, true}, {0x6040, 2, true}, {0x6041, 2, false},
+    {0x1000, 4, false}, {0x1001, 1, false}, {0x1016, 4, true}, {0x1017, 2, true}, {0x6040, 2, true}, {0x6041, 2, false},
     {0x6060, 1, true},  {0x6061, 1, false}, {0x6064, 4, false}, {0x6065, 4, true}, {0x6072, 2, true},
     {0x607A, 4, true},  {0x6081, 4, true},
 };
@@ -85,6 +86,8 @@ void DriveEmulator::Reset(FrameQueue& out) {
   // Power-on values, then the boot-up message; the node waits in pre-operational.
   nmt_ = NmtState::kPreOperational;
   state_ = Cia402State::kNotReadyToSwitchOn;
+  consumer_ms_ = 0;
+  consumer_seen_ = false;
   mode_ = 0;
   heartbeat_ms_ = static_cast<std::uint16_t>(node_.heartbeat_period_ms);
   controlword_ = previous_controlword_ = 0;
@@ -110,6 +113,12 @@ void DriveEmulator::OnFrame(const CanFrame& frame, std::int64_t now_ns, FrameQue
     next_heartbeat_ns_ = now_ns;
     return;
   }
+  // The controller's heartbeat, consumed in every NMT state.
+  if (consumer_ms_ > 0 && frame.id == drivers::kHeartbeatBase + consumer_node_id_ && frame.dlc == 1) {
+    consumer_seen_ = true;
+    consumer_heard_ns_ = now_ns;
+    return;
+  }
   if (nmt_ == NmtState::kStopped) return;
   if (frame.id == drivers::kSdoRxBase + node_.node_id) return HandleSdo(frame, out);
   if (nmt_ != NmtState::kOperational) return;
@@ -129,13 +138,15 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
   if (request->kind == drivers::SdoKind::kUnsupported) return abort(drivers::kSdoAbortCommandInvalid);
   const ObjectInfo* object = FindObject(request->index);
   if (object == nullptr) return abort(drivers::kSdoAbortNoObject);
-  if (request->subindex != 0) return abort(drivers::kSdoAbortNoSubindex);
+  // 1016h (consumer heartbeat time) has one entry, sub-index 1; everything else sub-index 0.
+  if (request->subindex != (object->index == 0x1016 ? 1 : 0)) return abort(drivers::kSdoAbortNoSubindex);
   // Reads.
   if (request->kind == drivers::SdoKind::kUpload) {
     std::uint32_t value = 0;
     switch (object->index) {
       case 0x1000: value = kDeviceTypeServo402; break;
       case 0x1001: value = error_register_; break;
+      case 0x1016: value = (static_cast<std::uint32_t>(consumer_node_id_) << 16) | consumer_ms_; break;
       case 0x1017: value = heartbeat_ms_; break;
       case 0x6040: value = controlword_; break;
       case 0x6041: value = Statusword(); break;
@@ -148,7 +159,7 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
       case 0x6081: value = profile_velocity_counts_s_; break;
       default: break;
     }
-    out.Push(drivers::EncodeSdoUploadResponse(node_.node_id, request->index, 0, value, object->size));
+    out.Push(drivers::EncodeSdoUploadResponse(node_.node_id, request->index, request->subindex, value, object->size));
     return;
   }
   // Writes: access, size, then value checks.
@@ -156,6 +167,11 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
   if (request->size_bytes != object->size) return abort(drivers::kSdoAbortLengthMismatch);
   const std::uint32_t v = request->value;
   switch (object->index) {
+    case 0x1016:
+      consumer_node_id_ = static_cast<std::uint8_t>((v >> 16) & 0x7F);
+      consumer_ms_ = static_cast<std::uint16_t>(v & 0xFFFF);
+      consumer_seen_ = false;  // monitoring starts with the first heartbeat heard
+      break;
     case 0x1017: heartbeat_ms_ = static_cast<std::uint16_t>(v); break;
     case 0x6040: controlword_ = static_cast<std::uint16_t>(v); break;
     case 0x6060: {
@@ -172,7 +188,7 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
     case 0x6081: profile_velocity_counts_s_ = v; break;
     default: break;
   }
-  out.Push(drivers::EncodeSdoDownloadResponse(node_.node_id, request->index, 0));
+  out.Push(drivers::EncodeSdoDownloadResponse(node_.node_id, request->index, request->subindex));
 }
 
 void DriveEmulator::OnSync(FrameQueue& out) {
@@ -220,6 +236,23 @@ void DriveEmulator::OnSync(FrameQueue& out) {
   for (const drivers::PdoMapping& pdo : node_.tpdos) out.Push(drivers::PackPdo(pdo, tx));
 }
 
+void DriveEmulator::WatchController(std::int64_t now_ns) {
+  // Heartbeat consumer (1016h): the controller silent past the consumer time -> quick stop (the
+  // abort connection option 6007h = 3), once per silence, with an EMCY saying why.
+  if (consumer_ms_ == 0 || !consumer_seen_ || now_ns - consumer_heard_ns_ <= static_cast<std::int64_t>(consumer_ms_) * 1'000'000) {
+    return;
+  }
+  consumer_seen_ = false;
+  if (state_ == Cia402State::kOperationEnabled) {
+    state_ = Cia402State::kQuickStopActive;
+    target_counts_ = position_counts_;
+    velocity_counts_s_ = 0.0;
+  }
+  error_register_ |= 0x10;  // communication error
+  pending_emcy_ = kEmcyHeartbeat;
+  emcy_due_ = true;
+}
+
 void DriveEmulator::Advance(std::int64_t now_ns, FrameQueue& out) {
   if (!booted_) {
     // Power-up: the boot-up message now, the first heartbeat one period later.
@@ -254,6 +287,7 @@ void DriveEmulator::Advance(std::int64_t now_ns, FrameQueue& out) {
     if (std::abs(target_counts_ - position_counts_) > following_window_counts_) EnterFault(kEmcyFollowingError);
   }
   velocity_counts_s_ = dt_s > 0.0 ? (position_counts_ - previous) / dt_s : 0.0;
+  WatchController(now_ns);
   if (silent_) return;
   // EMCY (fault or reset) and heartbeat when due.
   if (emcy_due_) {

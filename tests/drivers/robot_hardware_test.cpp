@@ -245,12 +245,14 @@ TEST(RobotHardware, BusOffStopsSafelyReportsAndRecovers) {
     last_target[static_cast<std::size_t>(j)] = rig.drives.drive(j).target();
   }
   rig.Run(100);
-  // No set point reaches the drives any more: each settles on the last one it had, a few
-  // milliseconds of motion away (the position loop's lag), and stays there.
+  // No set point reaches the drives any more: each closes in on the last one it had, a few
+  // milliseconds of motion away (the position loop's lag), until the controller's heartbeat has
+  // been silent for the consumer time; then it quick-stops where it is and stays there.
   for (int j = 0; j < 6; ++j) {
     const auto k = static_cast<std::size_t>(j);
-    EXPECT_NEAR(rig.drives.drive(j).position(), last_target[k], 1e-6) << j;
+    EXPECT_NEAR(rig.drives.drive(j).position(), last_target[k], 1e-3) << j;
     EXPECT_LT(std::abs(last_target[k] - at_bus_off[k]), 0.05) << j;
+    EXPECT_EQ(rig.drives.drive(j).state(), drivers::Cia402State::kQuickStopActive) << j;
   }
   EXPECT_GT(rig.hardware.master().counters().send_failures, 0u);
 
@@ -299,7 +301,7 @@ TEST(RobotHardware, SdoFailuresDuringConfigureAreReported) {
       rig.now_ns += rig.period_ns;
     }
     EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.node_fault(0)),
-              "node 1 'shoulder_pan': SDO step 2 failed: aborted 0x06090030 (invalid value for parameter)");
+              "node 1 'shoulder_pan': SDO step 3 failed: aborted 0x06090030 (invalid value for parameter)");
   }
 }
 

@@ -103,6 +103,29 @@ TEST(ControlCycle, HoldsTheLockstepClockExactlyAtTheEventsTheMissionWaitsFor) {
   EXPECT_EQ(rig.state.Front().command_done, 3u);
 }
 
+TEST(ControlCycle, AControllerKilledMidPushLeavesEveryDriveQuickStoppedOnHeartbeatLoss) {
+  Rig rig;
+  rig.BringUp();
+  rig.SendMotion(1, {Primitive::MoveAbove(0.40, 0.05, 0.20, 0.0), Primitive::PushLine(0.55, 0.05)});
+  for (int k = 0; k < 150; ++k) rig.Step();
+  ASSERT_EQ(rig.state.Front().motion, drivers::MotionStatus::kMoving);
+  // kill -9: no more cycles, so no SYNC, no set points and no heartbeat; the drives go on.
+  const std::int64_t killed = rig.now_ns;
+  auto states = [&](drivers::Cia402State wanted) {
+    int n = 0;
+    for (int i = 0; i < rig.plant.drives.size(); ++i) n += rig.plant.drives.drive(i).state() == wanted ? 1 : 0;
+    return n;
+  };
+  for (std::int64_t t = killed; t <= killed + 60'000'000; t += 1'000'000) rig.plant.AdvanceTo(t);
+  EXPECT_EQ(states(drivers::Cia402State::kOperationEnabled), rig.plant.drives.size());  // within the consumer time
+  for (std::int64_t t = killed + 60'000'000; t <= killed + 200'000'000; t += 1'000'000) rig.plant.AdvanceTo(t);
+  EXPECT_EQ(states(drivers::Cia402State::kQuickStopActive), rig.plant.drives.size());
+  // Stopped: nothing moves any more.
+  const drivers::JointVector q = rig.plant.JointPositions();
+  for (std::int64_t t = killed + 200'000'000; t <= killed + 400'000'000; t += 1'000'000) rig.plant.AdvanceTo(t);
+  EXPECT_EQ(rig.plant.JointPositions(), q);
+}
+
 TEST(ControlCycle, AllocatesNothingOnTheCycleThreadAfterStart) {
   Rig rig;
   rig.BringUp();

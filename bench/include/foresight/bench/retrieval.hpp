@@ -130,6 +130,7 @@ struct EpisodeResult {
   // wrist moved, the hash of every CAN frame on the bus (bit-identical episodes have equal hashes).
   std::int64_t cycles = 0, overruns = 0;
   double motion_s = 0.0;
+  double cycle_compute_us_p99 = 0.0;  // the cycle's Read..Write on the wall clock
   std::uint64_t frames_hash = 0;
   std::vector<double> decision_ms;
   std::vector<std::int64_t> decision_iterations;   // PlanStats::iterations (per tree when root-parallel)

@@ -98,6 +98,8 @@ class CanopenMaster {
   // Per cycle, RT-safe: the RPDOs of PDO-enabled nodes, then SYNC (drives apply the RPDOs at
   // that SYNC and answer with their TPDOs), then flushes the transport.
   void SendOutputs();
+  // Per cycle, RT-safe: the controller's heartbeat when due (BusConfig::master_heartbeat_ms).
+  void ProduceHeartbeat(std::int64_t now_ns);
 
   // The node's process image: commands are written by the caller before SendOutputs, feedback
   // is written by ProcessInputs.
@@ -138,6 +140,7 @@ class CanopenMaster {
   std::vector<Node> nodes_;
   std::array<RouteEntry, kMaxStandardId + 1> routes_{};  // by 11-bit id, built at configure time
   MasterCounters counters_;
+  std::int64_t next_heartbeat_ns_ = 0;
 };
 
 }  // namespace foresight::drivers

@@ -62,6 +62,12 @@ struct BusConfig {
   double cycle_rate_hz = 250.0;
   std::uint32_t sync_cob_id = kSyncCobId;
   int sdo_timeout_ms = 100;
+  // The controller's own heartbeat (CiA 301 producer, node id master_node_id). Each drive consumes
+  // it (1016h sub 1, written at configure) and quick-stops when it falls silent this long, so a
+  // controller that dies leaves no arm moving. 0: the drives do not watch the controller.
+  std::uint8_t master_node_id = 0x7F;
+  int master_heartbeat_ms = 20;
+  int master_heartbeat_timeout_ms = 100;
   std::int64_t CyclePeriodNs() const { return static_cast<std::int64_t>(1e9 / cycle_rate_hz + 0.5); }
 };
 

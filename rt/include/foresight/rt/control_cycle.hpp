@@ -68,6 +68,7 @@ struct RobotState {
   bool arm_stopped = false;        // the hardware holds after a fault
   bool estop_latched = false;
   bool setpoint_refused = false;
+  int refused_joint = -1;  // with setpoint_refused: the joint past its limit; -1: the tool box
   drivers::FaultRecord fault{};
   std::uint64_t commands_dropped = 0;  // motion commands refused: the generator's queue was full
 };
@@ -78,6 +79,24 @@ class LockstepPlant {
  public:
   virtual ~LockstepPlant() = default;
   virtual void AdvanceTo(std::int64_t now_ns) = 0;
+};
+
+// Wall-clock time of the cycle's own work, Read through Write (no sleep, no plant), in 1 us bins.
+class ComputeHistogram {
+ public:
+  static constexpr int kBins = 2000;  // the last bin counts everything from 1999 us up
+  void Add(std::int64_t ns) {
+    const std::int64_t us = ns / 1000;
+    ++bins_[static_cast<std::size_t>(us < 0 ? 0 : (us >= kBins ? kBins - 1 : us))];
+    ++count_;
+  }
+  std::int64_t count() const { return count_; }
+  // The smallest bin edge below which at least `q` of the cycles fall (us); 0 with no cycles.
+  double QuantileUs(double q) const;
+
+ private:
+  std::array<std::int64_t, kBins> bins_{};
+  std::int64_t count_ = 0;
 };
 
 struct ControlConfig {
@@ -98,6 +117,8 @@ class ControlCycle final : public CycleTask {
   // Lockstep: hold this clock at the end of every cycle whose state changed in a way the mission
   // waits for (a command done, a lifecycle transition, a stop, a fault, a refusal).
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
+  // Read when the cycle thread is stopped.
+  const ComputeHistogram& compute() const { return compute_; }
 
  private:
   void TakeCommands(std::int64_t now_ns);
@@ -114,9 +135,11 @@ class ControlCycle final : public CycleTask {
   LockstepPlant* plant_;
   VirtualClock* lockstep_ = nullptr;
   RobotState published_{};  // the previous cycle's state, for MissionEvent
+  ComputeHistogram compute_;
   std::atomic<bool> estop_request_{false};
   bool estop_latched_ = false;
   bool setpoint_refused_ = false;
+  int refused_joint_ = -1;
   bool was_active_ = false;
   std::uint64_t pending_id_ = 0, done_id_ = 0, dropped_ = 0;
   drivers::MotionOutput last_{};

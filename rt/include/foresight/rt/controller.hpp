@@ -25,6 +25,7 @@ struct ControllerConfig {
 struct ControllerReport {
   MissionResult mission;
   CycleStats cycle;
+  double cycle_compute_us_p50 = 0.0, cycle_compute_us_p99 = 0.0, cycle_compute_us_max = 0.0;  // Read..Write
   RealtimeReport realtime;
   std::int64_t start_ns = 0, end_ns = 0;  // the mission's run on the controller's clock
 };

@@ -10,8 +10,8 @@
 //         push -> descend to the push's height -> push line -> lift to the safe height;
 //  grasp: open to Grasp::opening_m -> move above at the safe height, closing axis at the grasp
 //         yaw -> descend to the grasp height -> close with the force limit -> lift to the safe
-//         height; then carry it home (straight up further would stretch the arm into its elbow
-//         singularity at the workspace's far edge) and look whether the target came along.
+//         height (straight up further would stretch the arm into its elbow singularity at the
+//         workspace's far edge) and look whether the target came along; if not, open there.
 // The planner works in the world frame W, the arm in its base frame B: X_BW maps one to the other.
 //
 // One thread. The queue, the state buffer, the clock, the observer and the planner must outlive
@@ -55,7 +55,7 @@ struct MissionAction {
 
 struct MissionResult {
   bool success = false;
-  // "success", "max_actions", "target_not_found", "target_left_workspace", "setpoint_refused", "fault: ...",
+  // "success", "max_actions", "target_not_found", "target_left_workspace", "setpoint_refused: ...", "fault: ...",
   // "timeout: ..."
   std::string reason;
   int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;

@@ -1,7 +1,7 @@
 // CANopen drive emulators: the simulated twins of the arm's CiA 402 axes and the gripper, built
 // from the same device configuration, usable on every CanTransport (virtual bus, SocketCAN,
 // CAN over UDP). Each implements NMT, an expedited SDO server over its object dictionary,
-// heartbeat production, SYNC-triggered TPDOs, RPDO targets applied at SYNC, the CiA 402 device
+// heartbeat production, a heartbeat consumer of the controller (1016h; silence -> quick stop), SYNC-triggered TPDOs, RPDO targets applied at SYNC, the CiA 402 device
 // state machine, EMCY on faults (injected, or a following error), first-order joint dynamics
 // with a velocity limit and a following-error limit (CSP axes), and a profile-position gripper
 // that stops on an object at its force limit.
@@ -58,6 +58,7 @@ class DriveEmulator {
   void OnSync(drivers::FrameQueue& out);
   void Reset(drivers::FrameQueue& out);
   void EnterFault(std::uint16_t code);
+  void WatchController(std::int64_t now_ns);
   std::uint16_t Statusword() const;
   double CountsPerUnit() const;
 
@@ -87,6 +88,10 @@ class DriveEmulator {
   bool emcy_due_ = false;
   std::uint8_t error_register_ = 0;
   std::int64_t last_advance_ns_ = 0;
+  std::uint8_t consumer_node_id_ = 0;  // 1016h sub 1: whose heartbeat, and how long a silence may be
+  std::uint16_t consumer_ms_ = 0;
+  bool consumer_seen_ = false;
+  std::int64_t consumer_heard_ns_ = 0;
   std::int64_t next_heartbeat_ns_ = 0;
 };
 
