@@ -128,6 +128,7 @@ void Run(const RunOptions& opt) {
               1e-9 * static_cast<double>(report.end_ns - report.start_ns));
   if (!opt.json.empty()) WriteJson(opt.json, Summary(report, opt.scenario));
   // The last line says what happened; a failed retrieval is an error (exit status 1).
+  std::fflush(stdout);
   if (!report.mission.success) {
     throw CommandError("not retrieved after " + std::to_string(report.mission.actions) + " action(s): " + report.mission.reason);
   }

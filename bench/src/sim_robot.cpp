@@ -126,8 +126,12 @@ void SimRobot::Listen() {
 bool SimRobot::Settled() const {
   const sim_hil::WorldConfig& c = world_.config();
   const sim_hil::WorldState s = world_.Save();
+  // A target between the pads moves with them: the scene settles without it (held long, a
+  // squeezed block creeps and slips out in Bullet).
+  const bool in_hand = arm_.target_left && arm_.target_right;
   for (std::size_t i = 0; i < s.objects.size(); ++i) {
     if (i < s.removed.size() && s.removed[i] != 0) continue;
+    if (in_hand && static_cast<int>(i) == world_.target_index()) continue;
     if (s.objects[i].v_W.norm() >= c.settle_speed_mps || s.objects[i].w_W.norm() >= c.settle_angular_speed_radps) return false;
   }
   return true;
