@@ -8,10 +8,13 @@ add_library(foresight_rt
   src/cycle_thread.cpp
   src/mission.cpp
   src/realtime.cpp
-  src/robot_config.cpp)
+  src/robot_config.cpp
+  src/safety.cpp)
 add_library(foresight::rt ALIAS foresight_rt)
 target_include_directories(foresight_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${FORESIGHT_READERWRITERQUEUE_INCLUDE})
 find_package(Threads REQUIRED)
+# FCL: the 3-D collision checks of each segment before it runs (rt/safety.hpp).
+find_package(fcl REQUIRED)
 target_link_libraries(foresight_rt
   PUBLIC foresight::drivers foresight::perception foresight::anytime_mcts Threads::Threads
-  PRIVATE foresight::compile_options)
+  PRIVATE foresight::compile_options fcl)

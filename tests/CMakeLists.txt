@@ -47,6 +47,7 @@ foresight_add_test(NAME bench_sim_robot_test SOURCES bench/sim_robot_test.cpp LI
 foreach(_t clock triple_buffer spsc_queue cycle_thread)
   foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt LABELS threaded)
 endforeach()
+foresight_add_test(NAME rt_safety_test SOURCES rt/safety_test.cpp LIBS foresight::rt)
 foresight_add_test(NAME rt_robot_config_test SOURCES rt/robot_config_test.cpp LIBS foresight::rt)
 target_compile_definitions(rt_robot_config_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 # The control cycle against emulated drives (tests may use sim_hil; rt itself does not).

@@ -553,6 +553,8 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   }
   plan.kind = anytime_mcts::Plan::Kind::kPush;
   plan.pushes[0] = first_tree.candidates[static_cast<std::size_t>(first_tree.nodes[1].candidate)].push;
+  plan.fallback_push = plan.pushes[0];
+  plan.has_fallback = true;
   plan.num_pushes = 1;
   plan.expected_value = 0.0;
   plan.stats.used_fallback = true;

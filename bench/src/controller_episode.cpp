@@ -54,6 +54,8 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
       r.push_records.push_back(p);
     }
   }
+  r.discarded_plans = m.discarded_plans;
+  r.safety_refusals = m.safety_refusals;
   r.cycles = report.cycle.cycles;
   r.overruns = report.cycle.overruns;
   r.motion_s = robot.motion_s();

@@ -1,5 +1,8 @@
 #include "foresight/drivers/canopen_master.hpp"
 
+#include <stdexcept>
+#include <string>
+
 namespace foresight::drivers {
 
 CanopenMaster::CanopenMaster(const DeviceConfig& config, CanTransport& transport)
@@ -35,6 +38,13 @@ void CanopenMaster::StartScript(int node, std::int64_t now_ns) {
 void CanopenMaster::Send(const CanFrame& frame) {
   const SendStatus st = transport_.Send(frame);
   if (st == SendStatus::kQueueFull || st == SendStatus::kBusOff || st == SendStatus::kError) ++counters_.send_failures;
+}
+
+void CanopenMaster::WatchEStopId(std::uint32_t id) {
+  if (id == 0 || id > kMaxStandardId || routes_[id].route != Route::kNone || id == config_.bus.sync_cob_id) {
+    throw std::invalid_argument("e-stop CAN id " + std::to_string(id) + ": not a free 11-bit id on this bus");
+  }
+  routes_[id] = RouteEntry{Route::kEStop, 0, 0};
 }
 
 void CanopenMaster::ProduceHeartbeat(std::int64_t now_ns) {
@@ -77,6 +87,10 @@ void CanopenMaster::Dispatch(const CanFrame& frame, std::int64_t now_ns) {
   const RouteEntry route = frame.extended || frame.remote ? RouteEntry{} : routes_[frame.id];
   if (route.route == Route::kNone) {
     ++counters_.unknown_id;
+    return;
+  }
+  if (route.route == Route::kEStop) {
+    estop_seen_ = true;
     return;
   }
   Node& n = nodes_[route.node];
@@ -125,7 +139,8 @@ void CanopenMaster::Dispatch(const CanFrame& frame, std::int64_t now_ns) {
       }
       n.sdo.OnFrame(frame);
       return;
-    case Route::kNone: return;
+    case Route::kNone:
+    case Route::kEStop: return;  // handled before the node lookup
   }
 }
 

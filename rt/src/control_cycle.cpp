@@ -25,7 +25,7 @@ void ControlCycle::Cycle(const CycleTiming& timing) {
   // The work itself on the wall clock, whatever clock schedules the cycle (lockstep included).
   const auto work_start = std::chrono::steady_clock::now();
   hardware_.Read(now_ns);
-  if (estop_request_.exchange(false, std::memory_order_relaxed)) estop_latched_ = true;
+  if (estop_request_.exchange(false, std::memory_order_relaxed) || hardware_.TakeEStopFrame()) estop_latched_ = true;
   TakeCommands(now_ns);
   Update();
   hardware_.Write();

@@ -31,6 +31,7 @@ Controller::Controller(const ControllerConfig& config, drivers::CanTransport& tr
       cycle_(hardware_, motion_, kinematics_, commands_, state_, config_.control, plant),
       mission_(MissionFrom(config_), clock, commands_, state_, observer, planner),
       thread_(clock, CycleFrom(config_)) {
+  if (config_.estop_can_id) hardware_.WatchEStopId(*config_.estop_can_id);
   cycle_.SetLockstepClock(lockstep_);
   mission_.SetLockstepClock(lockstep_);
 }

@@ -61,7 +61,13 @@ std::string DescribeDecision(int index, const anytime_mcts::Plan& plan, const Mi
 
 Mission::Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCommand>& commands,
                  TripleBuffer<RobotState>& state, Observer& observer, anytime_mcts::PushPlanner& planner)
-    : config_(config), clock_(clock), commands_(commands), state_(state), observer_(observer), planner_(planner) {}
+    : config_(config),
+      clock_(clock),
+      commands_(commands),
+      state_(state),
+      observer_(observer),
+      planner_(planner),
+      safety_(config.safety) {}
 
 Eigen::Vector2d Mission::ToBase(const models::Vec2& p_W) const {
   const double c = std::cos(config_.yaw_BW_rad), s = std::sin(config_.yaw_BW_rad);
@@ -163,28 +169,82 @@ bool Mission::BringUp(MissionResult* result) {
   return Execute(HomeCommand(next_id_++), result) == Wait::kDone;
 }
 
+bool Mission::ObserveFresh(Observation* seen, MissionResult* result) {
+  // A frame from before the motion ended, or one without the target: hold (no command goes
+  // out), say so, and look again, up to observe_attempts frames.
+  const std::int64_t after_ns = clock_.Now().time_since_epoch().count();
+  for (int attempt = 1; attempt <= config_.observe_attempts; ++attempt) {
+    *seen = observer_.Observe(after_ns);
+    const int target = seen->world.scene.target;
+    const bool stale = seen->capture_ns < after_ns;
+    const bool found = seen->target_found && target >= 0 && target < seen->world.state.num_objects;
+    if (!stale && found) return true;
+    ++result->stale_observations;
+    result->reason = stale ? "perception_stale: no frame taken after the motion ended" : "target_not_found";
+    if (log_) log_("  holding: " + result->reason + (seen->problem.empty() ? "" : " (" + seen->problem + ")"));
+  }
+  return false;
+}
+
+anytime_mcts::Plan Mission::Decide(const models::PlanarWorld& world, MissionAction* action, MissionResult* result) {
+  // Timed on the clock the planner's budget counts on (the steady clock unless one is given).
+  const anytime_mcts::TimeSource* clock = config_.budget.clock;
+  const auto now = [clock] { return clock != nullptr ? clock->Now() : std::chrono::steady_clock::now(); };
+  const auto t0 = now();
+  anytime_mcts::Plan plan = planner_.Plan(world, config_.budget);
+  action->decision_ms = std::chrono::duration<double, std::milli>(now() - t0).count();
+  action->iterations = plan.stats.iterations;
+  action->model_calls = plan.stats.model_calls;
+  // A plan later than budget + 5 ms is not used: the heuristic first push known at the start
+  // of the search is (or, without one, the plan as it stands), and both are counted.
+  if (config_.budget.time_ms && action->decision_ms > *config_.budget.time_ms + kLateMarginMs) {
+    action->discarded = true;
+    ++result->discarded_plans;
+    if (plan.has_fallback) {
+      plan.kind = anytime_mcts::Plan::Kind::kPush;
+      plan.pushes[0] = plan.fallback_push;
+      plan.num_pushes = 1;
+      ++result->fallbacks_used;
+    }
+  }
+  return plan;
+}
+
+bool Mission::MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* plan, MissionAction* action,
+                       MissionResult* result) {
+  const bool grasp = plan->kind == anytime_mcts::Plan::Kind::kGraspNow;
+  const SafetyVerdict verdict = grasp ? safety_.CheckGrasp(world, plan->grasp, config_.safe_height_m, config_.grasp_height_m)
+                                      : safety_.CheckPush(world, plan->pushes[0], config_.safe_height_m);
+  if (verdict.safe) return true;
+  ++result->safety_refusals;
+  action->refused = verdict.Describe();
+  if (log_) log_("  refused: " + action->refused);
+  if (!grasp && plan->has_fallback && safety_.CheckPush(world, plan->fallback_push, config_.safe_height_m).safe) {
+    plan->pushes[0] = plan->fallback_push;
+    plan->num_pushes = 1;
+    if (log_) log_("  running the fallback push instead");
+    return true;
+  }
+  result->reason = "safety_refused: " + action->refused;
+  return false;
+}
+
 MissionResult Mission::Run() {
   MissionResult r;
   if (!BringUp(&r)) return r;
   r.reason = "max_actions";
   while (r.actions < config_.max_actions) {
     // In lockstep the world waits while the controller looks and decides, as the arm would.
-    const Observation seen = observer_.Observe(clock_.Now().time_since_epoch().count());
+    Observation seen;
+    if (!ObserveFresh(&seen, &r)) break;
     const int target = seen.world.scene.target;
-    if (!seen.target_found || target < 0 || target >= seen.world.state.num_objects) {
-      r.reason = "target_not_found";
-      break;
-    }
     if (!seen.world.scene.workspace.Contains(seen.world.state.pose(target).Translation())) {
       r.reason = "target_left_workspace";
       break;
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    const anytime_mcts::Plan plan = planner_.Plan(seen.world, config_.budget);
     MissionAction action;
-    action.decision_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    action.iterations = plan.stats.iterations;
-    action.model_calls = plan.stats.model_calls;
+    anytime_mcts::Plan plan = Decide(seen.world, &action, &r);
+    if (!MakeSafe(seen.world, &plan, &action, &r)) break;  // nothing ran: not an action
     ++r.actions;
     if (log_) log_(DescribeDecision(r.actions, plan, action));
     if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {

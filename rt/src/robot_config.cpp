@@ -105,6 +105,7 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
   r.Optional(root, "estop", [&](const YAML::Node& e) {
     r.CheckKeys(e, "estop", {"can_id"});
     c.estop_can_id = static_cast<std::uint32_t>(r.Integer(r.Required(e, "estop", "can_id"), "estop.can_id", 0x001, 0x7FF, true));
+    c.controller.estop_can_id = c.estop_can_id;
   });
   try {
     c.controller.devices = drivers::LoadDeviceConfig(c.devices_path);

@@ -126,6 +126,28 @@ TEST(ControlCycle, AControllerKilledMidPushLeavesEveryDriveQuickStoppedOnHeartbe
   EXPECT_EQ(rig.plant.JointPositions(), q);
 }
 
+TEST(ControlCycle, AnEStopFrameOnTheBusLatchesTheEStopInTheCycleThatReadsIt) {
+  Rig rig;
+  rig.hardware.WatchEStopId(0x010);
+  EXPECT_THROW(rig.hardware.WatchEStopId(0x181), std::invalid_argument);  // a drive's TPDO
+  drivers::VirtualCanPort& button = rig.bus.AddPort();
+  rig.BringUp();
+  rig.SendMotion(3, {Primitive::MoveAbove(0.40, -0.10, 0.25, 0.0)});
+  rig.RunUntil([](const RobotState&) { return false; }, 50);
+  drivers::CanFrame f;
+  f.id = 0x010;
+  f.dlc = 1;
+  ASSERT_EQ(button.Send(f), drivers::SendStatus::kSent);
+  rig.Step();  // the frame is on the wire during this period, delivered by its end
+  EXPECT_FALSE(rig.state.Front().estop_latched);
+  rig.Step();
+  EXPECT_TRUE(rig.state.Front().estop_latched);
+  const drivers::JointVector held = rig.state.Front().q_command_rad;
+  rig.RunUntil([](const RobotState&) { return false; }, 50);
+  EXPECT_EQ(rig.state.Front().q_command_rad, held);
+  EXPECT_TRUE(rig.state.Front().estop_latched);
+}
+
 TEST(ControlCycle, AllocatesNothingOnTheCycleThreadAfterStart) {
   Rig rig;
   rig.BringUp();

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <optional>
+
 namespace foresight::rt {
 namespace {
 
@@ -13,7 +16,12 @@ using Plan = anytime_mcts::Plan;
 class ScriptedObserver final : public Observer {
  public:
   explicit ScriptedObserver(std::vector<Observation> script) : script_(std::move(script)) {}
-  Observation Observe(std::int64_t) override { return script_[std::min(calls++, script_.size() - 1)]; }
+  // Stamped with the asked time unless the script gives one (a stale frame).
+  Observation Observe(std::int64_t not_before_ns) override {
+    Observation o = script_[std::min(calls++, script_.size() - 1)];
+    if (o.capture_ns == 0) o.capture_ns = not_before_ns;
+    return o;
+  }
   std::size_t calls = 0;
 
  private:
@@ -33,11 +41,14 @@ class ScriptedPlanner final : public anytime_mcts::PushPlanner {
   std::vector<anytime_mcts::Plan> script_;
 };
 
-// The target alone at (x, y) of the world frame (the workspace is x 0.276..0.724, y -0.224..0.224).
-Observation Seen(bool found, bool held = false, double x = 0.5, double y = 0.0) {
+// The target alone at (x, y) of the world frame (the workspace is x 0.276..0.724, y -0.224..0.224),
+// by default away from where the scripted plans move the arm.
+Observation Seen(bool found, bool held = false, double x = 0.65, double y = -0.15) {
   Observation o;
   o.target_found = found;
   o.target_held = held;
+  o.world.scene.objects.push_back(
+      models::MakeUnknownObjectModel(models::Footprint(models::ConvexPolygon::Box({0, 0}, 0.0225, 0.0225)), 0.045));
   o.world.state.num_objects = 1;
   o.world.state.pose(0) = {x, y, 0.0};
   return o;
@@ -63,13 +74,15 @@ Plan GraspPlan(double x, double y, double yaw, double opening_m) {
 }
 
 // Runs a mission against the lockstep rig on a cycle thread with a virtual clock.
-MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner& planner) {
+MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner& planner,
+                         std::optional<MissionConfig> config = std::nullopt) {
   VirtualClock clock(TimePoint(Nanoseconds(0)));
   CycleConfig cc;
   cc.period = Nanoseconds(rig.config.bus.CyclePeriodNs());
   cc.realtime.fifo_priority = 0;
   MissionConfig mc;
   mc.budget.iterations = 1;
+  if (config) mc = *config;
   Mission mission(mc, clock, rig.commands, rig.state, observer, planner);
   mission.SetLockstepClock(&clock);
   rig.cycle.SetLockstepClock(&clock);
@@ -109,6 +122,108 @@ TEST(Mission, PushesThenGraspsThroughTheCycle) {
   EXPECT_NEAR(lowest, 0.005, 0.002);
   EXPECT_EQ(planner.calls, 2u);
   EXPECT_EQ(observer.calls, 3u);
+}
+
+// The planner's clock, moved only by the planner below: lateness without wall-clock waits.
+class StepClock final : public anytime_mcts::TimeSource {
+ public:
+  std::chrono::steady_clock::time_point Now() const override { return t; }
+  std::chrono::steady_clock::time_point t{};
+};
+
+class LatePlanner final : public anytime_mcts::PushPlanner {
+ public:
+  LatePlanner(StepClock& clock, double late_ms, anytime_mcts::Plan plan)
+      : clock_(clock), late_ms_(late_ms), plan_(std::move(plan)) {}
+  anytime_mcts::Plan Plan(const models::PlanarWorld&, const anytime_mcts::Budget&) override {
+    clock_.t += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double, std::milli>(late_ms_));
+    return plan_;
+  }
+  void Stop() override {}
+
+ private:
+  StepClock& clock_;
+  double late_ms_;
+  anytime_mcts::Plan plan_;
+};
+
+TEST(Mission, APlanLaterThanBudgetPlusFiveMillisecondsIsDiscardedForTheFallbackPush) {
+  // Planned: a push along y at x 0.40; the fallback known at the search's start: along x at y 0.05.
+  Plan planned = PushPlan(0.40, -0.05, 1.5708, 0.08);
+  planned.fallback_push = PushPlan(0.40, 0.05, 0.0, 0.08).pushes[0];
+  planned.has_fallback = true;
+  for (const double late_ms : {14.0, 16.0}) {
+    Rig rig;
+    rig.plant.kinematics = &rig.kinematics;
+    StepClock clock;
+    LatePlanner planner(clock, late_ms, planned);
+    ScriptedObserver observer({Seen(true)});
+    MissionConfig mc;
+    mc.budget.time_ms = 10.0;
+    mc.budget.clock = &clock;
+    mc.max_actions = 1;
+    const MissionResult r = RunMission(rig, observer, planner, mc);
+    ASSERT_EQ(r.log.size(), 1u);
+    const bool late = late_ms > 15.0;
+    EXPECT_EQ(r.discarded_plans, late ? 1 : 0) << late_ms;
+    EXPECT_EQ(r.fallbacks_used, late ? 1 : 0) << late_ms;
+    EXPECT_EQ(r.log[0].discarded, late);
+    EXPECT_NEAR(r.log[0].decision_ms, late_ms, 1e-9);
+    // The arm ran the fallback's line when late, the planned one otherwise.
+    const Eigen::Vector3d end = late ? Eigen::Vector3d(0.48, 0.05, 0.01) : Eigen::Vector3d(0.40, 0.03, 0.01);
+    double closest = 1.0;
+    for (const Eigen::Vector3d& p : rig.plant.tool_path) closest = std::min(closest, (p - end).norm());
+    EXPECT_LT(closest, 0.003) << late_ms;
+  }
+}
+
+TEST(Mission, APushWhoseSweepWouldHitATallObjectIsRefusedAndNeverRuns) {
+  Rig rig;
+  rig.plant.kinematics = &rig.kinematics;
+  Observation seen = Seen(true, false, 0.40, 0.15);
+  seen.world.scene.objects.push_back(
+      models::MakeUnknownObjectModel(models::Footprint(models::ConvexPolygon::Box({0, 0}, 0.025, 0.025)), 0.20));
+  seen.world.state.pose(seen.world.state.num_objects++) = {0.50, 0.05, 0.0};
+  ScriptedObserver observer({seen});
+  ScriptedPlanner planner({PushPlan(0.40, 0.05, 0.0, 0.12)});  // straight into the 20 cm object
+  const MissionResult r = RunMission(rig, observer, planner);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.reason, "safety_refused: push line: the body would hit object 1 (0.200 m tall)");
+  EXPECT_EQ(r.safety_refusals, 1);
+  EXPECT_EQ(r.actions, 0);
+  // The arm never left its home height.
+  double lowest = 1.0;
+  for (const Eigen::Vector3d& p : rig.plant.tool_path) lowest = std::min(lowest, p.z());
+  EXPECT_GT(lowest, 0.29);
+}
+
+TEST(Mission, StalePerceptionHoldsAndLooksAgainInsteadOfMovingBlind) {
+  Observation stale = Seen(true);
+  stale.capture_ns = 1;  // taken long before the arm got home
+  {
+    // Two stale frames, then a fresh one: the mission holds, then goes on.
+    Rig rig;
+    ScriptedObserver observer({stale, stale, Seen(true), Seen(true, true)});
+    ScriptedPlanner planner({GraspPlan(0.45, 0.0, 0.0, 0.065)});
+    const MissionResult r = RunMission(rig, observer, planner);
+    EXPECT_TRUE(r.success) << r.reason;
+    EXPECT_EQ(r.stale_observations, 2);
+    EXPECT_EQ(planner.calls, 1u);
+  }
+  {
+    // Nothing but stale frames: no decision, no motion, the reason says why.
+    Rig rig;
+    rig.plant.kinematics = &rig.kinematics;
+    ScriptedObserver observer({stale});
+    ScriptedPlanner planner({GraspPlan(0.45, 0.0, 0.0, 0.065)});
+    const MissionResult r = RunMission(rig, observer, planner);
+    EXPECT_EQ(r.reason, "perception_stale: no frame taken after the motion ended");
+    EXPECT_EQ(r.stale_observations, 3);
+    EXPECT_EQ(planner.calls, 0u);
+    double lowest = 1.0;
+    for (const Eigen::Vector3d& p : rig.plant.tool_path) lowest = std::min(lowest, p.z());
+    EXPECT_GT(lowest, 0.29);
+  }
 }
 
 TEST(Mission, AFailedGraspLetsGoAndTriesAgainUpToTheActionCap) {

@@ -136,6 +136,10 @@ struct Plan {
   std::array<models::Push, kMaxPlanDepth> pushes{};  // kPush: the first push and its continuation
   int num_pushes = 0;
   double expected_value = 0.0;                     // discounted grasp score the plan expects
+  // The heuristic first push, known before the search began (the first root candidate in
+  // heuristic order): what a caller runs instead when the plan came back too late to use.
+  models::Push fallback_push;
+  bool has_fallback = false;
   PlanStats stats;
 };
 

@@ -129,6 +129,8 @@ struct EpisodeResult {
   // Through the controller only: control cycles run, overrunning cycles (wall-clock runs), time the
   // wrist moved, the hash of every CAN frame on the bus (bit-identical episodes have equal hashes).
   std::int64_t cycles = 0, overruns = 0;
+  int discarded_plans = 0;  // later than budget + 5 ms: the fallback push ran instead
+  int safety_refusals = 0;  // planned motions the safety check refused
   double motion_s = 0.0;
   double cycle_compute_us_p99 = 0.0;  // the cycle's Read..Write on the wall clock
   std::uint64_t frames_hash = 0;

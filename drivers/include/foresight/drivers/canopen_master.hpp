@@ -98,6 +98,15 @@ class CanopenMaster {
   // Per cycle, RT-safe: the RPDOs of PDO-enabled nodes, then SYNC (drives apply the RPDOs at
   // that SYNC and answer with their TPDOs), then flushes the transport.
   void SendOutputs();
+  // Configure time: a frame with this 11-bit id (from no configured node) is an e-stop request;
+  // TakeEStop() says whether one arrived since the last call. Throws std::invalid_argument for
+  // an id a configured node already uses or one above 0x7FF.
+  void WatchEStopId(std::uint32_t id);
+  bool TakeEStop() {
+    const bool seen = estop_seen_;
+    estop_seen_ = false;
+    return seen;
+  }
   // Per cycle, RT-safe: the controller's heartbeat when due (BusConfig::master_heartbeat_ms).
   void ProduceHeartbeat(std::int64_t now_ns);
 
@@ -113,7 +122,7 @@ class CanopenMaster {
   static constexpr int kPdoTimeoutCycles = 25;
 
  private:
-  enum class Route : std::uint8_t { kNone, kTpdo, kHeartbeat, kEmcy, kSdo };
+  enum class Route : std::uint8_t { kNone, kTpdo, kHeartbeat, kEmcy, kSdo, kEStop };
   struct RouteEntry {
     Route route = Route::kNone;
     std::uint8_t node = 0;
@@ -141,6 +150,7 @@ class CanopenMaster {
   std::array<RouteEntry, kMaxStandardId + 1> routes_{};  // by 11-bit id, built at configure time
   MasterCounters counters_;
   std::int64_t next_heartbeat_ns_ = 0;
+  bool estop_seen_ = false;
 };
 
 }  // namespace foresight::drivers

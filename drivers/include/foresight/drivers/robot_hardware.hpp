@@ -85,6 +85,10 @@ class RobotHardware {
   const FaultRecord& first_fault() const { return first_fault_; }
   const FaultRecord& node_fault(int node) const { return devices_[static_cast<std::size_t>(node)].fault; }
   const CanopenMaster& master() const { return master_; }
+  // Configure time: frames with this id latch an e-stop request (CanopenMaster::WatchEStopId).
+  void WatchEStopId(std::uint32_t id) { master_.WatchEStopId(id); }
+  // Per cycle: whether an e-stop frame arrived in the last Read.
+  bool TakeEStopFrame() { return master_.TakeEStop(); }
   const Cia402Drive& drive(int node) const { return devices_[static_cast<std::size_t>(node)].drive; }
   double cycle_period_s() const { return cycle_period_s_; }
 

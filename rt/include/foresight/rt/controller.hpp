@@ -11,6 +11,7 @@
 #include "foresight/rt/mission.hpp"
 
 #include <memory>
+#include <optional>
 
 namespace foresight::rt {
 
@@ -19,6 +20,7 @@ struct ControllerConfig {
   RealtimeOptions realtime{};     // the cycle thread's; the period is the bus's cycle rate
   ControlConfig control{};
   MissionConfig mission{};
+  std::optional<std::uint32_t> estop_can_id;  // a frame with this id latches the e-stop
 };
 
 // What a run measured besides the mission's result.

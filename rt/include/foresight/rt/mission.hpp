@@ -22,6 +22,7 @@
 #include "foresight/rt/clock.hpp"
 #include "foresight/rt/control_cycle.hpp"
 #include "foresight/rt/observer.hpp"
+#include "foresight/rt/safety.hpp"
 
 #include <functional>
 #include <string>
@@ -37,11 +38,15 @@ struct MissionConfig {
   Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};  // tool point between actions, out of the camera's way
   double home_yaw_rad = 0.0;
   int max_actions = 15;
-  anytime_mcts::Budget budget;       // per decision (time_ms counts from the request)
+  int observe_attempts = 3;          // frames to wait for a fresh one showing the target
+  // Per decision (time_ms counts from the request, on budget.clock); a plan later than
+  // time_ms + 5 ms is discarded for the planner's fallback push.
+  anytime_mcts::Budget budget;
   std::int64_t step_timeout_ns = 60'000'000'000;  // bring-up, one action's motion
   Eigen::Vector2d p_BW_m = Eigen::Vector2d::Zero();  // the world origin in the base frame (planar)
   double yaw_BW_rad = 0.0;
   std::vector<std::string> node_names;  // by node index, to name a faulty device (Controller fills it)
+  SafetyConfig safety{};
 };
 
 struct MissionAction {
@@ -50,15 +55,21 @@ struct MissionAction {
   models::Grasp planned;   // W, for a grasp
   double decision_ms = 0.0;
   std::int64_t iterations = 0, model_calls = 0;  // the planner's (PlanStats)
+  bool discarded = false;  // the plan came back later than budget + 5 ms; the fallback ran
+  std::string refused;     // the safety check's verdict on the planned motion, when it refused it
   bool held = false;       // a grasp that holds the target
 };
 
 struct MissionResult {
   bool success = false;
-  // "success", "max_actions", "target_not_found", "target_left_workspace", "setpoint_refused: ...", "fault: ...",
+  // "success", "max_actions", "target_not_found", "target_left_workspace", "setpoint_refused: ...", "safety_refused: ...", "perception_stale: ...",
+  // "fault: ...",
   // "timeout: ..."
   std::string reason;
   int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
+  int discarded_plans = 0, fallbacks_used = 0;  // late plans, and those replaced by the fallback push
+  int safety_refusals = 0;  // decisions whose motion the safety check refused (SafetyChecker)
+  int stale_observations = 0;  // frames older than the motion's end, or without the target (held)
   std::vector<MissionAction> log;
 };
 
@@ -84,7 +95,13 @@ class Mission {
 
  private:
   enum class Wait : std::uint8_t { kDone, kRefused, kFault, kTimeout };
+  static constexpr double kLateMarginMs = 5.0;
   bool BringUp(MissionResult* result);
+  bool ObserveFresh(Observation* seen, MissionResult* result);
+  anytime_mcts::Plan Decide(const models::PlanarWorld& world, MissionAction* action, MissionResult* result);
+  // The safety check of a decision's motion; a refused push gives way to the fallback push when
+  // that one passes. False: nothing safe to run (result->reason says what hit what).
+  bool MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* plan, MissionAction* action, MissionResult* result);
   Wait Execute(const ControlCommand& command, MissionResult* result);
   void Send(const ControlCommand& command);
   // Until `done(state)` holds (true) or the timeout passes on the clock (false).
@@ -100,6 +117,7 @@ class Mission {
   Observer& observer_;
   anytime_mcts::PushPlanner& planner_;
   VirtualClock* lockstep_ = nullptr;
+  SafetyChecker safety_;
   MissionLog log_;
   std::uint64_t next_id_ = 1;
 };
