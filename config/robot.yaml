@@ -10,7 +10,7 @@ cycle:                        # the real-time cycle thread (the period is drives
   cpu: 1                      # pinned away from CPU 0; -1: any
   lock_memory: true           # mlockall + mallopt
 mission:
-  safe_height_m: 0.15         # tool point above the table for moves over the scene
+  safe_height_m: 0.10         # tool point above the table for moves over the scene
   grasp_height_m: 0.005       # pad bottoms above the table while closing on the target
   push_speed_m_s: 0.05        # quasi-static
   grasp_force_n: 40

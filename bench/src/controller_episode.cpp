@@ -39,6 +39,8 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   r.reason = m.reason;
   for (const rt::MissionAction& a : m.log) {
     r.decision_ms.push_back(a.decision_ms);
+    r.action_done_ns.push_back(a.done_ns);
+    r.action_observed_ns.push_back(a.observed_ns);
     r.decision_iterations.push_back(a.iterations);
     r.decision_model_calls.push_back(a.model_calls);
     if (a.grasp) {

@@ -65,6 +65,13 @@ void SimRobot::AdvanceTo(std::int64_t now_ns) {
   bus_.AdvanceTo(now_ns);
   drives_.Step(now_ns);
   Listen();
+  // A frame taken during this period is handed over once the period's work is done, so that a
+  // new request from the mission cannot race with the steps after it.
+  if (frame_ready_) {
+    frame_ready_ = false;
+    observed_.store(true, std::memory_order_release);
+    if (lockstep_ != nullptr) lockstep_->Hold(true);
+  }
 }
 
 void SimRobot::PhysicsStep(std::int64_t t_ns) {
@@ -96,8 +103,7 @@ void SimRobot::PhysicsStep(std::int64_t t_ns) {
   const bool lifted = world_.Pose(world_.target_index()).p_W.z() - target_start_z_m_ > 0.05;
   observation_.target_held = lifted && arm_.target_left && arm_.target_right;
   observe_after_ns_.store(-1, std::memory_order_relaxed);
-  observed_.store(true, std::memory_order_release);
-  if (lockstep_ != nullptr) lockstep_->Hold(true);
+  frame_ready_ = true;
 }
 
 void SimRobot::CoupleGripper(double world_opening_m) {

@@ -156,6 +156,14 @@ bool MotionGenerator::StartLine(const Eigen::Vector3d& p_goal, double speed_m_s)
   const Eigen::Vector3d delta = p_goal - X_start_.translation();
   distance_ = delta.norm();
   line_direction_ = distance_ > 1e-12 ? Eigen::Vector3d(delta / distance_) : Eigen::Vector3d::Zero();
+  // An end out of reach says so, before the samples meet the boundary's singularity on the way.
+  Eigen::Isometry3d X_goal = X_start_;
+  X_goal.translation() = p_goal;
+  JointVector q_goal;
+  if (!kinematics_.Inverse(X_goal, q_, q_goal)) {
+    Fail(MotionError::kUnreachable);
+    return false;
+  }
   // Sample the line: every point must be reachable, and the steepest joint rate bounds the pace.
   JointVector q_prev = q_;
   JointVector max_rate = JointVector::Zero();

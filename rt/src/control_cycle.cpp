@@ -32,6 +32,9 @@ void ControlCycle::Cycle(const CycleTiming& timing) {
   compute_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - work_start).count());
   Publish(timing);
   if (plant_ != nullptr) plant_->AdvanceTo(now_ns + static_cast<std::int64_t>(hardware_.cycle_period_s() * 1e9 + 0.5));
+  // Held only once this cycle's work, the plant's included, is done: what the mission does
+  // while held cannot race with it.
+  if (hold_) lockstep_->Hold(true);
 }
 
 bool ControlCycle::MissionEvent(const RobotState& a, const RobotState& b) {
@@ -127,11 +130,9 @@ void ControlCycle::Publish(const CycleTiming& timing) {
   s.refused_joint = refused_joint_;
   s.fault = hardware_.first_fault();
   s.commands_dropped = dropped_;
-  const bool event = MissionEvent(published_, s);
+  hold_ = lockstep_ != nullptr && MissionEvent(published_, s);
   published_ = s;
   state_.Publish();
-  // Published before held: the mission sees this state once it sees the hold.
-  if (lockstep_ != nullptr && event) lockstep_->Hold(true);
 }
 
 }  // namespace foresight::rt

@@ -76,22 +76,34 @@ Eigen::Vector2d Mission::ToBase(const models::Vec2& p_W) const {
 
 double Mission::YawToBase(double yaw_W) const { return models::WrapAngle(yaw_W + config_.yaw_BW_rad); }
 
+// From home: turn the closing axis to `yaw` in place (the last wrist only), go down to the safe
+// height, then straight across to above (x, y). Every move of the tool is a straight line the
+// safety check and the tool box can judge; a joint-space move across the scene is not.
+Primitive TurnAtHome(const MissionConfig& c, double yaw_B) {
+  return Primitive::MoveAbove(c.home_B_m.x(), c.home_B_m.y(), c.home_B_m.z(), yaw_B);
+}
+
 ControlCommand Mission::PushCommand(const models::Push& push, std::uint64_t id) const {
   const Eigen::Vector2d start = ToBase(push.start_W);
   const Eigen::Vector2d end = ToBase(push.start_W + push.length_m * push.Direction());
-  const double yaw = YawToBase(push.direction_rad);
-  return Motion(id, {Primitive::CloseGripper(config_.grasp_force_n),
-                     Primitive::MoveAbove(start.x(), start.y(), config_.safe_height_m, yaw),
-                     Primitive::Descend(push.height_m), Primitive::PushLine(end.x(), end.y(), config_.push_speed_m_s),
-                     Primitive::Lift(config_.safe_height_m)});
+  return Motion(id, {Primitive::CloseGripper(config_.grasp_force_n), TurnAtHome(config_, YawToBase(push.direction_rad)),
+                     Primitive::Descend(config_.safe_height_m),
+                     Primitive::PushLine(start.x(), start.y(), config_.travel_speed_m_s), Primitive::Descend(push.height_m),
+                     Primitive::PushLine(end.x(), end.y(), config_.push_speed_m_s), Primitive::Lift(config_.safe_height_m)});
 }
 
 ControlCommand Mission::GraspCommand(const models::Grasp& grasp, std::uint64_t id) const {
   const Eigen::Vector2d c = ToBase(grasp.pose_W.Translation());
-  return Motion(id, {Primitive::OpenGripper(1000.0 * grasp.opening_m),
-                     Primitive::MoveAbove(c.x(), c.y(), config_.safe_height_m, YawToBase(grasp.pose_W.yaw_rad)),
+  return Motion(id, {Primitive::OpenGripper(1000.0 * grasp.opening_m), TurnAtHome(config_, YawToBase(grasp.pose_W.yaw_rad)),
+                     Primitive::Descend(config_.safe_height_m), Primitive::PushLine(c.x(), c.y(), config_.travel_speed_m_s),
                      Primitive::Descend(config_.grasp_height_m), Primitive::CloseGripper(config_.grasp_force_n),
                      Primitive::Lift(config_.safe_height_m)});
+}
+
+ControlCommand Mission::ReturnCommand(std::uint64_t id) const {
+  const Eigen::Vector3d& h = config_.home_B_m;
+  return Motion(id, {Primitive::Lift(config_.safe_height_m), Primitive::PushLine(h.x(), h.y(), config_.travel_speed_m_s),
+                     Primitive::Lift(h.z()), TurnAtHome(config_, config_.home_yaw_rad)});
 }
 
 ControlCommand Mission::HomeCommand(std::uint64_t id) const {
@@ -243,6 +255,7 @@ MissionResult Mission::Run() {
       break;
     }
     MissionAction action;
+    action.observed_ns = seen.capture_ns;
     anytime_mcts::Plan plan = Decide(seen.world, &action, &r);
     if (!MakeSafe(seen.world, &plan, &action, &r)) break;  // nothing ran: not an action
     ++r.actions;
@@ -253,7 +266,8 @@ MissionResult Mission::Run() {
       ++r.grasp_attempts;
       // Grasp and lift, then look whether the target came along (the arm holds still meanwhile).
       const Wait done = Execute(GraspCommand(plan.grasp, next_id_++), &r);
-      if (done == Wait::kDone) action.held = observer_.Observe(clock_.Now().time_since_epoch().count()).target_held;
+      action.done_ns = clock_.Now().time_since_epoch().count();
+      if (done == Wait::kDone) action.held = observer_.Observe(action.done_ns).target_held;
       r.log.push_back(action);
       if (done != Wait::kDone) return r;
       if (log_) log_(std::string("  grasp ") + (action.held ? "holds the target" : "missed: the target is not between the fingers"));
@@ -269,10 +283,12 @@ MissionResult Mission::Run() {
     } else {
       action.push = plan.pushes[0];
       ++r.pushes;
+      const Wait done = Execute(PushCommand(plan.pushes[0], next_id_++), &r);
+      action.done_ns = clock_.Now().time_since_epoch().count();
       r.log.push_back(action);
-      if (Execute(PushCommand(plan.pushes[0], next_id_++), &r) != Wait::kDone) return r;
+      if (done != Wait::kDone) return r;
     }
-    if (Execute(HomeCommand(next_id_++), &r) != Wait::kDone) return r;
+    if (Execute(ReturnCommand(next_id_++), &r) != Wait::kDone) return r;
   }
   return r;
 }

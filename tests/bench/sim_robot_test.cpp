@@ -37,6 +37,14 @@ TEST(SimRobot, TheSameSeedGivesABitIdenticalEpisodeAndCanLog) {
   const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-hard")[0]);
   const EpisodeResult a = RunControllerEpisode(scene, "vft-hard", 3, Deterministic());
   const EpisodeResult b = RunControllerEpisode(scene, "vft-hard", 3, Deterministic());
+  EXPECT_EQ(a.action_observed_ns, b.action_observed_ns);
+  EXPECT_EQ(a.action_done_ns, b.action_done_ns);
+  ASSERT_EQ(a.grasp_records.size(), b.grasp_records.size());
+  for (std::size_t i = 0; i < a.grasp_records.size(); ++i) {
+    EXPECT_EQ(a.grasp_records[i].pose.x_m, b.grasp_records[i].pose.x_m);
+    EXPECT_EQ(a.grasp_records[i].pose.yaw_rad, b.grasp_records[i].pose.yaw_rad);
+    EXPECT_EQ(a.grasp_records[i].opening_m, b.grasp_records[i].opening_m);
+  }
   EXPECT_EQ(a.frames_hash, b.frames_hash);
   EXPECT_EQ(a.cycles, b.cycles);
   EXPECT_EQ(a.reason, b.reason);

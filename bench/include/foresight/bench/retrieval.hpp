@@ -130,6 +130,8 @@ struct EpisodeResult {
   // wrist moved, the hash of every CAN frame on the bus (bit-identical episodes have equal hashes).
   std::int64_t cycles = 0, overruns = 0;
   int discarded_plans = 0;  // later than budget + 5 ms: the fallback push ran instead
+  std::vector<std::int64_t> action_done_ns;  // when each action's motion finished (controller clock)
+  std::vector<std::int64_t> action_observed_ns;  // when the frame each action was decided on was taken
   int safety_refusals = 0;  // planned motions the safety check refused
   double motion_s = 0.0;
   double cycle_compute_us_p99 = 0.0;  // the cycle's Read..Write on the wall clock

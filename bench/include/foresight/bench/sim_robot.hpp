@@ -80,6 +80,7 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer {
   std::atomic<std::int64_t> observe_after_ns_{-1};
   std::int64_t observe_asked_ns_ = 0;
   std::atomic<bool> observed_{false};
+  bool frame_ready_ = false;  // taken this period, handed over at its end (cycle thread only)
   rt::Observation observation_;
 };
 

@@ -30,10 +30,11 @@ class WallClock final : public Clock {
 };
 
 // Starts at `start` and moves only forward: SleepUntil jumps to its deadline, Advance by a step.
-// While held, SleepUntil waits until released. Lockstep protocol: only the cycle thread holds
-// (ControlCycle at a state change the mission waits for, a simulated plant when an observation is
-// due), only the mission releases (once it has queued what it decided); so every exchange between
-// them happens at a virtual time fixed by the episode, never by thread timing.
+// While held, SleepUntil waits until released. Lockstep protocol: only the cycle thread holds,
+// and only at the end of a cycle, its plant's work included (ControlCycle after a state change
+// the mission waits for, a simulated plant when an observation is due); only the mission releases
+// (once it has queued what it decided); so every exchange between them happens at a virtual time
+// fixed by the episode, never by thread timing.
 class VirtualClock final : public Clock {
  public:
   explicit VirtualClock(TimePoint start = TimePoint(std::chrono::seconds(1))) : now_ns_(start.time_since_epoch().count()) {}

@@ -135,6 +135,7 @@ class ControlCycle final : public CycleTask {
   LockstepPlant* plant_;
   VirtualClock* lockstep_ = nullptr;
   RobotState published_{};  // the previous cycle's state, for MissionEvent
+  bool hold_ = false;       // this cycle ends with the lockstep clock held
   ComputeHistogram compute_;
   std::atomic<bool> estop_request_{false};
   bool estop_latched_ = false;

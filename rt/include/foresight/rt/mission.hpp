@@ -5,13 +5,17 @@
 // seen, or out of the workspace), a refused set point or a fault (failed, with the reason).
 //
 // Primitives (the tool point is the middle of the pads' bottom edge; the closing axis is the
-// tool's x axis, turned by the yaw about the base z axis):
-//  push:  close the fingers -> move above the start at the safe height, closing axis along the
-//         push -> descend to the push's height -> push line -> lift to the safe height;
-//  grasp: open to Grasp::opening_m -> move above at the safe height, closing axis at the grasp
-//         yaw -> descend to the grasp height -> close with the force limit -> lift to the safe
-//         height (straight up further would stretch the arm into its elbow singularity at the
-//         workspace's far edge) and look whether the target came along; if not, open there.
+// tool's x axis, turned by the yaw about the base z axis). Every move across the scene is a
+// straight line, which the safety check and the tool box judge before and while it runs:
+//  push:  close the fingers -> turn the closing axis along the push at home -> down to the safe
+//         height -> straight to above the start -> descend to the push's height -> push line ->
+//         lift to the safe height;
+//  grasp: open to Grasp::opening_m -> turn to the grasp yaw at home -> down to the safe height ->
+//         straight to above the target -> descend to the grasp height -> close with the force
+//         limit -> lift to the safe height (straight up further would stretch the arm into its
+//         elbow singularity at the workspace's far edge) and look whether the target came
+//         along; if not, open there;
+//  return: straight back above home at the safe height -> up to home -> turn to the home yaw.
 // The planner works in the world frame W, the arm in its base frame B: X_BW maps one to the other.
 //
 // One thread. The queue, the state buffer, the clock, the observer and the planner must outlive
@@ -31,9 +35,10 @@
 namespace foresight::rt {
 
 struct MissionConfig {
-  double safe_height_m = 0.15;       // tool point above the table for moves over the scene
+  double safe_height_m = 0.10;       // tool point above the table for moves over the scene
   double grasp_height_m = 0.005;     // ... while closing on the target
   double push_speed_m_s = 0.05;      // quasi-static
+  double travel_speed_m_s = 0.25;    // straight moves at the safe height
   double grasp_force_n = 40.0;
   Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};  // tool point between actions, out of the camera's way
   double home_yaw_rad = 0.0;
@@ -55,6 +60,8 @@ struct MissionAction {
   models::Grasp planned;   // W, for a grasp
   double decision_ms = 0.0;
   std::int64_t iterations = 0, model_calls = 0;  // the planner's (PlanStats)
+  std::int64_t observed_ns = 0;  // capture time of the frame it was decided on (controller clock)
+  std::int64_t done_ns = 0;      // when its motion finished (controller clock)
   bool discarded = false;  // the plan came back later than budget + 5 ms; the fallback ran
   std::string refused;     // the safety check's verdict on the planned motion, when it refused it
   bool held = false;       // a grasp that holds the target
@@ -91,7 +98,8 @@ class Mission {
   // The motion of one decision, in the arm's base frame (public for tests and pictures).
   ControlCommand PushCommand(const models::Push& push_W, std::uint64_t id) const;
   ControlCommand GraspCommand(const models::Grasp& grasp_W, std::uint64_t id) const;
-  ControlCommand HomeCommand(std::uint64_t id) const;
+  ControlCommand HomeCommand(std::uint64_t id) const;    // bring-up: a joint move from anywhere
+  ControlCommand ReturnCommand(std::uint64_t id) const;  // after an action: straight lines home
 
  private:
   enum class Wait : std::uint8_t { kDone, kRefused, kFault, kTimeout };

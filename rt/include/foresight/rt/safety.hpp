@@ -24,7 +24,9 @@ namespace foresight::rt {
 
 struct GripperGeometry {
   double pad_thickness_m = 0.00635, pad_width_m = 0.022, pad_height_m = 0.0375;  // 2F-85 pads
-  double finger_thickness_m = 0.012, finger_width_m = 0.022, finger_height_m = 0.050;  // above the pads
+  // The distal finger links above the pads, flush with them (the reference world's gripper has
+  // the pads only; a wider finger would refuse grasps the pads' clearance allows).
+  double finger_thickness_m = 0.00635, finger_width_m = 0.022, finger_height_m = 0.050;
   double body_x_m = 0.090, body_y_m = 0.065, body_height_m = 0.0865;  // up to the flange
 };
 
