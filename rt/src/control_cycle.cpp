@@ -27,6 +27,7 @@ void ControlCycle::Cycle(const CycleTiming& timing) {
   hardware_.Read(now_ns);
   if (estop_request_.exchange(false, std::memory_order_relaxed) || hardware_.TakeEStopFrame()) estop_latched_ = true;
   TakeCommands(now_ns);
+  if (recovering_) FinishRecovery();
   Update();
   hardware_.Write();
   compute_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - work_start).count());
@@ -49,7 +50,10 @@ void ControlCycle::TakeCommands(std::int64_t now_ns) {
     switch (c.kind) {
       case ControlCommand::Kind::kConfigure: hardware_.Configure(now_ns); break;
       case ControlCommand::Kind::kActivate: hardware_.Activate(); break;
-      case ControlCommand::Kind::kRecover: hardware_.Recover(now_ns); break;
+      case ControlCommand::Kind::kRecover:
+        hardware_.Recover(now_ns);
+        recovering_ = true;
+        break;
       case ControlCommand::Kind::kHold:
         motion_.Reset(motion_.setpoint_rad());
         setpoint_refused_ = false;
@@ -70,6 +74,17 @@ void ControlCycle::TakeCommands(std::int64_t now_ns) {
       }
     }
   }
+}
+
+void ControlCycle::FinishRecovery() {
+  // After kRecover: once every device that was reconfigured is inactive again, enable them (the
+  // healthy ones never stopped being active), so the arm runs again.
+  for (int i = 0; i < hardware_.num_nodes(); ++i) {
+    const drivers::LifecycleState s = hardware_.node_state(i);
+    if (s == drivers::LifecycleState::kConfiguring || s == drivers::LifecycleState::kUnconfigured) return;
+  }
+  hardware_.Activate();
+  recovering_ = false;
 }
 
 void ControlCycle::Update() {

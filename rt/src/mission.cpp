@@ -148,7 +148,7 @@ Mission::Wait Mission::Execute(const ControlCommand& command, MissionResult* res
           result->reason = s.motion_error == drivers::MotionError::kUnreachable ? "fault: a motion target is out of reach"
                            : s.motion_error == drivers::MotionError::kSingular  ? "fault: a motion line passes a singularity"
                                                                                 : "fault: a motion breaks a joint limit";
-          outcome = Wait::kFault;
+          outcome = Wait::kMotionError;
         } else if (s.command_done == command.id) {
           outcome = Wait::kDone;
         } else {
@@ -241,6 +241,30 @@ bool Mission::MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* pla
   return false;
 }
 
+Mission::Step Mission::Act(const ControlCommand& command, MissionResult* result) {
+  const Wait done = Execute(command, result);
+  if (done == Wait::kDone) return Step::kDone;
+  // A device fault (not an e-stop, which waits for the operator): recover, go home, look again.
+  const RobotState& s = state_.Read();
+  if (done != Wait::kFault || s.estop_latched || result->recoveries >= config_.max_recoveries) return Step::kEnd;
+  result->faults.push_back(result->reason);
+  if (log_) log_("  " + result->reason + "; recovering");
+  ++result->recoveries;
+  Send(Lifecycle(ControlCommand::Kind::kRecover));
+  const bool back = Await(
+      [](const RobotState& st) {
+        return st.arm == LifecycleState::kActive && st.gripper_state == LifecycleState::kActive && !st.arm_stopped &&
+               st.fault.reason == drivers::FaultReason::kNone;
+      },
+      config_.step_timeout_ns);
+  if (!back) {
+    result->reason += "; recovery failed";
+    return Step::kEnd;
+  }
+  result->reason = "max_actions";
+  return Execute(ReturnCommand(next_id_++), result) == Wait::kDone ? Step::kRecovered : Step::kEnd;
+}
+
 MissionResult Mission::Run() {
   MissionResult r;
   if (!BringUp(&r)) return r;
@@ -265,11 +289,12 @@ MissionResult Mission::Run() {
       action.planned = plan.grasp;
       ++r.grasp_attempts;
       // Grasp and lift, then look whether the target came along (the arm holds still meanwhile).
-      const Wait done = Execute(GraspCommand(plan.grasp, next_id_++), &r);
+      const Step done = Act(GraspCommand(plan.grasp, next_id_++), &r);
       action.done_ns = clock_.Now().time_since_epoch().count();
-      if (done == Wait::kDone) action.held = observer_.Observe(action.done_ns).target_held;
+      if (done == Step::kDone) action.held = observer_.Observe(action.done_ns).target_held;
       r.log.push_back(action);
-      if (done != Wait::kDone) return r;
+      if (done == Step::kEnd) return r;
+      if (done == Step::kRecovered) continue;
       if (log_) log_(std::string("  grasp ") + (action.held ? "holds the target" : "missed: the target is not between the fingers"));
       if (action.held) {
         ++r.grasp_successes;
@@ -278,17 +303,19 @@ MissionResult Mission::Run() {
         break;
       }
       // Let go of whatever the fingers hold where they are, then go home and look again.
-      const ControlCommand release = Motion(next_id_++, {Primitive::OpenGripper(85.0)});
-      if (Execute(release, &r) != Wait::kDone) return r;
+      const Step released = Act(Motion(next_id_++, {Primitive::OpenGripper(85.0)}), &r);
+      if (released == Step::kEnd) return r;
+      if (released == Step::kRecovered) continue;
     } else {
       action.push = plan.pushes[0];
       ++r.pushes;
-      const Wait done = Execute(PushCommand(plan.pushes[0], next_id_++), &r);
+      const Step done = Act(PushCommand(plan.pushes[0], next_id_++), &r);
       action.done_ns = clock_.Now().time_since_epoch().count();
       r.log.push_back(action);
-      if (done != Wait::kDone) return r;
+      if (done == Step::kEnd) return r;
+      if (done == Step::kRecovered) continue;
     }
-    if (Execute(ReturnCommand(next_id_++), &r) != Wait::kDone) return r;
+    if (Act(ReturnCommand(next_id_++), &r) == Step::kEnd) return r;
   }
   return r;
 }

@@ -30,7 +30,17 @@ class EmulatedDrives final : public LockstepPlant {
       drives.Step(t);
     }
     last_ns_ = now_ns;
-    if (kinematics != nullptr) tool_path.push_back(kinematics->Forward(JointPositions()).translation());
+    if (kinematics != nullptr) {
+      const Eigen::Vector3d p = kinematics->Forward(JointPositions()).translation();
+      tool_path.push_back(p);
+      gripper_path.push_back(drives.drive(config_->GripperNode()).position());
+      // A drive fault once the tool is low and moving along +x past `fault_after_x_m` (mid-push).
+      if (fault_node >= 0 && !fault_injected && p.z() < 0.02 && p.x() > fault_after_x_m) {
+        drives.drive(fault_node).InjectFault(fault_code);
+        fault_injected = true;
+        fault_at_path = tool_path.size();
+      }
+    }
     own_allocations += ThreadAllocationCount() - before;
   }
   // The emulated axes' positions, by joint.
@@ -45,6 +55,12 @@ class EmulatedDrives final : public LockstepPlant {
   // Set to record the tool point of the emulated joints after every period.
   const drivers::Ur5eKinematics* kinematics = nullptr;
   std::vector<Eigen::Vector3d> tool_path;
+  int fault_node = -1;  // set to inject `fault_code` into this drive mid-push (needs kinematics)
+  std::uint16_t fault_code = 0;
+  double fault_after_x_m = 0.43;
+  bool fault_injected = false;
+  std::size_t fault_at_path = 0;
+  std::vector<double> gripper_path;  // the gripper's opening (mm) after every period, with tool_path
   std::int64_t last_ns_ = 0;
   std::uint64_t own_allocations = 0;
 };

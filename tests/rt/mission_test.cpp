@@ -83,6 +83,7 @@ MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner
   MissionConfig mc;
   mc.budget.iterations = 1;
   if (config) mc = *config;
+  for (const drivers::NodeConfig& n : rig.config.nodes) mc.node_names.push_back(n.name);
   Mission mission(mc, clock, rig.commands, rig.state, observer, planner);
   mission.SetLockstepClock(&clock);
   rig.cycle.SetLockstepClock(&clock);
@@ -224,6 +225,39 @@ TEST(Mission, StalePerceptionHoldsAndLooksAgainInsteadOfMovingBlind) {
     for (const Eigen::Vector3d& p : rig.plant.tool_path) lowest = std::min(lowest, p.z());
     EXPECT_GT(lowest, 0.29);
   }
+}
+
+TEST(Mission, ADriveFaultMidPushHoldsEveryAxisReportsTheDeviceAndRecovers) {
+  Rig rig;
+  rig.plant.kinematics = &rig.kinematics;
+  rig.plant.fault_node = 2;  // elbow
+  rig.plant.fault_code = 0x2310;
+  ScriptedObserver observer({Seen(true), Seen(true), Seen(true), Seen(true, true)});
+  ScriptedPlanner planner({PushPlan(0.40, 0.05, 0.0, 0.08), PushPlan(0.40, 0.05, 0.0, 0.08), GraspPlan(0.46, -0.02, 0.3, 0.065)});
+  const MissionResult r = RunMission(rig, observer, planner);
+  ASSERT_TRUE(rig.plant.fault_injected);
+  EXPECT_TRUE(r.success) << r.reason;
+  EXPECT_EQ(r.recoveries, 1);
+  ASSERT_EQ(r.faults.size(), 1u);
+  EXPECT_EQ(r.faults[0].rfind("fault: elbow ", 0), 0u) << r.faults[0];
+  EXPECT_NE(r.faults[0].find("code 0x2310"), std::string::npos) << r.faults[0];
+  // Held until the recovery lifts the tool: meanwhile it moves no further than the position
+  // loop's lag (the push at 50 mm/s would have gone on), and the gripper keeps its opening.
+  const std::size_t k = rig.plant.fault_at_path;
+  const auto& path = rig.plant.tool_path;
+  std::size_t lifted = k;
+  while (lifted < path.size() && path[lifted].z() < path[k].z() + 0.001) ++lifted;
+  ASSERT_LT(lifted, path.size());
+  ASSERT_GE(lifted - k, 10u);  // stopped for 40 ms at least
+  EXPECT_LT((path[lifted - 1] - path[k]).norm(), 0.0015);
+  EXPECT_LT((path[lifted - 1] - path[k]).norm(), 0.3 * 0.05 * 0.004 * static_cast<double>(lifted - k));
+  EXPECT_EQ(rig.plant.gripper_path[lifted - 1], rig.plant.gripper_path[k]);
+  // Recovered: the push ran again, to its end.
+  double push_end = 1.0;
+  for (std::size_t i = k; i < rig.plant.tool_path.size(); ++i) {
+    push_end = std::min(push_end, (rig.plant.tool_path[i] - Eigen::Vector3d(0.48, 0.05, 0.01)).norm());
+  }
+  EXPECT_LT(push_end, 0.003);
 }
 
 TEST(Mission, AFailedGraspLetsGoAndTriesAgainUpToTheActionCap) {

@@ -76,6 +76,7 @@ class RobotHardware {
   bool CommandGripper(double opening_mm, double force_limit_n);
 
   LifecycleState node_state(int node) const { return devices_[static_cast<std::size_t>(node)].state; }
+  int num_nodes() const { return static_cast<int>(devices_.size()); }
   LifecycleState arm_state() const;
   LifecycleState gripper_state() const;
   bool arm_stopped() const { return arm_stopped_; }

@@ -29,7 +29,7 @@ struct ControlCommand {
   enum class Kind : std::uint8_t {
     kConfigure,   // bring the devices up (heartbeat, SDO script, NMT start)
     kActivate,    // enable the drives; the motion generator starts from the actual positions
-    kRecover,     // fault reset and configure again
+    kRecover,     // fault reset, configure again, and enable once every device is back
     kMotion,      // queue `primitives[0, count)`
     kHold,        // drop queued motion and hold where the set point is
     kResetEStop,  // clear a latched e-stop (the drives need kActivate again)
@@ -125,6 +125,7 @@ class ControlCycle final : public CycleTask {
   void Update();
   void Publish(const CycleTiming& timing);
   static bool MissionEvent(const RobotState& before, const RobotState& after);
+  void FinishRecovery();
 
   drivers::RobotHardware& hardware_;
   drivers::MotionGenerator& motion_;
@@ -136,6 +137,7 @@ class ControlCycle final : public CycleTask {
   VirtualClock* lockstep_ = nullptr;
   RobotState published_{};  // the previous cycle's state, for MissionEvent
   bool hold_ = false;       // this cycle ends with the lockstep clock held
+  bool recovering_ = false; // kRecover taken; the devices are not all enabled again yet
   ComputeHistogram compute_;
   std::atomic<bool> estop_request_{false};
   bool estop_latched_ = false;

@@ -2,7 +2,10 @@
 // Bring the drives up -> move home -> observe -> decide (grasp when the planner says so, else its
 // first push) -> turn the decision into motion primitives -> execute them through the cycle ->
 // observe and verify -> repeat, until the target is held (done), or 15 actions, a lost target (not
-// seen, or out of the workspace), a refused set point or a fault (failed, with the reason).
+// seen, or out of the workspace), a refused set point or motion, or a fault (failed, with the
+// reason). A device fault mid-action (EMCY, heartbeat loss) holds the arm; the mission reports
+// the device and the reason, recovers (fault reset, reconfigure, re-enable), goes home and looks
+// again, max_recoveries times; an e-stop waits for the operator.
 //
 // Primitives (the tool point is the middle of the pads' bottom edge; the closing axis is the
 // tool's x axis, turned by the yaw about the base z axis). Every move across the scene is a
@@ -44,6 +47,7 @@ struct MissionConfig {
   double home_yaw_rad = 0.0;
   int max_actions = 15;
   int observe_attempts = 3;          // frames to wait for a fresh one showing the target
+  int max_recoveries = 1;            // device faults recovered from (then: the mission ends)
   // Per decision (time_ms counts from the request, on budget.clock); a plan later than
   // time_ms + 5 ms is discarded for the planner's fallback push.
   anytime_mcts::Budget budget;
@@ -77,6 +81,8 @@ struct MissionResult {
   int discarded_plans = 0, fallbacks_used = 0;  // late plans, and those replaced by the fallback push
   int safety_refusals = 0;  // decisions whose motion the safety check refused (SafetyChecker)
   int stale_observations = 0;  // frames older than the motion's end, or without the target (held)
+  int recoveries = 0;
+  std::vector<std::string> faults;  // each fault recovered from, as reason says it
   std::vector<MissionAction> log;
 };
 
@@ -102,7 +108,10 @@ class Mission {
   ControlCommand ReturnCommand(std::uint64_t id) const;  // after an action: straight lines home
 
  private:
-  enum class Wait : std::uint8_t { kDone, kRefused, kFault, kTimeout };
+  enum class Wait : std::uint8_t { kDone, kRefused, kMotionError, kFault, kTimeout };
+  enum class Step : std::uint8_t { kDone, kRecovered, kEnd };
+  // Execute, and after a device fault recover (kRecover, re-enable, home) while recoveries last.
+  Step Act(const ControlCommand& command, MissionResult* result);
   static constexpr double kLateMarginMs = 5.0;
   bool BringUp(MissionResult* result);
   bool ObserveFresh(Observation* seen, MissionResult* result);
