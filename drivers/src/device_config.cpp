@@ -158,13 +158,7 @@ int DeviceConfig::GripperNode() const {
 
 DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view source_name) {
   const Reader r(source_name);
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(yaml_text));
-  } catch (const YAML::ParserException& e) {
-    throw DeviceConfigError(std::string(source_name) + ":" + std::to_string(e.mark.line + 1) + ":" +
-                            std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
-  }
+  const YAML::Node root = r.Load(yaml_text);
   if (!root.IsMap()) r.Fail(root, "(top level)", "expected a mapping with keys bus, arm, nodes");
   r.CheckKeys(root, "(top level)", {"bus", "arm", "nodes"});
   DeviceConfig config;
@@ -238,11 +232,7 @@ DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view sour
 }
 
 DeviceConfig LoadDeviceConfig(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw DeviceConfigError(path.string() + ": cannot read the device configuration");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseDeviceConfig(text.str(), path.string());
+  return ParseDeviceConfig(Reader::ReadFile(path, "device configuration"), path.string());
 }
 
 std::filesystem::path DefaultDeviceConfigPath() { return std::filesystem::path(FORESIGHT_CONFIG_DIR) / "drives.yaml"; }

@@ -65,13 +65,7 @@ void ReadPlanner(const Reader& r, const YAML::Node& n, RobotConfig* c) {
 
 RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir) {
   const Reader r(source_name);
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(yaml_text));
-  } catch (const YAML::ParserException& e) {
-    throw RobotConfigError(std::string(source_name) + ":" + std::to_string(e.mark.line + 1) + ":" +
-                           std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
-  }
+  const YAML::Node root = r.Load(yaml_text);
   const std::string top = "(top level)";
   if (!root.IsMap()) r.Fail(root, top, "expected a mapping");
   r.CheckKeys(root, top, {"devices", "push_params", "can", "cycle", "mission", "tool_box", "planner", "estop"});
@@ -116,11 +110,7 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
 }
 
 RobotConfig LoadRobotConfig(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw RobotConfigError(path.string() + ": cannot read the robot configuration");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseRobotConfig(text.str(), path.string(), path.parent_path());
+  return ParseRobotConfig(Reader::ReadFile(path, "robot configuration"), path.string(), path.parent_path());
 }
 
 }  // namespace foresight::rt

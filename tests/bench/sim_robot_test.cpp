@@ -37,23 +37,16 @@ TEST(SimRobot, TheSameSeedGivesABitIdenticalEpisodeAndCanLog) {
   const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-hard")[0]);
   const EpisodeResult a = RunControllerEpisode(scene, "vft-hard", 3, Deterministic());
   const EpisodeResult b = RunControllerEpisode(scene, "vft-hard", 3, Deterministic());
+  // Everything but the wall-clock timings, the hash of every CAN frame on the bus included.
+  auto deterministic = [](const EpisodeResult& e) {
+    nlohmann::json j = ToJson(e);
+    for (const char* wall : {"decision_ms", "plan_latency_ms", "cycle_compute_us_p99"}) j.erase(wall);
+    return j;
+  };
+  EXPECT_EQ(deterministic(a), deterministic(b));
+  EXPECT_EQ(a.frames_hash, b.frames_hash);
   EXPECT_EQ(a.action_observed_ns, b.action_observed_ns);
   EXPECT_EQ(a.action_done_ns, b.action_done_ns);
-  ASSERT_EQ(a.grasp_records.size(), b.grasp_records.size());
-  for (std::size_t i = 0; i < a.grasp_records.size(); ++i) {
-    EXPECT_EQ(a.grasp_records[i].pose.x_m, b.grasp_records[i].pose.x_m);
-    EXPECT_EQ(a.grasp_records[i].pose.yaw_rad, b.grasp_records[i].pose.yaw_rad);
-    EXPECT_EQ(a.grasp_records[i].opening_m, b.grasp_records[i].opening_m);
-  }
-  EXPECT_EQ(a.frames_hash, b.frames_hash);
-  EXPECT_EQ(a.cycles, b.cycles);
-  EXPECT_EQ(a.reason, b.reason);
-  EXPECT_EQ(a.actions, b.actions);
-  ASSERT_EQ(a.push_records.size(), b.push_records.size());
-  for (std::size_t i = 0; i < a.push_records.size(); ++i) {
-    EXPECT_EQ(a.push_records[i].push.start_W, b.push_records[i].push.start_W);
-    EXPECT_EQ(a.push_records[i].push.direction_rad, b.push_records[i].push.direction_rad);
-  }
   // Another trial (other start poses) is another episode.
   const EpisodeResult c = RunControllerEpisode(scene, "vft-hard", 4, Deterministic());
   EXPECT_NE(a.frames_hash, c.frames_hash);

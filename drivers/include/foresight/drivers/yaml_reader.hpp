@@ -6,6 +6,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
+#include <filesystem>
+#include <fstream>
 #include <cmath>
 #include <cstdint>
 #include <initializer_list>
@@ -20,6 +22,25 @@ template <class Error>
 class YamlReader {
  public:
   explicit YamlReader(std::string_view source) : source_(source) {}
+
+  // Parses a whole document; a syntax error names source:line:column.
+  YAML::Node Load(std::string_view yaml_text) const {
+    try {
+      return YAML::Load(std::string(yaml_text));
+    } catch (const YAML::ParserException& e) {
+      throw Error(source_ + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
+                  ": YAML syntax error: " + e.msg);
+    }
+  }
+
+  // A configuration file's text; an unreadable file names the path and what it should hold.
+  static std::string ReadFile(const std::filesystem::path& path, std::string_view what) {
+    std::ifstream in(path);
+    if (!in) throw Error(path.string() + ": cannot read the " + std::string(what));
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
 
   [[noreturn]] void Fail(const YAML::Node& node, const std::string& path, const std::string& what) const {
     std::ostringstream out;
