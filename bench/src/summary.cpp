@@ -59,7 +59,7 @@ std::string PlannerKey(const EpisodeRow& e) {
 }
 
 nlohmann::json ToJson(const RetrievalFigures& f) {
-  return {{"episodes", f.episodes},
+  nlohmann::json j = {{"episodes", f.episodes},
           {"successes", f.successes},
           {"completion", f.completion},
           {"completion_ci95", f.completion_ci95},
@@ -77,6 +77,13 @@ nlohmann::json ToJson(const RetrievalFigures& f) {
           {"decision_ms_p50", f.decision_ms_p50},
           {"decision_ms_p99", f.decision_ms_p99},
           {"decision_ms_max", f.decision_ms_max}};
+  if (f.through_controller) {
+    j["overruns"] = f.overruns;
+    j["safety_refusals"] = f.safety_refusals;
+    j["discarded_plans"] = f.discarded_plans;
+    j["cycle_compute_us_p99"] = f.cycle_compute_us_p99;
+  }
+  return j;
 }
 
 nlohmann::json ToJson(const PairedFigures& p) {
@@ -131,6 +138,12 @@ EpisodeRow EpisodeRowFromJson(const nlohmann::json& j, const std::string& where)
   e.settings = Field<std::string>(j, "settings", where);
   e.observe = Field<std::string>(j, "observe", where);
   if (j.contains("through")) e.through = Field<std::string>(j, "through", where);
+  if (e.through == "controller") {
+    e.overruns = Field<std::int64_t>(j, "overruns", where);
+    e.safety_refusals = Field<int>(j, "safety_refusals", where);
+    e.discarded_plans = Field<int>(j, "discarded_plans", where);
+    e.cycle_compute_us_p99 = Field<double>(j, "cycle_compute_us_p99", where);
+  }
   if (e.through != "harness" && e.through != "controller") {
     throw std::runtime_error(where + ": through must be \"harness\" or \"controller\", got \"" + e.through + "\"");
   }
@@ -165,6 +178,13 @@ RetrievalFigures ComputeFigures(const std::vector<EpisodeRow>& episodes) {
     for (double ms : e.decision_ms) {
       decision_ms.push_back(ms);
       f.decisions_over_budget_plus_5ms += ms > e.budget_ms + 5.0 ? 1 : 0;
+    }
+    if (e.through == "controller") {
+      f.through_controller = true;
+      f.overruns += e.overruns;
+      f.safety_refusals += e.safety_refusals;
+      f.discarded_plans += e.discarded_plans;
+      f.cycle_compute_us_p99 = std::max(f.cycle_compute_us_p99, e.cycle_compute_us_p99);
     }
   }
   f.completion = f.episodes ? static_cast<double>(f.successes) / f.episodes : 0.0;
@@ -215,6 +235,8 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
       {"actions_mean", "all episodes' actions / successful episodes (VFT's evaluation script); SE by the delta method"},
       {"actions_per_episode_mean", "all episodes' actions / episodes; SE of the mean"},
       {"completion", "successful episodes / episodes; 95% Wilson interval"},
+      {"cycle_compute_us_p99", "through the controller: the largest per-episode 99th percentile of the control cycle's "
+                               "own work (Read to Write, wall clock)"},
       {"grasp_success", "grasps that lifted the target / grasp attempts"},
       {"paired", "a - b over the trials both planners ran (same scene, same trial seed)"},
       {"standard_errors", "over episodes, the scenes held fixed"}});
@@ -244,6 +266,14 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
       md << Row("Foresight " + first.label + (first.observe == "ground-truth" ? "" : ", observed by " + first.observe) +
                     (first.through == "controller" ? ", through the controller" : ""),
                 f);
+      if (f.through_controller) {
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "| (through the controller: %lld overrun(s), %d safety refusal(s), %d discarded plan(s), "
+                      "cycle compute p99 %.0f us at most) | | | | | | |\n",
+                      static_cast<long long>(f.overruns), f.safety_refusals, f.discarded_plans, f.cycle_compute_us_p99);
+        md << line;
+      }
     }
     for (const Published& p : kPublished) {
       const bool hard = any.suite == "vft-hard", simple = any.suite == "vft-simple";

@@ -117,6 +117,35 @@ TEST(Summarize, RefusesDuplicatesMixedConfigurationsAndBadRecords) {
   EXPECT_THROW(EpisodeRowFromJson(bad, "x"), std::runtime_error);  // 3 grasp attempts in 2 actions
 }
 
+TEST(Summarize, ControllerRowsStandApartWithTheirOwnFigures) {
+  std::vector<nlohmann::json> records;
+  for (int trial = 0; trial < 2; ++trial) {
+    records.push_back(Record("mcts", "a", trial, 2, true));
+    nlohmann::json c = Record("mcts", "a", trial, trial == 0 ? 2 : 3, true);
+    c["through"] = "controller";
+    c["overruns"] = trial;
+    c["safety_refusals"] = 1;
+    c["discarded_plans"] = 0;
+    c["cycle_compute_us_p99"] = trial == 0 ? 12.0 : 31.0;
+    records.push_back(c);
+  }
+  const nlohmann::json out = Summarize(records, nullptr);
+  const nlohmann::json& group = out["suites"]["vft-hard@1mm"];
+  ASSERT_TRUE(group.contains("mcts") && group.contains("mcts@controller"));
+  const nlohmann::json& c = group["mcts@controller"];
+  EXPECT_EQ(c["through"], "controller");
+  EXPECT_EQ(c["overruns"], 1);
+  EXPECT_EQ(c["safety_refusals"], 2);
+  EXPECT_EQ(c["cycle_compute_us_p99"], 31.0);
+  EXPECT_DOUBLE_EQ(c["actions_mean"].get<double>(), 2.5);
+  EXPECT_FALSE(group["mcts"].contains("overruns"));
+  // The comparison with the harness on the same trials.
+  EXPECT_DOUBLE_EQ(out["paired"]["vft-hard@1mm"]["mcts-mcts@controller"]["actions_per_episode_diff"].get<double>(), -0.5);
+  // A controller record without its figures is refused, naming the key.
+  records.back().erase("overruns");
+  EXPECT_THROW(Summarize(records, nullptr), std::runtime_error);
+}
+
 TEST(ComputeFigures, NoSuccessLeavesTheActionsFigureUndefined) {
   const RetrievalFigures f = ComputeFigures({EpisodeRowFromJson(Record("mcts", "a", 0, 15, false, 2), "x")});
   EXPECT_EQ(f.completion, 0.0);

@@ -23,6 +23,10 @@ struct EpisodeRow {
   int actions = 0, grasp_attempts = 0, grasp_successes = 0;
   bool success = false;
   std::vector<double> decision_ms;
+  // Through the controller only (absent from harness records).
+  std::int64_t overruns = 0;
+  int safety_refusals = 0, discarded_plans = 0;
+  double cycle_compute_us_p99 = 0.0;
 };
 // Reads a record; throws std::runtime_error naming `where` and the missing or mistyped key.
 EpisodeRow EpisodeRowFromJson(const nlohmann::json& record, const std::string& where);
@@ -42,6 +46,12 @@ struct RetrievalFigures {
   double actions_per_success_mean = 0.0;  // successful episodes' actions / successful episodes
   int decisions = 0, decisions_over_budget_plus_5ms = 0;
   double decision_ms_p50 = 0.0, decision_ms_p99 = 0.0, decision_ms_max = 0.0;
+  // Through the controller: sums over the episodes, and the largest per-episode p99 of the
+  // cycle's own work (Read..Write, wall clock).
+  bool through_controller = false;
+  std::int64_t overruns = 0;
+  int safety_refusals = 0, discarded_plans = 0;
+  double cycle_compute_us_p99 = 0.0;
 };
 RetrievalFigures ComputeFigures(const std::vector<EpisodeRow>& episodes);
 
