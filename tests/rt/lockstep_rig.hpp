@@ -36,9 +36,14 @@ class EmulatedDrives final : public LockstepPlant {
       gripper_path.push_back(drives.drive(config_->GripperNode()).position());
       // A drive fault once the tool is low and moving along +x past `fault_after_x_m` (mid-push).
       if (fault_node >= 0 && !fault_injected && p.z() < 0.02 && p.x() > fault_after_x_m) {
-        drives.drive(fault_node).InjectFault(fault_code);
+        if (fault_code != 0) drives.drive(fault_node).InjectFault(fault_code);
+        if (fault_code == 0) drives.drive(fault_node).SetHeartbeatMuted(true);  // a drive gone quiet
         fault_injected = true;
         fault_at_path = tool_path.size();
+      }
+      // The quiet drive speaks again 400 ms later (a loose connector), so it can be recovered.
+      if (fault_injected && fault_code == 0 && tool_path.size() == fault_at_path + 100) {
+        drives.drive(fault_node).SetHeartbeatMuted(false);
       }
     }
     own_allocations += ThreadAllocationCount() - before;
@@ -55,7 +60,9 @@ class EmulatedDrives final : public LockstepPlant {
   // Set to record the tool point of the emulated joints after every period.
   const drivers::Ur5eKinematics* kinematics = nullptr;
   std::vector<Eigen::Vector3d> tool_path;
-  int fault_node = -1;  // set to inject `fault_code` into this drive mid-push (needs kinematics)
+  // Set to fault this drive mid-push (needs kinematics): EMCY `fault_code`, or with code 0 its
+  // heartbeat falls silent for 400 ms.
+  int fault_node = -1;
   std::uint16_t fault_code = 0;
   double fault_after_x_m = 0.43;
   bool fault_injected = false;

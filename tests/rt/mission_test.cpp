@@ -227,11 +227,13 @@ TEST(Mission, StalePerceptionHoldsAndLooksAgainInsteadOfMovingBlind) {
   }
 }
 
-TEST(Mission, ADriveFaultMidPushHoldsEveryAxisReportsTheDeviceAndRecovers) {
+TEST(Mission, ADriveFaultOrHeartbeatLossMidPushHoldsEveryAxisReportsTheDeviceAndRecovers) {
+  for (const std::uint16_t code : {std::uint16_t{0x2310}, std::uint16_t{0}}) {
+  SCOPED_TRACE(code == 0 ? "heartbeat loss" : "EMCY 0x2310");
   Rig rig;
   rig.plant.kinematics = &rig.kinematics;
   rig.plant.fault_node = 2;  // elbow
-  rig.plant.fault_code = 0x2310;
+  rig.plant.fault_code = code;
   ScriptedObserver observer({Seen(true), Seen(true), Seen(true), Seen(true, true)});
   ScriptedPlanner planner({PushPlan(0.40, 0.05, 0.0, 0.08), PushPlan(0.40, 0.05, 0.0, 0.08), GraspPlan(0.46, -0.02, 0.3, 0.065)});
   const MissionResult r = RunMission(rig, observer, planner);
@@ -240,10 +242,11 @@ TEST(Mission, ADriveFaultMidPushHoldsEveryAxisReportsTheDeviceAndRecovers) {
   EXPECT_EQ(r.recoveries, 1);
   ASSERT_EQ(r.faults.size(), 1u);
   EXPECT_EQ(r.faults[0].rfind("fault: elbow ", 0), 0u) << r.faults[0];
-  EXPECT_NE(r.faults[0].find("code 0x2310"), std::string::npos) << r.faults[0];
+  EXPECT_NE(r.faults[0].find(code == 0 ? "heartbeat lost" : "emergency (code 0x2310)"), std::string::npos) << r.faults[0];
   // Held until the recovery lifts the tool: meanwhile it moves no further than the position
   // loop's lag (the push at 50 mm/s would have gone on), and the gripper keeps its opening.
-  const std::size_t k = rig.plant.fault_at_path;
+  // (A silent drive is noticed once its heartbeat timeout, 250 ms, has passed: 63 periods.)
+  const std::size_t k = rig.plant.fault_at_path + (code == 0 ? 63 : 0);
   const auto& path = rig.plant.tool_path;
   std::size_t lifted = k;
   while (lifted < path.size() && path[lifted].z() < path[k].z() + 0.001) ++lifted;
@@ -258,6 +261,7 @@ TEST(Mission, ADriveFaultMidPushHoldsEveryAxisReportsTheDeviceAndRecovers) {
     push_end = std::min(push_end, (rig.plant.tool_path[i] - Eigen::Vector3d(0.48, 0.05, 0.01)).norm());
   }
   EXPECT_LT(push_end, 0.003);
+  }
 }
 
 TEST(Mission, AFailedGraspLetsGoAndTriesAgainUpToTheActionCap) {
