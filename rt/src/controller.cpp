@@ -34,6 +34,8 @@ Controller::Controller(const ControllerConfig& config, drivers::CanTransport& tr
   if (config_.estop_can_id) hardware_.WatchEStopId(*config_.estop_can_id);
   cycle_.SetLockstepClock(lockstep_);
   mission_.SetLockstepClock(lockstep_);
+  mission_.SetMotionModel(&kinematics_, drivers::MotionLimitsFromConfig(config_.devices), 1.0 / config_.devices.bus.cycle_rate_hz,
+                          config_.control.tool_box);
 }
 
 Controller::~Controller() {

@@ -222,22 +222,56 @@ anytime_mcts::Plan Mission::Decide(const models::PlanarWorld& world, MissionActi
   return plan;
 }
 
+std::string Mission::DryRun(const ControlCommand& command) const {
+  if (kinematics_ == nullptr) return "";
+  drivers::MotionGenerator g(*kinematics_, limits_, period_s_);
+  drivers::JointVector q = state_.Front().q_command_rad;
+  g.Reset(q);
+  for (int i = 0; i < command.count; ++i) g.Enqueue(command.primitives[static_cast<std::size_t>(i)]);
+  const int max_steps = static_cast<int>(1e-9 * static_cast<double>(config_.step_timeout_ns) / period_s_);
+  for (int k = 0; k < max_steps; ++k) {
+    const drivers::MotionOutput out = g.Step(false);
+    if (g.error() == drivers::MotionError::kUnreachable) return "motion: a target is out of reach";
+    if (g.error() == drivers::MotionError::kSingular) return "motion: a line passes a singularity";
+    if (g.error() == drivers::MotionError::kJointLimit) return "motion: a joint would pass its limit";
+    const bool in_limits = (out.q_rad.array() >= kinematics_->min_position_rad().array()).all() &&
+                           (out.q_rad.array() <= kinematics_->max_position_rad().array()).all();
+    if (!in_limits) return "motion: a joint would pass its limit";
+    if (tool_box_.Contains(kinematics_->Forward(q).translation()) && !tool_box_.Contains(kinematics_->Forward(out.q_rad).translation())) {
+      return "motion: the tool would leave its box";
+    }
+    q = out.q_rad;
+    if (g.idle() && out.status == drivers::MotionStatus::kIdle) return "";
+  }
+  return "motion: does not finish within the step timeout";
+}
+
+std::string Mission::Check(const models::PlanarWorld& world, const anytime_mcts::Plan& plan) const {
+  const bool grasp = plan.kind == anytime_mcts::Plan::Kind::kGraspNow;
+  const SafetyVerdict verdict = grasp ? safety_.CheckGrasp(world, plan.grasp, config_.safe_height_m, config_.grasp_height_m)
+                                      : safety_.CheckPush(world, plan.pushes[0], config_.safe_height_m);
+  if (!verdict.safe) return verdict.Describe();
+  return DryRun(grasp ? GraspCommand(plan.grasp, 0) : PushCommand(plan.pushes[0], 0));
+}
+
 bool Mission::MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* plan, MissionAction* action,
                        MissionResult* result) {
-  const bool grasp = plan->kind == anytime_mcts::Plan::Kind::kGraspNow;
-  const SafetyVerdict verdict = grasp ? safety_.CheckGrasp(world, plan->grasp, config_.safe_height_m, config_.grasp_height_m)
-                                      : safety_.CheckPush(world, plan->pushes[0], config_.safe_height_m);
-  if (verdict.safe) return true;
+  const std::string refused = Check(world, *plan);
+  if (refused.empty()) return true;
   ++result->safety_refusals;
-  action->refused = verdict.Describe();
-  if (log_) log_("  refused: " + action->refused);
-  if (!grasp && plan->has_fallback && safety_.CheckPush(world, plan->fallback_push, config_.safe_height_m).safe) {
-    plan->pushes[0] = plan->fallback_push;
-    plan->num_pushes = 1;
-    if (log_) log_("  running the fallback push instead");
-    return true;
+  action->refused = refused;
+  if (log_) log_("  refused: " + refused);
+  if (plan->kind == anytime_mcts::Plan::Kind::kPush && plan->has_fallback) {
+    anytime_mcts::Plan fallback = *plan;
+    fallback.pushes[0] = plan->fallback_push;
+    fallback.num_pushes = 1;
+    if (Check(world, fallback).empty()) {
+      *plan = fallback;
+      if (log_) log_("  running the fallback push instead");
+      return true;
+    }
   }
-  result->reason = "safety_refused: " + action->refused;
+  result->reason = "safety_refused: " + refused;
   return false;
 }
 

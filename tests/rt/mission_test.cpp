@@ -75,7 +75,7 @@ Plan GraspPlan(double x, double y, double yaw, double opening_m) {
 
 // Runs a mission against the lockstep rig on a cycle thread with a virtual clock.
 MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner& planner,
-                         std::optional<MissionConfig> config = std::nullopt) {
+                         std::optional<MissionConfig> config = std::nullopt, bool dry_run = false) {
   VirtualClock clock(TimePoint(Nanoseconds(0)));
   CycleConfig cc;
   cc.period = Nanoseconds(rig.config.bus.CyclePeriodNs());
@@ -86,6 +86,10 @@ MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner
   for (const drivers::NodeConfig& n : rig.config.nodes) mc.node_names.push_back(n.name);
   Mission mission(mc, clock, rig.commands, rig.state, observer, planner);
   mission.SetLockstepClock(&clock);
+  if (dry_run) {
+    mission.SetMotionModel(&rig.kinematics, drivers::MotionLimitsFromConfig(rig.config), 1.0 / rig.config.bus.cycle_rate_hz,
+                           ToolBox{});
+  }
   rig.cycle.SetLockstepClock(&clock);
   clock.Hold(true);  // the protocol: time starts when the mission has sent its first command
   CycleThread thread(clock, cc);
@@ -262,6 +266,34 @@ TEST(Mission, ADriveFaultOrHeartbeatLossMidPushHoldsEveryAxisReportsTheDeviceAnd
   }
   EXPECT_LT(push_end, 0.003);
   }
+}
+
+TEST(Mission, AMotionThatWouldFailIsRefusedBeforeItIsSentAndTheFallbackRuns) {
+  // Planned: a push out of the arm's reach; the fallback is within it.
+  Plan planned = PushPlan(1.40, 0.0, 0.0, 0.05);
+  planned.fallback_push = PushPlan(0.40, 0.05, 0.0, 0.08).pushes[0];
+  planned.has_fallback = true;
+  Rig rig;
+  rig.plant.kinematics = &rig.kinematics;
+  ScriptedObserver observer({Seen(true)});
+  ScriptedPlanner planner({planned});
+  MissionConfig mc;
+  mc.budget.iterations = 1;
+  mc.max_actions = 1;
+  const MissionResult r = RunMission(rig, observer, planner, mc, /*dry_run=*/true);
+  EXPECT_EQ(r.safety_refusals, 1);
+  EXPECT_EQ(r.actions, 1);
+  EXPECT_EQ(r.reason, "max_actions");
+  double push_end = 1.0;
+  for (const Eigen::Vector3d& p : rig.plant.tool_path) push_end = std::min(push_end, (p - Eigen::Vector3d(0.48, 0.05, 0.01)).norm());
+  EXPECT_LT(push_end, 0.003);
+  // Without a fallback the mission ends before any motion, saying why.
+  Rig rig2;
+  ScriptedObserver observer2({Seen(true)});
+  ScriptedPlanner planner2({PushPlan(1.40, 0.0, 0.0, 0.05)});
+  const MissionResult r2 = RunMission(rig2, observer2, planner2, mc, /*dry_run=*/true);
+  EXPECT_EQ(r2.reason, "safety_refused: motion: a target is out of reach");
+  EXPECT_EQ(r2.actions, 0);
 }
 
 TEST(Mission, AFailedGraspLetsGoAndTriesAgainUpToTheActionCap) {

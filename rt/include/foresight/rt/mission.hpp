@@ -100,6 +100,16 @@ class Mission {
   // when Run starts, and Run returns with it held; release it before stopping the cycle thread.
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
   void SetLog(MissionLog log) { log_ = std::move(log); }
+  // The arm's kinematics and limits, to run each decision's motion through a motion generator
+  // before it is sent (reachability, joint limits, singularities, the tool box); must outlive
+  // the mission. Without it only the 3-D sweep is checked.
+  void SetMotionModel(const drivers::Ur5eKinematics* kinematics, const drivers::MotionLimits& limits, double period_s,
+                      const ToolBox& tool_box) {
+    kinematics_ = kinematics;
+    limits_ = limits;
+    period_s_ = period_s;
+    tool_box_ = tool_box;
+  }
 
   // The motion of one decision, in the arm's base frame (public for tests and pictures).
   ControlCommand PushCommand(const models::Push& push_W, std::uint64_t id) const;
@@ -119,6 +129,10 @@ class Mission {
   // The safety check of a decision's motion; a refused push gives way to the fallback push when
   // that one passes. False: nothing safe to run (result->reason says what hit what).
   bool MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* plan, MissionAction* action, MissionResult* result);
+  // Why the command's motion would fail from the current set point ("" when it would not).
+  std::string DryRun(const ControlCommand& command) const;
+  // The sweep, then the dry run, of a push or a grasp: "" when safe, else what and where.
+  std::string Check(const models::PlanarWorld& world, const anytime_mcts::Plan& plan) const;
   Wait Execute(const ControlCommand& command, MissionResult* result);
   void Send(const ControlCommand& command);
   // Until `done(state)` holds (true) or the timeout passes on the clock (false).
@@ -135,6 +149,10 @@ class Mission {
   anytime_mcts::PushPlanner& planner_;
   VirtualClock* lockstep_ = nullptr;
   SafetyChecker safety_;
+  const drivers::Ur5eKinematics* kinematics_ = nullptr;
+  drivers::MotionLimits limits_{};
+  double period_s_ = 0.004;
+  ToolBox tool_box_{};
   MissionLog log_;
   std::uint64_t next_id_ = 1;
 };
