@@ -103,6 +103,7 @@ std::uint16_t Cia402Drive::Update(std::uint16_t sw) {
   if (state_ == Cia402State::kFaultReactionActive || state_ == Cia402State::kNotReadyToSwitchOn) {
     return controlword::kDisableVoltage;
   }
+  if (goal_ == Goal::kQuickStop) return controlword::kQuickStop;
   // Walk towards the goal one transition per cycle.
   if (goal_ == Goal::kEnabled) {
     switch (state_) {

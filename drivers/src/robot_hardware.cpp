@@ -114,6 +114,14 @@ void RobotHardware::Activate() {
   }
 }
 
+void RobotHardware::QuickStop(bool on) {
+  for (Device& d : devices_) {
+    if (d.state == LifecycleState::kActive || d.state == LifecycleState::kActivating) {
+      d.drive.SetGoal(on ? Cia402Drive::Goal::kQuickStop : Cia402Drive::Goal::kEnabled);
+    }
+  }
+}
+
 void RobotHardware::Deactivate() {
   for (Device& d : devices_) {
     if (d.state == LifecycleState::kActive || d.state == LifecycleState::kActivating) {

@@ -25,7 +25,11 @@ void ControlCycle::Cycle(const CycleTiming& timing) {
   // The work itself on the wall clock, whatever clock schedules the cycle (lockstep included).
   const auto work_start = std::chrono::steady_clock::now();
   hardware_.Read(now_ns);
-  if (estop_request_.exchange(false, std::memory_order_relaxed) || hardware_.TakeEStopFrame()) estop_latched_ = true;
+  if ((estop_request_.exchange(false, std::memory_order_relaxed) || hardware_.TakeEStopFrame()) && !estop_latched_) {
+    // CiA 402 quick stop on every drive, in this cycle's Write.
+    estop_latched_ = true;
+    hardware_.QuickStop(true);
+  }
   TakeCommands(now_ns);
   if (recovering_) FinishRecovery();
   Update();
@@ -59,7 +63,14 @@ void ControlCycle::TakeCommands(std::int64_t now_ns) {
         setpoint_refused_ = false;
         done_id_ = pending_id_;
         break;
-      case ControlCommand::Kind::kResetEStop: estop_latched_ = false; break;
+      case ControlCommand::Kind::kResetEStop:
+        if (estop_latched_) {
+          // The drives walk back to Operation Enabled; motion resumes from where they stopped.
+          hardware_.QuickStop(false);
+          motion_.Reset(hardware_.arm_positions_rad());
+        }
+        estop_latched_ = false;
+        break;
       case ControlCommand::Kind::kMotion: {
         // A command that does not fit whole is refused whole: no half-executed action.
         bool fits = !estop_latched_ && !setpoint_refused_;

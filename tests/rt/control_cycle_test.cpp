@@ -61,7 +61,7 @@ TEST(ControlCycle, NeverSendsASetPointThatTakesTheToolOutOfItsBox) {
   EXPECT_FALSE(rig.state.Front().setpoint_refused);
 }
 
-TEST(ControlCycle, AnEStopHoldsTheArmWithinOneCycleUntilReset) {
+TEST(ControlCycle, AnEStopQuickStopsEveryDriveWithinOneCycleUntilReset) {
   Rig rig;
   rig.BringUp();
   rig.SendMotion(3, {Primitive::MoveAbove(0.40, -0.10, 0.25, 0.0), Primitive::PushLine(0.55, -0.10)});
@@ -71,8 +71,14 @@ TEST(ControlCycle, AnEStopHoldsTheArmWithinOneCycleUntilReset) {
   rig.Step();
   EXPECT_TRUE(rig.state.Front().estop_latched);
   EXPECT_TRUE((rig.state.Front().q_command_rad - before).isZero());
+  // The quick-stop controlword went out in that cycle's Write: every drive applied it at its SYNC.
+  for (int i = 0; i < rig.plant.drives.size(); ++i) {
+    EXPECT_EQ(rig.plant.drives.drive(i).state(), drivers::Cia402State::kQuickStopActive) << i;
+  }
+  // Stopped where the quick stop caught them, for as long as it is latched.
+  const drivers::JointVector stopped = rig.plant.JointPositions();
   rig.RunUntil([](const RobotState&) { return false; }, 50);
-  EXPECT_TRUE((rig.state.Front().q_command_rad - before).isZero());
+  EXPECT_EQ(rig.plant.JointPositions(), stopped);
   rig.SendMotion(4, {Primitive::Lift(0.3)});  // refused while latched
   rig.Step();
   EXPECT_EQ(rig.state.Front().commands_dropped, 1u);
@@ -80,6 +86,10 @@ TEST(ControlCycle, AnEStopHoldsTheArmWithinOneCycleUntilReset) {
   rig.SendMotion(5, {Primitive::Lift(0.3)});
   ASSERT_TRUE(rig.RunUntil([](const RobotState& s) { return s.command_done == 5; }, 3000));
   EXPECT_FALSE(rig.state.Front().estop_latched);
+  for (int i = 0; i < rig.plant.drives.size(); ++i) {
+    EXPECT_EQ(rig.plant.drives.drive(i).state(), drivers::Cia402State::kOperationEnabled) << i;
+  }
+  EXPECT_NEAR(rig.state.Front().p_BT_m.z(), 0.3, 0.002);
 }
 
 TEST(ControlCycle, HoldsTheLockstepClockExactlyAtTheEventsTheMissionWaitsFor) {
@@ -142,9 +152,10 @@ TEST(ControlCycle, AnEStopFrameOnTheBusLatchesTheEStopInTheCycleThatReadsIt) {
   EXPECT_FALSE(rig.state.Front().estop_latched);
   rig.Step();
   EXPECT_TRUE(rig.state.Front().estop_latched);
-  const drivers::JointVector held = rig.state.Front().q_command_rad;
+  EXPECT_EQ(rig.plant.drives.drive(0).state(), drivers::Cia402State::kQuickStopActive);
+  const drivers::JointVector stopped = rig.plant.JointPositions();
   rig.RunUntil([](const RobotState&) { return false; }, 50);
-  EXPECT_EQ(rig.state.Front().q_command_rad, held);
+  EXPECT_EQ(rig.plant.JointPositions(), stopped);
   EXPECT_TRUE(rig.state.Front().estop_latched);
 }
 

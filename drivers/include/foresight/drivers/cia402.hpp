@@ -61,7 +61,9 @@ Cia402State NextDeviceState(Cia402State state, std::uint16_t controlword, std::u
 // target (hold_target() says so): the enable step then cannot make the drive jump.
 class Cia402Drive {
  public:
-  enum class Goal : std::uint8_t { kDisabled, kEnabled };
+  // kQuickStop: an enabled drive goes to Quick Stop Active (it stops and holds, powered) and
+  // stays there; any other state goes to Switch On Disabled. Back to kEnabled walks it up again.
+  enum class Goal : std::uint8_t { kDisabled, kEnabled, kQuickStop };
 
   void SetGoal(Goal goal) { goal_ = goal; }
   // Asks for one fault reset (a rising edge of bit 7); ignored unless the drive is in Fault.

@@ -63,6 +63,9 @@ class RobotHardware {
   void Activate();                      // inactive nodes: CiA 402 enable (target = actual first)
   void Deactivate();                    // active nodes: disable operation
   void Recover(std::int64_t now_ns);    // nodes in error: fault reset, then configure again
+  // E-stop: every active device's drive to CiA 402 Quick Stop Active (stopped, held), until
+  // QuickStop(false) walks them back to Operation Enabled. RT-safe.
+  void QuickStop(bool on);
 
   // Per cycle: Read() drains the bus and advances lifecycles; Write() sends commands and SYNC.
   HardwareStatus Read(std::int64_t now_ns);
