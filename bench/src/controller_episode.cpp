@@ -40,6 +40,7 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   for (const rt::MissionAction& a : m.log) {
     r.decision_ms.push_back(a.decision_ms);
     r.action_done_ns.push_back(a.done_ns);
+    if (!a.refused.empty()) r.refusals.push_back(a.refused);
     r.action_observed_ns.push_back(a.observed_ns);
     r.decision_iterations.push_back(a.iterations);
     r.decision_model_calls.push_back(a.model_calls);
@@ -58,6 +59,7 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   }
   r.discarded_plans = m.discarded_plans;
   r.safety_refusals = m.safety_refusals;
+  if (m.reason.rfind("safety_refused: ", 0) == 0) r.refusals.push_back(m.reason.substr(16));
   r.cycles = report.cycle.cycles;
   r.overruns = report.cycle.overruns;
   r.motion_s = robot.motion_s();

@@ -323,6 +323,7 @@ nlohmann::json ToJson(const EpisodeResult& r) {
     j["cycle_compute_us_p99"] = r.cycle_compute_us_p99;
     j["discarded_plans"] = r.discarded_plans;
     j["safety_refusals"] = r.safety_refusals;
+    j["refusals"] = r.refusals;
     char hash[17];
     std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.frames_hash));
     j["can_frames_hash"] = hash;

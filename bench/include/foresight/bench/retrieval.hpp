@@ -133,6 +133,7 @@ struct EpisodeResult {
   std::vector<std::int64_t> action_done_ns;  // when each action's motion finished (controller clock)
   std::vector<std::int64_t> action_observed_ns;  // when the frame each action was decided on was taken
   int safety_refusals = 0;  // planned motions the safety check refused
+  std::vector<std::string> refusals;  // what each refused motion would have hit or failed on
   double motion_s = 0.0;
   double cycle_compute_us_p99 = 0.0;  // the cycle's Read..Write on the wall clock
   std::uint64_t frames_hash = 0;
