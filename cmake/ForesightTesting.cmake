@@ -1,4 +1,4 @@
-# foresight_add_test(NAME name SOURCES a.cpp... LIBS lib... [LABELS label...])
+# foresight_add_test(NAME name SOURCES a.cpp... LIBS lib... [LABELS label]): label "unit" unless given (e.g. "threaded")
 # Builds one GoogleTest executable and registers its tests with ctest.
 include(GoogleTest)
 function(foresight_add_test)
@@ -6,7 +6,16 @@ function(foresight_add_test)
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} foresight::test_support GTest::gtest GTest::gtest_main
                         foresight::compile_options)
-  set(_labels unit ${T_LABELS})
-  gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${_labels}"
+  # One label a test: gtest_discover_tests splits a list value into separate property arguments
+  # (LABELS "unit;threaded" became LABELS unit, and "threaded" matched nothing).
+  list(LENGTH T_LABELS _count)
+  if(_count GREATER 1)
+    message(FATAL_ERROR "foresight_add_test(${T_NAME}): one label at most, got ${T_LABELS}")
+  endif()
+  set(_label unit)
+  if(_count EQUAL 1)
+    set(_label ${T_LABELS})
+  endif()
+  gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${_label}
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()

@@ -4,6 +4,8 @@
 // A push into a full queue is refused and counted, never waited on.
 #pragma once
 
+// It synchronises through standalone fences, which GCC's ThreadSanitizer does not model: the
+// TSan preset suppresses the false reports inside it (tests/tsan.supp).
 #include <readerwriterqueue/readerwriterqueue.h>
 
 #include <atomic>
