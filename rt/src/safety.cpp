@@ -26,7 +26,8 @@ std::vector<Prism> Prisms(const models::PlanarWorld& world) {
   const int n_objects = std::min(world.state.num_objects, static_cast<int>(world.scene.objects.size()));
   for (int i = 0; i < n_objects; ++i) {
     const double h = world.scene.objects[static_cast<std::size_t>(i)].height_m;
-    for (const models::ConvexPolygon& f : models::WorldFootprint(world.scene, world.state, i).parts()) {
+    const models::Footprint footprint = models::WorldFootprint(world.scene, world.state, i);
+    for (const models::ConvexPolygon& f : footprint.parts()) {
     const int n = f.size();
     auto vertices = std::make_shared<std::vector<fcl::Vector3d>>();
     for (int k = 0; k < n; ++k) vertices->emplace_back(f[k].x(), f[k].y(), 0.0);

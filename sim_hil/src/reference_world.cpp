@@ -69,7 +69,10 @@ Eigen::Quaterniond QuaternionFromRpy(const Eigen::Vector3d& rpy_rad) {
 
 struct ReferenceWorld::Impl {
   Impl(const WorldConfig& c, const Scenario& s) : config(c), scenario(s) {}
-  ~Impl() { DestroyWorld(); }
+  ~Impl() {
+    RemovePadRig(&arm);  // the arm gripper, if attached (its kinematic wrist owns a motion state)
+    DestroyWorld();
+  }
 
   const WorldConfig& config;
   const Scenario& scenario;
