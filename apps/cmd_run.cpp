@@ -4,6 +4,7 @@
 #include "commands.hpp"
 
 #include "foresight/anytime_mcts/planner_factory.hpp"
+#include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/sim_robot.hpp"
 #include "foresight/rt/robot_config.hpp"
 #include "foresight/sim_hil/scenario.hpp"
@@ -82,29 +83,21 @@ void Run(const RunOptions& opt) {
   if (opt.scenario.empty()) throw CommandError("run --sim: --scenario FILE is required");
   const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
 
-  anytime_mcts::PlannerConfig pc;
-  pc.threads = config.threads;
-  pc.grasp_threshold = config.grasp_threshold;
-  pc.seed = static_cast<std::uint64_t>(opt.trial);
-  pc.memory_bytes = 64u << 20;
-  const anytime_mcts::PlannerKind kind = anytime_mcts::ParsePlannerKind(config.planner);
-  const std::unique_ptr<anytime_mcts::PushPlanner> planner =
-      anytime_mcts::MakePlanner(kind, pc, models::LoadPushParams(config.push_params_path));
+  // The episode's planner, as bench retrieval makes it (threads, grasp threshold, seed = trial).
+  bench::EpisodeConfig episode;
+  episode.planner = anytime_mcts::ParsePlannerKind(config.planner);
+  episode.threads = config.threads;
+  episode.grasp_threshold = config.grasp_threshold;
+  episode.params = models::LoadPushParams(config.push_params_path);
+  const anytime_mcts::PlannerKind kind = episode.planner;
+  const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
   config.controller.mission.budget = anytime_mcts::DecisionBudget(kind, config.budget_ms, opt.iterations, std::nullopt);
 
-  // The simulated robot: lockstep, so no real-time scheduling is asked for.
   sim_hil::WorldConfig wc;
   wc.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, 0.001);
   sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
-  config.controller.realtime.fifo_priority = 0;
-  config.controller.realtime.lock_memory = false;
-  rt::VirtualClock clock(rt::TimePoint(rt::Nanoseconds(0)));
-  drivers::VirtualCanBus bus(drivers::VirtualBusOptions{.seed = static_cast<std::uint64_t>(opt.trial) + 1});
-  drivers::VirtualCanPort& master = bus.AddPort();
-  bench::SimRobotOptions so;
-  so.home_B_m = config.controller.mission.home_B_m;
-  bench::SimRobot robot(world, bus, config.controller.devices, so, &clock);
-  rt::Controller controller(config.controller, master, clock, robot, *planner, &robot, &clock);
+  bench::SimulatedCell cell(world, config.controller, *planner, static_cast<std::uint64_t>(opt.trial) + 1);
+  rt::Controller& controller = cell.controller();
   controller.SetLog([](const std::string& line) {
     std::printf("%s\n", line.c_str());
     std::fflush(stdout);

@@ -13,22 +13,14 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
 
-  // The controller and the simulated robot on one virtual bus, in lockstep on one virtual clock.
   rt::ControllerConfig cc;
   cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
-  cc.realtime.fifo_priority = 0;  // lockstep: nothing to gain from real-time scheduling
-  cc.realtime.lock_memory = false;
   cc.mission.max_actions = config.max_actions;
   cc.mission.budget =
       anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);
-  rt::VirtualClock clock(rt::TimePoint(rt::Nanoseconds(0)));
-  drivers::VirtualCanBus bus(drivers::VirtualBusOptions{.seed = static_cast<std::uint64_t>(trial) + 1});
-  drivers::VirtualCanPort& master = bus.AddPort();
-  SimRobotOptions so;
-  so.home_B_m = cc.mission.home_B_m;
-  SimRobot robot(world, bus, cc.devices, so, &clock);
-  rt::Controller controller(cc, master, clock, robot, *planner, &robot, &clock);
-  const rt::ControllerReport report = controller.Run();
+  SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1);
+  const rt::ControllerReport report = cell.controller().Run();
+  const SimRobot& robot = cell.robot();
 
   const rt::MissionResult& m = report.mission;
   r.actions = m.actions;

@@ -154,4 +154,18 @@ rt::Observation SimRobot::Observe(std::int64_t not_before_ns) {
   return observation_;
 }
 
+rt::ControllerConfig SimulatedCell::Lockstep(rt::ControllerConfig config) {
+  config.realtime.fifo_priority = 0;
+  config.realtime.lock_memory = false;
+  return config;
+}
+
+SimulatedCell::SimulatedCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
+                             std::uint64_t bus_seed)
+    : config_(Lockstep(std::move(config))),
+      bus_(drivers::VirtualBusOptions{.seed = bus_seed}),
+      master_(bus_.AddPort()),
+      robot_(world, bus_, config_.devices, SimRobotOptions{.home_B_m = config_.mission.home_B_m}, &clock_),
+      controller_(config_, master_, clock_, robot_, planner, &robot_, &clock_) {}
+
 }  // namespace foresight::bench

@@ -9,6 +9,17 @@ ControlCycle::ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGene
                            TripleBuffer<RobotState>& state, const ControlConfig& config, LockstepPlant* plant)
     : hardware_(hardware), motion_(motion), kinematics_(kinematics), commands_(commands), state_(state), config_(config), plant_(plant) {}
 
+SetpointCheck CheckSetpoint(const drivers::Ur5eKinematics& kinematics, const ToolBox& box, const drivers::JointVector& held,
+                            const drivers::JointVector& next) {
+  SetpointCheck c;
+  for (int j = 0; j < drivers::kArmJoints; ++j) {
+    if (next[j] < kinematics.min_position_rad()[j] || next[j] > kinematics.max_position_rad()[j]) c.joint = j;
+  }
+  const bool leaves_box = box.Contains(kinematics.Forward(held).translation()) && !box.Contains(kinematics.Forward(next).translation());
+  c.refused = c.joint >= 0 || leaves_box;
+  return c;
+}
+
 double ComputeHistogram::QuantileUs(double q) const {
   if (count_ == 0) return 0.0;
   const double wanted = q * static_cast<double>(count_);
@@ -113,18 +124,10 @@ void ControlCycle::Update() {
   const drivers::JointVector held = motion_.setpoint_rad();
   drivers::MotionOutput out = setpoint_refused_ ? drivers::MotionOutput{held, drivers::MotionStatus::kIdle}
                                                 : motion_.Step(hardware_.gripper_status().moving);
-  // Joint limits and the tool box: a set point outside the limits, or one that would take the tool
-  // out of the box, is never sent (a start outside the box may move in).
-  const bool in_limits = (out.q_rad.array() >= kinematics_.min_position_rad().array()).all() &&
-                         (out.q_rad.array() <= kinematics_.max_position_rad().array()).all();
-  const bool leaves_box = config_.tool_box.Contains(kinematics_.Forward(held).translation()) &&
-                          !config_.tool_box.Contains(kinematics_.Forward(out.q_rad).translation());
-  if (!setpoint_refused_ && (!in_limits || leaves_box)) {
+  const SetpointCheck check = CheckSetpoint(kinematics_, config_.tool_box, held, out.q_rad);
+  if (!setpoint_refused_ && check.refused) {
     setpoint_refused_ = true;
-    refused_joint_ = -1;
-    for (int j = 0; j < drivers::kArmJoints && !in_limits; ++j) {
-      if (out.q_rad[j] < kinematics_.min_position_rad()[j] || out.q_rad[j] > kinematics_.max_position_rad()[j]) refused_joint_ = j;
-    }
+    refused_joint_ = check.joint;
     motion_.Reset(held);
     out.q_rad = held;
     out.gripper_command = false;

@@ -234,12 +234,8 @@ std::string Mission::DryRun(const ControlCommand& command) const {
     if (g.error() == drivers::MotionError::kUnreachable) return "motion: a target is out of reach";
     if (g.error() == drivers::MotionError::kSingular) return "motion: a line passes a singularity";
     if (g.error() == drivers::MotionError::kJointLimit) return "motion: a joint would pass its limit";
-    const bool in_limits = (out.q_rad.array() >= kinematics_->min_position_rad().array()).all() &&
-                           (out.q_rad.array() <= kinematics_->max_position_rad().array()).all();
-    if (!in_limits) return "motion: a joint would pass its limit";
-    if (tool_box_.Contains(kinematics_->Forward(q).translation()) && !tool_box_.Contains(kinematics_->Forward(out.q_rad).translation())) {
-      return "motion: the tool would leave its box";
-    }
+    const SetpointCheck check = CheckSetpoint(*kinematics_, tool_box_, q, out.q_rad);
+    if (check.refused) return check.joint >= 0 ? "motion: a joint would pass its limit" : "motion: the tool would leave its box";
     q = out.q_rad;
     if (g.idle() && out.status == drivers::MotionStatus::kIdle) return "";
   }

@@ -98,8 +98,8 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
   ReadPlanner(r, r.Required(root, top, "planner"), &c);
   r.Optional(root, "estop", [&](const YAML::Node& e) {
     r.CheckKeys(e, "estop", {"can_id"});
-    c.estop_can_id = static_cast<std::uint32_t>(r.Integer(r.Required(e, "estop", "can_id"), "estop.can_id", 0x001, 0x7FF, true));
-    c.controller.estop_can_id = c.estop_can_id;
+    c.controller.estop_can_id =
+        static_cast<std::uint32_t>(r.Integer(r.Required(e, "estop", "can_id"), "estop.can_id", 0x001, 0x7FF, true));
   });
   try {
     c.controller.devices = drivers::LoadDeviceConfig(c.devices_path);

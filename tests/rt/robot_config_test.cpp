@@ -41,7 +41,7 @@ TEST(RobotConfig, TheShippedFileLoadsWithItsDevices) {
   EXPECT_EQ(c.threads, 2);
   EXPECT_EQ(c.controller.realtime.fifo_priority, 80);
   EXPECT_EQ(c.controller.mission.home_B_m, Eigen::Vector3d(0.45, 0.0, 0.30));
-  EXPECT_EQ(c.estop_can_id, 0x010u);
+  EXPECT_EQ(c.controller.estop_can_id, 0x010u);
   EXPECT_EQ(c.controller.devices.nodes.size(), 7u);
 }
 

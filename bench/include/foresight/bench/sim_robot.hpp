@@ -18,6 +18,7 @@
 #include "foresight/drivers/ur5e_kinematics.hpp"
 #include "foresight/drivers/virtual_can_bus.hpp"
 #include "foresight/rt/control_cycle.hpp"
+#include "foresight/rt/controller.hpp"
 #include "foresight/rt/observer.hpp"
 #include "foresight/sim_hil/drive_emulator.hpp"
 #include "foresight/sim_hil/reference_world.hpp"
@@ -82,6 +83,27 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer {
   std::atomic<bool> observed_{false};
   bool frame_ready_ = false;  // taken this period, handed over at its end (cycle thread only)
   rt::Observation observation_;
+};
+
+// The controller and the simulated robot on one virtual bus, in lockstep on one virtual clock
+// (`foresight run --sim`, bench retrieval --through controller). Real-time scheduling and memory
+// locking are switched off: in lockstep they buy nothing.
+class SimulatedCell {
+ public:
+  // The world and the planner must outlive the cell; `bus_seed` seeds the bus's fault stream.
+  SimulatedCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
+                std::uint64_t bus_seed);
+  rt::Controller& controller() { return controller_; }
+  SimRobot& robot() { return robot_; }
+
+ private:
+  static rt::ControllerConfig Lockstep(rt::ControllerConfig config);
+  rt::ControllerConfig config_;
+  rt::VirtualClock clock_{rt::TimePoint(rt::Nanoseconds(0))};
+  drivers::VirtualCanBus bus_;
+  drivers::VirtualCanPort& master_;
+  SimRobot robot_;
+  rt::Controller controller_;
 };
 
 }  // namespace foresight::bench

@@ -52,6 +52,16 @@ struct ToolBox {
   }
 };
 
+// The cycle's rule for a set point step from `held` to `next`: a set point outside the joint
+// limits, or one that would take the tool point out of the box (a start outside may move in), is
+// never sent. The mission applies the same rule to a motion before it sends it.
+struct SetpointCheck {
+  bool refused = false;
+  int joint = -1;  // the (last) joint past its limit; -1: the tool box
+};
+SetpointCheck CheckSetpoint(const drivers::Ur5eKinematics& kinematics, const ToolBox& box, const drivers::JointVector& held,
+                            const drivers::JointVector& next);
+
 // What the cycle publishes every period.
 struct RobotState {
   std::int64_t cycle = 0;

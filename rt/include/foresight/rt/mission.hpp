@@ -38,7 +38,10 @@
 namespace foresight::rt {
 
 struct MissionConfig {
-  double safe_height_m = 0.10;       // tool point above the table for moves over the scene
+  // Tool point above the table for moves over the scene: it clears two stacked blocks (2 x 47 mm
+  // with the collision margin); higher lines reach the elbow singularity at the workspace's far
+  // edge for more yaws (kinematics alone: no scene).
+  double safe_height_m = 0.10;
   double grasp_height_m = 0.005;     // ... while closing on the target
   double push_speed_m_s = 0.05;      // quasi-static
   double travel_speed_m_s = 0.25;    // straight moves at the safe height

@@ -24,7 +24,6 @@ struct RobotConfig {
   ControllerConfig controller;           // devices included
   std::filesystem::path devices_path;    // the drives.yaml it was read from
   std::string can_interface = "can0";    // SocketCAN, on the robot
-  std::optional<std::uint32_t> estop_can_id;  // a frame with this id latches the e-stop
   std::string planner = "mcts";          // anytime_mcts::ParsePlannerKind
   double budget_ms = 200.0;
   int threads = 2;
