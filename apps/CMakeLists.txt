@@ -8,6 +8,7 @@ add_executable(foresight
   cmd_bench_retrieval.cpp
   cmd_bench_perception.cpp
   cmd_calibrate.cpp
+  cmd_camera_bridge.cpp
   cmd_demo.cpp
   cmd_plan.cpp
   cmd_perceive.cpp

@@ -1,7 +1,6 @@
 // foresight perceive: run perception on one frame (rendered from a scene, or a saved depth and
 // colour PNG pair with its camera file) and write an overlay picture and the estimate as JSON.
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -9,6 +8,7 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "foresight/bench/perception_bench.hpp"
+#include "foresight/perception/camera_source.hpp"
 #include "foresight/perception/overlay.hpp"
 #include "foresight/perception/pipeline.hpp"
 #include "foresight/sim_hil/suites.hpp"
@@ -27,45 +27,6 @@ struct PerceiveOptions {
   std::string out;
   std::optional<double> collision_margin_mm;
 };
-
-// Reads the camera file written by `foresight sim` (CameraJson); errors name the file and field.
-perception::CameraModel ReadCamera(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CommandError(path + ": cannot open camera file");
-  nlohmann::json j;
-  try {
-    in >> j;
-  } catch (const nlohmann::json::exception& e) {
-    throw CommandError(path + ": not JSON: " + e.what());
-  }
-  auto number = [&](const char* key) {
-    if (!j.contains(key) || !j[key].is_number())
-      throw CommandError(path + ": field '" + key + "' is missing or not a number");
-    return j[key].get<double>();
-  };
-  perception::CameraModel cam;
-  cam.width_px = static_cast<int>(number("width_px"));
-  cam.height_px = static_cast<int>(number("height_px"));
-  cam.fx_px = number("fx_px"), cam.fy_px = number("fy_px"), cam.cx_px = number("cx_px"), cam.cy_px = number("cy_px");
-  cam.depth_unit_m = number("depth_unit_m");
-  const nlohmann::json& X = j.contains("X_WC") ? j["X_WC"] : nlohmann::json();
-  if (!X.is_array() || X.size() != 4) throw CommandError(path + ": field 'X_WC' must be a 4x4 array of numbers");
-  Eigen::Matrix4d M;
-  for (int r = 0; r < 4; ++r) {
-    if (!X[static_cast<std::size_t>(r)].is_array() || X[static_cast<std::size_t>(r)].size() != 4) {
-      throw CommandError(path + ": field 'X_WC' row " + std::to_string(r) + " must hold 4 numbers");
-    }
-    for (int c = 0; c < 4; ++c) {
-      const nlohmann::json& v = X[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
-      if (!v.is_number())
-        throw CommandError(path + ": field 'X_WC' [" + std::to_string(r) + "][" + std::to_string(c) +
-                           "] is not a number");
-      M(r, c) = v.get<double>();
-    }
-  }
-  cam.X_WC.matrix() = M;
-  return cam;
-}
 
 cv::Mat ReadImage(const std::string& path, int flags, const char* what) {
   cv::Mat image = cv::imread(path, flags);
@@ -144,7 +105,11 @@ void RunPerceive(const PerceiveOptions& opt) {
   } else {
     if (opt.depth.empty() || opt.camera.empty())
       throw CommandError("perceive: give --scenario, or --depth and --camera (and --rgb)");
-    input.camera = ReadCamera(opt.camera);
+    try {
+      input.camera = perception::LoadCameraJson(opt.camera);
+    } catch (const perception::CameraError& e) {
+      throw CommandError(e.what());
+    }
     input.depth = ReadImage(opt.depth, cv::IMREAD_UNCHANGED, "depth");
     if (!opt.rgb.empty()) cv::cvtColor(ReadImage(opt.rgb, cv::IMREAD_COLOR, "colour"), input.rgb, cv::COLOR_BGR2RGB);
   }

@@ -1,11 +1,15 @@
-// foresight run: the controller process. With --sim the simulated robot (reference world, drive
-// emulators on a virtual CAN bus) runs in the same process, in lockstep on a virtual clock.
+// foresight run: the controller process. On the robot: SocketCAN, the wall clock and the camera
+// source of robot.yaml. With --sim the simulated robot (reference world, drive emulators on a
+// virtual CAN bus) runs in the same process, in lockstep on a virtual clock.
 #include "cli_util.hpp"
 #include "commands.hpp"
 
 #include "foresight/anytime_mcts/planner_factory.hpp"
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/sim_robot.hpp"
+#include "foresight/drivers/socketcan_transport.hpp"
+#include "foresight/perception/shm_camera.hpp"
+#include "foresight/rt/camera_observer.hpp"
 #include "foresight/rt/robot_config.hpp"
 #include "foresight/sim_hil/scenario.hpp"
 
@@ -66,6 +70,86 @@ nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenari
           {"realtime", {{"fifo", r.realtime.fifo}, {"pinned", r.realtime.pinned}, {"memory_locked", r.realtime.memory_locked}}}};
 }
 
+// Runs the controller to the end of the mission, printing as it goes; a failed retrieval is an
+// error (exit status 1), the last line says what happened.
+void Execute(rt::Controller& controller, const RunOptions& opt, const std::string& what) {
+  controller.SetLog([](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  });
+  g_controller.store(&controller);
+  for (int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, OnStopSignal);
+  const rt::ControllerReport report = controller.Run();
+  g_controller.store(nullptr);
+  for (int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, SIG_DFL);
+
+  std::printf("%lld control cycles, %lld overrun(s); %.1f s on the controller's clock\n",
+              static_cast<long long>(report.cycle.cycles), static_cast<long long>(report.cycle.overruns),
+              1e-9 * static_cast<double>(report.end_ns - report.start_ns));
+  if (!opt.json.empty()) WriteJson(opt.json, Summary(report, what));
+  std::fflush(stdout);
+  if (!report.mission.success) {
+    throw CommandError("not retrieved after " + std::to_string(report.mission.actions) + " action(s): " + report.mission.reason);
+  }
+  std::printf("retrieved after %d action(s)\n", report.mission.actions);
+}
+
+std::string BudgetText(const RunOptions& opt, double budget_ms) {
+  char budget[64];
+  if (opt.iterations) {
+    std::snprintf(budget, sizeof budget, "%lld iterations", static_cast<long long>(*opt.iterations));
+  } else {
+    std::snprintf(budget, sizeof budget, "%g ms", budget_ms);
+  }
+  return budget;
+}
+
+std::unique_ptr<perception::CameraSource> OpenCamera(const rt::CameraSourceConfig& c) {
+  try {
+    if (c.kind == rt::CameraSourceConfig::Kind::kShm) return std::make_unique<perception::ShmCameraSource>(c.segment);
+    return std::make_unique<perception::ReplayCameraSource>(c.directory);
+  } catch (const perception::CameraError& e) {
+    throw CommandError(std::string("run: camera: ") + e.what());
+  }
+}
+
+// On the robot: the camera source, SocketCAN and the wall clock; the cycle thread asks for its
+// real-time settings and warns once for each one refused.
+void RunOnRobot(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
+                anytime_mcts::PlannerKind kind) {
+  const std::unique_ptr<perception::CameraSource> camera = OpenCamera(config.camera);
+  rt::CameraObserverConfig seeing;
+  seeing.max_wait_ns = static_cast<std::int64_t>(1e6 * config.camera.watchdog_ms);
+  seeing.held_min_top_m = config.camera.held_min_top_m;
+  rt::CameraObserver observer(*camera, seeing);
+  drivers::SocketCanOptions can;
+  can.interface = config.can_interface;
+  std::unique_ptr<drivers::SocketCanTransport> bus;
+  try {
+    bus = std::make_unique<drivers::SocketCanTransport>(can);
+  } catch (const std::runtime_error& e) {
+    throw CommandError(std::string("run: ") + e.what() + " (is the interface up? see docs/controller.md)");
+  }
+  rt::WallClock clock;
+  rt::Controller controller(config.controller, *bus, clock, observer, planner);
+  std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", config.can_interface.c_str(),
+              camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
+              config.threads);
+  Execute(controller, opt, camera->name());
+}
+
+void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
+                  anytime_mcts::PlannerKind kind) {
+  const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
+  sim_hil::WorldConfig wc;
+  wc.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, 0.001);
+  sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
+  bench::SimulatedCell cell(world, config.controller, planner, static_cast<std::uint64_t>(opt.trial) + 1);
+  std::printf("run: %s, simulated robot (lockstep), %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
+              anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(), config.threads);
+  Execute(cell.controller(), opt, opt.scenario);
+}
+
 void Run(const RunOptions& opt) {
   rt::RobotConfig config = [&] {
     try {
@@ -76,12 +160,8 @@ void Run(const RunOptions& opt) {
   }();
   if (opt.budget_ms) config.budget_ms = *opt.budget_ms;
   if (opt.threads) config.threads = *opt.threads;
-  if (!opt.sim) {
-    throw CommandError("run: on a robot the controller needs a camera source, and none is built yet (shared memory "
-                       "and PNG replay are next); run the simulated robot with --sim --scenario FILE");
-  }
-  if (opt.scenario.empty()) throw CommandError("run --sim: --scenario FILE is required");
-  const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
+  if (opt.sim && opt.scenario.empty()) throw CommandError("run --sim: --scenario FILE is required");
+  if (!opt.sim && !opt.scenario.empty()) throw CommandError("run: --scenario needs --sim (on the robot the camera shows the scene)");
 
   // The episode's planner, as bench retrieval makes it (threads, grasp threshold, seed = trial).
   bench::EpisodeConfig episode;
@@ -92,48 +172,20 @@ void Run(const RunOptions& opt) {
   const anytime_mcts::PlannerKind kind = episode.planner;
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
   config.controller.mission.budget = anytime_mcts::DecisionBudget(kind, config.budget_ms, opt.iterations, std::nullopt);
-
-  sim_hil::WorldConfig wc;
-  wc.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, 0.001);
-  sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
-  bench::SimulatedCell cell(world, config.controller, *planner, static_cast<std::uint64_t>(opt.trial) + 1);
-  rt::Controller& controller = cell.controller();
-  controller.SetLog([](const std::string& line) {
-    std::printf("%s\n", line.c_str());
-    std::fflush(stdout);
-  });
-  char budget[64];
-  if (opt.iterations) {
-    std::snprintf(budget, sizeof budget, "%lld iterations", static_cast<long long>(*opt.iterations));
+  if (opt.sim) {
+    RunSimulated(config, opt, *planner, kind);
   } else {
-    std::snprintf(budget, sizeof budget, "%g ms", config.budget_ms);
+    RunOnRobot(config, opt, *planner, kind);
   }
-  std::printf("run: %s, simulated robot (lockstep), %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
-              anytime_mcts::PlannerName(kind).c_str(), budget, config.threads);
-  g_controller.store(&controller);
-  for (int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, OnStopSignal);
-  const rt::ControllerReport report = controller.Run();
-  g_controller.store(nullptr);
-  for (int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, SIG_DFL);
-
-  std::printf("%lld control cycles, %lld overrun(s); %.1f s on the controller's clock\n",
-              static_cast<long long>(report.cycle.cycles), static_cast<long long>(report.cycle.overruns),
-              1e-9 * static_cast<double>(report.end_ns - report.start_ns));
-  if (!opt.json.empty()) WriteJson(opt.json, Summary(report, opt.scenario));
-  // The last line says what happened; a failed retrieval is an error (exit status 1).
-  std::fflush(stdout);
-  if (!report.mission.success) {
-    throw CommandError("not retrieved after " + std::to_string(report.mission.actions) + " action(s): " + report.mission.reason);
-  }
-  std::printf("retrieved after %d action(s)\n", report.mission.actions);
 }
 
 }  // namespace
 
 void RegisterRun(CLI::App& app) {
   auto opt = std::make_shared<RunOptions>();
-  CLI::App* sub = app.add_subcommand("run", "The controller: retrieve the target (on a robot, or --sim with the "
-                                            "simulated robot over a virtual CAN bus)");
+  CLI::App* sub = app.add_subcommand("run", "The controller: retrieve the target (on a robot: SocketCAN and the "
+                                            "camera source of the configuration; or --sim with the simulated robot "
+                                            "over a virtual CAN bus)");
   sub->add_option("--config", opt->config, "The robot configuration")->check(CLI::ExistingFile)->capture_default_str();
   sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget (overrides planner.budget_ms)")->check(CLI::Range(1.0, 600000.0));
   sub->add_option("--threads", opt->threads, "Planner threads (overrides planner.threads)")->check(CLI::Range(1, 64));

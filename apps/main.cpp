@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "foresight 0.1.0");
   foresight::apps::RegisterCalibrate(app);
+  foresight::apps::RegisterCameraBridge(app);
   foresight::apps::RegisterDemo(app);
   foresight::apps::RegisterPlan(app);
   foresight::apps::RegisterPerceive(app);

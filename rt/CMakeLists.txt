@@ -2,6 +2,7 @@
 # The only module that sees planner, perception and drivers together; nothing here includes sim_hil.
 find_path(FORESIGHT_READERWRITERQUEUE_INCLUDE readerwriterqueue/readerwriterqueue.h REQUIRED)
 add_library(foresight_rt
+  src/camera_observer.cpp
   src/clock.cpp
   src/control_cycle.cpp
   src/controller.cpp

@@ -34,6 +34,8 @@ foreach(_header rgbd_input point_cloud heightmap foreground segmentation instanc
   foresight_add_test(NAME perception_${_header}_test SOURCES perception/${_header}_test.cpp
                      LIBS foresight::perception foresight::sim_hil)
 endforeach()
+foresight_add_test(NAME perception_camera_source_test SOURCES perception/camera_source_test.cpp
+                   LIBS foresight::perception foresight::sim_hil opencv_imgcodecs opencv_imgproc)
 foresight_add_test(NAME anytime_mcts_planner_test SOURCES anytime_mcts/planner_test.cpp LIBS foresight::anytime_mcts
                    LABELS threaded)
 # bench: the figures' code (statistics, IoU matching, the retrieval summary and episode runner).
@@ -47,6 +49,8 @@ foresight_add_test(NAME bench_sim_robot_test SOURCES bench/sim_robot_test.cpp LI
 foreach(_t clock triple_buffer spsc_queue cycle_thread)
   foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt LABELS threaded)
 endforeach()
+foresight_add_test(NAME rt_camera_observer_test SOURCES rt/camera_observer_test.cpp LIBS foresight::rt foresight::sim_hil
+                   LABELS threaded)
 foresight_add_test(NAME rt_safety_test SOURCES rt/safety_test.cpp LIBS foresight::rt)
 foresight_add_test(NAME rt_robot_config_test SOURCES rt/robot_config_test.cpp LIBS foresight::rt)
 target_compile_definitions(rt_robot_config_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

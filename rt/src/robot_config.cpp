@@ -61,6 +61,29 @@ void ReadPlanner(const Reader& r, const YAML::Node& n, RobotConfig* c) {
   c->grasp_threshold = r.Number(r.Required(n, "planner", "grasp_threshold"), "planner.grasp_threshold", 0.0, 1.0);
 }
 
+void ReadCamera(const Reader& r, const YAML::Node& n, const std::filesystem::path& base_dir, CameraSourceConfig* c) {
+  r.CheckKeys(n, "camera", {"source", "segment", "directory", "watchdog_ms", "held_min_top_m"});
+  const YAML::Node source = r.Required(n, "camera", "source");
+  if (!source.IsScalar() || (source.Scalar() != "shm" && source.Scalar() != "replay")) {
+    r.Fail(source, "camera.source", "expected shm or replay, got '" + Reader::Text(source) + "'");
+  }
+  c->kind = source.Scalar() == "shm" ? CameraSourceConfig::Kind::kShm : CameraSourceConfig::Kind::kReplay;
+  if (c->kind == CameraSourceConfig::Kind::kShm) {
+    const YAML::Node segment = r.Required(n, "camera", "segment");
+    if (!segment.IsScalar() || segment.Scalar().size() < 2 || segment.Scalar()[0] != '/' ||
+        segment.Scalar().find('/', 1) != std::string::npos) {
+      r.Fail(segment, "camera.segment", "expected a shared-memory name like /foresight-camera");
+    }
+    c->segment = segment.Scalar();
+  } else {
+    const YAML::Node dir = r.Required(n, "camera", "directory");
+    if (!dir.IsScalar() || dir.Scalar().empty()) r.Fail(dir, "camera.directory", "expected a directory");
+    c->directory = base_dir / dir.Scalar();
+  }
+  c->watchdog_ms = r.Number(r.Required(n, "camera", "watchdog_ms"), "camera.watchdog_ms", 10.0, 60000.0);
+  r.Optional(n, "held_min_top_m", [&](const YAML::Node& v) { c->held_min_top_m = r.Number(v, "camera.held_min_top_m", 0.0, 1.0); });
+}
+
 }  // namespace
 
 RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir) {
@@ -68,7 +91,7 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
   const YAML::Node root = r.Load(yaml_text);
   const std::string top = "(top level)";
   if (!root.IsMap()) r.Fail(root, top, "expected a mapping");
-  r.CheckKeys(root, top, {"devices", "push_params", "can", "cycle", "mission", "tool_box", "planner", "estop"});
+  r.CheckKeys(root, top, {"devices", "push_params", "can", "cycle", "mission", "tool_box", "planner", "camera", "estop"});
   RobotConfig c;
   auto path_of = [&](const char* key) {
     const YAML::Node v = r.Required(root, top, key);
@@ -96,6 +119,7 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
     r.Fail(box, "tool_box", "min_m must be below max_m on every axis");
   }
   ReadPlanner(r, r.Required(root, top, "planner"), &c);
+  ReadCamera(r, r.Required(root, top, "camera"), base_dir, &c.camera);
   r.Optional(root, "estop", [&](const YAML::Node& e) {
     r.CheckKeys(e, "estop", {"can_id"});
     c.controller.estop_can_id =

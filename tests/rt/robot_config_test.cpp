@@ -43,6 +43,18 @@ TEST(RobotConfig, TheShippedFileLoadsWithItsDevices) {
   EXPECT_EQ(c.controller.mission.home_B_m, Eigen::Vector3d(0.45, 0.0, 0.30));
   EXPECT_EQ(c.controller.estop_can_id, 0x010u);
   EXPECT_EQ(c.controller.devices.nodes.size(), 7u);
+  EXPECT_EQ(c.camera.kind, CameraSourceConfig::Kind::kShm);
+  EXPECT_EQ(c.camera.segment, "/foresight-camera");
+  EXPECT_EQ(c.camera.watchdog_ms, 2000.0);
+}
+
+TEST(RobotConfig, TheCameraSourceIsCheckedWhereItIsWritten) {
+  EXPECT_EQ(ErrorOf(With("  source: shm ", "  source: usb ")), "robot.yaml:31:11: camera.source: expected shm or replay, got 'usb'");
+  EXPECT_EQ(ErrorOf(With("  segment: /foresight-camera", "  segment: foresight/camera")),
+            "robot.yaml:32:12: camera.segment: expected a shared-memory name like /foresight-camera");
+  EXPECT_EQ(ErrorOf(With("  source: shm ", "  source: replay ")), "robot.yaml:31:3: camera: missing key 'directory'");
+  // An unknown node at the top level, as in a section: named, never ignored.
+  EXPECT_EQ(ErrorOf(With("camera:", "cameras:")), "robot.yaml:30:1: (top level): unknown key 'cameras'");
 }
 
 TEST(RobotConfig, ErrorsNameTheFileTheLineAndTheKey) {

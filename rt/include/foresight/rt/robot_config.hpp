@@ -1,6 +1,7 @@
 // The controller's configuration file (config/robot.yaml): which devices (a drives.yaml beside it),
 // which CAN interface, the cycle thread's real-time settings, the mission's heights, speeds and
-// placement, the tool box, the planner and its per-decision budget, the e-stop input. Every error
+// placement, the tool box, the planner and its per-decision budget, the camera source, the e-stop
+// input. Every error
 // names the file, the line and the key (RobotConfigError).
 #pragma once
 
@@ -20,6 +21,16 @@ class RobotConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Where the robot's frames come from (docs/camera-bridge.md).
+struct CameraSourceConfig {
+  enum class Kind : std::uint8_t { kShm, kReplay };
+  Kind kind = Kind::kShm;
+  std::string segment = "/foresight-camera";  // kShm: the bridge's shared-memory segment
+  std::filesystem::path directory;            // kReplay: camera.json and <stem>_depth.png / _rgb.png
+  double watchdog_ms = 2000.0;                // no fresh frame for this long: hold, report, look again
+  double held_min_top_m = 0.08;               // the target seen this high after a lift is held
+};
+
 struct RobotConfig {
   ControllerConfig controller;           // devices included
   std::filesystem::path devices_path;    // the drives.yaml it was read from
@@ -29,6 +40,7 @@ struct RobotConfig {
   int threads = 2;
   double grasp_threshold = 0.8;
   std::filesystem::path push_params_path;
+  CameraSourceConfig camera;
 };
 
 // Paths in the file are relative to the file's folder.

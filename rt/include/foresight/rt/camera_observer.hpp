@@ -1,0 +1,78 @@
+// The mission's observer on camera frames: a perception thread takes the newest frame from a
+// camera source, runs the perception pipeline on it and publishes the estimate through a
+// latest-value buffer; the mission asks for the first estimate of a frame taken after a moment.
+//
+// Freshness watchdog: when no frame taken at or after the asked moment has been perceived within
+// max_wait_ns (wall time, whatever the controller's clock), Observe returns the newest estimate
+// it has, marked stale, with the problem ("no frame from shm:/foresight-camera for 2000 ms"):
+// the mission then holds the arm and looks again, and ends the task after a few such tries.
+//
+// Held: after a lift the target counts as held when it is seen with its top at least
+// held_min_top_m above the table (lifted between the fingers).
+//
+// Threads: the perception thread (normal priority) is the source's only user; Observe is for
+// one other thread (the mission). The perception thread's loop allocates nothing after its first
+// frame when the source does not (ShmCameraSource).
+#pragma once
+
+#include "foresight/perception/camera_source.hpp"
+#include "foresight/perception/pipeline.hpp"
+#include "foresight/rt/observer.hpp"
+#include "foresight/rt/triple_buffer.hpp"
+
+#include <atomic>
+#include <cstdint>
+#include <thread>
+
+namespace foresight::rt {
+
+struct CameraObserverConfig {
+  perception::PerceptionConfig perception{};  // its camera's image size is replaced by the source's
+  std::int64_t max_wait_ns = 2'000'000'000;    // the freshness watchdog (wall time)
+  std::int64_t poll_period_ns = 2'000'000;     // the perception thread's pause when no frame came
+  double held_min_top_m = 0.08;
+};
+
+struct CameraObserverStats {
+  std::uint64_t frames = 0;          // grabbed and perceived
+  std::uint64_t invalid_frames = 0;  // perceived as invalid input (the message says why)
+  std::uint64_t source_errors = 0;   // Grab threw (the message is the next observation's problem)
+  std::uint64_t stale_answers = 0;   // Observe calls the watchdog answered
+};
+
+class CameraObserver final : public Observer {
+ public:
+  // The source must outlive the observer. Starts the perception thread.
+  CameraObserver(perception::CameraSource& source, const CameraObserverConfig& config = {});
+  ~CameraObserver() override;  // stops and joins the perception thread
+  CameraObserver(const CameraObserver&) = delete;
+  CameraObserver& operator=(const CameraObserver&) = delete;
+
+  Observation Observe(std::int64_t not_before_ns) override;
+  CameraObserverStats stats() const;
+
+ private:
+  // One perceived frame, as the perception thread publishes it.
+  struct Estimate {
+    perception::Observation observation;
+    std::int64_t capture_ns = -1;   // -1: nothing perceived yet
+    std::uint64_t sequence = 0;
+    perception::Message source_error;  // the source broke (then observation is not updated)
+  };
+
+  void Loop();
+  bool PerceiveOne(perception::CameraFrame* frame, perception::PerceptionContext* context);
+  Observation ToObservation(const Estimate& e, bool stale, std::int64_t waited_ns) const;
+
+  perception::CameraSource& source_;
+  CameraObserverConfig config_;
+  perception::PerceptionPipeline pipeline_;
+  TripleBuffer<Estimate> latest_;
+  std::atomic<std::uint64_t> frames_{0}, invalid_{0}, errors_{0};
+  std::uint64_t stale_ = 0;  // mission thread
+  std::atomic<std::int64_t> wanted_ns_{-1};  // the mission's moment, passed on to the source
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace foresight::rt

@@ -1,0 +1,105 @@
+#include "foresight/rt/camera_observer.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+namespace foresight::rt {
+namespace {
+
+perception::PerceptionConfig ForSource(perception::PerceptionConfig config, const perception::CameraSource& source) {
+  config.camera = source.camera();
+  return config;
+}
+
+}  // namespace
+
+CameraObserver::CameraObserver(perception::CameraSource& source, const CameraObserverConfig& config)
+    : source_(source),
+      config_(config),
+      pipeline_(ForSource(config.perception, source)),
+      latest_(Estimate{pipeline_.AllocateObservation(), -1, 0, {}}) {
+  thread_ = std::thread([this] { Loop(); });
+}
+
+CameraObserver::~CameraObserver() {
+  stop_.store(true, std::memory_order_release);
+  thread_.join();
+}
+
+bool CameraObserver::PerceiveOne(perception::CameraFrame* frame, perception::PerceptionContext* context) {
+  Estimate& e = latest_.Back();
+  e.source_error.Clear();
+  try {
+    const std::int64_t wanted = wanted_ns_.load(std::memory_order_acquire);
+    if (wanted >= 0) source_.Want(wanted);
+    if (!source_.Grab(frame)) return false;
+  } catch (const std::exception& error) {
+    // A broken source: say so in the next answer, and keep trying (a bridge may come back).
+    e.source_error.Set("%s", error.what());
+    e.capture_ns = -1;
+    errors_.fetch_add(1, std::memory_order_relaxed);
+    latest_.Publish();
+    return false;
+  }
+  // Perceive straight into the slot the reader gets next: no copy of the estimate.
+  pipeline_.Perceive(frame->input, perception::TargetRequest::ByColour(), context, &e.observation);
+  e.capture_ns = frame->capture_ns;
+  e.sequence = frame->sequence;
+  if (e.observation.status == perception::FrameStatus::kInvalidInput) invalid_.fetch_add(1, std::memory_order_relaxed);
+  frames_.fetch_add(1, std::memory_order_relaxed);
+  latest_.Publish();
+  return true;
+}
+
+void CameraObserver::Loop() {
+  perception::PerceptionContext context = pipeline_.AllocateContext();
+  perception::CameraFrame frame;
+  while (!stop_.load(std::memory_order_acquire)) {
+    if (!PerceiveOne(&frame, &context)) std::this_thread::sleep_for(std::chrono::nanoseconds(config_.poll_period_ns));
+  }
+}
+
+Observation CameraObserver::ToObservation(const Estimate& e, bool stale, std::int64_t waited_ns) const {
+  Observation o;
+  const perception::Observation& p = e.observation;
+  o.capture_ns = e.capture_ns;
+  if (e.capture_ns >= 0) o.world = p.world;
+  const int target = p.world.scene.target;
+  o.target_found = e.capture_ns >= 0 && p.target_status == perception::TargetStatus::kFound && target >= 0 &&
+                   target < p.world.state.num_objects;
+  o.target_held = o.target_found && p.world.scene.objects[static_cast<std::size_t>(target)].height_m >= config_.held_min_top_m;
+  if (!e.source_error.empty()) {
+    o.problem = std::string(e.source_error.view());
+  } else if (stale) {
+    char line[200];
+    std::snprintf(line, sizeof line, "no new frame from %s for %.0f ms", source_.name().c_str(), 1e-6 * static_cast<double>(waited_ns));
+    o.problem = line;
+  } else if (!p.message.empty()) {
+    o.problem = std::string(p.message.view());
+  }
+  return o;
+}
+
+Observation CameraObserver::Observe(std::int64_t not_before_ns) {
+  wanted_ns_.store(not_before_ns, std::memory_order_release);
+  using Wall = std::chrono::steady_clock;
+  const Wall::time_point start = Wall::now(), deadline = start + std::chrono::nanoseconds(config_.max_wait_ns);
+  for (;;) {
+    latest_.Update();
+    const Estimate& e = latest_.Front();
+    if (e.capture_ns >= not_before_ns) return ToObservation(e, false, 0);
+    const Wall::time_point now = Wall::now();
+    if (now >= deadline) {
+      ++stale_;
+      return ToObservation(e, true, std::chrono::duration_cast<std::chrono::nanoseconds>(now - start).count());
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+CameraObserverStats CameraObserver::stats() const {
+  return {frames_.load(std::memory_order_relaxed), invalid_.load(std::memory_order_relaxed),
+          errors_.load(std::memory_order_relaxed), stale_};
+}
+
+}  // namespace foresight::rt

@@ -1,0 +1,135 @@
+// The camera observer: the perception thread between a camera source and the mission, with its
+// freshness watchdog (frames through shared memory, rendered by the reference camera).
+#include "foresight/rt/camera_observer.hpp"
+
+#include "foresight/perception/shm_camera.hpp"
+#include "foresight/sim_hil/rgbd_camera.hpp"
+#include "foresight/sim_hil/scenario.hpp"
+
+#include "alloc_counter.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+namespace foresight::rt {
+namespace {
+
+perception::CameraModel Camera(const sim_hil::CameraConfig& c) {
+  perception::CameraModel m;
+  m.width_px = c.intrinsics.width_px, m.height_px = c.intrinsics.height_px;
+  m.fx_px = c.intrinsics.fx_px, m.fy_px = c.intrinsics.fy_px;
+  m.cx_px = c.intrinsics.cx_px, m.cy_px = c.intrinsics.cy_px;
+  m.depth_unit_m = c.depth_unit_m;
+  m.X_WC = c.X_WC;
+  return m;
+}
+
+sim_hil::RenderBody Cube(double x, double y, double lift_m, const Eigen::Vector3d& rgb) {
+  const models::ShapeDef& def = models::GetShape(models::ShapeClass::kCube);
+  sim_hil::RenderBody b;
+  b.cross_section_B = def.cross_section_B;
+  b.height_m = def.height_m;
+  b.X_WB.translation() = Eigen::Vector3d(x, y, 0.5 * def.height_m + lift_m);
+  b.rgb = rgb;
+  return b;
+}
+
+// The target (blue) at (0.45, 0) lifted by `target_lift_m`, and an orange cube beside it.
+sim_hil::RgbdFrame Scene(double target_lift_m) {
+  const sim_hil::RenderBody bodies[] = {Cube(0.45, 0.0, target_lift_m, sim_hil::kTargetRgb),
+                                        Cube(0.55, 0.08, 0.0, Eigen::Vector3d(242 / 255.0, 142 / 255.0, 43 / 255.0))};
+  sim_hil::SceneRenderer renderer;
+  return renderer.RenderRgbd(bodies);
+}
+
+std::string Segment(const char* what) { return "/foresight-observer-" + std::string(what) + "-" + std::to_string(getpid()); }
+
+CameraObserverConfig ShortWatchdog() {
+  CameraObserverConfig c;
+  c.max_wait_ns = 100'000'000;
+  c.poll_period_ns = 1'000'000;
+  return c;
+}
+
+TEST(CameraObserver, GivesTheFirstFrameTakenAfterTheMomentThenReportsSilenceAsStale) {
+  const sim_hil::RgbdFrame frame = Scene(0.0);
+  perception::ShmCameraWriter bridge(Segment("fresh"), Camera(frame.camera), true);
+  perception::ShmCameraSource source(Segment("fresh"));
+  CameraObserver observer(source, ShortWatchdog());
+  bridge.Write(frame.depth, frame.rgb, 5'000);
+
+  const Observation seen = observer.Observe(1'000);
+  EXPECT_EQ(seen.capture_ns, 5'000);
+  ASSERT_TRUE(seen.target_found) << seen.problem;
+  EXPECT_EQ(seen.world.state.num_objects, 2);
+  const models::Pose2& target = seen.world.state.pose(seen.world.scene.target);
+  EXPECT_NEAR(target.x_m, 0.45, 0.003);
+  EXPECT_NEAR(target.y_m, 0.0, 0.003);
+  EXPECT_FALSE(seen.target_held);  // on the table
+
+  // Nothing taken after 6 us comes: the watchdog answers with the newest estimate, marked stale.
+  const Observation late = observer.Observe(6'000);
+  EXPECT_LT(late.capture_ns, 6'000);
+  EXPECT_NE(late.problem.find("no new frame from shm:" + Segment("fresh")), std::string::npos) << late.problem;
+  EXPECT_EQ(observer.stats().stale_answers, 1u);
+}
+
+TEST(CameraObserver, TheTargetSeenLiftedCountsAsHeld) {
+  const sim_hil::RgbdFrame frame = Scene(0.10);
+  perception::ShmCameraWriter bridge(Segment("held"), Camera(frame.camera), true);
+  perception::ShmCameraSource source(Segment("held"));
+  CameraObserver observer(source, ShortWatchdog());
+  bridge.Write(frame.depth, frame.rgb, 5'000);
+  const Observation seen = observer.Observe(5'000);
+  ASSERT_TRUE(seen.target_found) << seen.problem;
+  EXPECT_TRUE(seen.target_held);
+}
+
+// A source that breaks on every grab, as a camera unplugged would.
+class BrokenSource final : public perception::CameraSource {
+ public:
+  const std::string& name() const override { return name_; }
+  const perception::CameraModel& camera() const override { return camera_; }
+  bool Grab(perception::CameraFrame*) override { throw perception::CameraError("usb:0: the camera is gone"); }
+
+ private:
+  std::string name_ = "usb:0";
+  perception::CameraModel camera_ = Camera(sim_hil::CameraConfig{});
+};
+
+TEST(CameraObserver, ABrokenSourceIsReportedNotHidden) {
+  BrokenSource source;
+  CameraObserver observer(source, ShortWatchdog());
+  const Observation seen = observer.Observe(0);
+  EXPECT_FALSE(seen.target_found);
+  EXPECT_LT(seen.capture_ns, 0);
+  EXPECT_EQ(seen.problem, "usb:0: the camera is gone");
+  EXPECT_GT(observer.stats().source_errors, 0u);
+}
+
+TEST(CameraObserver, ThePerceptionThreadAllocatesNothingAfterWarmUp) {
+  const sim_hil::RgbdFrame frame = Scene(0.0);
+  perception::ShmCameraWriter bridge(Segment("alloc"), Camera(frame.camera), true);
+  perception::ShmCameraSource source(Segment("alloc"));
+  CameraObserver observer(source, ShortWatchdog());
+  // Every slot of the latest-value buffer perceived into at least once, then counted.
+  auto feed = [&](int frames, std::int64_t t0) {
+    const std::uint64_t done = observer.stats().frames + static_cast<std::uint64_t>(frames);
+    for (int i = 0; i < frames; ++i) {
+      const std::uint64_t want = observer.stats().frames + 1;
+      bridge.Write(frame.depth, frame.rgb, t0 + i);
+      while (observer.stats().frames < want) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return observer.stats().frames == done;
+  };
+  ASSERT_TRUE(feed(6, 1));
+  const testing::ProcessAllocationGuard guard;
+  ASSERT_TRUE(feed(6, 100));
+  EXPECT_EQ(guard.count(), 0u);
+}
+
+}  // namespace
+}  // namespace foresight::rt
