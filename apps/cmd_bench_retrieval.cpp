@@ -111,9 +111,6 @@ void RegisterRetrieval(CLI::App& bench) {
     cfg.observation_position_sigma_m = opt->pose_noise_mm / 1000.0;
     cfg.observation_yaw_sigma_rad = opt->yaw_noise_deg * models::kPi / 180.0;
     cfg.collision_margin_m = CollisionMargin_m(opt->collision_margin_mm, sim_hil::DefaultCollisionMargin_m(opt->suite));
-    if (opt->through != "harness" && opt->observe != "ground-truth") {
-      throw CommandError("--through " + opt->through + ": the controller observes ground truth so far (no --observe)");
-    }
     const std::vector<sim_hil::Scenario> scenes = sim_hil::LoadSuite(opt->suite);
     std::ofstream out(opt->out);
     if (!out) throw CommandError(opt->out + ": cannot open for writing");
@@ -132,7 +129,14 @@ void RegisterRetrieval(CLI::App& bench) {
         }
         std::vector<bench::EpisodeResult> results;
         if (opt->through != "controller") results.push_back(bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg, camera.get()));
-        if (opt->through != "harness") results.push_back(bench::RunControllerEpisode(scenario, opt->suite, opt->seed + k, cfg));
+        // Through the controller: the same frames rendered by the simulated robot for its perception thread.
+        std::optional<sim_hil::CameraConfig> frames;
+        if (opt->observe == "perception") {
+          frames.emplace();
+          frames->noise.enabled = !opt->clean_depth;
+          frames->noise.seed = static_cast<std::uint64_t>(opt->seed + k);
+        }
+        if (opt->through != "harness") results.push_back(bench::RunControllerEpisode(scenario, opt->suite, opt->seed + k, cfg, frames));
         for (const bench::EpisodeResult& r : results) {
           out << bench::ToJson(r).dump() << "\n" << std::flush;
           ++ran;

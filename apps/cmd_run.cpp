@@ -31,6 +31,8 @@ struct RunOptions {
   std::string scenario;
   int trial = 0;
   std::optional<double> collision_margin_mm;
+  bool ground_truth = false;
+  bool clean_depth = false;
   std::string json;
 };
 
@@ -144,8 +146,21 @@ void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_
   sim_hil::WorldConfig wc;
   wc.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, 0.001);
   sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
-  bench::SimulatedCell cell(world, config.controller, planner, static_cast<std::uint64_t>(opt.trial) + 1);
-  std::printf("run: %s, simulated robot (lockstep), %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
+  // The controller sees rendered frames through its perception thread, as on the robot (objects
+  // planned with the world's collision margin), or the ground truth.
+  std::optional<rt::CameraObserverConfig> seeing;
+  sim_hil::CameraConfig frames;
+  if (!opt.ground_truth) {
+    seeing.emplace();
+    seeing->max_wait_ns = static_cast<std::int64_t>(1e6 * config.camera.watchdog_ms);
+    seeing->held_min_top_m = config.camera.held_min_top_m;
+    seeing->object_margin_m = wc.collision_margin_m;
+    frames.noise.enabled = !opt.clean_depth;
+    frames.noise.seed = static_cast<std::uint64_t>(opt.trial);
+  }
+  bench::SimulatedCell cell(world, config.controller, planner, static_cast<std::uint64_t>(opt.trial) + 1, seeing, frames);
+  std::printf("run: %s, simulated robot (lockstep), %s, %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
+              opt.ground_truth ? "ground truth" : (opt.clean_depth ? "rendered frames" : "rendered frames with depth noise"),
               anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(), config.threads);
   Execute(cell.controller(), opt, opt.scenario);
 }
@@ -195,6 +210,8 @@ void RegisterRun(CLI::App& app) {
   sub->add_option("--scenario", opt->scenario, "With --sim: the scene file")->check(CLI::ExistingFile);
   sub->add_option("--trial", opt->trial, "With --sim: the trial seed (start-pose perturbation, planner seed)")->capture_default_str();
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);
+  sub->add_flag("--ground-truth", opt->ground_truth, "With --sim: the controller sees the simulator's ground truth, not camera frames");
+  sub->add_flag("--clean-depth", opt->clean_depth, "With --sim: rendered frames without the depth noise model");
   sub->add_option("--json", opt->json, "Write a JSON summary here");
   sub->callback([opt]() { Run(*opt); });
 }

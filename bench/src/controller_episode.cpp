@@ -7,9 +7,10 @@
 namespace foresight::bench {
 
 EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
-                                   const EpisodeConfig& config) {
+                                   const EpisodeConfig& config, const std::optional<sim_hil::CameraConfig>& camera) {
   EpisodeResult r = EpisodeHeader(scenario, suite, trial, config);
   r.through = "controller";
+  if (camera) r.observe = "perception";
   sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
 
@@ -18,7 +19,13 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   cc.mission.max_actions = config.max_actions;
   cc.mission.budget =
       anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);
-  SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1);
+  // Perceived objects are planned with the world's collision margin, as the harness plans them.
+  std::optional<rt::CameraObserverConfig> seeing;
+  if (camera) {
+    seeing.emplace();
+    seeing->object_margin_m = config.collision_margin_m;
+  }
+  SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1, seeing, camera.value_or(sim_hil::CameraConfig{}));
   const rt::ControllerReport report = cell.controller().Run();
   const SimRobot& robot = cell.robot();
 

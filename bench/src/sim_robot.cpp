@@ -1,6 +1,8 @@
 #include "foresight/bench/sim_robot.hpp"
 
+#include "foresight/models/random.hpp"
 #include "foresight/sim_hil/ground_truth.hpp"
+#include "foresight/sim_hil/scene_view.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -31,6 +33,16 @@ void HashFrame(const drivers::CanFrame& f, std::uint64_t* h) {
   for (int k = 0; k < 8; ++k) mix((static_cast<std::uint64_t>(f.timestamp_ns) >> (8 * k)) & 0xFF);
 }
 
+perception::CameraModel ModelOf(const sim_hil::CameraConfig& c) {
+  perception::CameraModel m;
+  m.width_px = c.intrinsics.width_px, m.height_px = c.intrinsics.height_px;
+  m.fx_px = c.intrinsics.fx_px, m.fy_px = c.intrinsics.fy_px;
+  m.cx_px = c.intrinsics.cx_px, m.cy_px = c.intrinsics.cy_px;
+  m.depth_unit_m = c.depth_unit_m;
+  m.X_WC = c.X_WC;
+  return m;
+}
+
 }  // namespace
 
 SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, const drivers::DeviceConfig& config,
@@ -44,7 +56,8 @@ SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, 
       drive_port_(bus.AddPort()),
       listener_(bus.AddPort()),
       drives_(config, drive_port_, EmulatorOptions(config, options.home_B_m)),
-      gripper_node_(config.GripperNode()) {
+      gripper_node_(config.GripperNode()),
+      renderer_(options.camera) {
   if (gripper_node_ < 0) throw std::runtime_error("sim robot: the device configuration has no gripper");
   drivers::JointVector q;
   for (int j = 0; j < drivers::kArmJoints; ++j) q[j] = drives_.drive(config_.AxisNode(j)).position();
@@ -52,6 +65,7 @@ SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, 
   world_.AttachArmGripper({X_WT, sim_hil::kGripperMaxOpening_m, options_.gripper_force_n});
   last_tool_W_ = X_WT.translation();
   target_start_z_m_ = world_.Pose(world_.target_index()).p_W.z();
+  camera_model_ = ModelOf(renderer_.camera());
 }
 
 void SimRobot::AdvanceTo(std::int64_t now_ns) {
@@ -96,14 +110,23 @@ void SimRobot::PhysicsStep(std::int64_t t_ns) {
   if (after < 0 || t_ns < after) return;
   const bool timed_out = static_cast<double>(t_ns - after) * 1e-9 > world_.config().settle_max_s;
   if (!timed_out && !Settled()) return;
+  Capture(t_ns);
+  observe_after_ns_.store(-1, std::memory_order_relaxed);
+  frame_ready_ = true;
+}
+
+void SimRobot::Capture(std::int64_t t_ns) {
+  if (options_.render_frames) {
+    bodies_ = sim_hil::RenderBodies(world_);
+    bodies_ns_ = t_ns;
+    return;
+  }
   observation_ = rt::Observation{};
   observation_.world = sim_hil::ObservePlanar(world_);
   observation_.capture_ns = t_ns;
   observation_.target_found = true;
   const bool lifted = world_.Pose(world_.target_index()).p_W.z() - target_start_z_m_ > 0.05;
   observation_.target_held = lifted && arm_.target_left && arm_.target_right;
-  observe_after_ns_.store(-1, std::memory_order_relaxed);
-  frame_ready_ = true;
 }
 
 void SimRobot::CoupleGripper(double world_opening_m) {
@@ -143,15 +166,52 @@ bool SimRobot::Settled() const {
   return true;
 }
 
-rt::Observation SimRobot::Observe(std::int64_t not_before_ns) {
+void SimRobot::AskFor(std::int64_t not_before_ns) {
   observed_.store(false, std::memory_order_relaxed);
   observe_after_ns_.store(not_before_ns, std::memory_order_release);
+}
+
+rt::Observation SimRobot::Observe(std::int64_t not_before_ns) {
+  AskFor(not_before_ns);
   // Lockstep: let time run until the plant has the frame (it then holds the clock itself).
   while (!observed_.load(std::memory_order_acquire)) {
     if (lockstep_ != nullptr && lockstep_->held() && !observed_.load(std::memory_order_acquire)) lockstep_->Hold(false);
     std::this_thread::yield();
   }
   return observation_;
+}
+
+void SimRobot::Want(std::int64_t not_before_ns) {
+  if (not_before_ns != wanted_ns_) {
+    wanted_ns_ = not_before_ns;
+    AskFor(not_before_ns);
+  }
+  // Lockstep: while the request is pending, time runs. A held clock seen before the pending
+  // request is a hold from before the capture (the capture clears the request, then holds), so
+  // releasing it never lets time run past a frame the mission has not seen.
+  if (lockstep_ != nullptr && lockstep_->held() && observe_after_ns_.load(std::memory_order_acquire) >= 0) {
+    lockstep_->Hold(false);
+  }
+}
+
+bool SimRobot::Grab(perception::CameraFrame* frame) {
+  if (!observed_.exchange(false, std::memory_order_acq_rel)) return false;
+  // A fresh noise draw per frame, deterministic in (seed, frame), as the harness draws it.
+  ++frames_rendered_;
+  sim_hil::RgbdFrame f;
+  if (options_.camera.noise.enabled) {
+    sim_hil::CameraConfig camera = options_.camera;
+    camera.noise.seed = models::HashKeys(options_.camera.noise.seed, frames_rendered_ - 1);
+    f = sim_hil::SceneRenderer(camera).RenderRgbd(bodies_);
+  } else {
+    f = renderer_.RenderRgbd(bodies_);
+  }
+  frame->input.depth = f.depth;
+  frame->input.rgb = f.rgb;
+  frame->input.camera = camera_model_;
+  frame->capture_ns = bodies_ns_;
+  frame->sequence = frames_rendered_;
+  return true;
 }
 
 rt::ControllerConfig SimulatedCell::Lockstep(rt::ControllerConfig config) {
@@ -161,11 +221,14 @@ rt::ControllerConfig SimulatedCell::Lockstep(rt::ControllerConfig config) {
 }
 
 SimulatedCell::SimulatedCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
-                             std::uint64_t bus_seed)
+                             std::uint64_t bus_seed, const std::optional<rt::CameraObserverConfig>& camera,
+                             const sim_hil::CameraConfig& rendering)
     : config_(Lockstep(std::move(config))),
       bus_(drivers::VirtualBusOptions{.seed = bus_seed}),
       master_(bus_.AddPort()),
-      robot_(world, bus_, config_.devices, SimRobotOptions{.home_B_m = config_.mission.home_B_m}, &clock_),
-      controller_(config_, master_, clock_, robot_, planner, &robot_, &clock_) {}
+      robot_(world, bus_, config_.devices,
+             SimRobotOptions{.home_B_m = config_.mission.home_B_m, .render_frames = camera.has_value(), .camera = rendering}, &clock_),
+      camera_(camera ? std::make_unique<rt::CameraObserver>(robot_, *camera) : nullptr),
+      controller_(config_, master_, clock_, camera_ ? static_cast<rt::Observer&>(*camera_) : robot_, planner, &robot_, &clock_) {}
 
 }  // namespace foresight::bench

@@ -64,6 +64,9 @@ Observation CameraObserver::ToObservation(const Estimate& e, bool stale, std::in
   const perception::Observation& p = e.observation;
   o.capture_ns = e.capture_ns;
   if (e.capture_ns >= 0) o.world = p.world;
+  if (config_.object_margin_m > 0.0) {
+    for (models::ObjectModel& object : o.world.scene.objects) object = models::WithCollisionMargin(object, config_.object_margin_m);
+  }
   const int target = p.world.scene.target;
   o.target_found = e.capture_ns >= 0 && p.target_status == perception::TargetStatus::kFound && target >= 0 &&
                    target < p.world.state.num_objects;

@@ -52,5 +52,25 @@ TEST(SimRobot, TheSameSeedGivesABitIdenticalEpisodeAndCanLog) {
   EXPECT_NE(a.frames_hash, c.frames_hash);
 }
 
+// The robot's way of seeing: rendered frames (with the depth noise) through the controller's
+// perception thread, in lockstep, and still bit-identical for one seed.
+TEST(SimRobot, WithCameraFramesThroughThePerceptionThreadTheEpisodeRetrievesAndRepeatsExactly) {
+  const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
+  sim_hil::CameraConfig camera;
+  camera.noise.enabled = true;
+  camera.noise.seed = 7;
+  const EpisodeResult a = RunControllerEpisode(scene, "vft-simple", 0, Deterministic(), camera);
+  EXPECT_TRUE(a.success) << a.reason;
+  EXPECT_EQ(a.observe, "perception");
+  EXPECT_EQ(a.grasp_successes, 1);
+  const EpisodeResult b = RunControllerEpisode(scene, "vft-simple", 0, Deterministic(), camera);
+  EXPECT_EQ(a.frames_hash, b.frames_hash);
+  EXPECT_EQ(a.action_observed_ns, b.action_observed_ns);
+  // The frames decide: the ground truth gives another episode on the bus.
+  const EpisodeResult truth = RunControllerEpisode(scene, "vft-simple", 0, Deterministic());
+  EXPECT_EQ(truth.observe, "ground-truth");
+  EXPECT_NE(a.frames_hash, truth.frames_hash);
+}
+
 }  // namespace
 }  // namespace foresight::bench

@@ -2,6 +2,8 @@
 // budget, push or grasp, repeat; and the benchmark sweep over suites with sharding and merging.
 #pragma once
 
+#include "foresight/sim_hil/rgbd_camera.hpp"
+
 #include "foresight/anytime_mcts/planner.hpp"
 #include "foresight/anytime_mcts/planner_factory.hpp"
 #include "foresight/sim_hil/reference_world.hpp"
@@ -163,9 +165,10 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
 // The same episode through the controller: rt::Controller in lockstep (virtual time) with
 // bench::SimRobot, so that every push and grasp happens because the controller moved the emulated
 // arm over the virtual CAN bus. The same planner, budget and trial world as RunEpisode; ground
-// truth of the settled scene. Reasons as RunEpisode's, or the mission's fault / timeout reasons.
+// truth of the settled scene, or with `camera` frames rendered by it through the controller's
+// perception thread. Reasons as RunEpisode's, or the mission's fault / timeout reasons.
 EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
-                                   const EpisodeConfig& config);
+                                   const EpisodeConfig& config, const std::optional<sim_hil::CameraConfig>& camera = std::nullopt);
 
 // The planner an episode uses: anytime_mcts::MakePlanner with the episode's threads, grasp
 // threshold, seed and development overrides.

@@ -9,22 +9,32 @@
 // the last CSP set point (applied at SYNC) and integrate their first-order response to each step's
 // time, so a 4 ms period covers one or two physics steps and nothing is interpolated.
 //
-// Observation (ground truth): the first physics step at or after the asked time at which every
-// object has settled (the reference world's settle speeds, at most settle_max_s); in lockstep the
-// plant then holds the virtual clock, so the mission sees it at a fixed virtual time.
+// Observation: the first physics step at or after the asked time at which every object has
+// settled (the reference world's settle speeds, at most settle_max_s); in lockstep the plant then
+// holds the virtual clock, so the mission sees it at a fixed virtual time. Two ways to look: the
+// ground truth (rt::Observer), or, with options.render_frames, as a camera source that renders
+// the settled scene with the reference camera for the controller's perception thread (the
+// request comes through Want, the frame through Grab, both on the perception thread).
 #pragma once
 
 #include "foresight/drivers/device_config.hpp"
 #include "foresight/drivers/ur5e_kinematics.hpp"
 #include "foresight/drivers/virtual_can_bus.hpp"
+#include "foresight/perception/camera_source.hpp"
+#include "foresight/rt/camera_observer.hpp"
 #include "foresight/rt/control_cycle.hpp"
 #include "foresight/rt/controller.hpp"
 #include "foresight/rt/observer.hpp"
 #include "foresight/sim_hil/drive_emulator.hpp"
 #include "foresight/sim_hil/reference_world.hpp"
+#include "foresight/sim_hil/rgbd_camera.hpp"
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
 
 namespace foresight::bench {
 
@@ -33,9 +43,11 @@ struct SimRobotOptions {
   Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};               // tool point at power-up
   double gripper_force_n = 40.0;                           // per pad in the world
   std::int64_t start_ns = 0;                               // the controller clock's start
+  bool render_frames = false;                              // a camera source, not ground truth
+  sim_hil::CameraConfig camera{};                          // with render_frames; noise drawn per frame
 };
 
-class SimRobot final : public rt::LockstepPlant, public rt::Observer {
+class SimRobot final : public rt::LockstepPlant, public rt::Observer, public perception::CameraSource {
  public:
   // The world, the bus and the configuration must outlive this object. Adds two ports to the bus
   // (the drives', and a listener that hashes every frame on the wire) and attaches the arm gripper.
@@ -47,6 +59,11 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer {
   void AdvanceTo(std::int64_t now_ns) override;
   // Mission thread: ground truth of the settled scene (see above).
   rt::Observation Observe(std::int64_t not_before_ns) override;
+  // Perception thread, with render_frames: the settled scene as the reference camera sees it.
+  const std::string& name() const override { return camera_name_; }
+  const perception::CameraModel& camera() const override { return camera_model_; }
+  void Want(std::int64_t not_before_ns) override;
+  bool Grab(perception::CameraFrame* frame) override;
 
   // Between runs (no thread running).
   std::uint64_t frames_hash() const { return frames_hash_; }  // FNV-1a over every frame on the wire
@@ -59,6 +76,8 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer {
   void CoupleGripper(double world_opening_m);
   void Listen();
   bool Settled() const;
+  void Capture(std::int64_t t_ns);
+  void AskFor(std::int64_t not_before_ns);
 
   sim_hil::ReferenceWorld& world_;
   drivers::VirtualCanBus& bus_;
@@ -83,16 +102,27 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer {
   std::atomic<bool> observed_{false};
   bool frame_ready_ = false;  // taken this period, handed over at its end (cycle thread only)
   rt::Observation observation_;
+  // The camera: the settled scene's bodies (cycle thread), rendered on the perception thread.
+  sim_hil::SceneRenderer renderer_;
+  std::string camera_name_ = "simulated camera";
+  perception::CameraModel camera_model_;
+  std::vector<sim_hil::RenderBody> bodies_;
+  std::int64_t bodies_ns_ = 0;
+  std::int64_t wanted_ns_ = -1;  // perception thread
+  std::uint64_t frames_rendered_ = 0;
 };
 
 // The controller and the simulated robot on one virtual bus, in lockstep on one virtual clock
 // (`foresight run --sim`, bench retrieval --through controller). Real-time scheduling and memory
-// locking are switched off: in lockstep they buy nothing.
+// locking are switched off: in lockstep they buy nothing. The controller sees the ground truth,
+// or, with a camera configuration, rendered frames through its perception thread
+// (rt::CameraObserver), as on the robot.
 class SimulatedCell {
  public:
   // The world and the planner must outlive the cell; `bus_seed` seeds the bus's fault stream.
   SimulatedCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
-                std::uint64_t bus_seed);
+                std::uint64_t bus_seed, const std::optional<rt::CameraObserverConfig>& camera = std::nullopt,
+                const sim_hil::CameraConfig& rendering = {});
   rt::Controller& controller() { return controller_; }
   SimRobot& robot() { return robot_; }
 
@@ -103,6 +133,7 @@ class SimulatedCell {
   drivers::VirtualCanBus bus_;
   drivers::VirtualCanPort& master_;
   SimRobot robot_;
+  std::unique_ptr<rt::CameraObserver> camera_;  // with a camera configuration
   rt::Controller controller_;
 };
 

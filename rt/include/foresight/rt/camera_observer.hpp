@@ -31,6 +31,9 @@ struct CameraObserverConfig {
   std::int64_t max_wait_ns = 2'000'000'000;    // the freshness watchdog (wall time)
   std::int64_t poll_period_ns = 2'000'000;     // the perception thread's pause when no frame came
   double held_min_top_m = 0.08;
+  // Each perceived object is planned as this much larger on every side (models::WithCollisionMargin):
+  // a clearance for the planner, e.g. the reference world's collision margin in simulation.
+  double object_margin_m = 0.0;
 };
 
 struct CameraObserverStats {
