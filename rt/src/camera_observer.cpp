@@ -92,7 +92,8 @@ Observation CameraObserver::Observe(std::int64_t not_before_ns) {
     const Estimate& e = latest_.Front();
     if (e.capture_ns >= not_before_ns) return ToObservation(e, false, 0);
     const Wall::time_point now = Wall::now();
-    if (now >= deadline) {
+    // A broken source is reported at once; silence only when the watchdog runs out.
+    if (now >= deadline || !e.source_error.empty()) {
       ++stale_;
       return ToObservation(e, true, std::chrono::duration_cast<std::chrono::nanoseconds>(now - start).count());
     }

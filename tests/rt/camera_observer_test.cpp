@@ -47,18 +47,21 @@ sim_hil::RgbdFrame Scene(double target_lift_m) {
 
 std::string Segment(const char* what) { return "/foresight-observer-" + std::string(what) + "-" + std::to_string(getpid()); }
 
-CameraObserverConfig ShortWatchdog() {
+// Answers come as soon as a frame is perceived; the watchdog only bounds a wait for silence, so
+// the tests that expect an answer give it room (sanitizer builds perceive slowly).
+CameraObserverConfig Watchdog(std::int64_t max_wait_ns) {
   CameraObserverConfig c;
-  c.max_wait_ns = 100'000'000;
+  c.max_wait_ns = max_wait_ns;
   c.poll_period_ns = 1'000'000;
   return c;
 }
+constexpr std::int64_t kPatient_ns = 30'000'000'000;
 
-TEST(CameraObserver, GivesTheFirstFrameTakenAfterTheMomentThenReportsSilenceAsStale) {
+TEST(CameraObserver, GivesTheFirstFrameTakenAfterTheMoment) {
   const sim_hil::RgbdFrame frame = Scene(0.0);
   perception::ShmCameraWriter bridge(Segment("fresh"), Camera(frame.camera), true);
   perception::ShmCameraSource source(Segment("fresh"));
-  CameraObserver observer(source, ShortWatchdog());
+  CameraObserver observer(source, Watchdog(kPatient_ns));
   bridge.Write(frame.depth, frame.rgb, 5'000);
 
   const Observation seen = observer.Observe(1'000);
@@ -69,11 +72,18 @@ TEST(CameraObserver, GivesTheFirstFrameTakenAfterTheMomentThenReportsSilenceAsSt
   EXPECT_NEAR(target.x_m, 0.45, 0.003);
   EXPECT_NEAR(target.y_m, 0.0, 0.003);
   EXPECT_FALSE(seen.target_held);  // on the table
+  EXPECT_EQ(observer.stats().stale_answers, 0u);
+}
 
-  // Nothing taken after 6 us comes: the watchdog answers with the newest estimate, marked stale.
+TEST(CameraObserver, SilenceIsAnsweredByTheWatchdogAsStaleNamingTheSource) {
+  const sim_hil::RgbdFrame frame = Scene(0.0);
+  perception::ShmCameraWriter bridge(Segment("silent"), Camera(frame.camera), true);  // writes nothing
+  perception::ShmCameraSource source(Segment("silent"));
+  CameraObserver observer(source, Watchdog(100'000'000));
   const Observation late = observer.Observe(6'000);
   EXPECT_LT(late.capture_ns, 6'000);
-  EXPECT_NE(late.problem.find("no new frame from shm:" + Segment("fresh")), std::string::npos) << late.problem;
+  EXPECT_FALSE(late.target_found);
+  EXPECT_NE(late.problem.find("no new frame from shm:" + Segment("silent") + " for "), std::string::npos) << late.problem;
   EXPECT_EQ(observer.stats().stale_answers, 1u);
 }
 
@@ -81,7 +91,7 @@ TEST(CameraObserver, TheTargetSeenLiftedCountsAsHeld) {
   const sim_hil::RgbdFrame frame = Scene(0.10);
   perception::ShmCameraWriter bridge(Segment("held"), Camera(frame.camera), true);
   perception::ShmCameraSource source(Segment("held"));
-  CameraObserver observer(source, ShortWatchdog());
+  CameraObserver observer(source, Watchdog(kPatient_ns));
   bridge.Write(frame.depth, frame.rgb, 5'000);
   const Observation seen = observer.Observe(5'000);
   ASSERT_TRUE(seen.target_found) << seen.problem;
@@ -102,7 +112,7 @@ class BrokenSource final : public perception::CameraSource {
 
 TEST(CameraObserver, ABrokenSourceIsReportedNotHidden) {
   BrokenSource source;
-  CameraObserver observer(source, ShortWatchdog());
+  CameraObserver observer(source, Watchdog(kPatient_ns));
   const Observation seen = observer.Observe(0);
   EXPECT_FALSE(seen.target_found);
   EXPECT_LT(seen.capture_ns, 0);
@@ -114,7 +124,7 @@ TEST(CameraObserver, ThePerceptionThreadAllocatesNothingAfterWarmUp) {
   const sim_hil::RgbdFrame frame = Scene(0.0);
   perception::ShmCameraWriter bridge(Segment("alloc"), Camera(frame.camera), true);
   perception::ShmCameraSource source(Segment("alloc"));
-  CameraObserver observer(source, ShortWatchdog());
+  CameraObserver observer(source, Watchdog(kPatient_ns));
   // Every slot of the latest-value buffer perceived into at least once, then counted.
   auto feed = [&](int frames, std::int64_t t0) {
     const std::uint64_t done = observer.stats().frames + static_cast<std::uint64_t>(frames);

@@ -5,7 +5,8 @@
 // Freshness watchdog: when no frame taken at or after the asked moment has been perceived within
 // max_wait_ns (wall time, whatever the controller's clock), Observe returns the newest estimate
 // it has, marked stale, with the problem ("no frame from shm:/foresight-camera for 2000 ms"):
-// the mission then holds the arm and looks again, and ends the task after a few such tries.
+// the mission then holds the arm and looks again, and ends the task after a few such tries. A
+// source that throws (a camera gone) is answered at once, with its error as the problem.
 //
 // Held: after a lift the target counts as held when it is seen with its top at least
 // held_min_top_m above the table (lifted between the fingers).
