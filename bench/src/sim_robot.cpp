@@ -9,11 +9,13 @@
 namespace foresight::bench {
 namespace {
 
-// The emulated axes start where the arm would stand with its tool at home, pointing down.
+// The emulated axes start where the arm would stand with its tool at home, pointing down, the
+// elbow up (the base turned to face +x: nearer q1 = 0 the solution folds the elbow down onto
+// the table, where the safety check refuses every move).
 sim_hil::DriveEmulatorOptions EmulatorOptions(const drivers::DeviceConfig& config, const Eigen::Vector3d& home_B_m) {
   const drivers::Ur5eKinematics kinematics(config.arm.tool_length_m);
   drivers::JointVector q_ref, q;
-  q_ref << 0.0, -1.6, 1.6, -1.57, -1.57, 0.0;
+  q_ref << 3.14159, -1.6, 1.6, -1.57, -1.57, 0.0;
   if (!kinematics.Inverse(drivers::Ur5eKinematics::TopDownPose(home_B_m, 0.0), q_ref, q)) {
     throw std::runtime_error("sim robot: the home pose is out of the arm's reach");
   }

@@ -35,11 +35,14 @@ void Ur5eKinematics::SetJointLimits(const JointVector& min_rad, const JointVecto
   max_rad_ = max_rad;
 }
 
-Eigen::Isometry3d Ur5eKinematics::ForwardFlange(const JointVector& q_rad) const {
+std::array<Eigen::Isometry3d, 6> Ur5eKinematics::Frames(const JointVector& q_rad) const {
+  std::array<Eigen::Isometry3d, 6> X;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 6; ++i) T = T * Link(i, q_rad[i]);
-  return T;
+  for (int i = 0; i < 6; ++i) X[static_cast<std::size_t>(i)] = T = T * Link(i, q_rad[i]);
+  return X;
 }
+
+Eigen::Isometry3d Ur5eKinematics::ForwardFlange(const JointVector& q_rad) const { return Frames(q_rad)[5]; }
 
 Eigen::Isometry3d Ur5eKinematics::Forward(const JointVector& q_rad) const {
   return ForwardFlange(q_rad) * Eigen::Translation3d(0.0, 0.0, tool_length_m_);

@@ -72,10 +72,11 @@ class EmulatedDrives final : public LockstepPlant {
   std::uint64_t own_allocations = 0;
 };
 
-// A home pose with the tool 0.3 m above the table at (0.45, 0), pointing down.
+// A home pose with the tool 0.3 m above the table at (0.45, 0), pointing down, the elbow up
+// (the base turned to face +x: nearer q1 = 0 the solution folds the elbow down onto the table).
 inline drivers::JointVector Home(const drivers::Ur5eKinematics& k) {
   drivers::JointVector q_ref;
-  q_ref << 0.0, -1.6, 1.6, -1.57, -1.57, 0.0;
+  q_ref << 3.14159, -1.6, 1.6, -1.57, -1.57, 0.0;
   drivers::JointVector q;
   EXPECT_TRUE(k.Inverse(drivers::Ur5eKinematics::TopDownPose({0.45, 0.0, 0.3}, 0.0), q_ref, q));
   return q;

@@ -31,6 +31,9 @@ class Ur5eKinematics {
   const JointVector& max_position_rad() const { return max_rad_; }
   double tool_length_m() const { return tool_length_m_; }
 
+  // The DH frames 1 to 6 in B (frame i turns with joint i; its origin lies on joint i+1's axis,
+  // its z along it; frame 6 is the flange, X_BF).
+  std::array<Eigen::Isometry3d, 6> Frames(const JointVector& q_rad) const;
   Eigen::Isometry3d ForwardFlange(const JointVector& q_rad) const;  // X_BF
   Eigen::Isometry3d Forward(const JointVector& q_rad) const;        // X_BT
 
