@@ -11,14 +11,6 @@ namespace {
 using drivers::LifecycleState;
 using drivers::Primitive;
 
-ControlCommand Motion(std::uint64_t id, std::initializer_list<Primitive> primitives) {
-  ControlCommand c;
-  c.kind = ControlCommand::Kind::kMotion;
-  c.id = id;
-  for (const Primitive& p : primitives) c.primitives[static_cast<std::size_t>(c.count++)] = p;
-  return c;
-}
-
 ControlCommand Lifecycle(ControlCommand::Kind kind) {
   ControlCommand c;
   c.kind = kind;
@@ -83,32 +75,60 @@ Primitive TurnAtHome(const MissionConfig& c, double yaw_B) {
   return Primitive::MoveAbove(c.home_B_m.x(), c.home_B_m.y(), c.home_B_m.z(), yaw_B);
 }
 
-ControlCommand Mission::PushCommand(const models::Push& push, std::uint64_t id) const {
+ControlCommand Mission::Motion(std::uint64_t id, const std::vector<Leg>& legs) {
+  ControlCommand c;
+  c.kind = ControlCommand::Kind::kMotion;
+  c.id = id;
+  for (const Leg& leg : legs) c.primitives[static_cast<std::size_t>(c.count++)] = leg.primitive;
+  return c;
+}
+
+// The legs of each motion, named as the safety check's verdicts name them. The gripper touches
+// nothing at home and at the safe height (checked along the dry run); the push's and the
+// grasp's own legs are CheckPush's and CheckGrasp's.
+std::vector<Mission::Leg> Mission::PushLegs(const models::Push& push) const {
   const Eigen::Vector2d start = ToBase(push.start_W);
   const Eigen::Vector2d end = ToBase(push.start_W + push.length_m * push.Direction());
-  return Motion(id, {Primitive::CloseGripper(config_.grasp_force_n), TurnAtHome(config_, YawToBase(push.direction_rad)),
-                     Primitive::Descend(config_.safe_height_m),
-                     Primitive::PushLine(start.x(), start.y(), config_.travel_speed_m_s), Primitive::Descend(push.height_m),
-                     Primitive::PushLine(end.x(), end.y(), config_.push_speed_m_s), Primitive::Lift(config_.safe_height_m)});
+  return {{Primitive::CloseGripper(config_.grasp_force_n), "close at home", true},
+          {TurnAtHome(config_, YawToBase(push.direction_rad)), "turn at home", true},
+          {Primitive::Descend(config_.safe_height_m), "down to the safe height", true},
+          {Primitive::PushLine(start.x(), start.y(), config_.travel_speed_m_s), "travel", true},
+          {Primitive::Descend(push.height_m), "push descent", false},
+          {Primitive::PushLine(end.x(), end.y(), config_.push_speed_m_s), "push line", false},
+          {Primitive::Lift(config_.safe_height_m), "push lift", false}};
 }
 
-ControlCommand Mission::GraspCommand(const models::Grasp& grasp, std::uint64_t id) const {
+std::vector<Mission::Leg> Mission::GraspLegs(const models::Grasp& grasp) const {
   const Eigen::Vector2d c = ToBase(grasp.pose_W.Translation());
-  return Motion(id, {Primitive::OpenGripper(1000.0 * grasp.opening_m), TurnAtHome(config_, YawToBase(grasp.pose_W.yaw_rad)),
-                     Primitive::Descend(config_.safe_height_m), Primitive::PushLine(c.x(), c.y(), config_.travel_speed_m_s),
-                     Primitive::Descend(config_.grasp_height_m), Primitive::CloseGripper(config_.grasp_force_n),
-                     Primitive::Lift(config_.safe_height_m)});
+  return {{Primitive::OpenGripper(1000.0 * grasp.opening_m), "open at home", true},
+          {TurnAtHome(config_, YawToBase(grasp.pose_W.yaw_rad)), "turn at home", true},
+          {Primitive::Descend(config_.safe_height_m), "down to the safe height", true},
+          {Primitive::PushLine(c.x(), c.y(), config_.travel_speed_m_s), "travel", true},
+          {Primitive::Descend(config_.grasp_height_m), "grasp descent", false},
+          {Primitive::CloseGripper(config_.grasp_force_n), "grasp", false},
+          {Primitive::Lift(config_.safe_height_m), "grasp lift", false}};
 }
 
-ControlCommand Mission::ReturnCommand(std::uint64_t id) const {
+std::vector<Mission::Leg> Mission::ReturnLegs() const {
   const Eigen::Vector3d& h = config_.home_B_m;
-  return Motion(id, {Primitive::Lift(config_.safe_height_m), Primitive::PushLine(h.x(), h.y(), config_.travel_speed_m_s),
-                     Primitive::Lift(h.z()), TurnAtHome(config_, config_.home_yaw_rad)});
+  return {{Primitive::Lift(config_.safe_height_m), "lift", false},
+          {Primitive::PushLine(h.x(), h.y(), config_.travel_speed_m_s), "return", true},
+          {Primitive::Lift(h.z()), "up to home", true},
+          {TurnAtHome(config_, config_.home_yaw_rad), "turn at home", true}};
 }
+
+// After a grasp that missed: let go of whatever the fingers hold, where they are.
+Mission::Leg Mission::LetGo() { return {Primitive::OpenGripper(85.0), "let go", false}; }
+
+ControlCommand Mission::PushCommand(const models::Push& push, std::uint64_t id) const { return Motion(id, PushLegs(push)); }
+
+ControlCommand Mission::GraspCommand(const models::Grasp& grasp, std::uint64_t id) const { return Motion(id, GraspLegs(grasp)); }
+
+ControlCommand Mission::ReturnCommand(std::uint64_t id) const { return Motion(id, ReturnLegs()); }
 
 ControlCommand Mission::HomeCommand(std::uint64_t id) const {
   const Eigen::Vector3d& h = config_.home_B_m;
-  return Motion(id, {Primitive::MoveAbove(h.x(), h.y(), h.z(), config_.home_yaw_rad)});
+  return Motion(id, {{Primitive::MoveAbove(h.x(), h.y(), h.z(), config_.home_yaw_rad), "home", false}});
 }
 
 void Mission::Send(const ControlCommand& command) {
@@ -222,24 +242,41 @@ anytime_mcts::Plan Mission::Decide(const models::PlanarWorld& world, MissionActi
   return plan;
 }
 
-std::string Mission::DryRun(const ControlCommand& command) const {
-  if (kinematics_ == nullptr) return "";
+std::string Mission::DryRun(const std::vector<Leg>& legs, ArmPath* path) const {
   drivers::MotionGenerator g(*kinematics_, limits_, period_s_);
   drivers::JointVector q = state_.Front().q_command_rad;
   g.Reset(q);
-  for (int i = 0; i < command.count; ++i) g.Enqueue(command.primitives[static_cast<std::size_t>(i)]);
+  // The gripper's opening is unknown until the motion sets it: the widest.
+  double opening_m = 0.085;
+  path->samples.push_back({q, 0, opening_m});
   const int max_steps = static_cast<int>(1e-9 * static_cast<double>(config_.step_timeout_ns) / period_s_);
-  for (int k = 0; k < max_steps; ++k) {
-    const drivers::MotionOutput out = g.Step(false);
-    if (g.error() == drivers::MotionError::kUnreachable) return "motion: a target is out of reach";
-    if (g.error() == drivers::MotionError::kSingular) return "motion: a line passes a singularity";
-    if (g.error() == drivers::MotionError::kJointLimit) return "motion: a joint would pass its limit";
-    const SetpointCheck check = CheckSetpoint(*kinematics_, tool_box_, q, out.q_rad);
-    if (check.refused) return check.joint >= 0 ? "motion: a joint would pass its limit" : "motion: the tool would leave its box";
-    q = out.q_rad;
-    if (g.idle() && out.status == drivers::MotionStatus::kIdle) return "";
+  int steps = 0;
+  // One leg at a time, so that each set point is known by its segment (the same set points as
+  // with all of them queued: the next starts on the cycle after one ends either way).
+  for (const Leg& leg : legs) {
+    const int segment = static_cast<int>(path->segments.size());
+    path->segments.push_back({leg.segment, leg.gripper_free});
+    g.Enqueue(leg.primitive);
+    do {
+      if (++steps > max_steps) return "motion: does not finish within the step timeout";
+      const drivers::MotionOutput out = g.Step(false);
+      if (g.error() == drivers::MotionError::kUnreachable) return "motion: a target is out of reach";
+      if (g.error() == drivers::MotionError::kSingular) return "motion: a line passes a singularity";
+      if (g.error() == drivers::MotionError::kJointLimit) return "motion: a joint would pass its limit";
+      const SetpointCheck check = CheckSetpoint(*kinematics_, tool_box_, q, out.q_rad);
+      if (check.refused) return check.joint >= 0 ? "motion: a joint would pass its limit" : "motion: the tool would leave its box";
+      if (out.gripper_command) opening_m = out.closing ? 0.0 : 1e-3 * out.opening_mm;
+      q = out.q_rad;
+      path->samples.push_back({q, segment, opening_m});
+    } while (!g.idle());
   }
-  return "motion: does not finish within the step timeout";
+  return "";
+}
+
+Eigen::Isometry3d Mission::X_WB() const {
+  const Eigen::Isometry3d X_BW = Eigen::Translation3d(config_.p_BW_m.x(), config_.p_BW_m.y(), 0.0) *
+                                 Eigen::AngleAxisd(config_.yaw_BW_rad, Eigen::Vector3d::UnitZ());
+  return X_BW.inverse();
 }
 
 std::string Mission::Check(const models::PlanarWorld& world, const anytime_mcts::Plan& plan) const {
@@ -247,7 +284,15 @@ std::string Mission::Check(const models::PlanarWorld& world, const anytime_mcts:
   const SafetyVerdict verdict = grasp ? safety_.CheckGrasp(world, plan.grasp, config_.safe_height_m, config_.grasp_height_m)
                                       : safety_.CheckPush(world, plan.pushes[0], config_.safe_height_m);
   if (!verdict.safe) return verdict.Describe();
-  return DryRun(grasp ? GraspCommand(plan.grasp, 0) : PushCommand(plan.pushes[0], 0));
+  if (kinematics_ == nullptr) return "";
+  // The action, then the way home after it (after a grasp, as when it missed), as they will run.
+  std::vector<Leg> legs = grasp ? GraspLegs(plan.grasp) : PushLegs(plan.pushes[0]);
+  if (grasp) legs.push_back(LetGo());
+  for (const Leg& leg : ReturnLegs()) legs.push_back(leg);
+  ArmPath path;
+  if (std::string failed = DryRun(legs, &path); !failed.empty()) return failed;
+  const SafetyVerdict arm = safety_.CheckArm(world, *kinematics_, X_WB(), path);
+  return arm.safe ? "" : arm.Describe();
 }
 
 bool Mission::MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* plan, MissionAction* action,
@@ -333,7 +378,7 @@ MissionResult Mission::Run() {
         break;
       }
       // Let go of whatever the fingers hold where they are, then go home and look again.
-      const Step released = Act(Motion(next_id_++, {Primitive::OpenGripper(85.0)}), &r);
+      const Step released = Act(Motion(next_id_++, {LetGo()}), &r);
       if (released == Step::kEnd) return r;
       if (released == Step::kRecovered) continue;
     } else {

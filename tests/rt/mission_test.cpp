@@ -202,6 +202,68 @@ TEST(Mission, APushWhoseSweepWouldHitATallObjectIsRefusedAndNeverRuns) {
   EXPECT_GT(lowest, 0.29);
 }
 
+// The target alone (Seen), and a square block of side 2 * half_m, height_m tall at (x, y) (object 1).
+Observation SeenWithBlock(double x, double y, double half_m, double height_m) {
+  Observation o = Seen(true);
+  o.world.scene.objects.push_back(
+      models::MakeUnknownObjectModel(models::Footprint(models::ConvexPolygon::Box({0, 0}, half_m, half_m)), height_m));
+  o.world.state.pose(o.world.state.num_objects++) = {x, y, 0.0};
+  return o;
+}
+
+double LowestTool(const Rig& rig) {
+  double lowest = 1.0;
+  for (const Eigen::Vector3d& p : rig.plant.tool_path) lowest = std::min(lowest, p.z());
+  return lowest;
+}
+
+TEST(Mission, AnObjectBesideTheTravelLineThatTheGripperClearsButTheWristDoesNotIsRefusedAndNeverRuns) {
+  // Travel from home (0.45, 0) to above (0.30, 0) at the safe height; the 0.30 m block stands
+  // 38 mm beside that line: clear of the gripper's body, not of the last wrist above it.
+  MissionConfig mc;
+  mc.budget.iterations = 1;
+  mc.max_actions = 1;
+  // Refused, and nothing ran; a block of the usual height there does not stop the same push.
+  for (const double height_m : {0.30, 0.046}) {
+    const bool tall = height_m > 0.1;
+    Rig rig;
+    rig.plant.kinematics = &rig.kinematics;
+    ScriptedObserver observer({SeenWithBlock(0.38, 0.058, 0.02, height_m)});
+    ScriptedPlanner planner({PushPlan(0.30, 0.0, 0.0, 0.05)});
+    const MissionResult r = RunMission(rig, observer, planner, mc, /*dry_run=*/true);
+    EXPECT_EQ(r.reason, tall ? "safety_refused: travel: the wrist 3 would hit object 1 (0.300 m tall)" : "max_actions");
+    EXPECT_EQ(r.safety_refusals, tall ? 1 : 0);
+    EXPECT_EQ(r.actions, tall ? 0 : 1);
+    EXPECT_GT(LowestTool(rig), tall ? 0.29 : 0.0);  // refused: the arm never left its home height
+  }
+}
+
+TEST(Mission, TheGripperIsCheckedAlongTheTravelAndTheReturnAtTheSafeHeight) {
+  struct Case {
+    Plan plan;
+    Observation seen;
+    const char* reason;
+  };
+  const Case cases[] = {
+      // On the way out, from home to above the push's start (the push itself goes along y).
+      {PushPlan(0.30, 0.0, 1.5708, 0.05), SeenWithBlock(0.38, 0.0, 0.02, 0.15),
+       "safety_refused: travel: the pads would hit object 1 (0.150 m tall)"},
+      // On the way back from the push's end: the block stands clear of the push itself.
+      {PushPlan(0.40, -0.10, 0.0, 0.15), SeenWithBlock(0.52, -0.04, 0.02, 0.12),
+       "safety_refused: return: the pads would hit object 1 (0.120 m tall)"},
+  };
+  for (const Case& c : cases) {
+    Rig rig;
+    rig.plant.kinematics = &rig.kinematics;
+    ScriptedObserver observer({c.seen});
+    ScriptedPlanner planner({c.plan});
+    const MissionResult r = RunMission(rig, observer, planner, std::nullopt, /*dry_run=*/true);
+    EXPECT_EQ(r.reason, c.reason);
+    EXPECT_EQ(r.actions, 0);
+    EXPECT_GT(LowestTool(rig), 0.29);
+  }
+}
+
 TEST(Mission, StalePerceptionHoldsAndLooksAgainInsteadOfMovingBlind) {
   Observation stale = Seen(true);
   stale.capture_ns = 1;  // taken long before the arm got home

@@ -1,5 +1,7 @@
 #include "foresight/rt/safety.hpp"
 
+#include "foresight/drivers/motion.hpp"
+
 #include <gtest/gtest.h>
 
 namespace foresight::rt {
@@ -68,6 +70,70 @@ TEST(SafetyChecker, DescentsLandOnNothing) {
   ASSERT_FALSE(grasp.safe);
   EXPECT_EQ(grasp.segment, "grasp descent");
   EXPECT_EQ(grasp.part, "pads");
+}
+
+// The arm's set points as the motion generator makes them for a straight travel of the tool
+// (pointing down, closing axis along x) from `a` to `b`, elbow up; the base at the world origin.
+ArmPath Travel(const drivers::Ur5eKinematics& k, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  drivers::JointVector q_ref, q;
+  q_ref << 3.14159, -1.6, 1.6, -1.57, -1.57, 0.0;
+  EXPECT_TRUE(k.Inverse(drivers::Ur5eKinematics::TopDownPose(a, 0.0), q_ref, q));
+  drivers::MotionGenerator g(k, drivers::MotionLimits{}, 0.004);
+  g.Reset(q);
+  g.Enqueue(drivers::Primitive::PushLine(b.x(), b.y(), 0.25));
+  ArmPath path;
+  path.segments.push_back({"travel", true});
+  path.samples.push_back({q, 0, 0.0});
+  do path.samples.push_back({g.Step(false).q_rad, 0, 0.0});
+  while (!g.idle());
+  EXPECT_EQ(g.error(), drivers::MotionError::kNone);
+  return path;
+}
+
+SafetyVerdict CheckTravel(const models::PlanarWorld& w, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const drivers::Ur5eKinematics k(0.174);
+  return SafetyChecker().CheckArm(w, k, Eigen::Isometry3d::Identity(), Travel(k, a, b));
+}
+
+TEST(SafetyChecker, TheArmTravellingAboveBlocksOfTheUsualHeightIsSafe) {
+  const models::PlanarWorld w = World({{0.40, 0.0, 0.045, 0.046}, {0.35, 0.05, 0.045, 0.094}, {0.30, -0.08, 0.045, 0.046}});
+  EXPECT_TRUE(CheckTravel(w, {0.45, 0.0, 0.10}, {0.28, 0.0, 0.10}).safe);
+}
+
+TEST(SafetyChecker, AnObjectBesideTheTravelLineThatTheGripperClearsIsRefusedNamingTheWrist) {
+  // 38 mm beside the line: clear of the body (32.5 mm) but not of the last wrist above it (45 mm).
+  const models::PlanarWorld w = World({{0.38, 0.058, 0.04, 0.30}});
+  const SafetyVerdict v = CheckTravel(w, {0.45, 0.0, 0.10}, {0.30, 0.0, 0.10});
+  ASSERT_FALSE(v.safe);
+  EXPECT_EQ(v.Describe(), "travel: the wrist 3 would hit object 0 (0.300 m tall)");
+  // 10 mm farther out it clears the wrist too.
+  EXPECT_TRUE(CheckTravel(World({{0.38, 0.068, 0.04, 0.30}}), {0.45, 0.0, 0.10}, {0.30, 0.0, 0.10}).safe);
+}
+
+TEST(SafetyChecker, AnObjectUnderTheForearmsPathIsRefusedNamingTheForearm) {
+  // Travelling at the safe height the forearm's wrist end passes 0.37 m up, 0.14 m behind and
+  // 0.08 m beside the tool: an object reaching into it is hit, one just below it is not.
+  const SafetyVerdict v = CheckTravel(World({{0.22, -0.08, 0.04, 0.33}}), {0.45, 0.0, 0.10}, {0.28, 0.0, 0.10});
+  ASSERT_FALSE(v.safe);
+  EXPECT_EQ(v.Describe(), "travel: the forearm would hit object 0 (0.330 m tall)");
+  EXPECT_TRUE(CheckTravel(World({{0.22, -0.08, 0.04, 0.30}}), {0.45, 0.0, 0.10}, {0.28, 0.0, 0.10}).safe);
+}
+
+TEST(SafetyChecker, ALinkBelowTheTableIsRefusedNamingTheTable) {
+  const drivers::Ur5eKinematics k(0.174);
+  // The upper arm turned 0.6 rad below the horizontal (the elbow 8 cm under the table top).
+  drivers::JointVector q_low;
+  q_low << 0.0, 0.6, -1.2, -1.57, -1.57, 0.0;
+  ArmPath path;
+  path.segments.push_back({"reach", false});
+  path.samples = {{q_low, 0, 0.0}, {q_low, 0, 0.0}};
+  const SafetyVerdict v = SafetyChecker().CheckArm(World({}), k, Eigen::Isometry3d::Identity(), path);
+  ASSERT_FALSE(v.safe);
+  EXPECT_EQ(v.Describe(), "reach: the upper arm would hit the table");
+  // The same arm standing on a plinth 0.2 m high clears it.
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  X_WB.translation().z() = 0.20;
+  EXPECT_TRUE(SafetyChecker().CheckArm(World({}), k, X_WB, path).safe);
 }
 
 }  // namespace

@@ -105,7 +105,9 @@ class Mission {
   void SetLog(MissionLog log) { log_ = std::move(log); }
   // The arm's kinematics and limits, to run each decision's motion through a motion generator
   // before it is sent (reachability, joint limits, singularities, the tool box); must outlive
-  // the mission. Without it only the 3-D sweep is checked.
+  // the mission; with it the safety check follows the arm's links and the gripper along the whole
+  // motion (SafetyChecker::CheckArm). Without it only the gripper's sweep of the push or the
+  // grasp is checked.
   void SetMotionModel(const drivers::Ur5eKinematics* kinematics, const drivers::MotionLimits& limits, double period_s,
                       const ToolBox& tool_box) {
     kinematics_ = kinematics;
@@ -132,9 +134,24 @@ class Mission {
   // The safety check of a decision's motion; a refused push gives way to the fallback push when
   // that one passes. False: nothing safe to run (result->reason says what hit what).
   bool MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* plan, MissionAction* action, MissionResult* result);
-  // Why the command's motion would fail from the current set point ("" when it would not).
-  std::string DryRun(const ControlCommand& command) const;
-  // The sweep, then the dry run, of a push or a grasp: "" when safe, else what and where.
+  // A primitive and the segment the safety check names it by; gripper_free: the gripper, too,
+  // touches nothing there.
+  struct Leg {
+    drivers::Primitive primitive;
+    const char* segment;
+    bool gripper_free;
+  };
+  static ControlCommand Motion(std::uint64_t id, const std::vector<Leg>& legs);
+  std::vector<Leg> PushLegs(const models::Push& push_W) const;
+  std::vector<Leg> GraspLegs(const models::Grasp& grasp_W) const;
+  std::vector<Leg> ReturnLegs() const;
+  static Leg LetGo();
+  // Steps a motion generator through `legs` from the current set point, as the cycle will: why
+  // the motion would fail ("" when it would not); every set point goes on `path`. Needs the
+  // motion model.
+  std::string DryRun(const std::vector<Leg>& legs, ArmPath* path) const;
+  // The gripper's sweep of a push or a grasp, then (with the motion model) the dry run of it and
+  // of the way home, and the arm along them: "" when safe, else what and where.
   std::string Check(const models::PlanarWorld& world, const anytime_mcts::Plan& plan) const;
   Wait Execute(const ControlCommand& command, MissionResult* result);
   void Send(const ControlCommand& command);
@@ -142,6 +159,7 @@ class Mission {
   template <class Done>
   bool Await(Done done, std::int64_t timeout_ns);
   Eigen::Vector2d ToBase(const models::Vec2& p_W) const;
+  Eigen::Isometry3d X_WB() const;  // the arm's base in the world (heights: both on the table)
   double YawToBase(double yaw_W) const;
 
   MissionConfig config_;
