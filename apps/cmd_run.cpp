@@ -36,18 +36,37 @@ extern "C" void OnStopSignal(int) {
   if (rt::Controller* c = g_controller.load()) c->RequestEStop();
 }
 
+nlohmann::json PoseJson(const models::Pose2& p) { return {p.x_m, p.y_m, p.yaw_rad}; }
+
+// Per object of the push's world: where the push model put it and where the next look found it.
+nlohmann::json PredictionJson(const rt::PushPrediction& p) {
+  nlohmann::json objects = nlohmann::json::array();
+  for (const rt::ObjectPrediction& o : p.objects) {
+    nlohmann::json j = {{"id", o.object_id}, {"predicted_W", PoseJson(o.predicted_W)}, {"moved", o.Moved()},
+                        {"observed", o.observed}};
+    if (o.observed) {
+      j["observed_W"] = PoseJson(o.observed_W);
+      j["error_mm"] = 1000.0 * o.error_m;
+      j["error_deg"] = o.error_rad * 180.0 / models::kPi;
+    }
+    objects.push_back(j);
+  }
+  return {{"checked", p.checked}, {"objects", objects}};
+}
+
 nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario) {
   nlohmann::json actions = nlohmann::json::array();
   for (const rt::MissionAction& a : r.mission.log) {
     nlohmann::json j = {{"kind", a.grasp ? "grasp" : "push"}, {"decision_ms", a.decision_ms}, {"iterations", a.iterations}};
     if (a.grasp) {
-      j["pose_W"] = {a.planned.pose_W.x_m, a.planned.pose_W.y_m, a.planned.pose_W.yaw_rad};
+      j["pose_W"] = PoseJson(a.planned.pose_W);
       j["opening_m"] = a.planned.opening_m;
       j["held"] = a.held;
     } else {
       j["start_W"] = {a.push.start_W.x(), a.push.start_W.y()};
       j["direction_rad"] = a.push.direction_rad;
       j["length_m"] = a.push.length_m;
+      j["prediction"] = PredictionJson(a.prediction);
     }
     actions.push_back(j);
   }
@@ -92,6 +111,7 @@ void Run(const RunOptions& opt) {
   const anytime_mcts::PlannerKind kind = episode.planner;
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
   config.controller.mission.budget = anytime_mcts::DecisionBudget(kind, config.budget_ms, opt.iterations, std::nullopt);
+  config.controller.mission.push_params = episode.params;  // the planner's model predicts each push
 
   sim_hil::WorldConfig wc;
   wc.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, 0.001);

@@ -7,6 +7,7 @@ add_library(foresight_rt
   src/controller.cpp
   src/cycle_thread.cpp
   src/mission.cpp
+  src/prediction.cpp
   src/realtime.cpp
   src/robot_config.cpp
   src/safety.cpp)

@@ -5,6 +5,19 @@
 #include <filesystem>
 
 namespace foresight::bench {
+namespace {
+
+// The moved objects' prediction errors of one checked push (rt::ObjectPrediction::Moved).
+void AddPredictionErrors(const rt::PushPrediction& prediction, EpisodeResult* r) {
+  if (!prediction.checked) return;
+  for (const rt::ObjectPrediction& o : prediction.objects) {
+    if (!o.Moved()) continue;
+    if (o.observed) r->prediction_error_mm.push_back(1000.0 * o.error_m);
+    if (!o.observed) ++r->prediction_unobserved;
+  }
+}
+
+}  // namespace
 
 EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
                                    const EpisodeConfig& config) {
@@ -18,6 +31,7 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   cc.mission.max_actions = config.max_actions;
   cc.mission.budget =
       anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);
+  cc.mission.push_params = config.params;  // the planner's model predicts each push
   SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1);
   const rt::ControllerReport report = cell.controller().Run();
   const SimRobot& robot = cell.robot();
@@ -47,6 +61,7 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
       PushRecord p;
       p.push = a.push;
       r.push_records.push_back(p);
+      AddPredictionErrors(a.prediction, &r);
     }
   }
   r.discarded_plans = m.discarded_plans;

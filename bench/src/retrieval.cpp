@@ -324,6 +324,13 @@ nlohmann::json ToJson(const EpisodeResult& r) {
     j["discarded_plans"] = r.discarded_plans;
     j["safety_refusals"] = r.safety_refusals;
     j["refusals"] = r.refusals;
+    // Absent when no push was checked against an observation (summarize leaves such records out).
+    if (!r.prediction_error_mm.empty()) {
+      j["prediction_error_mm_mean"] = Mean(r.prediction_error_mm);
+      j["prediction_error_mm_p90"] = Percentile(r.prediction_error_mm, 90.0);
+    }
+    j["prediction_objects"] = r.prediction_error_mm.size();
+    j["prediction_unobserved"] = r.prediction_unobserved;
     char hash[17];
     std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.frames_hash));
     j["can_frames_hash"] = hash;

@@ -3,6 +3,7 @@
 #include "foresight/sim_hil/ground_truth.hpp"
 
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
 #include <thread>
 
@@ -100,6 +101,9 @@ void SimRobot::PhysicsStep(std::int64_t t_ns) {
   observation_.world = sim_hil::ObservePlanar(world_);
   observation_.capture_ns = t_ns;
   observation_.target_found = true;
+  // Ground truth: object i is the same body in every frame.
+  observation_.object_ids.resize(static_cast<std::size_t>(observation_.world.state.num_objects));
+  std::iota(observation_.object_ids.begin(), observation_.object_ids.end(), 0);
   const bool lifted = world_.Pose(world_.target_index()).p_W.z() - target_start_z_m_ > 0.05;
   observation_.target_held = lifted && arm_.target_left && arm_.target_right;
   observe_after_ns_.store(-1, std::memory_order_relaxed);

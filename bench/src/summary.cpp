@@ -83,6 +83,11 @@ nlohmann::json ToJson(const RetrievalFigures& f) {
     j["discarded_plans"] = f.discarded_plans;
     j["cycle_compute_us_p99"] = f.cycle_compute_us_p99;
   }
+  if (f.prediction_episodes > 0) {
+    j["prediction_episodes"] = f.prediction_episodes;
+    j["prediction_error_mm_mean"] = f.prediction_error_mm_mean;
+    j["prediction_error_mm_p90"] = f.prediction_error_mm_p90;
+  }
   return j;
 }
 
@@ -143,6 +148,10 @@ EpisodeRow EpisodeRowFromJson(const nlohmann::json& j, const std::string& where)
     e.safety_refusals = Field<int>(j, "safety_refusals", where);
     e.discarded_plans = Field<int>(j, "discarded_plans", where);
     e.cycle_compute_us_p99 = Field<double>(j, "cycle_compute_us_p99", where);
+    if (j.contains("prediction_error_mm_mean")) {
+      e.prediction_error_mm_mean = Field<double>(j, "prediction_error_mm_mean", where);
+      e.prediction_error_mm_p90 = Field<double>(j, "prediction_error_mm_p90", where);
+    }
   }
   if (e.through != "harness" && e.through != "controller") {
     throw std::runtime_error(where + ": through must be \"harness\" or \"controller\", got \"" + e.through + "\"");
@@ -166,7 +175,7 @@ EpisodeRow EpisodeRowFromJson(const nlohmann::json& j, const std::string& where)
 
 RetrievalFigures ComputeFigures(const std::vector<EpisodeRow>& episodes) {
   RetrievalFigures f;
-  std::vector<double> actions, success, success_actions, decision_ms;
+  std::vector<double> actions, success, success_actions, decision_ms, prediction_mean, prediction_p90;
   for (const EpisodeRow& e : episodes) {
     ++f.episodes;
     f.successes += e.success ? 1 : 0;
@@ -186,7 +195,13 @@ RetrievalFigures ComputeFigures(const std::vector<EpisodeRow>& episodes) {
       f.discarded_plans += e.discarded_plans;
       f.cycle_compute_us_p99 = std::max(f.cycle_compute_us_p99, e.cycle_compute_us_p99);
     }
+    if (e.prediction_error_mm_mean) {
+      prediction_mean.push_back(*e.prediction_error_mm_mean);
+      prediction_p90.push_back(*e.prediction_error_mm_p90);
+    }
   }
+  f.prediction_episodes = static_cast<int>(prediction_mean.size());
+  if (f.prediction_episodes > 0) f.prediction_error_mm_mean = Mean(prediction_mean), f.prediction_error_mm_p90 = Mean(prediction_p90);
   f.completion = f.episodes ? static_cast<double>(f.successes) / f.episodes : 0.0;
   f.completion_ci95 = WilsonInterval95(f.successes, f.episodes);
   f.grasp_success = f.grasp_attempts ? static_cast<double>(f.grasp_successes) / f.grasp_attempts : 0.0;
@@ -239,6 +254,13 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
                                "own work (Read to Write, wall clock)"},
       {"grasp_success", "grasps that lifted the target / grasp attempts"},
       {"paired", "a - b over the trials both planners ran (same scene, same trial seed)"},
+      {"prediction_error_mm_mean", "through the controller: per episode, the mean distance (mm) in the table plane "
+                                   "between where the planner's push model put an object after a push and where the "
+                                   "next observation showed it, over every push of the episode and every object the "
+                                   "model moved or that moved (more than 2 mm or 2 degrees), objects the observation "
+                                   "lacked left out; the row's figure is the mean over the episodes that have one"},
+      {"prediction_error_mm_p90", "the 90th percentile (linear interpolation) of the same distances per episode; the "
+                                  "row's figure is the mean over the episodes that have one"},
       {"standard_errors", "over episodes, the scenes held fixed"}});
   std::ostringstream md;
   for (const auto& [group, planners] : groups) {
@@ -272,6 +294,13 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
                       "| (through the controller: %lld overrun(s), %d safety refusal(s), %d discarded plan(s), "
                       "cycle compute p99 %.0f us at most) | | | | | | |\n",
                       static_cast<long long>(f.overruns), f.safety_refusals, f.discarded_plans, f.cycle_compute_us_p99);
+        md << line;
+      }
+      if (f.prediction_episodes > 0) {
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "| (push model against the world: error %.1f mm mean, %.1f mm p90, over %d episode(s)) | | | | | | |\n",
+                      f.prediction_error_mm_mean, f.prediction_error_mm_p90, f.prediction_episodes);
         md << line;
       }
     }

@@ -57,6 +57,24 @@ std::string DescribeDecision(int index, const anytime_mcts::Plan& plan, const Mi
   return line;
 }
 
+// "  prediction: 3 object(s) moved, mean error 4.2 mm / 2.1 deg, worst object 5: 9.8 mm".
+std::string DescribePrediction(const PushPrediction& p) {
+  const PredictionSummary s = SummarizePrediction(p);
+  if (s.moved == 0) return "  prediction: nothing moved, as predicted";
+  char line[192];
+  if (s.unobserved == s.moved) {
+    std::snprintf(line, sizeof line, "  prediction: %d object(s) moved, none of them observed", s.moved);
+    return line;
+  }
+  std::snprintf(line, sizeof line, "  prediction: %d object(s) moved, mean error %.1f mm / %.1f deg, worst object %d: %.1f mm",
+                s.moved, 1000.0 * s.mean_error_m, s.mean_error_rad * 180.0 / models::kPi, s.worst_id, 1000.0 * s.worst_error_m);
+  std::string text = line;
+  if (s.unobserved > 0) text += ", " + std::to_string(s.unobserved) + " not observed";
+  return text;
+}
+
+std::int64_t NowNs(Clock& clock) { return clock.Now().time_since_epoch().count(); }
+
 }  // namespace
 
 Mission::Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCommand>& commands,
@@ -67,7 +85,12 @@ Mission::Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCom
       state_(state),
       observer_(observer),
       planner_(planner),
-      safety_(config.safety) {}
+      safety_(config.safety) {
+  if (config_.push_params) {
+    model_ = std::make_unique<models::PushModel>(models::PlanarScene{}, *config_.push_params, models::PusherGeometry{},
+                                                 config_.push_model);
+  }
+}
 
 Eigen::Vector2d Mission::ToBase(const models::Vec2& p_W) const {
   const double c = std::cos(config_.yaw_BW_rad), s = std::sin(config_.yaw_BW_rad);
@@ -181,10 +204,9 @@ bool Mission::BringUp(MissionResult* result) {
   return Execute(HomeCommand(next_id_++), result) == Wait::kDone;
 }
 
-bool Mission::ObserveFresh(Observation* seen, MissionResult* result) {
+bool Mission::ObserveFresh(std::int64_t after_ns, Observation* seen, MissionResult* result) {
   // A frame from before the motion ended, or one without the target: hold (no command goes
   // out), say so, and look again, up to observe_attempts frames.
-  const std::int64_t after_ns = clock_.Now().time_since_epoch().count();
   for (int attempt = 1; attempt <= config_.observe_attempts; ++attempt) {
     *seen = observer_.Observe(after_ns);
     const int target = seen->world.scene.target;
@@ -196,6 +218,20 @@ bool Mission::ObserveFresh(Observation* seen, MissionResult* result) {
     if (log_) log_("  holding: " + result->reason + (seen->problem.empty() ? "" : " (" + seen->problem + ")"));
   }
   return false;
+}
+
+void Mission::Predict(const Observation& seen, MissionAction* action) {
+  if (model_ == nullptr) return;
+  model_->Reset(seen.world.scene);
+  action->prediction = PredictPush(*model_, seen, action->push);
+}
+
+void Mission::VerifyPrediction(const Observation& seen, std::int64_t after_ns, MissionResult* result) {
+  if (pending_ < 0 || seen.capture_ns < after_ns) return;
+  PushPrediction& p = result->log[static_cast<std::size_t>(pending_)].prediction;
+  CheckPrediction(seen, model_->config(), &p);
+  pending_ = -1;
+  if (log_) log_(DescribePrediction(p));
 }
 
 anytime_mcts::Plan Mission::Decide(const models::PlanarWorld& world, MissionAction* action, MissionResult* result) {
@@ -297,12 +333,17 @@ Mission::Step Mission::Act(const ControlCommand& command, MissionResult* result)
 
 MissionResult Mission::Run() {
   MissionResult r;
+  pending_ = -1;
   if (!BringUp(&r)) return r;
   r.reason = "max_actions";
   while (r.actions < config_.max_actions) {
     // In lockstep the world waits while the controller looks and decides, as the arm would.
+    // The last push's prediction is checked on the first look at what came of it.
     Observation seen;
-    if (!ObserveFresh(&seen, &r)) break;
+    const std::int64_t after_ns = NowNs(clock_);
+    const bool usable = ObserveFresh(after_ns, &seen, &r);
+    VerifyPrediction(seen, after_ns, &r);
+    if (!usable) break;
     const int target = seen.world.scene.target;
     if (!seen.world.scene.workspace.Contains(seen.world.state.pose(target).Translation())) {
       r.reason = "target_left_workspace";
@@ -338,14 +379,21 @@ MissionResult Mission::Run() {
       if (released == Step::kRecovered) continue;
     } else {
       action.push = plan.pushes[0];
+      Predict(seen, &action);
       ++r.pushes;
       const Step done = Act(PushCommand(plan.pushes[0], next_id_++), &r);
       action.done_ns = clock_.Now().time_since_epoch().count();
       r.log.push_back(action);
       if (done == Step::kEnd) return r;
       if (done == Step::kRecovered) continue;
+      if (model_ != nullptr) pending_ = static_cast<int>(r.log.size()) - 1;  // finished: check it next
     }
     if (Act(ReturnCommand(next_id_++), &r) == Step::kEnd) return r;
+  }
+  // The action cap ended the mission after a push: one more frame to check what it did.
+  if (pending_ >= 0) {
+    const std::int64_t after_ns = NowNs(clock_);
+    VerifyPrediction(observer_.Observe(after_ns), after_ns, &r);
   }
   return r;
 }

@@ -31,6 +31,15 @@ TEST(SimRobot, AnEpisodeThroughTheControllerRetrievesTheTargetOfASimpleScene) {
   EXPECT_GT(r.motion_s, 1.0);
   EXPECT_GT(r.cycles, 1000);
   EXPECT_NE(r.frames_hash, 0u);
+  // Each push was predicted with the planner's model and checked against the settled scene.
+  ASSERT_GE(r.pushes, 1);
+  EXPECT_FALSE(r.prediction_error_mm.empty());
+  EXPECT_EQ(r.prediction_unobserved, 0);
+  const nlohmann::json j = ToJson(r);
+  const double mean_mm = j["prediction_error_mm_mean"].get<double>(), p90_mm = j["prediction_error_mm_p90"].get<double>();
+  // The model is not the world, but it is within centimetres of it in a simple scene (8 mm here).
+  EXPECT_GT(mean_mm, 0.0);
+  EXPECT_LT(p90_mm, 30.0);
 }
 
 TEST(SimRobot, TheSameSeedGivesABitIdenticalEpisodeAndCanLog) {

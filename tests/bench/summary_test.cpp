@@ -146,6 +146,36 @@ TEST(Summarize, ControllerRowsStandApartWithTheirOwnFigures) {
   EXPECT_THROW(Summarize(records, nullptr), std::runtime_error);
 }
 
+TEST(Summarize, ThePushModelsErrorIsTheMeanOverTheControllerEpisodesThatHaveOne) {
+  std::vector<nlohmann::json> records;
+  const double means[] = {4.0, 8.0, -1.0}, p90s[] = {9.0, 15.0, -1.0};  // the third: a grasp at once
+  for (int trial = 0; trial < 3; ++trial) {
+    nlohmann::json c = Record("mcts", "a", trial, 2, true);
+    c["through"] = "controller";
+    c["overruns"] = 0;
+    c["safety_refusals"] = 0;
+    c["discarded_plans"] = 0;
+    c["cycle_compute_us_p99"] = 10.0;
+    if (means[trial] >= 0.0) c["prediction_error_mm_mean"] = means[trial], c["prediction_error_mm_p90"] = p90s[trial];
+    records.push_back(c);
+  }
+  records.push_back(Record("mcts", "a", 0, 2, true));  // a harness record: no prediction figures
+  std::string md;
+  const nlohmann::json out = Summarize(records, &md);
+  const nlohmann::json& c = out["suites"]["vft-hard@1mm"]["mcts@controller"];
+  EXPECT_EQ(c["prediction_episodes"], 2);
+  EXPECT_DOUBLE_EQ(c["prediction_error_mm_mean"].get<double>(), 6.0);
+  EXPECT_DOUBLE_EQ(c["prediction_error_mm_p90"].get<double>(), 12.0);
+  EXPECT_FALSE(out["suites"]["vft-hard@1mm"]["mcts"].contains("prediction_error_mm_mean"));
+  EXPECT_NE(md.find("push model against the world: error 6.0 mm mean, 12.0 mm p90, over 2 episode(s)"), std::string::npos) << md;
+  bool defined = false;
+  for (const nlohmann::json& d : out["definitions"]) defined = defined || d[0] == "prediction_error_mm_p90";
+  EXPECT_TRUE(defined);
+  // A mistyped figure is refused, naming the key.
+  records[0]["prediction_error_mm_p90"] = "9";
+  EXPECT_THROW(Summarize(records, nullptr), std::runtime_error);
+}
+
 TEST(ComputeFigures, NoSuccessLeavesTheActionsFigureUndefined) {
   const RetrievalFigures f = ComputeFigures({EpisodeRowFromJson(Record("mcts", "a", 0, 15, false, 2), "x")});
   EXPECT_EQ(f.completion, 0.0);

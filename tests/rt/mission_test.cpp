@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <optional>
 
@@ -75,7 +76,8 @@ Plan GraspPlan(double x, double y, double yaw, double opening_m) {
 
 // Runs a mission against the lockstep rig on a cycle thread with a virtual clock.
 MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner& planner,
-                         std::optional<MissionConfig> config = std::nullopt, bool dry_run = false) {
+                         std::optional<MissionConfig> config = std::nullopt, bool dry_run = false,
+                         std::vector<std::string>* log = nullptr) {
   VirtualClock clock(TimePoint(Nanoseconds(0)));
   CycleConfig cc;
   cc.period = Nanoseconds(rig.config.bus.CyclePeriodNs());
@@ -86,6 +88,7 @@ MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner
   for (const drivers::NodeConfig& n : rig.config.nodes) mc.node_names.push_back(n.name);
   Mission mission(mc, clock, rig.commands, rig.state, observer, planner);
   mission.SetLockstepClock(&clock);
+  if (log != nullptr) mission.SetLog([log](const std::string& line) { log->push_back(line); });
   if (dry_run) {
     mission.SetMotionModel(&rig.kinematics, drivers::MotionLimitsFromConfig(rig.config), 1.0 / rig.config.bus.cycle_rate_hz,
                            ToolBox{});
@@ -335,6 +338,111 @@ TEST(Mission, EndsWhenTheTargetIsNotSeenOrOutOfTheWorkspaceOrAMotionIsOutOfReach
     EXPECT_EQ(r.reason, "fault: a motion target is out of reach");
     EXPECT_EQ(r.actions, 1);
   }
+}
+
+// The target, and a cube at (0.44, 0.05) in the way of PushPlan(0.40, 0.05, 0, 0.08) below.
+Observation SeenWithCube() {
+  Observation o = Seen(true);
+  o.world.scene.objects.push_back(models::MakeObjectModel(models::ShapeClass::kCube, Eigen::Matrix3d::Identity(), nullptr));
+  o.world.state.pose(o.world.state.num_objects++) = {0.44, 0.05, 0.0};
+  return o;
+}
+
+// `before` as the push model says the push leaves it.
+Observation AsPredicted(const Observation& before, const models::Push& push) {
+  const models::PushModel model(before.world.scene, models::DefaultPushParams());
+  Observation after = before;
+  model.Predict(before.world.state, push, &after.world.state);
+  return after;
+}
+
+MissionConfig Predicting(int max_actions = 15) {
+  MissionConfig mc;
+  mc.budget.iterations = 1;
+  mc.max_actions = max_actions;
+  mc.push_params = models::DefaultPushParams();
+  return mc;
+}
+
+const Plan kPushCube = PushPlan(0.40, 0.05, 0.0, 0.08);
+
+TEST(Mission, APushObservedExactlyAsPredictedHasNoPredictionError) {
+  Rig rig;
+  const Observation after = AsPredicted(SeenWithCube(), kPushCube.pushes[0]);
+  ASSERT_GT(after.world.state.pose(1).x_m, 0.48);  // the model pushes the cube along
+  ScriptedObserver observer({SeenWithCube(), after, Seen(true, true)});
+  ScriptedPlanner planner({kPushCube, GraspPlan(0.46, -0.02, 0.3, 0.065)});
+  std::vector<std::string> log;
+  const MissionResult r = RunMission(rig, observer, planner, Predicting(), false, &log);
+  ASSERT_TRUE(r.success) << r.reason;
+  const PushPrediction& p = r.log[0].prediction;
+  ASSERT_TRUE(p.checked);
+  ASSERT_EQ(p.objects.size(), 2u);
+  EXPECT_FALSE(p.objects[0].Moved());  // the target, out of the push's way
+  EXPECT_TRUE(p.objects[1].predicted_moved && p.objects[1].observed_moved && p.objects[1].observed);
+  for (const ObjectPrediction& o : p.objects) {
+    EXPECT_EQ(o.error_m, 0.0) << o.object_id;
+    EXPECT_EQ(o.error_rad, 0.0) << o.object_id;
+  }
+  EXPECT_TRUE(r.log[1].prediction.objects.empty());  // a grasp predicts nothing
+  EXPECT_NE(std::find(log.begin(), log.end(), "  prediction: 1 object(s) moved, mean error 0.0 mm / 0.0 deg, worst object 1: 0.0 mm"),
+            log.end());
+}
+
+TEST(Mission, AnObjectObservedOneCentimetreFromItsPredictionHasTenMillimetresOfError) {
+  Rig rig;
+  Observation after = AsPredicted(SeenWithCube(), kPushCube.pushes[0]);
+  const models::Pose2 predicted = after.world.state.pose(1);
+  after.world.state.pose(1).y_m += 0.01;
+  ScriptedObserver observer({SeenWithCube(), after, Seen(true, true)});
+  ScriptedPlanner planner({kPushCube, GraspPlan(0.46, -0.02, 0.3, 0.065)});
+  std::vector<std::string> log;
+  const MissionResult r = RunMission(rig, observer, planner, Predicting(), false, &log);
+  ASSERT_TRUE(r.success) << r.reason;
+  const ObjectPrediction& cube = r.log[0].prediction.objects.at(1);
+  EXPECT_EQ(cube.predicted_W.x_m, predicted.x_m);
+  EXPECT_NEAR(1000.0 * cube.error_m, 10.0, 1e-9);
+  EXPECT_EQ(cube.error_rad, 0.0);
+  EXPECT_EQ(r.log[0].prediction.objects[0].error_m, 0.0);
+  const PredictionSummary s = SummarizePrediction(r.log[0].prediction);
+  EXPECT_EQ(s.moved, 1);
+  EXPECT_EQ(s.worst_id, 1);
+  EXPECT_NE(std::find(log.begin(), log.end(), "  prediction: 1 object(s) moved, mean error 10.0 mm / 0.0 deg, worst object 1: 10.0 mm"),
+            log.end());
+}
+
+TEST(Mission, AnObjectMissingFromTheNextObservationIsRecordedAsUnobserved) {
+  // Tracked objects (perception's ids): the target is track 7, the cube track 9; the frame after
+  // the push lists a new track 12 first and the target, but not the cube. The action cap ends the
+  // mission after the push: one more frame is taken to check it.
+  Observation before = SeenWithCube();
+  before.object_ids = {7, 9};
+  Observation after = AsPredicted(before, kPushCube.pushes[0]);
+  after.world.scene.objects = {before.world.scene.objects[1], before.world.scene.objects[0]};
+  after.world.state.pose(1) = after.world.state.pose(0);
+  after.world.state.pose(0) = {0.30, -0.20, 0.0};
+  after.world.scene.target = 1;
+  after.object_ids = {12, 7};
+  Rig rig;
+  ScriptedObserver observer({before, after});
+  ScriptedPlanner planner({kPushCube});
+  std::vector<std::string> log;
+  const MissionResult r = RunMission(rig, observer, planner, Predicting(1), false, &log);
+  EXPECT_EQ(r.reason, "max_actions");
+  EXPECT_EQ(observer.calls, 2u);
+  const PushPrediction& p = r.log.at(0).prediction;
+  ASSERT_TRUE(p.checked);
+  ASSERT_EQ(p.objects.size(), 2u);
+  EXPECT_EQ(p.objects[0].object_id, 7);
+  EXPECT_TRUE(p.objects[0].observed);
+  EXPECT_EQ(p.objects[0].error_m, 0.0);
+  EXPECT_EQ(p.objects[1].object_id, 9);
+  EXPECT_TRUE(p.objects[1].predicted_moved);
+  EXPECT_FALSE(p.objects[1].observed);
+  const PredictionSummary s = SummarizePrediction(p);
+  EXPECT_EQ(s.moved, 1);
+  EXPECT_EQ(s.unobserved, 1);
+  EXPECT_NE(std::find(log.begin(), log.end(), "  prediction: 1 object(s) moved, none of them observed"), log.end());
 }
 
 }  // namespace

@@ -137,6 +137,11 @@ struct EpisodeResult {
   double motion_s = 0.0;
   double cycle_compute_us_p99 = 0.0;  // the cycle's Read..Write on the wall clock
   std::uint64_t frames_hash = 0;
+  // Through the controller: per push and per object the planner's push model moved or that moved
+  // (rt::ObjectPrediction::Moved), the distance between its predicted and observed position (mm);
+  // and how many such objects the observation after the push lacked.
+  std::vector<double> prediction_error_mm;
+  int prediction_unobserved = 0;
   std::vector<double> decision_ms;
   std::vector<std::int64_t> decision_iterations;   // PlanStats::iterations (per tree when root-parallel)
   std::vector<std::int64_t> decision_model_calls;  // all threads together

@@ -11,7 +11,8 @@
 //
 // Observation (ground truth): the first physics step at or after the asked time at which every
 // object has settled (the reference world's settle speeds, at most settle_max_s); in lockstep the
-// plant then holds the virtual clock, so the mission sees it at a fixed virtual time.
+// plant then holds the virtual clock, so the mission sees it at a fixed virtual time. Object i
+// of every observation is the scenario's object i (Observation::object_ids = 0..n-1).
 #pragma once
 
 #include "foresight/drivers/device_config.hpp"

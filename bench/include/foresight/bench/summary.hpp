@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,9 @@ struct EpisodeRow {
   std::int64_t overruns = 0;
   int safety_refusals = 0, discarded_plans = 0;
   double cycle_compute_us_p99 = 0.0;
+  // Through the controller, when a push was checked: the push model's error (mm), its mean and
+  // 90th percentile over the episode's moved objects.
+  std::optional<double> prediction_error_mm_mean, prediction_error_mm_p90;
 };
 // Reads a record; throws std::runtime_error naming `where` and the missing or mistyped key.
 EpisodeRow EpisodeRowFromJson(const nlohmann::json& record, const std::string& where);
@@ -52,6 +56,10 @@ struct RetrievalFigures {
   std::int64_t overruns = 0;
   int safety_refusals = 0, discarded_plans = 0;
   double cycle_compute_us_p99 = 0.0;
+  // Over the episodes with a prediction error: how many, and the means of their per-episode mean
+  // and 90th percentile (mm).
+  int prediction_episodes = 0;
+  double prediction_error_mm_mean = 0.0, prediction_error_mm_p90 = 0.0;
 };
 RetrievalFigures ComputeFigures(const std::vector<EpisodeRow>& episodes);
 

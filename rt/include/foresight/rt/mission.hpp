@@ -1,7 +1,8 @@
 // The mission (not real-time): the retrieval task as a state machine over the control cycle.
 // Bring the drives up -> move home -> observe -> decide (grasp when the planner says so, else its
 // first push) -> turn the decision into motion primitives -> execute them through the cycle ->
-// observe and verify -> repeat, until the target is held (done), or 15 actions, a lost target (not
+// observe and verify (target held? each object's predicted vs observed pose, MissionAction::
+// prediction) -> repeat, until the target is held (done), or 15 actions, a lost target (not
 // seen, or out of the workspace), a refused set point or motion, or a fault (failed, with the
 // reason). A device fault mid-action (EMCY, heartbeat loss) holds the arm; the mission reports
 // the device and the reason, recovers (fault reset, reconfigure, re-enable), goes home and looks
@@ -29,9 +30,12 @@
 #include "foresight/rt/clock.hpp"
 #include "foresight/rt/control_cycle.hpp"
 #include "foresight/rt/observer.hpp"
+#include "foresight/rt/prediction.hpp"
 #include "foresight/rt/safety.hpp"
 
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -59,6 +63,10 @@ struct MissionConfig {
   double yaw_BW_rad = 0.0;
   std::vector<std::string> node_names;  // by node index, to name a faulty device (Controller fills it)
   SafetyConfig safety{};
+  // The planner's push model (its parameters and solver settings): each push's outcome is
+  // predicted with it and compared with the next observation. Unset: nothing is predicted.
+  std::optional<models::PushParams> push_params;
+  models::PushModelConfig push_model{};
 };
 
 struct MissionAction {
@@ -72,6 +80,10 @@ struct MissionAction {
   bool discarded = false;  // the plan came back later than budget + 5 ms; the fallback ran
   std::string refused;     // the safety check's verdict on the planned motion, when it refused it
   bool held = false;       // a grasp that holds the target
+  // A push's predicted outcome, per object of the world it was decided on, checked against the
+  // next observation (the next decision's, or one more after the last action). Empty without
+  // MissionConfig::push_params; unchecked when the push did not finish or no fresh frame came.
+  PushPrediction prediction;
 };
 
 struct MissionResult {
@@ -127,7 +139,12 @@ class Mission {
   Step Act(const ControlCommand& command, MissionResult* result);
   static constexpr double kLateMarginMs = 5.0;
   bool BringUp(MissionResult* result);
-  bool ObserveFresh(Observation* seen, MissionResult* result);
+  // The first frame taken at or after `after_ns` that shows the target (false: none came).
+  bool ObserveFresh(std::int64_t after_ns, Observation* seen, MissionResult* result);
+  void Predict(const Observation& seen, MissionAction* action);
+  // The pending push's prediction against `seen`, when that frame is fresh (taken at or after
+  // `after_ns`); logs the outcome.
+  void VerifyPrediction(const Observation& seen, std::int64_t after_ns, MissionResult* result);
   anytime_mcts::Plan Decide(const models::PlanarWorld& world, MissionAction* action, MissionResult* result);
   // The safety check of a decision's motion; a refused push gives way to the fallback push when
   // that one passes. False: nothing safe to run (result->reason says what hit what).
@@ -158,6 +175,8 @@ class Mission {
   ToolBox tool_box_{};
   MissionLog log_;
   std::uint64_t next_id_ = 1;
+  std::unique_ptr<models::PushModel> model_;  // from MissionConfig::push_params, or null
+  int pending_ = -1;  // the log entry whose prediction awaits a fresh frame, or -1
 };
 
 }  // namespace foresight::rt

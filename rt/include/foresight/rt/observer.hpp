@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace foresight::rt {
 
@@ -17,7 +18,18 @@ struct Observation {
   bool target_found = false;
   bool target_held = false;     // the target is off the table, between the fingers (after a lift)
   std::string problem;          // why the target was not found, when it was not
+  // Per object, its identity across observations (a perception track id), by index of `world`.
+  // Empty: the index is the identity (the simulator's ground truth). Below 0: untracked, the
+  // same as no other object.
+  std::vector<int> object_ids;
 };
+
+// Object i's identity in `o` (Observation::object_ids; an index past the list: untracked).
+inline int ObjectId(const Observation& o, int i) {
+  if (o.object_ids.empty()) return i;
+  const auto k = static_cast<std::size_t>(i);
+  return k < o.object_ids.size() ? o.object_ids[k] : -1;
+}
 
 class Observer {
  public:
