@@ -54,7 +54,21 @@ nlohmann::json PredictionJson(const rt::PushPrediction& p) {
   return {{"checked", p.checked}, {"objects", objects}};
 }
 
-nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario) {
+// "planner threads: ...": where the planner's worker threads run beside the cycle, and why.
+std::string PlannerPlacement(const anytime_mcts::WorkerAffinity& a, int cycle_cpu) {
+  if (!a.warning.empty()) return "planner threads: not pinned (refused)";
+  if (a.asked.empty()) {
+    const int online = rt::OnlineCpus();
+    const std::string why = cycle_cpu < 0   ? std::string("the cycle is not pinned")
+                            : online <= 2 ? std::to_string(online) + " CPUs online: the cycle preempts them"
+                                          : std::string("no CPU this process may use beside the cycle's");
+    return "planner threads: not pinned (" + why + ")";
+  }
+  return "planner threads: " + std::to_string(a.pinned) + " worker(s) pinned to CPUs " + anytime_mcts::CpuList(a.asked) +
+         ", off the cycle's CPU " + std::to_string(cycle_cpu);
+}
+
+nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario, const anytime_mcts::WorkerAffinity& planner) {
   nlohmann::json actions = nlohmann::json::array();
   for (const rt::MissionAction& a : r.mission.log) {
     nlohmann::json j = {{"kind", a.grasp ? "grasp" : "push"}, {"decision_ms", a.decision_ms}, {"iterations", a.iterations}};
@@ -82,7 +96,8 @@ nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenari
           {"skipped_periods", r.cycle.skipped_periods},
           {"longest_overrun_run", r.cycle.longest_overrun_run},
           {"controller_time_s", 1e-9 * static_cast<double>(r.end_ns - r.start_ns)},
-          {"realtime", {{"fifo", r.realtime.fifo}, {"pinned", r.realtime.pinned}, {"memory_locked", r.realtime.memory_locked}}}};
+          {"realtime", {{"fifo", r.realtime.fifo}, {"pinned", r.realtime.pinned}, {"memory_locked", r.realtime.memory_locked}}},
+          {"planner_threads", {{"cpus", planner.asked}, {"pinned", planner.pinned}, {"warning", planner.warning}}}};
 }
 
 void Run(const RunOptions& opt) {
@@ -108,6 +123,8 @@ void Run(const RunOptions& opt) {
   episode.threads = config.threads;
   episode.grasp_threshold = config.grasp_threshold;
   episode.params = models::LoadPushParams(config.push_params_path);
+  // With more than two CPUs the planner's workers keep off the cycle's (rt::PlannerCpus).
+  episode.worker_cpus = rt::PlannerCpus(config.controller.realtime.cpu);
   const anytime_mcts::PlannerKind kind = episode.planner;
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
   config.controller.mission.budget = anytime_mcts::DecisionBudget(kind, config.budget_ms, opt.iterations, std::nullopt);
@@ -130,6 +147,9 @@ void Run(const RunOptions& opt) {
   }
   std::printf("run: %s, simulated robot (lockstep), %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
               anytime_mcts::PlannerName(kind).c_str(), budget, config.threads);
+  const anytime_mcts::WorkerAffinity placement = planner->worker_affinity();
+  if (!placement.warning.empty()) std::fprintf(stderr, "warning: %s\n", placement.warning.c_str());
+  std::printf("%s\n", PlannerPlacement(placement, config.controller.realtime.cpu).c_str());
   g_controller.store(&controller);
   for (int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, OnStopSignal);
   const rt::ControllerReport report = controller.Run();
@@ -139,7 +159,7 @@ void Run(const RunOptions& opt) {
   std::printf("%lld control cycles, %lld overrun(s); %.1f s on the controller's clock\n",
               static_cast<long long>(report.cycle.cycles), static_cast<long long>(report.cycle.overruns),
               1e-9 * static_cast<double>(report.end_ns - report.start_ns));
-  if (!opt.json.empty()) WriteJson(opt.json, Summary(report, opt.scenario));
+  if (!opt.json.empty()) WriteJson(opt.json, Summary(report, opt.scenario, placement));
   // The last line says what happened; a failed retrieval is an error (exit status 1).
   std::fflush(stdout);
   if (!report.mission.success) {

@@ -36,6 +36,8 @@ foreach(_header rgbd_input point_cloud heightmap foreground segmentation instanc
 endforeach()
 foresight_add_test(NAME anytime_mcts_planner_test SOURCES anytime_mcts/planner_test.cpp LIBS foresight::anytime_mcts
                    LABELS threaded)
+foresight_add_test(NAME anytime_mcts_thread_pool_test SOURCES anytime_mcts/thread_pool_test.cpp LIBS foresight::anytime_mcts
+                   LABELS threaded)
 # bench: the figures' code (statistics, IoU matching, the retrieval summary and episode runner).
 foreach(_t stats matching summary)
   foresight_add_test(NAME bench_${_t}_test SOURCES bench/${_t}_test.cpp LIBS foresight::bench)
@@ -48,6 +50,7 @@ foreach(_t clock triple_buffer spsc_queue cycle_thread)
   foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt LABELS threaded)
 endforeach()
 foresight_add_test(NAME rt_safety_test SOURCES rt/safety_test.cpp LIBS foresight::rt)
+foresight_add_test(NAME rt_realtime_test SOURCES rt/realtime_test.cpp LIBS foresight::rt)
 foresight_add_test(NAME rt_robot_config_test SOURCES rt/robot_config_test.cpp LIBS foresight::rt)
 target_compile_definitions(rt_robot_config_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 # The control cycle against emulated drives (tests may use sim_hil; rt itself does not).

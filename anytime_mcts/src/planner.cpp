@@ -451,7 +451,7 @@ MctsPlanner::MctsPlanner(const PlannerConfig& config, std::vector<ParamParticle>
       grasps_(config.grasp),
       search_grasps_(config.search_grasp),
       polish_grasps_(PolishGrasp(config)),
-      pool_(std::max(1, config.threads)) {
+      pool_(std::max(1, config.threads), config.worker_cpus) {
   if (config_.threads < 1 || config_.threads > kMaxThreads) {
     throw std::invalid_argument("planner: threads must be in [1, " + std::to_string(kMaxThreads) + "], got " +
                                 std::to_string(config_.threads));
@@ -697,7 +697,7 @@ GreedyPlanner::GreedyPlanner(const PlannerConfig& config, const models::PushPara
       model_(models::PlanarScene{}, params, models::PusherGeometry{}, config.model),
       grasps_(config.grasp),
       candidates_(std::make_unique<CandidateList>()),
-      pool_(std::clamp(config.threads, 1, kMaxThreads)) {
+      pool_(std::clamp(config.threads, 1, kMaxThreads), config.worker_cpus) {
   model_.Reserve(models::kMaxObjects, 2048);
 }
 

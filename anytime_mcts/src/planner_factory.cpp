@@ -30,6 +30,7 @@ std::unique_ptr<PushPlanner> MakePlanner(PlannerKind kind, const PlannerConfig& 
       PlannerConfig v = Vft150Config();
       v.grasp_threshold = config.grasp_threshold;
       v.seed = config.seed;
+      v.worker_cpus = config.worker_cpus;
       v.memory_bytes = std::min<std::size_t>(config.memory_bytes, 16u << 20);
       return std::make_unique<MctsPlanner>(v, std::vector<ParamParticle>{{params, 1.0}});
     }

@@ -164,6 +164,7 @@ std::string PlannerLabel(const EpisodeConfig& config) {
 std::unique_ptr<anytime_mcts::PushPlanner> MakeEpisodePlanner(const EpisodeConfig& config, std::uint64_t seed) {
   anytime_mcts::PlannerConfig pc;
   pc.threads = config.threads;
+  pc.worker_cpus = config.worker_cpus;
   pc.grasp_threshold = config.grasp_threshold;
   pc.seed = seed;
   pc.memory_bytes = 64u << 20;

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <alloca.h>
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -50,6 +51,30 @@ RealtimeReport LockProcessMemory() {
   mallopt(M_TRIM_THRESHOLD, -1);
   mallopt(M_MMAP_MAX, 0);
   return r;
+}
+
+std::vector<int> PlannerCpus(int cycle_cpu, const std::vector<int>& allowed, int online) {
+  // A cycle that cannot be on one of these CPUs is not pinned: nothing to keep the planner from.
+  const bool cycle_pinned = std::find(allowed.begin(), allowed.end(), cycle_cpu) != allowed.end();
+  std::vector<int> cpus;
+  if (online <= 2 || !cycle_pinned) return cpus;
+  for (int c : allowed) {
+    if (c != cycle_cpu) cpus.push_back(c);
+  }
+  return cpus;
+}
+
+int OnlineCpus() { return static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)); }
+
+std::vector<int> PlannerCpus(int cycle_cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> allowed;
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return allowed;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(static_cast<std::size_t>(c), &set)) allowed.push_back(c);
+  }
+  return PlannerCpus(cycle_cpu, allowed, OnlineCpus());
 }
 
 RealtimeReport ApplyToThisThread(const RealtimeOptions& o) {

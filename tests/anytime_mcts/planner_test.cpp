@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sched.h>
+
 #include <atomic>
 #include <chrono>
 #include <future>
@@ -122,12 +124,15 @@ TEST(MctsPlanner, StopsWhenAskedFromAnotherThread) {
   EXPECT_GT(plan.stats.iterations, 0);
 }
 
-Plan RunDeterministic(int threads, ParallelMode mode) {
+Plan RunDeterministic(int threads, ParallelMode mode, const std::vector<int>& worker_cpus = {},
+                      WorkerAffinity* affinity = nullptr) {
   PlannerConfig cfg = Config(threads);
   cfg.mode = mode;
   cfg.seed = 7;
   cfg.stop_when_solved = false;
+  cfg.worker_cpus = worker_cpus;
   MctsPlanner planner(cfg, Particles());
+  if (affinity != nullptr) *affinity = planner.worker_affinity();
   Budget budget;
   budget.iterations = 300;
   return planner.Plan(Blocked(), budget);
@@ -155,6 +160,25 @@ TEST(MctsPlanner, RootParallelWithAnIterationBudgetIsDeterministic) {
   ExpectSamePlan(a, RunDeterministic(2, ParallelMode::kRootParallel));
   EXPECT_EQ(a.stats.per_thread_iterations[0], 300);
   EXPECT_EQ(a.stats.per_thread_iterations[1], 300);
+}
+
+TEST(MctsPlanner, WorkersGivenACpuSetRunOffTheCyclesCpuAndFindTheSamePlan) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  ASSERT_EQ(sched_getaffinity(0, sizeof set, &set), 0);
+  std::vector<int> allowed;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &set)) allowed.push_back(c);
+  }
+  if (allowed.size() < 2) GTEST_SKIP() << "a single CPU: there is no other CPU to keep the workers on";
+  // The cycle's CPU: the first this process may use; the worker gets every other one.
+  const std::vector<int> others(allowed.begin() + 1, allowed.end());
+  WorkerAffinity affinity;
+  const Plan pinned = RunDeterministic(2, ParallelMode::kRootParallel, others, &affinity);
+  EXPECT_EQ(affinity.pinned, 1);
+  EXPECT_EQ(affinity.effective, others);  // read inside the worker thread
+  EXPECT_TRUE(affinity.warning.empty()) << affinity.warning;
+  ExpectSamePlan(pinned, RunDeterministic(2, ParallelMode::kRootParallel));
 }
 
 TEST(MctsPlanner, SharedTreeSearchesWithTwoThreads) {

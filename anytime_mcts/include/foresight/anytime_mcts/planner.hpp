@@ -45,6 +45,9 @@ struct ParamParticle {
 
 struct PlannerConfig {
   int threads = 1;
+  // The CPUs the worker threads (all but the caller's) are pinned to, best effort (ThreadPool);
+  // empty: any CPU. Where a search runs does not change what it finds.
+  std::vector<int> worker_cpus;
   ParallelMode mode = ParallelMode::kRootParallel;
   int max_depth = 4;
   double discount = 0.8;
@@ -152,6 +155,8 @@ class PushPlanner {
   virtual anytime_mcts::Plan Plan(const models::PlanarWorld& world, const Budget& budget) = 0;
   // Asks a running Plan() to return as soon as it can; safe from any thread.
   virtual void Stop() = 0;
+  // Where its worker threads run (PlannerConfig::worker_cpus); none for a planner without any.
+  virtual WorkerAffinity worker_affinity() const { return {}; }
 };
 
 class MctsPlanner final : public PushPlanner {
@@ -161,6 +166,7 @@ class MctsPlanner final : public PushPlanner {
 
   anytime_mcts::Plan Plan(const models::PlanarWorld& world, const Budget& budget) override;
   void Stop() override { stop_.store(true, std::memory_order_relaxed); }
+  WorkerAffinity worker_affinity() const override { return pool_.affinity(); }
 
   const PlannerConfig& config() const { return config_; }
   // Node capacity of each tree (from the memory bound).
@@ -201,6 +207,7 @@ class GreedyPlanner final : public PushPlanner {
   GreedyPlanner(const PlannerConfig& config, const models::PushParams& params);
   anytime_mcts::Plan Plan(const models::PlanarWorld& world, const Budget& budget) override;
   void Stop() override { stop_.store(true, std::memory_order_relaxed); }
+  WorkerAffinity worker_affinity() const override { return pool_.affinity(); }
 
  private:
   PlannerConfig config_;

@@ -79,6 +79,7 @@ struct EpisodeConfig {
   std::optional<std::int64_t> model_call_budget;  // deterministic too: model calls per decision
   std::vector<SettingOverride> overrides;       // applied in MakeEpisodePlanner; named in the label
   int threads = 2;
+  std::vector<int> worker_cpus;  // the planner's worker threads' CPUs (PlannerConfig::worker_cpus)
   int max_actions = 15;
   double grasp_threshold = 0.8;
   models::PushParams params;                     // the planner's model

@@ -35,4 +35,13 @@ RealtimeReport LockProcessMemory();
 // Applies the scheduling, affinity and stack prefault to the calling thread.
 RealtimeReport ApplyToThisThread(const RealtimeOptions& options);
 
+// The planner's threads run at normal priority beside the cycle. With more than two CPUs online
+// they are kept off the cycle's CPU: PlannerCpus gives every CPU of `allowed` but `cycle_cpu`.
+// On two CPUs or fewer, with an unpinned cycle (-1), or with nothing left beside it: empty (any
+// CPU; the cycle, at its real-time priority, simply preempts them).
+std::vector<int> PlannerCpus(int cycle_cpu, const std::vector<int>& allowed, int online);
+// The same on this machine: the CPUs this process may run on, and those online.
+std::vector<int> PlannerCpus(int cycle_cpu);
+int OnlineCpus();
+
 }  // namespace foresight::rt
