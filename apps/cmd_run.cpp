@@ -42,18 +42,51 @@ extern "C" void OnStopSignal(int) {
   if (rt::Controller* c = g_controller.load()) c->RequestEStop();
 }
 
-nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario) {
+nlohmann::json PoseJson(const models::Pose2& p) { return {p.x_m, p.y_m, p.yaw_rad}; }
+
+// Per object of the push's world: where the push model put it and where the next look found it.
+nlohmann::json PredictionJson(const rt::PushPrediction& p) {
+  nlohmann::json objects = nlohmann::json::array();
+  for (const rt::ObjectPrediction& o : p.objects) {
+    nlohmann::json j = {{"id", o.object_id}, {"predicted_W", PoseJson(o.predicted_W)}, {"moved", o.Moved()},
+                        {"observed", o.observed}};
+    if (o.observed) {
+      j["observed_W"] = PoseJson(o.observed_W);
+      j["error_mm"] = 1000.0 * o.error_m;
+      j["error_deg"] = o.error_rad * 180.0 / models::kPi;
+    }
+    objects.push_back(j);
+  }
+  return {{"checked", p.checked}, {"objects", objects}};
+}
+
+// "planner threads: ...": where the planner's worker threads run beside the cycle, and why.
+std::string PlannerPlacement(const anytime_mcts::WorkerAffinity& a, int cycle_cpu) {
+  if (!a.warning.empty()) return "planner threads: not pinned (refused)";
+  if (a.asked.empty()) {
+    const int online = rt::OnlineCpus();
+    const std::string why = cycle_cpu < 0   ? std::string("the cycle is not pinned")
+                            : online <= 2 ? std::to_string(online) + " CPUs online: the cycle preempts them"
+                                          : std::string("no CPU this process may use beside the cycle's");
+    return "planner threads: not pinned (" + why + ")";
+  }
+  return "planner threads: " + std::to_string(a.pinned) + " worker(s) pinned to CPUs " + anytime_mcts::CpuList(a.asked) +
+         ", off the cycle's CPU " + std::to_string(cycle_cpu);
+}
+
+nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario, const anytime_mcts::WorkerAffinity& planner) {
   nlohmann::json actions = nlohmann::json::array();
   for (const rt::MissionAction& a : r.mission.log) {
     nlohmann::json j = {{"kind", a.grasp ? "grasp" : "push"}, {"decision_ms", a.decision_ms}, {"iterations", a.iterations}};
     if (a.grasp) {
-      j["pose_W"] = {a.planned.pose_W.x_m, a.planned.pose_W.y_m, a.planned.pose_W.yaw_rad};
+      j["pose_W"] = PoseJson(a.planned.pose_W);
       j["opening_m"] = a.planned.opening_m;
       j["held"] = a.held;
     } else {
       j["start_W"] = {a.push.start_W.x(), a.push.start_W.y()};
       j["direction_rad"] = a.push.direction_rad;
       j["length_m"] = a.push.length_m;
+      j["prediction"] = PredictionJson(a.prediction);
     }
     actions.push_back(j);
   }
@@ -69,12 +102,17 @@ nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenari
           {"skipped_periods", r.cycle.skipped_periods},
           {"longest_overrun_run", r.cycle.longest_overrun_run},
           {"controller_time_s", 1e-9 * static_cast<double>(r.end_ns - r.start_ns)},
-          {"realtime", {{"fifo", r.realtime.fifo}, {"pinned", r.realtime.pinned}, {"memory_locked", r.realtime.memory_locked}}}};
+          {"realtime", {{"fifo", r.realtime.fifo}, {"pinned", r.realtime.pinned}, {"memory_locked", r.realtime.memory_locked}}},
+          {"planner_threads", {{"cpus", planner.asked}, {"pinned", planner.pinned}, {"warning", planner.warning}}}};
 }
 
 // Runs the controller to the end of the mission, printing as it goes; a failed retrieval is an
 // error (exit status 1), the last line says what happened.
-void Execute(rt::Controller& controller, const RunOptions& opt, const std::string& what) {
+void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planner, int cycle_cpu, const RunOptions& opt,
+             const std::string& what) {
+  const anytime_mcts::WorkerAffinity placement = planner.worker_affinity();
+  if (!placement.warning.empty()) std::fprintf(stderr, "warning: %s\n", placement.warning.c_str());
+  std::printf("%s\n", PlannerPlacement(placement, cycle_cpu).c_str());
   controller.SetLog([](const std::string& line) {
     std::printf("%s\n", line.c_str());
     std::fflush(stdout);
@@ -88,7 +126,7 @@ void Execute(rt::Controller& controller, const RunOptions& opt, const std::strin
   std::printf("%lld control cycles, %lld overrun(s); %.1f s on the controller's clock\n",
               static_cast<long long>(report.cycle.cycles), static_cast<long long>(report.cycle.overruns),
               1e-9 * static_cast<double>(report.end_ns - report.start_ns));
-  if (!opt.json.empty()) WriteJson(opt.json, Summary(report, what));
+  if (!opt.json.empty()) WriteJson(opt.json, Summary(report, what, placement));
   std::fflush(stdout);
   if (!report.mission.success) {
     throw CommandError("not retrieved after " + std::to_string(report.mission.actions) + " action(s): " + report.mission.reason);
@@ -137,7 +175,7 @@ void RunOnRobot(const rt::RobotConfig& config, const RunOptions& opt, anytime_mc
   std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", config.can_interface.c_str(),
               camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
               config.threads);
-  Execute(controller, opt, camera->name());
+  Execute(controller, planner, config.controller.realtime.cpu, opt, camera->name());
 }
 
 void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
@@ -162,7 +200,7 @@ void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_
   std::printf("run: %s, simulated robot (lockstep), %s, %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
               opt.ground_truth ? "ground truth" : (opt.clean_depth ? "rendered frames" : "rendered frames with depth noise"),
               anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(), config.threads);
-  Execute(cell.controller(), opt, opt.scenario);
+  Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario);
 }
 
 void Run(const RunOptions& opt) {
@@ -184,9 +222,12 @@ void Run(const RunOptions& opt) {
   episode.threads = config.threads;
   episode.grasp_threshold = config.grasp_threshold;
   episode.params = models::LoadPushParams(config.push_params_path);
+  // With more than two CPUs the planner's workers keep off the cycle's (rt::PlannerCpus).
+  episode.worker_cpus = rt::PlannerCpus(config.controller.realtime.cpu);
   const anytime_mcts::PlannerKind kind = episode.planner;
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
   config.controller.mission.budget = anytime_mcts::DecisionBudget(kind, config.budget_ms, opt.iterations, std::nullopt);
+  config.controller.mission.push_params = episode.params;  // the planner's model predicts each push
   if (opt.sim) {
     RunSimulated(config, opt, *planner, kind);
   } else {

@@ -63,7 +63,11 @@ Observation CameraObserver::ToObservation(const Estimate& e, bool stale, std::in
   Observation o;
   const perception::Observation& p = e.observation;
   o.capture_ns = e.capture_ns;
-  if (e.capture_ns >= 0) o.world = p.world;
+  if (e.capture_ns >= 0) {
+    o.world = p.world;
+    // Perception's track ids say which object is which from frame to frame.
+    for (int i = 0; i < p.num_objects; ++i) o.object_ids.push_back(p.objects[static_cast<std::size_t>(i)].track_id);
+  }
   if (config_.object_margin_m > 0.0) {
     for (models::ObjectModel& object : o.world.scene.objects) object = models::WithCollisionMargin(object, config_.object_margin_m);
   }

@@ -73,6 +73,12 @@ TEST(CameraObserver, GivesTheFirstFrameTakenAfterTheMoment) {
   EXPECT_NEAR(target.y_m, 0.0, 0.003);
   EXPECT_FALSE(seen.target_held);  // on the table
   EXPECT_EQ(observer.stats().stale_answers, 0u);
+  // Objects are named by perception's track ids, the same in the next frame.
+  ASSERT_EQ(seen.object_ids.size(), 2u);
+  EXPECT_NE(seen.object_ids[0], seen.object_ids[1]);
+  bridge.Write(frame.depth, frame.rgb, 6'000);
+  const Observation next = observer.Observe(6'000);
+  EXPECT_EQ(next.object_ids, seen.object_ids);
 }
 
 TEST(CameraObserver, SilenceIsAnsweredByTheWatchdogAsStaleNamingTheSource) {

@@ -81,6 +81,7 @@ struct EpisodeConfig {
   std::optional<std::int64_t> model_call_budget;  // deterministic too: model calls per decision
   std::vector<SettingOverride> overrides;       // applied in MakeEpisodePlanner; named in the label
   int threads = 2;
+  std::vector<int> worker_cpus;  // the planner's worker threads' CPUs (PlannerConfig::worker_cpus)
   int max_actions = 15;
   double grasp_threshold = 0.8;
   models::PushParams params;                     // the planner's model
@@ -139,6 +140,11 @@ struct EpisodeResult {
   double motion_s = 0.0;
   double cycle_compute_us_p99 = 0.0;  // the cycle's Read..Write on the wall clock
   std::uint64_t frames_hash = 0;
+  // Through the controller: per push and per object the planner's push model moved or that moved
+  // (rt::ObjectPrediction::Moved), the distance between its predicted and observed position (mm);
+  // and how many such objects the observation after the push lacked.
+  std::vector<double> prediction_error_mm;
+  int prediction_unobserved = 0;
   std::vector<double> decision_ms;
   std::vector<std::int64_t> decision_iterations;   // PlanStats::iterations (per tree when root-parallel)
   std::vector<std::int64_t> decision_model_calls;  // all threads together

@@ -14,7 +14,8 @@
 // holds the virtual clock, so the mission sees it at a fixed virtual time. Two ways to look: the
 // ground truth (rt::Observer), or, with options.render_frames, as a camera source that renders
 // the settled scene with the reference camera for the controller's perception thread (the
-// request comes through Want, the frame through Grab, both on the perception thread).
+// request comes through Want, the frame through Grab, both on the perception thread). Object i of a ground-truth observation is the scenario's
+// object i (Observation::object_ids = 0..n-1); perceived ones carry perception's track ids.
 #pragma once
 
 #include "foresight/drivers/device_config.hpp"
