@@ -29,7 +29,7 @@ struct PerceiveOptions {
 };
 
 // Reads the camera file written by `foresight sim` (CameraJson); errors name the file and field.
-perception::CameraModel ReadCamera(const std::string& path) {
+models::CameraModel ReadCamera(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw CommandError(path + ": cannot open camera file");
   nlohmann::json j;
@@ -43,7 +43,7 @@ perception::CameraModel ReadCamera(const std::string& path) {
       throw CommandError(path + ": field '" + key + "' is missing or not a number");
     return j[key].get<double>();
   };
-  perception::CameraModel cam;
+  models::CameraModel cam;
   cam.width_px = static_cast<int>(number("width_px"));
   cam.height_px = static_cast<int>(number("height_px"));
   cam.fx_px = number("fx_px"), cam.fy_px = number("fy_px"), cam.cx_px = number("cx_px"), cam.cy_px = number("cy_px");

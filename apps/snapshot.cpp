@@ -27,13 +27,17 @@ nlohmann::json PosesJson(const sim_hil::ReferenceWorld& world) {
   return {{"frame", "world: robot base, z up; metres, radians"}, {"objects", objects}};
 }
 
-nlohmann::json CameraJson(const sim_hil::CameraConfig& camera) {
-  const sim_hil::CameraIntrinsics& k = camera.intrinsics;
+nlohmann::json CameraJson(const models::CameraModel& camera) {
   nlohmann::json pose = nlohmann::json::array();
   const Eigen::Matrix4d X = camera.X_WC.matrix();
   for (int r = 0; r < 4; ++r) pose.push_back({X(r, 0), X(r, 1), X(r, 2), X(r, 3)});
-  return {{"width_px", k.width_px}, {"height_px", k.height_px}, {"fx_px", k.fx_px}, {"fy_px", k.fy_px},
-          {"cx_px", k.cx_px},       {"cy_px", k.cy_px},         {"depth_unit_m", camera.depth_unit_m},
+  return {{"width_px", camera.width_px},
+          {"height_px", camera.height_px},
+          {"fx_px", camera.fx_px},
+          {"fy_px", camera.fy_px},
+          {"cx_px", camera.cx_px},
+          {"cy_px", camera.cy_px},
+          {"depth_unit_m", camera.depth_unit_m},
           {"X_WC", pose}};
 }
 
@@ -52,7 +56,7 @@ void WriteSnapshot(const std::filesystem::path& dir, const sim_hil::ReferenceWor
   poses["stage"] = stage;
   poses["scenario"] = world.scenario().source;
   WriteJson(dir / "poses.json", poses);
-  WriteJson(dir / "camera.json", CameraJson(renderer.camera()));
+  WriteJson(dir / "camera.json", CameraJson(renderer.camera().model));
 }
 
 }  // namespace foresight::apps

@@ -22,6 +22,6 @@ void WriteSnapshot(const std::filesystem::path& dir, const sim_hil::ReferenceWor
                    sim_hil::SceneRenderer& renderer, const std::string& stage);
 
 // Camera intrinsics, pose and depth unit as JSON (read back by perception tools).
-nlohmann::json CameraJson(const sim_hil::CameraConfig& camera);
+nlohmann::json CameraJson(const models::CameraModel& camera);
 
 }  // namespace foresight::apps

@@ -230,18 +230,8 @@ nlohmann::json RetrievalCost(const PerceptionBenchOptions& opt) {
 
 }  // namespace
 
-perception::CameraModel PerceptionCamera(const sim_hil::CameraConfig& camera) {
-  const sim_hil::CameraIntrinsics& k = camera.intrinsics;
-  perception::CameraModel m;
-  m.width_px = k.width_px, m.height_px = k.height_px;
-  m.fx_px = k.fx_px, m.fy_px = k.fy_px, m.cx_px = k.cx_px, m.cy_px = k.cy_px;
-  m.depth_unit_m = camera.depth_unit_m;
-  m.X_WC = camera.X_WC;
-  return m;
-}
-
 perception::RgbdInput PerceptionInput(const sim_hil::RgbdFrame& frame) {
-  return {frame.depth, frame.rgb, PerceptionCamera(frame.camera)};
+  return {frame.depth, frame.rgb, frame.camera.model};
 }
 
 sim_hil::Scenario RandomPackedScene(std::uint64_t seed, int n_objects) {

@@ -51,7 +51,7 @@ cv::Mat DrawObservation(const RgbdInput& input, const Observation& obs) {
     image = cv::Mat(input.camera.height_px > 0 ? input.camera.height_px : 480,
                     input.camera.width_px > 0 ? input.camera.width_px : 640, CV_8UC3, cv::Scalar(0, 0, 0));
   }
-  const CameraModel& cam = input.camera;
+  const models::CameraModel& cam = input.camera;
   const Eigen::Isometry3d X_CW = cam.X_WC.inverse();
   auto project = [&](const models::Vec2& p_W, double z_W) {
     const Eigen::Vector3d p_C = X_CW * Eigen::Vector3d(p_W.x(), p_W.y(), z_W);

@@ -16,7 +16,7 @@ namespace {
 struct Roi {
   int u0, u1, v0, v1;
 };
-Roi ViewOfVolume(const CameraModel& cam, const models::Workspace& ws, double z_min, double z_max) {
+Roi ViewOfVolume(const models::CameraModel& cam, const models::Workspace& ws, double z_min, double z_max) {
   const Eigen::Isometry3d X_CW = cam.X_WC.inverse();
   double u_lo = 1e30, u_hi = -1e30, v_lo = 1e30, v_hi = -1e30;
   int behind = 0;
@@ -42,7 +42,7 @@ Roi ViewOfVolume(const CameraModel& cam, const models::Workspace& ws, double z_m
 // Deprojects the rows [v0, v1) x columns [u0, u1) of a depth image of element type T (Z16
 // counts scaled by `unit`, or metres with unit 1); returns the number of points written.
 template <typename T>
-int Scan(const cv::Mat& depth, const CameraModel& cam, const Roi& roi, float unit, const float box[6], PointCloud* out,
+int Scan(const cv::Mat& depth, const models::CameraModel& cam, const Roi& roi, float unit, const float box[6], PointCloud* out,
          int* invalid) {
   // p_W = t + z * (a_u * c0 + b_v * c1 + c2) with a_u = (u - cx) / fx, b_v = (v - cy) / fy and
   // c0, c1, c2 the columns of R_WC: per row, only the z scaling and one add per axis remain.
@@ -122,7 +122,7 @@ PointCloud PointCloudStage::AllocateOutput() const {
 }
 
 void PointCloudStage::Calc(const RgbdInput& input, PointCloud* out) const {
-  const CameraModel& cam = input.camera;
+  const models::CameraModel& cam = input.camera;
   const Roi roi = ViewOfVolume(cam, workspace_, config_.z_min_m, config_.z_max_m);
   const float box[6] = {static_cast<float>(workspace_.x_min_m), static_cast<float>(workspace_.x_max_m),
                         static_cast<float>(workspace_.y_min_m), static_cast<float>(workspace_.y_max_m),

@@ -30,7 +30,7 @@ void Message::Set(const char* format, ...) {
   length_ = n < 0 ? 0 : std::min(static_cast<std::size_t>(n), text_.size() - 1);
 }
 
-bool CheckCamera(const CameraModel& camera, Message* error) {
+bool CheckCamera(const models::CameraModel& camera, Message* error) {
   // One check per field, in declaration order, so the first problem is reported.
   if (camera.width_px <= 0 || camera.height_px <= 0) {
     error->Set("camera: image size is %dx%d, expected a positive width and height", camera.width_px, camera.height_px);

@@ -102,7 +102,7 @@ SceneRenderer::SceneRenderer(const CameraConfig& camera, const models::Heightmap
     : camera_(camera), grid_(grid) {}
 
 RgbdFrame SceneRenderer::RenderRgbd(std::span<const RenderBody> bodies) {
-  const CameraIntrinsics& k = camera_.intrinsics;
+  const models::CameraModel& k = camera_.model;
   key_.create(k.height_px, k.width_px, CV_64FC1);
   key_.setTo(kFar);
   RgbdFrame frame;
@@ -119,7 +119,7 @@ RgbdFrame SceneRenderer::RenderRgbd(std::span<const RenderBody> bodies) {
   for (const RenderBody& body : bodies) Triangulate(body, &tris);
 
   // Perspective projection; the key is -1/z, which is linear in screen space.
-  const Eigen::Isometry3d X_CW = camera_.X_WC.inverse();
+  const Eigen::Isometry3d X_CW = k.X_WC.inverse();
   for (const Triangle& t : tris) {
     std::array<Eigen::Vector3d, 3> s;
     bool visible = true;
@@ -139,14 +139,14 @@ RgbdFrame SceneRenderer::RenderRgbd(std::span<const RenderBody> bodies) {
     std::uint16_t* d = frame.depth.ptr<std::uint16_t>(y);
     for (int x = 0; x < k.width_px; ++x) {
       const double z = key_row[x] < 0.0 ? -1.0 / key_row[x] : 0.0;
-      d[x] = static_cast<std::uint16_t>(std::clamp(std::round(z / camera_.depth_unit_m), 0.0, 65535.0));
+      d[x] = static_cast<std::uint16_t>(std::clamp(std::round(z / k.depth_unit_m), 0.0, 65535.0));
     }
   }
   const DepthNoise& noise = camera_.noise;
   if (noise.enabled) {
     const cv::Mat clean = frame.depth.clone();
     models::RandomStream rng(models::HashKeys(noise.seed, 0xde97));
-    const auto jump = static_cast<int>(std::round(noise.edge_jump_m / camera_.depth_unit_m));
+    const auto jump = static_cast<int>(std::round(noise.edge_jump_m / k.depth_unit_m));
     for (int y = 0; y < k.height_px; ++y) {
       std::uint16_t* d = frame.depth.ptr<std::uint16_t>(y);
       for (int x = 0; x < k.width_px; ++x) {
@@ -164,9 +164,9 @@ RgbdFrame SceneRenderer::RenderRgbd(std::span<const RenderBody> bodies) {
           d[x] = 0;
           continue;
         }
-        const double z = v * camera_.depth_unit_m;
+        const double z = v * k.depth_unit_m;
         const double sigma = noise.sigma_base_m + noise.sigma_quadratic_per_m * z * z;
-        d[x] = static_cast<std::uint16_t>(std::clamp(std::round((z + sigma * n) / camera_.depth_unit_m), 1.0, 65535.0));
+        d[x] = static_cast<std::uint16_t>(std::clamp(std::round((z + sigma * n) / k.depth_unit_m), 1.0, 65535.0));
       }
     }
   }

@@ -45,18 +45,8 @@ inline sim_hil::RgbdFrame Render(std::span<const sim_hil::RenderBody> bodies, bo
   return renderer.RenderRgbd(bodies);
 }
 
-inline CameraModel Camera(const sim_hil::CameraConfig& c) {
-  CameraModel m;
-  m.width_px = c.intrinsics.width_px, m.height_px = c.intrinsics.height_px;
-  m.fx_px = c.intrinsics.fx_px, m.fy_px = c.intrinsics.fy_px;
-  m.cx_px = c.intrinsics.cx_px, m.cy_px = c.intrinsics.cy_px;
-  m.depth_unit_m = c.depth_unit_m;
-  m.X_WC = c.X_WC;
-  return m;
-}
-
 // The frame as perception input (shares the images).
-inline RgbdInput Input(const sim_hil::RgbdFrame& frame) { return {frame.depth, frame.rgb, Camera(frame.camera)}; }
+inline RgbdInput Input(const sim_hil::RgbdFrame& frame) { return {frame.depth, frame.rgb, frame.camera.model}; }
 
 // IoU of two world footprints sampled on a 0.5 mm lattice over their joint bounding box.
 inline double FootprintIou(const models::Footprint& a, const models::Footprint& b) {

@@ -14,7 +14,7 @@ const models::Workspace kWorkspace{};
 
 TEST(PointCloudStage, DeprojectsEachPixelOntoItsWorldPoint) {
   const sim_hil::CameraConfig camera;
-  RgbdInput in{cv::Mat(480, 640, CV_16UC1, cv::Scalar(800)), {}, test::Camera(camera)};  // the table, 0.8 m away
+  RgbdInput in{cv::Mat(480, 640, CV_16UC1, cv::Scalar(800)), {}, camera.model};  // the table, 0.8 m away
   const PointCloudStage stage(kWorkspace, 640, 480, {});
   PointCloud cloud = stage.AllocateOutput();
   stage.Calc(in, &cloud);
@@ -32,7 +32,7 @@ TEST(PointCloudStage, DeprojectsEachPixelOntoItsWorldPoint) {
     EXPECT_NEAR(cloud.y_m[static_cast<std::size_t>(i)], -y_C, 1e-6);
   }
   EXPECT_TRUE(found);
-  EXPECT_TRUE(cloud.X_WC.isApprox(camera.X_WC));
+  EXPECT_TRUE(cloud.X_WC.isApprox(camera.model.X_WC));
 }
 
 TEST(PointCloudStage, CountsZeroNanAndInfAsInvalidAndKeepsTheRest) {
@@ -42,7 +42,7 @@ TEST(PointCloudStage, CountsZeroNanAndInfAsInvalidAndKeepsTheRest) {
   depth.at<float>(240, 321) = std::numeric_limits<float>::infinity();
   depth.at<float>(240, 322) = 0.0f;
   depth.at<float>(240, 323) = -0.5f;
-  RgbdInput in{depth, {}, test::Camera(camera)};
+  RgbdInput in{depth, {}, camera.model};
   const PointCloudStage stage(kWorkspace, 640, 480, {});
   PointCloud cloud = stage.AllocateOutput();
   stage.Calc(in, &cloud);
@@ -53,7 +53,7 @@ TEST(PointCloudStage, CountsZeroNanAndInfAsInvalidAndKeepsTheRest) {
 TEST(PointCloudStage, DropsPointsOutsideTheWorkspaceVolume) {
   const sim_hil::CameraConfig camera;
   // 0.2 m from the camera: 0.6 m above the table, above z_max.
-  RgbdInput in{cv::Mat(480, 640, CV_16UC1, cv::Scalar(200)), {}, test::Camera(camera)};
+  RgbdInput in{cv::Mat(480, 640, CV_16UC1, cv::Scalar(200)), {}, camera.model};
   const PointCloudStage stage(kWorkspace, 640, 480, {});
   PointCloud cloud = stage.AllocateOutput();
   stage.Calc(in, &cloud);

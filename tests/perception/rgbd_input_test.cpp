@@ -56,12 +56,12 @@ TEST(CheckFrame, NamesEachBadImage) {
 }
 
 TEST(CheckCamera, NamesTheBadField) {
-  auto problem = [](const CameraModel& c) {
+  auto problem = [](const models::CameraModel& c) {
     Message m;
     EXPECT_FALSE(CheckCamera(c, &m));
     return std::string(m.view());
   };
-  CameraModel c;
+  models::CameraModel c;
   c.fx_px = std::nan("");
   EXPECT_EQ(problem(c), "camera: fx_px is nan, expected a finite value > 0");
   c = {};

@@ -18,9 +18,9 @@ RenderBody Cube(double x, double y, double yaw) {
 
 // Pixel where a world point projects.
 cv::Point Project(const CameraConfig& c, const Eigen::Vector3d& p_W) {
-  const Eigen::Vector3d p_C = c.X_WC.inverse() * p_W;
-  return {static_cast<int>(std::lround(c.intrinsics.fx_px * p_C.x() / p_C.z() + c.intrinsics.cx_px)),
-          static_cast<int>(std::lround(c.intrinsics.fy_px * p_C.y() / p_C.z() + c.intrinsics.cy_px))};
+  const Eigen::Vector3d p_C = c.model.X_WC.inverse() * p_W;
+  return {static_cast<int>(std::lround(c.model.fx_px * p_C.x() / p_C.z() + c.model.cx_px)),
+          static_cast<int>(std::lround(c.model.fy_px * p_C.y() / p_C.z() + c.model.cy_px))};
 }
 
 TEST(SceneRenderer, DepthOnTopFaceIsItsHeight) {
@@ -29,7 +29,7 @@ TEST(SceneRenderer, DepthOnTopFaceIsItsHeight) {
   const RgbdFrame frame = renderer.RenderRgbd(bodies);
   ASSERT_EQ(frame.depth.type(), CV_16UC1);
   ASSERT_EQ(frame.depth.cols, 640);
-  const double camera_height = renderer.camera().X_WC.translation().z();
+  const double camera_height = renderer.camera().model.X_WC.translation().z();
   for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.55, 0.05, 0.045), Eigen::Vector3d(0.56, 0.06, 0.045)}) {
     const cv::Point px = Project(renderer.camera(), p);
     EXPECT_NEAR(frame.depth.at<std::uint16_t>(px) * 0.001, camera_height - 0.045, 0.002);

@@ -15,8 +15,6 @@
 
 namespace foresight::bench {
 
-// The simulated camera as perception's camera model (same intrinsics, pose and depth unit).
-perception::CameraModel PerceptionCamera(const sim_hil::CameraConfig& camera);
 // A rendered frame as perception input: shallow (the images are shared, not copied).
 perception::RgbdInput PerceptionInput(const sim_hil::RgbdFrame& frame);
 

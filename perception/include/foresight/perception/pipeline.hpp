@@ -35,7 +35,7 @@
 namespace foresight::perception {
 
 struct PerceptionConfig {
-  CameraModel camera{};  // the image size every frame must have; intrinsics and pose come per frame
+  models::CameraModel camera{};  // the image size every frame must have; intrinsics and pose come per frame
   models::HeightmapGrid grid{};
   PointCloudConfig point_cloud{};
   HeightmapConfig heightmap{};

@@ -3,24 +3,13 @@
 // Camera frame C: x right, y down, z forward (optical axis); world frame W: robot base, z up, m.
 #pragma once
 
-#include <Eigen/Geometry>
+#include "foresight/models/camera_model.hpp"
+
 #include <array>
 #include <opencv2/core.hpp>
 #include <string_view>
 
 namespace foresight::perception {
-
-// Pinhole camera (no distortion) and its pose in the world.
-struct CameraModel {
-  int width_px = 640;
-  int height_px = 480;
-  double fx_px = 615.0;
-  double fy_px = 615.0;
-  double cx_px = 319.5;
-  double cy_px = 239.5;
-  double depth_unit_m = 0.001;  // metres per Z16 count (a D435 reports its own depth scale)
-  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
-};
 
 struct RgbdInput {
   // CV_16UC1 in depth_unit_m counts along the optical axis (0 = no measurement), or CV_32FC1 in
@@ -29,7 +18,7 @@ struct RgbdInput {
   // CV_8UC3 in R, G, B order, the same size as depth and registered to it. May be empty: the
   // pipeline then segments by depth alone and cannot find the target by colour.
   cv::Mat rgb;
-  CameraModel camera{};
+  models::CameraModel camera{};
 };
 
 // A fixed-capacity message for run-time errors (formatting never allocates; long text is cut).
@@ -51,7 +40,7 @@ class Message {
 // Checks that a camera model is usable: positive finite focal lengths, a finite principal point,
 // a positive finite depth unit, a positive image size and a finite rigid X_WC. On failure writes
 // "camera: <field> is <value>, expected <what>" to *error and returns false. No allocation.
-bool CheckCamera(const CameraModel& camera, Message* error);
+bool CheckCamera(const models::CameraModel& camera, Message* error);
 
 // Checks a frame against the image size the pipeline was configured for: depth present, of a
 // supported type and the expected size; rgb, when present, CV_8UC3 of the depth's size; the

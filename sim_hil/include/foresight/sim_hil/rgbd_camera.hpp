@@ -4,6 +4,7 @@
 // Camera frame C: x right, y down, z forward (optical axis).
 #pragma once
 
+#include "foresight/models/camera_model.hpp"
 #include "foresight/models/shapes.hpp"
 #include "foresight/models/workspace.hpp"
 
@@ -15,15 +16,6 @@
 #include <vector>
 
 namespace foresight::sim_hil {
-
-struct CameraIntrinsics {
-  int width_px = 640;
-  int height_px = 480;
-  double fx_px = 615.0;
-  double fy_px = 615.0;
-  double cx_px = 319.5;
-  double cy_px = 239.5;
-};
 
 // Depth error of a stereo camera: Gaussian with sigma = base + quadratic * z^2, holes at depth
 // edges (with a probability) and at random pixels. Drawn from `seed` (deterministic).
@@ -38,11 +30,9 @@ struct DepthNoise {
 };
 
 struct CameraConfig {
-  CameraIntrinsics intrinsics{};
-  // Pose of the camera in the world: 0.8 m above the workspace centre looking straight down,
-  // image x along world +x and image y along world -y.
-  Eigen::Isometry3d X_WC = DefaultCameraPose();
-  double depth_unit_m = 0.001;
+  // Intrinsics, depth unit and pose of the simulated camera. The pose: 0.8 m above the workspace
+  // centre looking straight down, image x along world +x and image y along world -y.
+  models::CameraModel model{.X_WC = DefaultCameraPose()};
   DepthNoise noise{};
 
   static Eigen::Isometry3d DefaultCameraPose();
@@ -50,7 +40,7 @@ struct CameraConfig {
 
 struct RgbdFrame {
   cv::Mat rgb;    // CV_8UC3, channels in R, G, B order
-  cv::Mat depth;  // CV_16UC1, units of depth_unit_m, 0 = invalid
+  cv::Mat depth;  // CV_16UC1, units of camera.model.depth_unit_m, 0 = invalid
   CameraConfig camera{};
 };
 
