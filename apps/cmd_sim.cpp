@@ -64,7 +64,7 @@ void RunSim(const SimOptions& opt, const CLI::App& sub) {
     std::string line;
     char buf[512];
     if (is_push) {
-      sim_hil::PushCommand cmd{{v[0], v[1]}, v[2] * models::kPi / 180.0, v[3], 0.01};
+      models::Push cmd{{v[0], v[1]}, v[2] * models::kPi / 180.0, v[3], 0.01};
       const sim_hil::ActionReport r = world.Push(cmd);
       if (r.status == sim_hil::ActionStatus::kInvalid) throw CommandError(r.message);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -185,7 +185,7 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
       model.Predict(st.planar->state, push, &predicted);
       model_score.push_back(grasps.Evaluate(st.planar->scene, predicted).score);
       world.Restore(st.start);
-      world.Push({push.start_W, push.direction_rad, push.length_m, push.height_m});
+      world.Push(push);
       const models::PlanarWorld after = sim_hil::ObservePlanar(world);
       bullet_score.push_back(grasps.Evaluate(after.scene, after.state).score);
     }
@@ -289,7 +289,7 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
       model_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / opt.timing_repeats);
       world.Restore(st.start);
       const auto t1 = Clock::now();
-      world.Push({push.start_W, push.direction_rad, push.length_m, push.height_m});
+      world.Push(push);
       bullet_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t1).count());
     }
   }
@@ -317,7 +317,7 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
         if (us.size() % 10 == 1) {
           world.Restore(st.start);
           const auto t1 = Clock::now();
-          world.Push({push.start_W, push.direction_rad, push.length_m, push.height_m});
+          world.Push(push);
           ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t1).count());
         }
       }

@@ -14,12 +14,11 @@ PushSample RunPushEnsemble(sim_hil::ReferenceWorld& world, const sim_hil::WorldS
   sample.before = std::move(before);
   sample.push = push;
   sample.scene_objects = sample.before->state.num_objects;
-  const sim_hil::PushCommand cmd{push.start_W, push.direction_rad, push.length_m, push.height_m};
   for (int r = 0; r < config.runs; ++r) {
     world.Restore(start);
     if (r > 0) world.PerturbPoses({seed * 1000 + static_cast<std::uint64_t>(r), config.position_sigma_m, config.yaw_sigma_rad});
     const auto t0 = std::chrono::steady_clock::now();
-    const sim_hil::ActionReport report = world.Push(cmd);
+    const sim_hil::ActionReport report = world.Push(push);
     if (r == 0) {
       sample.bullet_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       sample.after = world.Save();

@@ -254,7 +254,7 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
     model.Reset(seen.scene);
     models::PlanarState predicted;
     model.Predict(seen.state, push, &predicted);
-    const sim_hil::ActionReport report = world.Push({push.start_W, push.direction_rad, push.length_m, push.height_m});
+    const sim_hil::ActionReport report = world.Push(push);
     record.blocked = report.status == sim_hil::ActionStatus::kBlockedOnDescent;
     const models::PlanarWorld after = sim_hil::ObservePlanar(world);
     for (int i = 0; i < seen.state.num_objects; ++i) {

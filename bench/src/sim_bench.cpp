@@ -15,12 +15,11 @@ constexpr double kDeg = models::kPi / 180.0;
 
 // A push aimed at the target's centre from `direction`, its start backed off in 5 mm steps
 // until the closed gripper can descend without touching anything.
-std::optional<sim_hil::PushCommand> AimedPush(const sim_hil::ReferenceWorld& world, double direction_rad,
-                                              double length_m) {
+std::optional<models::Push> AimedPush(const sim_hil::ReferenceWorld& world, double direction_rad, double length_m) {
   const Eigen::Vector2d target = world.Pose(world.target_index()).p_W.head<2>();
   const Eigen::Vector2d d(std::cos(direction_rad), std::sin(direction_rad));
   for (double back = 0.03; back < 0.2; back += 0.005) {
-    sim_hil::PushCommand cmd{target - back * d, direction_rad, length_m, 0.01};
+    models::Push cmd{target - back * d, direction_rad, length_m, 0.01};
     if (!world.config().workspace.Contains(cmd.start_W)) return std::nullopt;
     if (world.PushDescentBlockers(cmd).empty()) return cmd;
   }
@@ -41,7 +40,7 @@ nlohmann::json RunSimBench(const SimBenchOptions& opt) {
     for (int k = 0; k < opt.pushes_per_scene; ++k) {
       const double dir = (360.0 * k / opt.pushes_per_scene + 45.0 * (scenes % 2)) * kDeg;
       world.Restore(start);
-      const std::optional<sim_hil::PushCommand> cmd = AimedPush(world, dir, opt.push_length_m);
+      const std::optional<models::Push> cmd = AimedPush(world, dir, opt.push_length_m);
       if (!cmd) continue;
       // Nominal run, timed.
       const auto t0 = std::chrono::steady_clock::now();

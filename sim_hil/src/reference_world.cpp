@@ -465,13 +465,13 @@ bool Finite(std::initializer_list<double> values) {
 
 }  // namespace
 
-std::vector<int> ReferenceWorld::PushDescentBlockers(const PushCommand& command) const {
+std::vector<int> ReferenceWorld::PushDescentBlockers(const models::Push& command) const {
   const double bottom = command.height_m, top = kClearanceHeight_m;
   const btVector3 half(2 * kPadHalfThickness_m, kPadHalfWidth_m, 0.5 * (top - bottom));
   return impl_->Overlaps(half, PlanarTransform(command.start_W, 0.5 * (top + bottom), command.direction_rad));
 }
 
-ActionReport ReferenceWorld::Push(const PushCommand& command) {
+ActionReport ReferenceWorld::Push(const models::Push& command) {
   ActionReport report;
   if (!Finite({command.start_W.x(), command.start_W.y(), command.direction_rad, command.length_m, command.height_m}) ||
       command.length_m <= 0.0 || command.length_m > config_.max_push_length_m || command.height_m < 0.0 ||

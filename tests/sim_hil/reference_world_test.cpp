@@ -85,7 +85,7 @@ TEST(ReferenceWorld, RestoreReplaysAnActionExactly) {
   const Scenario scenario = LoadScenario(SuiteFiles("vft-hard")[3]);
   ReferenceWorld world(scenario);
   const WorldState start = world.Save();
-  const PushCommand push{{0.40, 0.0}, 0.0, 0.1, 0.01};
+  const models::Push push{{0.40, 0.0}, 0.0, 0.1, 0.01};
   world.Push(push);
   const WorldState first = world.Save();
   world.Restore(start);

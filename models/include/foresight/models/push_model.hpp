@@ -18,6 +18,7 @@
 // threads at once (all scratch lives on the stack). The PlanarScene is copied in.
 #pragma once
 
+#include "foresight/models/push.hpp"
 #include "foresight/models/push_params.hpp"
 #include "foresight/models/world_state.hpp"
 
@@ -31,18 +32,6 @@ struct PusherGeometry {
   double half_length_m = 0.00635;
   double half_width_m = 0.011;
   double height_m = 0.0375;  // pad height above the push height
-};
-
-// A straight push: the pusher centre starts at start_W and moves length_m along direction_rad,
-// its bottom height_m above the table. Objects lower than height_m pass under it.
-struct Push {
-  Vec2 start_W = Vec2::Zero();
-  double direction_rad = 0.0;
-  double length_m = 0.074;
-  double height_m = 0.01;
-
-  Vec2 Direction() const { return {std::cos(direction_rad), std::sin(direction_rad)}; }
-  Vec2 End() const { return start_W + length_m * Direction(); }
 };
 
 struct PushModelConfig {

@@ -9,6 +9,7 @@
 // Not thread-safe: one world per thread.
 #pragma once
 
+#include "foresight/models/push.hpp"
 #include "foresight/models/workspace.hpp"
 #include "foresight/sim_hil/scenario.hpp"
 
@@ -86,13 +87,6 @@ struct ObjectPose {
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
   double yaw_rad = 0.0;
-};
-
-struct PushCommand {
-  Eigen::Vector2d start_W = Eigen::Vector2d::Zero();  // where the closed fingers descend, m
-  double direction_rad = 0.0;                         // push direction in the table plane
-  double length_m = 0.074;                            // at most WorldConfig::max_push_length_m
-  double height_m = 0.01;                             // finger-pad bottom above the table
 };
 
 struct GraspCommand {
@@ -176,14 +170,16 @@ class ReferenceWorld {
   // Gives every object's x, y and yaw Gaussian noise (no settling); used by ensemble runs.
   void PerturbPoses(const Perturbation& perturbation);
 
-  ActionReport Push(const PushCommand& command);
+  // A straight push with the closed pads; kInvalid unless command.length_m is in
+  // (0, config().max_push_length_m] and command.height_m (the pad bottom) in [0, 0.1] m.
+  ActionReport Push(const models::Push& command);
   GraspReport Grasp(const GraspCommand& command);
   // Steps until every object is at rest (or settle_max_s); returns simulated seconds.
   double Settle();
 
   // Objects overlapping the closed-gripper pads at `command`'s start, from its height up to
   // above every object (the descent path). Empty when the descent is clear.
-  std::vector<int> PushDescentBlockers(const PushCommand& command) const;
+  std::vector<int> PushDescentBlockers(const models::Push& command) const;
 
   // Arm mode: a kinematic wrist that follows the commanded tool pose every step and two pads on
   // force-limited sliders that follow the commanded opening (at most 0.2 m/s), so that contacts
