@@ -46,14 +46,9 @@ class FrameFeed {
     const sim_hil::RgbdFrame f = renderer.RenderRgbd(sim_hil::RenderBodies(world));
     rendered_.input.depth = f.depth;
     rendered_.input.rgb = f.rgb;
-    const sim_hil::CameraConfig& c = renderer.camera();
-    camera_.width_px = c.intrinsics.width_px, camera_.height_px = c.intrinsics.height_px;
-    camera_.fx_px = c.intrinsics.fx_px, camera_.fy_px = c.intrinsics.fy_px;
-    camera_.cx_px = c.intrinsics.cx_px, camera_.cy_px = c.intrinsics.cy_px;
-    camera_.depth_unit_m = c.depth_unit_m;
-    camera_.X_WC = c.X_WC;
+    camera_ = renderer.camera().model;
   }
-  const perception::CameraModel& camera() const { return camera_; }
+  const models::CameraModel& camera() const { return camera_; }
   std::string name(const BridgeOptions& opt) const { return replay_ ? replay_->name() : "rendered:" + opt.scenario; }
   bool Next(perception::CameraFrame* frame) {
     if (!replay_) {
@@ -66,7 +61,7 @@ class FrameFeed {
  private:
   std::unique_ptr<perception::ReplayCameraSource> replay_;
   perception::CameraFrame rendered_;
-  perception::CameraModel camera_;
+  models::CameraModel camera_;
 };
 
 void RunBridge(const BridgeOptions& opt) {

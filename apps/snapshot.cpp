@@ -2,6 +2,7 @@
 
 #include "cli_util.hpp"
 
+#include "foresight/perception/camera_source.hpp"
 #include "foresight/sim_hil/scene_view.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -27,16 +28,6 @@ nlohmann::json PosesJson(const sim_hil::ReferenceWorld& world) {
   return {{"frame", "world: robot base, z up; metres, radians"}, {"objects", objects}};
 }
 
-nlohmann::json CameraJson(const sim_hil::CameraConfig& camera) {
-  const sim_hil::CameraIntrinsics& k = camera.intrinsics;
-  nlohmann::json pose = nlohmann::json::array();
-  const Eigen::Matrix4d X = camera.X_WC.matrix();
-  for (int r = 0; r < 4; ++r) pose.push_back({X(r, 0), X(r, 1), X(r, 2), X(r, 3)});
-  return {{"width_px", k.width_px}, {"height_px", k.height_px}, {"fx_px", k.fx_px}, {"fy_px", k.fy_px},
-          {"cx_px", k.cx_px},       {"cy_px", k.cy_px},         {"depth_unit_m", camera.depth_unit_m},
-          {"X_WC", pose}};
-}
-
 void WriteSnapshot(const std::filesystem::path& dir, const sim_hil::ReferenceWorld& world,
                    sim_hil::SceneRenderer& renderer, const std::string& stage) {
   MakeDirectory(dir);
@@ -52,7 +43,7 @@ void WriteSnapshot(const std::filesystem::path& dir, const sim_hil::ReferenceWor
   poses["stage"] = stage;
   poses["scenario"] = world.scenario().source;
   WriteJson(dir / "poses.json", poses);
-  WriteJson(dir / "camera.json", CameraJson(renderer.camera()));
+  WriteJson(dir / "camera.json", nlohmann::json::parse(perception::CameraJson(renderer.camera().model)));
 }
 
 }  // namespace foresight::apps

@@ -21,7 +21,4 @@ nlohmann::json PosesJson(const sim_hil::ReferenceWorld& world);
 void WriteSnapshot(const std::filesystem::path& dir, const sim_hil::ReferenceWorld& world,
                    sim_hil::SceneRenderer& renderer, const std::string& stage);
 
-// Camera intrinsics, pose and depth unit as JSON (read back by perception tools).
-nlohmann::json CameraJson(const sim_hil::CameraConfig& camera);
-
 }  // namespace foresight::apps

@@ -36,16 +36,6 @@ void HashFrame(const drivers::CanFrame& f, std::uint64_t* h) {
   for (int k = 0; k < 8; ++k) mix((static_cast<std::uint64_t>(f.timestamp_ns) >> (8 * k)) & 0xFF);
 }
 
-perception::CameraModel ModelOf(const sim_hil::CameraConfig& c) {
-  perception::CameraModel m;
-  m.width_px = c.intrinsics.width_px, m.height_px = c.intrinsics.height_px;
-  m.fx_px = c.intrinsics.fx_px, m.fy_px = c.intrinsics.fy_px;
-  m.cx_px = c.intrinsics.cx_px, m.cy_px = c.intrinsics.cy_px;
-  m.depth_unit_m = c.depth_unit_m;
-  m.X_WC = c.X_WC;
-  return m;
-}
-
 }  // namespace
 
 SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, const drivers::DeviceConfig& config,
@@ -68,7 +58,7 @@ SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, 
   world_.AttachArmGripper({X_WT, sim_hil::kGripperMaxOpening_m, options_.gripper_force_n});
   last_tool_W_ = X_WT.translation();
   target_start_z_m_ = world_.Pose(world_.target_index()).p_W.z();
-  camera_model_ = ModelOf(renderer_.camera());
+  camera_model_ = renderer_.camera().model;
 }
 
 void SimRobot::AdvanceTo(std::int64_t now_ns) {

@@ -48,7 +48,7 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 
 }  // namespace
 
-CameraModel LoadCameraJson(const std::filesystem::path& path) {
+models::CameraModel LoadCameraJson(const std::filesystem::path& path) {
   const std::string file = path.string();
   std::ifstream in(path);
   if (!in) throw CameraError(file + ": cannot open camera file");
@@ -59,7 +59,7 @@ CameraModel LoadCameraJson(const std::filesystem::path& path) {
     throw CameraError(file + ": not JSON: " + e.what());
   }
   if (!j.is_object()) throw CameraError(file + ": expected a JSON object");
-  CameraModel cam;
+  models::CameraModel cam;
   cam.width_px = static_cast<int>(Number(j, "width_px", file));
   cam.height_px = static_cast<int>(Number(j, "height_px", file));
   cam.fx_px = Number(j, "fx_px", file);
@@ -74,7 +74,7 @@ CameraModel LoadCameraJson(const std::filesystem::path& path) {
   return cam;
 }
 
-std::string CameraJson(const CameraModel& camera) {
+std::string CameraJson(const models::CameraModel& camera) {
   nlohmann::json pose = nlohmann::json::array();
   const Eigen::Matrix4d X = camera.X_WC.matrix();
   for (int r = 0; r < 4; ++r) pose.push_back({X(r, 0), X(r, 1), X(r, 2), X(r, 3)});

@@ -101,7 +101,7 @@ ShmMapping::~ShmMapping() {
   if (base_ != nullptr) munmap(base_, bytes_);
 }
 
-ShmCameraWriter::ShmCameraWriter(const std::string& name, const CameraModel& camera, bool with_rgb) : name_(name) {
+ShmCameraWriter::ShmCameraWriter(const std::string& name, const models::CameraModel& camera, bool with_rgb) : name_(name) {
   Message problem;
   if (!CheckCamera(camera, &problem)) throw CameraError(name + ": " + std::string(problem.view()));
   if (camera.width_px > kMaxSide_px || camera.height_px > kMaxSide_px) throw CameraError(name + ": image larger than 8192 px");
@@ -188,7 +188,7 @@ void ShmCameraSource::Map() {
     throw CameraError(name_ + ": the segment is " + std::to_string(map.bytes()) + " bytes, too small for two " +
                       std::to_string(h.width_px) + "x" + std::to_string(h.height_px) + " frames");
   }
-  CameraModel camera;
+  models::CameraModel camera;
   camera.width_px = static_cast<int>(h.width_px);
   camera.height_px = static_cast<int>(h.height_px);
   camera.fx_px = h.fx_px, camera.fy_px = h.fy_px, camera.cx_px = h.cx_px, camera.cy_px = h.cy_px;

@@ -61,9 +61,9 @@ bool SamePixels(const cv::Mat& a, const cv::Mat& b) {
 
 TEST(CameraJson, RoundTripsAndNamesTheFileAndTheFieldWhenBad) {
   const fs::path dir = TempDir("camera-json");
-  const CameraModel camera = test::Camera(sim_hil::CameraConfig{});
+  const models::CameraModel camera = sim_hil::CameraConfig{}.model;
   WriteText(dir / "camera.json", CameraJson(camera));
-  const CameraModel back = LoadCameraJson(dir / "camera.json");
+  const models::CameraModel back = LoadCameraJson(dir / "camera.json");
   EXPECT_EQ(back.width_px, camera.width_px);
   EXPECT_DOUBLE_EQ(back.fx_px, camera.fx_px);
   EXPECT_TRUE(back.X_WC.isApprox(camera.X_WC));
@@ -81,7 +81,7 @@ TEST(CameraJson, RoundTripsAndNamesTheFileAndTheFieldWhenBad) {
 TEST(ReplayCameraSource, GivesThePairsInOrderThenNothingMore) {
   const fs::path dir = TempDir("replay");
   const sim_hil::RgbdFrame a = Scene(0.45), b = Scene(0.40);
-  WriteText(dir / "camera.json", CameraJson(test::Camera(a.camera)));
+  WriteText(dir / "camera.json", CameraJson(a.camera.model));
   WriteFrame(dir, "000002", b);
   WriteFrame(dir, "000001", a);
   ReplayCameraSource source(dir, ReplayOptions{0, false});
@@ -100,7 +100,7 @@ TEST(ReplayCameraSource, GivesThePairsInOrderThenNothingMore) {
 TEST(ReplayCameraSource, ErrorsNameTheDirectoryAndTheFile) {
   const fs::path dir = TempDir("replay-bad");
   EXPECT_NE(ErrorOf([&] { ReplayCameraSource s(dir); }).find("camera.json: cannot open camera file"), std::string::npos);
-  WriteText(dir / "camera.json", CameraJson(test::Camera(sim_hil::CameraConfig{})));
+  WriteText(dir / "camera.json", CameraJson(sim_hil::CameraConfig{}.model));
   EXPECT_NE(ErrorOf([&] { ReplayCameraSource s(dir); }).find("no frames"), std::string::npos);
   // A colour image where the depth should be: refused when it is read, naming the file.
   cv::imwrite((dir / "000001_depth.png").string(), cv::Mat(480, 640, CV_8UC3, cv::Scalar(1, 2, 3)));
@@ -115,7 +115,7 @@ std::string SegmentName(const char* what) { return "/foresight-test-" + std::str
 
 TEST(ShmCamera, TheReaderGetsTheNewestWholeFrameAndItsCamera) {
   const sim_hil::RgbdFrame a = Scene(0.45), b = Scene(0.40), c = Scene(0.35);
-  const CameraModel camera = test::Camera(a.camera);
+  const models::CameraModel camera = a.camera.model;
   ShmCameraWriter writer(SegmentName("newest"), camera, true);
   ShmCameraSource source(SegmentName("newest"));
   EXPECT_EQ(source.camera().width_px, 640);
@@ -143,7 +143,7 @@ TEST(ShmCamera, TheReaderGetsTheNewestWholeFrameAndItsCamera) {
 
 TEST(ShmCamera, AFrameBeingOverwrittenIsNotTaken) {
   const sim_hil::RgbdFrame a = Scene(0.45), b = Scene(0.40);
-  ShmCameraWriter writer(SegmentName("torn"), test::Camera(a.camera), false);
+  ShmCameraWriter writer(SegmentName("torn"), a.camera.model, false);
   ShmCameraSource source(SegmentName("torn"));
   writer.Write(a.depth, cv::Mat(), 1'000);
   // The writer laps a slow reader: it is half-way through overwriting the newest frame's slot.
@@ -170,7 +170,7 @@ TEST(ShmCamera, BadSegmentsAndBadFramesAreNamed) {
   shm_unlink(other.c_str());
 
   const sim_hil::RgbdFrame a = Scene(0.45);
-  ShmCameraWriter writer(SegmentName("size"), test::Camera(a.camera), true);
+  ShmCameraWriter writer(SegmentName("size"), a.camera.model, true);
   const cv::Mat small(240, 320, CV_16UC1, cv::Scalar(0));
   EXPECT_NE(ErrorOf([&] { writer.Write(small, a.rgb, 0); }).find("depth must be a continuous CV_16UC1 image of 640x480"),
             std::string::npos);
@@ -179,14 +179,14 @@ TEST(ShmCamera, BadSegmentsAndBadFramesAreNamed) {
 TEST(ShmCamera, ABridgeThatStartsAgainIsPickedUp) {
   const sim_hil::RgbdFrame a = Scene(0.45), b = Scene(0.40);
   const std::string name = SegmentName("restart");
-  auto writer = std::make_unique<ShmCameraWriter>(name, test::Camera(a.camera), true);
+  auto writer = std::make_unique<ShmCameraWriter>(name, a.camera.model, true);
   ShmCameraSource source(name);
   writer->Write(a.depth, a.rgb, 1'000);
   CameraFrame frame;
   ASSERT_TRUE(source.Grab(&frame));
   writer.reset();  // the bridge dies: no new frame
   EXPECT_FALSE(source.Grab(&frame));
-  writer = std::make_unique<ShmCameraWriter>(name, test::Camera(a.camera), true);
+  writer = std::make_unique<ShmCameraWriter>(name, a.camera.model, true);
   writer->Write(b.depth, b.rgb, 2'000);
   // The reader looks for a new segment at most once a second when nothing comes.
   bool got = false;
@@ -201,7 +201,7 @@ TEST(ShmCamera, ABridgeThatStartsAgainIsPickedUp) {
 
 TEST(ShmCamera, GrabAllocatesNothingAfterTheFirstFrame) {
   const sim_hil::RgbdFrame a = Scene(0.45);
-  ShmCameraWriter writer(SegmentName("alloc"), test::Camera(a.camera), true);
+  ShmCameraWriter writer(SegmentName("alloc"), a.camera.model, true);
   ShmCameraSource source(SegmentName("alloc"));
   CameraFrame frame;
   writer.Write(a.depth, a.rgb, 1);

@@ -17,16 +17,6 @@
 namespace foresight::rt {
 namespace {
 
-perception::CameraModel Camera(const sim_hil::CameraConfig& c) {
-  perception::CameraModel m;
-  m.width_px = c.intrinsics.width_px, m.height_px = c.intrinsics.height_px;
-  m.fx_px = c.intrinsics.fx_px, m.fy_px = c.intrinsics.fy_px;
-  m.cx_px = c.intrinsics.cx_px, m.cy_px = c.intrinsics.cy_px;
-  m.depth_unit_m = c.depth_unit_m;
-  m.X_WC = c.X_WC;
-  return m;
-}
-
 sim_hil::RenderBody Cube(double x, double y, double lift_m, const Eigen::Vector3d& rgb) {
   const models::ShapeDef& def = models::GetShape(models::ShapeClass::kCube);
   sim_hil::RenderBody b;
@@ -59,7 +49,7 @@ constexpr std::int64_t kPatient_ns = 30'000'000'000;
 
 TEST(CameraObserver, GivesTheFirstFrameTakenAfterTheMoment) {
   const sim_hil::RgbdFrame frame = Scene(0.0);
-  perception::ShmCameraWriter bridge(Segment("fresh"), Camera(frame.camera), true);
+  perception::ShmCameraWriter bridge(Segment("fresh"), frame.camera.model, true);
   perception::ShmCameraSource source(Segment("fresh"));
   CameraObserver observer(source, Watchdog(kPatient_ns));
   bridge.Write(frame.depth, frame.rgb, 5'000);
@@ -83,7 +73,7 @@ TEST(CameraObserver, GivesTheFirstFrameTakenAfterTheMoment) {
 
 TEST(CameraObserver, SilenceIsAnsweredByTheWatchdogAsStaleNamingTheSource) {
   const sim_hil::RgbdFrame frame = Scene(0.0);
-  perception::ShmCameraWriter bridge(Segment("silent"), Camera(frame.camera), true);  // writes nothing
+  perception::ShmCameraWriter bridge(Segment("silent"), frame.camera.model, true);  // writes nothing
   perception::ShmCameraSource source(Segment("silent"));
   CameraObserver observer(source, Watchdog(100'000'000));
   const Observation late = observer.Observe(6'000);
@@ -95,7 +85,7 @@ TEST(CameraObserver, SilenceIsAnsweredByTheWatchdogAsStaleNamingTheSource) {
 
 TEST(CameraObserver, TheTargetSeenLiftedCountsAsHeld) {
   const sim_hil::RgbdFrame frame = Scene(0.10);
-  perception::ShmCameraWriter bridge(Segment("held"), Camera(frame.camera), true);
+  perception::ShmCameraWriter bridge(Segment("held"), frame.camera.model, true);
   perception::ShmCameraSource source(Segment("held"));
   CameraObserver observer(source, Watchdog(kPatient_ns));
   bridge.Write(frame.depth, frame.rgb, 5'000);
@@ -108,12 +98,12 @@ TEST(CameraObserver, TheTargetSeenLiftedCountsAsHeld) {
 class BrokenSource final : public perception::CameraSource {
  public:
   const std::string& name() const override { return name_; }
-  const perception::CameraModel& camera() const override { return camera_; }
+  const models::CameraModel& camera() const override { return camera_; }
   bool Grab(perception::CameraFrame*) override { throw perception::CameraError("usb:0: the camera is gone"); }
 
  private:
   std::string name_ = "usb:0";
-  perception::CameraModel camera_ = Camera(sim_hil::CameraConfig{});
+  models::CameraModel camera_ = sim_hil::CameraConfig{}.model;
 };
 
 TEST(CameraObserver, ABrokenSourceIsReportedNotHidden) {
@@ -128,7 +118,7 @@ TEST(CameraObserver, ABrokenSourceIsReportedNotHidden) {
 
 TEST(CameraObserver, ThePerceptionThreadAllocatesNothingAfterWarmUp) {
   const sim_hil::RgbdFrame frame = Scene(0.0);
-  perception::ShmCameraWriter bridge(Segment("alloc"), Camera(frame.camera), true);
+  perception::ShmCameraWriter bridge(Segment("alloc"), frame.camera.model, true);
   perception::ShmCameraSource source(Segment("alloc"));
   CameraObserver observer(source, Watchdog(kPatient_ns));
   // Every slot of the latest-value buffer perceived into at least once, then counted.

@@ -62,7 +62,7 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   rt::Observation Observe(std::int64_t not_before_ns) override;
   // Perception thread, with render_frames: the settled scene as the reference camera sees it.
   const std::string& name() const override { return camera_name_; }
-  const perception::CameraModel& camera() const override { return camera_model_; }
+  const models::CameraModel& camera() const override { return camera_model_; }
   void Want(std::int64_t not_before_ns) override;
   bool Grab(perception::CameraFrame* frame) override;
 
@@ -106,7 +106,7 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   // The camera: the settled scene's bodies (cycle thread), rendered on the perception thread.
   sim_hil::SceneRenderer renderer_;
   std::string camera_name_ = "simulated camera";
-  perception::CameraModel camera_model_;
+  models::CameraModel camera_model_;
   std::vector<sim_hil::RenderBody> bodies_;
   std::int64_t bodies_ns_ = 0;
   std::int64_t wanted_ns_ = -1;  // perception thread

@@ -37,7 +37,7 @@ class CameraSource {
   // "shm:/foresight-camera", "replay:frames/", for messages.
   virtual const std::string& name() const = 0;
   // Image size, intrinsics and pose of every frame the source gives.
-  virtual const CameraModel& camera() const = 0;
+  virtual const models::CameraModel& camera() const = 0;
   // The newest frame not handed over yet, into *frame (its buffers are reused when the size
   // fits); false when there is none. Does not block. Throws CameraError when the source breaks.
   virtual bool Grab(CameraFrame* frame) = 0;
@@ -47,9 +47,9 @@ class CameraSource {
 };
 
 // Reads camera.json; errors name the file and the field.
-CameraModel LoadCameraJson(const std::filesystem::path& path);
+models::CameraModel LoadCameraJson(const std::filesystem::path& path);
 // camera.json's text for a camera model (what LoadCameraJson reads back).
-std::string CameraJson(const CameraModel& camera);
+std::string CameraJson(const models::CameraModel& camera);
 
 struct ReplayOptions {
   std::int64_t period_ns = 33'333'333;  // one frame per period of the clock below (30 Hz); 0: every Grab
@@ -66,7 +66,7 @@ class ReplayCameraSource final : public CameraSource {
   explicit ReplayCameraSource(const std::filesystem::path& dir, const ReplayOptions& options = {});
 
   const std::string& name() const override { return name_; }
-  const CameraModel& camera() const override { return camera_; }
+  const models::CameraModel& camera() const override { return camera_; }
   bool Grab(CameraFrame* frame) override;
   int frame_count() const { return static_cast<int>(stems_.size()); }
 
@@ -74,7 +74,7 @@ class ReplayCameraSource final : public CameraSource {
   std::filesystem::path dir_;
   ReplayOptions options_;
   std::string name_;
-  CameraModel camera_;
+  models::CameraModel camera_;
   std::vector<std::string> stems_;
   std::size_t next_ = 0;
   std::uint64_t sequence_ = 0;

@@ -43,7 +43,7 @@ class ShmMapping {
 // of `camera`'s size, and removes it when destroyed.
 class ShmCameraWriter {
  public:
-  ShmCameraWriter(const std::string& name, const CameraModel& camera, bool with_rgb);
+  ShmCameraWriter(const std::string& name, const models::CameraModel& camera, bool with_rgb);
   ~ShmCameraWriter();
   ShmCameraWriter(const ShmCameraWriter&) = delete;
   ShmCameraWriter& operator=(const ShmCameraWriter&) = delete;
@@ -70,7 +70,7 @@ class ShmCameraSource final : public CameraSource {
   explicit ShmCameraSource(const std::string& segment);
 
   const std::string& name() const override { return name_; }
-  const CameraModel& camera() const override { return camera_; }
+  const models::CameraModel& camera() const override { return camera_; }
   bool Grab(CameraFrame* frame) override;
   // Frames the writer overwrote while they were copied (the newer one was taken instead), and
   // frames it published that were never grabbed.
@@ -84,7 +84,7 @@ class ShmCameraSource final : public CameraSource {
 
   std::string segment_, name_;
   ShmMapping map_;
-  CameraModel camera_;
+  models::CameraModel camera_;
   bool with_rgb_ = false;
   std::uint64_t last_ = 0, torn_ = 0, skipped_ = 0;
   std::int64_t last_reopen_check_ns_ = 0;
