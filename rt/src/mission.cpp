@@ -317,8 +317,15 @@ Eigen::Isometry3d Mission::X_WB() const {
 
 std::string Mission::Check(const models::PlanarWorld& world, const anytime_mcts::Plan& plan) const {
   const bool grasp = plan.kind == anytime_mcts::Plan::Kind::kGraspNow;
-  const SafetyVerdict verdict = grasp ? safety_.CheckGrasp(world, plan.grasp, config_.safe_height_m, config_.grasp_height_m)
-                                      : safety_.CheckPush(world, plan.pushes[0], config_.safe_height_m);
+  // A push's pads may touch only what the push model moves (when the mission has the model).
+  models::PlanarState predicted;
+  if (!grasp && model_ != nullptr) {
+    model_->Reset(world.scene);
+    model_->Predict(world.state, plan.pushes[0], &predicted);
+  }
+  const SafetyVerdict verdict =
+      grasp ? safety_.CheckGrasp(world, plan.grasp, config_.safe_height_m, config_.grasp_height_m)
+            : safety_.CheckPush(world, plan.pushes[0], config_.safe_height_m, model_ != nullptr ? &predicted : nullptr);
   if (!verdict.safe) return verdict.Describe();
   if (kinematics_ == nullptr) return "";
   // The action, then the way home after it (after a grasp, as when it missed), as they will run.

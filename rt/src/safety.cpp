@@ -352,18 +352,27 @@ std::string SafetyVerdict::Describe() const {
   return line;
 }
 
-SafetyVerdict SafetyChecker::CheckPush(const models::PlanarWorld& world, const models::Push& push, double safe_height_m) const {
+SafetyVerdict SafetyChecker::CheckPush(const models::PlanarWorld& world, const models::Push& push, double safe_height_m,
+                                       const models::PlanarState* predicted) const {
   const Sweep sweep(world, config_);
   const Eigen::Vector2d s = push.start_W, e = push.start_W + push.length_m * push.Direction();
   const Eigen::Vector3d top(s.x(), s.y(), safe_height_m), low(s.x(), s.y(), push.height_m);
   const Eigen::Vector3d end(e.x(), e.y(), push.height_m), lifted(e.x(), e.y(), safe_height_m);
+  // Pushed: moved at all by the model (or, without a prediction, anything the pads meet).
+  auto pushed = [&](int i) {
+    if (predicted == nullptr) return true;
+    const models::Pose2 &a = world.state.pose(i), &b = predicted->pose(i);
+    return a.x_m != b.x_m || a.y_m != b.y_m || a.yaw_rad != b.yaw_rad;
+  };
   auto nothing = [](const char*, int) { return false; };
-  auto pads_push = [](const char* part, int) { return std::string(part) == "pads"; };
+  auto pads_push = [&](const char* part, int i) { return std::string(part) == "pads" && pushed(i); };
   if (SafetyVerdict v = sweep.Line("push descent", top, low, push.direction_rad, 0.0, false, nothing); !v.safe) return v;
   if (SafetyVerdict v = sweep.Line("push line", low, end, push.direction_rad, 0.0, false, pads_push); !v.safe) return v;
-  // The lift starts where the pushed objects now are: only the parts above the pads are judged
-  // against the observed scene (the pads leave what they pushed).
-  return sweep.Line("push lift", end, lifted, push.direction_rad, 0.0, false, pads_push);
+  // The lift starts where the pushed objects now are (predicted, when known); the pads leave
+  // what they pushed, the parts above them touch nothing.
+  if (predicted == nullptr) return sweep.Line("push lift", end, lifted, push.direction_rad, 0.0, false, pads_push);
+  const models::PlanarWorld after{world.scene, *predicted};
+  return Sweep(after, config_).Line("push lift", end, lifted, push.direction_rad, 0.0, false, pads_push);
 }
 
 SafetyVerdict SafetyChecker::CheckGrasp(const models::PlanarWorld& world, const models::Grasp& grasp, double safe_height_m,

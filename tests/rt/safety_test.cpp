@@ -49,6 +49,39 @@ TEST(SafetyChecker, APushWhoseSweepWouldHitATallObjectIsRefusedNamingIt) {
   EXPECT_TRUE(SafetyChecker().CheckPush(w, Push(0.44, 0.0, 0.0, 0.04), 0.15).safe);
 }
 
+TEST(SafetyChecker, ThePadsMayTouchOnlyWhatThePushModelMoves) {
+  // The push meets block 0 and pushes it into block 1.
+  const models::PlanarWorld w = World({{0.50, 0.0, 0.045, 0.046}, {0.56, 0.0, 0.045, 0.046}});
+  const models::Push push = Push(0.44, 0.0, 0.0, 0.10);
+  // A model that moves both: safe. One that moves block 0 only: the pads would reach block 1
+  // where the model leaves it, so the push is refused naming it.
+  models::PlanarState both = w.state, first_only = w.state;
+  both.pose(0).x_m += 0.05, both.pose(1).x_m += 0.05;
+  first_only.pose(0).x_m += 0.05;
+  EXPECT_TRUE(SafetyChecker().CheckPush(w, push, 0.15, &both).safe);
+  const SafetyVerdict v = SafetyChecker().CheckPush(w, push, 0.15, &first_only);
+  ASSERT_FALSE(v.safe);
+  EXPECT_EQ(v.segment, "push line");
+  EXPECT_EQ(v.part, "pads");
+  EXPECT_EQ(v.object, 1);
+  // A model that moves nothing: the first block the pads meet is refused.
+  EXPECT_EQ(SafetyChecker().CheckPush(w, push, 0.15, &w.state).object, 0);
+}
+
+TEST(SafetyChecker, TheLiftIsJudgedWhereThePushLeavesTheObjects) {
+  // A tall object the push line stops short of: the lift is safe where it stands, but refused
+  // when the model puts it under the lifting gripper.
+  const models::PlanarWorld w = World({{0.64, 0.0, 0.045, 0.20}});
+  const models::Push push = Push(0.44, 0.0, 0.0, 0.10);
+  EXPECT_TRUE(SafetyChecker().CheckPush(w, push, 0.15, &w.state).safe);
+  models::PlanarState under = w.state;
+  under.pose(0).x_m = 0.54;
+  const SafetyVerdict v = SafetyChecker().CheckPush(w, push, 0.15, &under);
+  ASSERT_FALSE(v.safe);
+  EXPECT_EQ(v.segment, "push lift");
+  EXPECT_EQ(v.object, 0);
+}
+
 TEST(SafetyChecker, DescentsLandOnNothing) {
   const models::PlanarWorld w = World({{0.50, 0.0, 0.045, 0.046}, {0.60, 0.0, 0.045, 0.046}});
   // Closed pads coming down onto a block.

@@ -86,7 +86,11 @@ class SafetyChecker {
   explicit SafetyChecker(const SafetyConfig& config = {}) : config_(config) {}
 
   // Descent from `safe_height_m` to the push height with closed pads, the push line, the lift.
-  SafetyVerdict CheckPush(const models::PlanarWorld& world, const models::Push& push, double safe_height_m) const;
+  // With `predicted` (the push model's state of `world` after the push), the pads may touch only
+  // the objects the model moves, and the lift is judged at their predicted poses; without it the
+  // pads may push anything on the line.
+  SafetyVerdict CheckPush(const models::PlanarWorld& world, const models::Push& push, double safe_height_m,
+                          const models::PlanarState* predicted = nullptr) const;
   // Descent of the pads opened to grasp.opening_m from `safe_height_m` to `grasp_height_m`.
   SafetyVerdict CheckGrasp(const models::PlanarWorld& world, const models::Grasp& grasp, double safe_height_m,
                            double grasp_height_m) const;
