@@ -7,6 +7,7 @@ add_library(foresight_rt
   src/control_cycle.cpp
   src/controller.cpp
   src/cycle_thread.cpp
+  src/decision.cpp
   src/mission.cpp
   src/prediction.cpp
   src/realtime.cpp

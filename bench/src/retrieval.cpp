@@ -3,6 +3,7 @@
 #include "foresight/bench/perception_bench.hpp"
 #include "foresight/bench/stats.hpp"
 #include "foresight/perception/pipeline.hpp"
+#include "foresight/rt/decision.hpp"
 #include "foresight/sim_hil/rgbd_camera.hpp"
 #include "foresight/sim_hil/scene_view.hpp"
 #include "foresight/models/random.hpp"
@@ -24,11 +25,19 @@ using Clock = std::chrono::steady_clock;
 
 }  // namespace
 
+const sim_hil::ReferenceWorld& HarnessObserver::world() const {
+  if (world_ == nullptr) throw std::logic_error("harness observer: no reference world attached (Watch)");
+  return *world_;
+}
+
 GroundTruthObservation::GroundTruthObservation(double position_sigma_m, double yaw_sigma_rad, std::uint64_t seed)
     : position_sigma_m_(position_sigma_m), yaw_sigma_rad_(yaw_sigma_rad), seed_(seed) {}
 
-models::PlanarWorld GroundTruthObservation::Observe(const sim_hil::ReferenceWorld& world) {
-  models::PlanarWorld w = sim_hil::ObservePlanar(world);
+rt::Observation GroundTruthObservation::Observe(std::int64_t not_before_ns) {
+  rt::Observation o;
+  o.capture_ns = not_before_ns;
+  o.world = sim_hil::ObservePlanar(world());
+  models::PlanarWorld& w = o.world;
   if (position_sigma_m_ > 0.0 || yaw_sigma_rad_ > 0.0) {
     models::RandomStream rng(models::HashKeys(seed_, 0x0b5e, calls_));
     for (int i = 0; i < w.state.num_objects; ++i) {
@@ -38,7 +47,8 @@ models::PlanarWorld GroundTruthObservation::Observe(const sim_hil::ReferenceWorl
     }
   }
   ++calls_;
-  return w;
+  o.target_found = w.scene.target >= 0 && w.scene.target < w.state.num_objects;
+  return o;
 }
 
 struct PerceptionObservation::Impl {
@@ -57,20 +67,23 @@ PerceptionObservation::PerceptionObservation(bool depth_noise, std::uint64_t see
 
 PerceptionObservation::~PerceptionObservation() = default;
 
-models::PlanarWorld PerceptionObservation::Observe(const sim_hil::ReferenceWorld& world) {
+rt::Observation PerceptionObservation::Observe(std::int64_t not_before_ns) {
   // A fresh noise draw per frame, deterministic in (seed, frame).
   sim_hil::CameraConfig camera = impl_->camera;
   camera.noise.seed = models::HashKeys(impl_->camera.noise.seed, impl_->frames++);
   sim_hil::SceneRenderer renderer(camera);
-  const sim_hil::RgbdFrame frame = renderer.RenderRgbd(sim_hil::RenderBodies(world));
+  const sim_hil::RgbdFrame frame = renderer.RenderRgbd(sim_hil::RenderBodies(world()));
   const perception::Observation& obs = impl_->observer.Observe(PerceptionInput(frame));
-  problem_.clear();
-  if (obs.status == perception::FrameStatus::kInvalidInput || obs.target_status != perception::TargetStatus::kFound) {
-    problem_ = obs.message.empty() ? "target not found" : std::string(obs.message.view());
-  }
-  models::PlanarWorld seen = obs.world;
-  for (models::ObjectModel& o : seen.scene.objects) o = models::WithCollisionMargin(o, impl_->collision_margin_m);
-  return seen;
+  rt::Observation o;
+  o.capture_ns = not_before_ns;
+  o.world = obs.world;
+  for (models::ObjectModel& m : o.world.scene.objects) m = models::WithCollisionMargin(m, impl_->collision_margin_m);
+  const int target = o.world.scene.target;
+  o.target_found = obs.status != perception::FrameStatus::kInvalidInput && obs.target_status == perception::TargetStatus::kFound &&
+                   target >= 0 && target < o.world.state.num_objects;
+  if (!o.target_found) o.problem = obs.message.empty() ? "target not found" : std::string(obs.message.view());
+  for (int i = 0; i < obs.num_objects; ++i) o.object_ids.push_back(obs.objects[static_cast<std::size_t>(i)].track_id);
+  return o;
 }
 
 const std::vector<std::string> kSettingNames = {"robust_samples",           "robust_pusher_friction", "polish_clearance_mm",
@@ -198,13 +211,14 @@ sim_hil::WorldConfig TrialWorldConfig(const EpisodeConfig& config, int trial) {
 }
 
 EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
-                         const EpisodeConfig& config, ObservationSource* source, const ActionHook& hook,
+                         const EpisodeConfig& config, HarnessObserver* source, const ActionHook& hook,
                          anytime_mcts::PushPlanner* planner_override) {
   EpisodeResult r = EpisodeHeader(scenario, suite, trial, config);
   sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
   GroundTruthObservation truth(config.observation_position_sigma_m, config.observation_yaw_sigma_rad,
                                static_cast<std::uint64_t>(trial));
-  ObservationSource& observe = source != nullptr ? *source : truth;
+  HarnessObserver& observe = source != nullptr ? *source : truth;
+  observe.Watch(world);
   if (dynamic_cast<PerceptionObservation*>(source) != nullptr) r.observe = "perception";
   std::unique_ptr<anytime_mcts::PushPlanner> owned;
   if (planner_override == nullptr) owned = MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
@@ -221,14 +235,17 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
       r.reason = "target_left_workspace";
       break;
     }
-    const models::PlanarWorld seen = observe.Observe(world);
-    if (seen.scene.target < 0 || seen.scene.target >= seen.state.num_objects) {
+    const rt::Observation observed = observe.Observe(0);
+    if (!observed.target_found) {
       r.reason = "target_not_found";
       break;
     }
-    const auto t0 = Clock::now();
-    const anytime_mcts::Plan plan = planner->Plan(seen, budget);
-    r.decision_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    const models::PlanarWorld& seen = observed.world;
+    // The controller's decision rule, late plans included (rt::Decide).
+    const rt::Decision decision = rt::Decide(*planner, seen, budget);
+    const anytime_mcts::Plan& plan = decision.plan;
+    r.decision_ms.push_back(decision.decision_ms);
+    r.discarded_plans += decision.discarded ? 1 : 0;
     r.decision_iterations.push_back(plan.stats.iterations);
     r.decision_model_calls.push_back(plan.stats.model_calls);
     if (hook) hook(world, plan, r.actions);
@@ -315,14 +332,14 @@ nlohmann::json ToJson(const EpisodeResult& r) {
           {"decision_model_calls", r.decision_model_calls},
           {"push_records", pushes},
           {"grasp_records", grasps},
-          {"through", r.through}};
+          {"through", r.through},
+          {"discarded_plans", r.discarded_plans}};
   if (r.through == "controller") {
     j["cycles"] = r.cycles;
     j["overruns"] = r.overruns;
     j["motion_s"] = r.motion_s;
     j["plan_latency_ms"] = r.decision_ms;
     j["cycle_compute_us_p99"] = r.cycle_compute_us_p99;
-    j["discarded_plans"] = r.discarded_plans;
     j["safety_refusals"] = r.safety_refusals;
     j["refusals"] = r.refusals;
     // Absent when no push was checked against an observation (summarize leaves such records out).

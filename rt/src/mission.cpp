@@ -1,5 +1,7 @@
 #include "foresight/rt/mission.hpp"
 
+#include "foresight/rt/decision.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -255,27 +257,14 @@ void Mission::VerifyPrediction(const Observation& seen, std::int64_t after_ns, M
 }
 
 anytime_mcts::Plan Mission::Decide(const models::PlanarWorld& world, MissionAction* action, MissionResult* result) {
-  // Timed on the clock the planner's budget counts on (the steady clock unless one is given).
-  const anytime_mcts::TimeSource* clock = config_.budget.clock;
-  const auto now = [clock] { return clock != nullptr ? clock->Now() : std::chrono::steady_clock::now(); };
-  const auto t0 = now();
-  anytime_mcts::Plan plan = planner_.Plan(world, config_.budget);
-  action->decision_ms = std::chrono::duration<double, std::milli>(now() - t0).count();
-  action->iterations = plan.stats.iterations;
-  action->model_calls = plan.stats.model_calls;
-  // A plan later than budget + 5 ms is not used: the heuristic first push known at the start
-  // of the search is (or, without one, the plan as it stands), and both are counted.
-  if (config_.budget.time_ms && action->decision_ms > *config_.budget.time_ms + kLateMarginMs) {
-    action->discarded = true;
-    ++result->discarded_plans;
-    if (plan.has_fallback) {
-      plan.kind = anytime_mcts::Plan::Kind::kPush;
-      plan.pushes[0] = plan.fallback_push;
-      plan.num_pushes = 1;
-      ++result->fallbacks_used;
-    }
-  }
-  return plan;
+  const Decision d = rt::Decide(planner_, world, config_.budget);
+  action->decision_ms = d.decision_ms;
+  action->iterations = d.plan.stats.iterations;
+  action->model_calls = d.plan.stats.model_calls;
+  action->discarded = d.discarded;
+  result->discarded_plans += d.discarded ? 1 : 0;
+  result->fallbacks_used += d.fallback_used ? 1 : 0;
+  return d.plan;
 }
 
 std::string Mission::DryRun(const std::vector<Leg>& legs, ArmPath* path) const {

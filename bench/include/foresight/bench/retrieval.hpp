@@ -2,6 +2,7 @@
 // budget, push or grasp, repeat; and the benchmark sweep over suites with sharding and merging.
 #pragma once
 
+#include "foresight/rt/observer.hpp"
 #include "foresight/sim_hil/rgbd_camera.hpp"
 
 #include "foresight/anytime_mcts/planner.hpp"
@@ -19,19 +20,26 @@
 
 namespace foresight::bench {
 
-// Where the planner's view of the world comes from: ground truth now, perception later; the
-// runner does not care which.
-class ObservationSource {
+// Where the harness's view of the world comes from: an rt::Observer, the interface the
+// controller's mission observes through, looking at the episode's reference world (the runner
+// attaches it before the first look). The harness has no clock: every look is of the world as it
+// stands, stamped with the asked time.
+class HarnessObserver : public rt::Observer {
  public:
-  virtual ~ObservationSource() = default;
-  virtual models::PlanarWorld Observe(const sim_hil::ReferenceWorld& world) = 0;
+  void Watch(const sim_hil::ReferenceWorld& world) { world_ = &world; }
+
+ protected:
+  const sim_hil::ReferenceWorld& world() const;  // throws std::logic_error before Watch
+
+ private:
+  const sim_hil::ReferenceWorld* world_ = nullptr;
 };
 
 // The reference world's true poses, optionally with Gaussian pose noise (seeded).
-class GroundTruthObservation final : public ObservationSource {
+class GroundTruthObservation final : public HarnessObserver {
  public:
   explicit GroundTruthObservation(double position_sigma_m = 0.0, double yaw_sigma_rad = 0.0, std::uint64_t seed = 0);
-  models::PlanarWorld Observe(const sim_hil::ReferenceWorld& world) override;
+  rt::Observation Observe(std::int64_t not_before_ns) override;
 
  private:
   double position_sigma_m_, yaw_sigma_rad_;
@@ -43,18 +51,16 @@ class GroundTruthObservation final : public ObservationSource {
 // the D435-like noise when asked) and runs the perception pipeline on it. Tracks are kept across
 // an episode's frames. The camera sees true dimensions; the perceived footprints are grown by
 // the world's collision margin, which the planner must know as it knows the gripper's size.
-class PerceptionObservation final : public ObservationSource {
+// Observation::problem says why a frame gave no usable target.
+class PerceptionObservation final : public HarnessObserver {
  public:
   explicit PerceptionObservation(bool depth_noise = true, std::uint64_t seed = 0, double collision_margin_m = 0.0);
   ~PerceptionObservation() override;
-  models::PlanarWorld Observe(const sim_hil::ReferenceWorld& world) override;
-  // Why the last frame gave no usable target (empty when it did).
-  const std::string& problem() const { return problem_; }
+  rt::Observation Observe(std::int64_t not_before_ns) override;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  std::string problem_;
 };
 
 using anytime_mcts::PlannerKind;
@@ -132,7 +138,7 @@ struct EpisodeResult {
   // Through the controller only: control cycles run, overrunning cycles (wall-clock runs), time the
   // wrist moved, the hash of every CAN frame on the bus (bit-identical episodes have equal hashes).
   std::int64_t cycles = 0, overruns = 0;
-  int discarded_plans = 0;  // later than budget + 5 ms: the fallback push ran instead
+  int discarded_plans = 0;  // both paths: later than budget + 5 ms, the fallback push ran instead
   std::vector<std::int64_t> action_done_ns;  // when each action's motion finished (controller clock)
   std::vector<std::int64_t> action_observed_ns;  // when the frame each action was decided on was taken
   int safety_refusals = 0;  // planned motions the safety check refused
@@ -165,7 +171,7 @@ using ActionHook = std::function<void(const sim_hil::ReferenceWorld&, const anyt
 // config.max_actions actions ("max_actions"), when the target's centre is outside the workspace
 // ("target_left_workspace") or when the observation has no target ("target_not_found").
 EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
-                         const EpisodeConfig& config, ObservationSource* source = nullptr,
+                         const EpisodeConfig& config, HarnessObserver* source = nullptr,
                          const ActionHook& hook = {}, anytime_mcts::PushPlanner* planner = nullptr);
 
 // The same episode through the controller: rt::Controller in lockstep (virtual time) with

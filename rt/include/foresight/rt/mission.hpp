@@ -139,7 +139,6 @@ class Mission {
   enum class Step : std::uint8_t { kDone, kRecovered, kEnd };
   // Execute, and after a device fault recover (kRecover, re-enable, home) while recoveries last.
   Step Act(const ControlCommand& command, MissionResult* result);
-  static constexpr double kLateMarginMs = 5.0;
   bool BringUp(MissionResult* result);
   // The first frame taken at or after `after_ns` that shows the target (false: none came).
   bool ObserveFresh(std::int64_t after_ns, Observation* seen, MissionResult* result);

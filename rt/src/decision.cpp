@@ -1,0 +1,26 @@
+#include "foresight/rt/decision.hpp"
+
+#include <chrono>
+
+namespace foresight::rt {
+
+Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& world, const anytime_mcts::Budget& budget) {
+  const anytime_mcts::TimeSource* clock = budget.clock;
+  const auto now = [clock] { return clock != nullptr ? clock->Now() : std::chrono::steady_clock::now(); };
+  Decision d;
+  const auto t0 = now();
+  d.plan = planner.Plan(world, budget);
+  d.decision_ms = std::chrono::duration<double, std::milli>(now() - t0).count();
+  if (budget.time_ms && d.decision_ms > *budget.time_ms + kLatePlanMargin_ms) {
+    d.discarded = true;
+    if (d.plan.has_fallback) {
+      d.plan.kind = anytime_mcts::Plan::Kind::kPush;
+      d.plan.pushes[0] = d.plan.fallback_push;
+      d.plan.num_pushes = 1;
+      d.fallback_used = true;
+    }
+  }
+  return d;
+}
+
+}  // namespace foresight::rt
