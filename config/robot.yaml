@@ -31,6 +31,6 @@ camera:                       # on the robot: where frames come from (docs/camer
   source: shm                 # shm: a camera bridge's segment; replay: a directory of PNG pairs
   segment: /foresight-camera  # with shm (with replay: directory: DIR, relative to this file)
   watchdog_ms: 2000           # no fresh frame for this long: hold the arm, report, look again
-  held_min_top_m: 0.08        # after a lift, the target seen this high is held
+  held_min_top_m: 0.12        # after a lift to the safe height, the target seen this high is held
 estop:
   can_id: 0x010               # a frame with this id latches the e-stop (then: reset)

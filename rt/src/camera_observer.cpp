@@ -74,7 +74,12 @@ Observation CameraObserver::ToObservation(const Estimate& e, bool stale, std::in
   const int target = p.world.scene.target;
   o.target_found = e.capture_ns >= 0 && p.target_status == perception::TargetStatus::kFound && target >= 0 &&
                    target < p.world.state.num_objects;
-  o.target_held = o.target_found && p.world.scene.objects[static_cast<std::size_t>(target)].height_m >= config_.held_min_top_m;
+  // Held: the target's colour seen lifted, even where the fingers cut it into pieces (then no
+  // single instance is the target, but every piece is high above the table).
+  for (int i = 0; e.capture_ns >= 0 && i < p.num_objects; ++i) {
+    const bool target_colour = p.objects[static_cast<std::size_t>(i)].target_score >= config_.perception.target.min_fraction;
+    if (target_colour && p.world.scene.objects[static_cast<std::size_t>(i)].height_m >= config_.held_min_top_m) o.target_held = true;
+  }
   if (!e.source_error.empty()) {
     o.problem = std::string(e.source_error.view());
   } else if (stale) {

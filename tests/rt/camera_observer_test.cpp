@@ -94,6 +94,22 @@ TEST(CameraObserver, TheTargetSeenLiftedCountsAsHeld) {
   EXPECT_TRUE(seen.target_held);
 }
 
+TEST(CameraObserver, TheTargetCutIntoPiecesByTheFingersStillCountsAsHeld) {
+  // The lifted target seen past a grey bar across its middle, as between two fingers: two pieces
+  // in the target colour, neither the target alone.
+  const sim_hil::RenderBody bar = sim_hil::BoxBody({0.004, 0.05, 0.03}, Eigen::Isometry3d(Eigen::Translation3d(0.45, 0.0, 0.19)),
+                                                   Eigen::Vector3d::Constant(0.3));
+  const sim_hil::RenderBody bodies[] = {Cube(0.45, 0.0, 0.10, sim_hil::kTargetRgb), bar};
+  const sim_hil::RgbdFrame frame = sim_hil::SceneRenderer().RenderRgbd(bodies);
+  perception::ShmCameraWriter bridge(Segment("pieces"), frame.camera.model, true);
+  perception::ShmCameraSource source(Segment("pieces"));
+  CameraObserver observer(source, Watchdog(kPatient_ns));
+  bridge.Write(frame.depth, frame.rgb, 5'000);
+  const Observation seen = observer.Observe(5'000);
+  EXPECT_FALSE(seen.target_found) << "expected the pieces to leave no single target";
+  EXPECT_TRUE(seen.target_held) << seen.problem;
+}
+
 // A source that breaks on every grab, as a camera unplugged would.
 class BrokenSource final : public perception::CameraSource {
  public:

@@ -8,8 +8,8 @@
 // the mission then holds the arm and looks again, and ends the task after a few such tries. A
 // source that throws (a camera gone) is answered at once, with its error as the problem.
 //
-// Held: after a lift the target counts as held when it is seen with its top at least
-// held_min_top_m above the table (lifted between the fingers).
+// Held: after a lift the target counts as held when its colour is seen at least held_min_top_m
+// above the table (lifted between the fingers), whole or cut into pieces by the fingers.
 //
 // Threads: the perception thread (normal priority) is the source's only user; Observe is for
 // one other thread (the mission). The perception thread's loop allocates nothing after its first
@@ -31,7 +31,7 @@ struct CameraObserverConfig {
   perception::PerceptionConfig perception{};  // its camera's image size is replaced by the source's
   std::int64_t max_wait_ns = 2'000'000'000;    // the freshness watchdog (wall time)
   std::int64_t poll_period_ns = 2'000'000;     // the perception thread's pause when no frame came
-  double held_min_top_m = 0.08;
+  double held_min_top_m = 0.12;  // a lifted block's top (about 0.14 m) clears a block stacked on another (0.094 m)
   // Each perceived object is planned as this much larger on every side (models::WithCollisionMargin):
   // a clearance for the planner, e.g. the reference world's collision margin in simulation.
   double object_margin_m = 0.0;

@@ -28,7 +28,7 @@ struct CameraSourceConfig {
   std::string segment = "/foresight-camera";  // kShm: the bridge's shared-memory segment
   std::filesystem::path directory;            // kReplay: camera.json and <stem>_depth.png / _rgb.png
   double watchdog_ms = 2000.0;                // no fresh frame for this long: hold, report, look again
-  double held_min_top_m = 0.08;               // the target seen this high after a lift is held
+  double held_min_top_m = 0.12;               // the target seen this high after a lift is held
 };
 
 struct RobotConfig {
