@@ -396,6 +396,7 @@ MissionResult Mission::Run() {
     if (!MakeSafe(seen.world, &plan, &action, &r)) break;  // nothing ran: not an action
     ++r.actions;
     if (log_) log_(DescribeDecision(r.actions, plan, action));
+    if (decision_hook_) decision_hook_(seen, plan, r.actions);
     if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
       action.grasp = true;
       action.planned = plan.grasp;

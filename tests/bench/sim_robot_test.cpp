@@ -3,6 +3,7 @@
 #include "foresight/bench/sim_robot.hpp"
 
 #include "foresight/bench/retrieval.hpp"
+#include "foresight/drivers/device_config.hpp"
 #include "foresight/sim_hil/suites.hpp"
 
 #include <gtest/gtest.h>
@@ -79,6 +80,36 @@ TEST(SimRobot, WithCameraFramesThroughThePerceptionThreadTheEpisodeRetrievesAndR
   const EpisodeResult truth = RunControllerEpisode(scene, "vft-simple", 0, Deterministic());
   EXPECT_EQ(truth.observe, "ground-truth");
   EXPECT_NE(a.frames_hash, truth.frames_hash);
+}
+
+// The decision hook (what foresight demo draws its storyboard with) sees every decision the
+// mission acts on, in order, before its motion runs: the arm has not moved since the frame.
+TEST(SimRobot, TheDecisionHookSeesEachDecisionBeforeItsMotion) {
+  const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-hard")[0]);
+  const EpisodeConfig episode = Deterministic();
+  sim_hil::WorldConfig wc;
+  wc.collision_margin_m = episode.collision_margin_m;
+  sim_hil::ReferenceWorld world(scene, wc, sim_hil::Perturbation{0});
+  const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(episode, 0);
+  rt::ControllerConfig cc;
+  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
+  cc.mission.budget = anytime_mcts::DecisionBudget(episode.planner, 200.0, episode.iteration_budget, std::nullopt);
+  SimulatedCell cell(world, cc, *planner, 1);
+  std::vector<int> seen_actions;
+  std::vector<double> motion_at_decision_s;
+  cell.controller().SetDecisionHook([&](const rt::Observation& seen, const anytime_mcts::Plan&, int action) {
+    EXPECT_TRUE(seen.target_found);
+    seen_actions.push_back(action);
+    motion_at_decision_s.push_back(cell.robot().motion_s());
+  });
+  const rt::ControllerReport report = cell.controller().Run();
+  ASSERT_TRUE(report.mission.success) << report.mission.reason;
+  ASSERT_EQ(static_cast<int>(seen_actions.size()), report.mission.actions);
+  for (std::size_t k = 0; k < seen_actions.size(); ++k) EXPECT_EQ(seen_actions[k], static_cast<int>(k) + 1);
+  // The first decision comes before any action's motion (bring-up and homing only), the later
+  // ones after more motion each.
+  for (std::size_t k = 1; k < motion_at_decision_s.size(); ++k) EXPECT_GT(motion_at_decision_s[k], motion_at_decision_s[k - 1]);
+  EXPECT_LT(motion_at_decision_s.front(), cell.robot().motion_s());
 }
 
 }  // namespace

@@ -45,6 +45,7 @@ class Controller {
   // From any thread or a signal handler: latch an e-stop (the mission then ends with a fault).
   void RequestEStop() { cycle_.RequestEStop(); }
   void SetLog(MissionLog log) { mission_.SetLog(std::move(log)); }
+  void SetDecisionHook(DecisionHook hook) { mission_.SetDecisionHook(std::move(hook)); }
 
   const drivers::Ur5eKinematics& kinematics() const { return kinematics_; }
 

@@ -103,6 +103,9 @@ struct MissionResult {
 
 // Called on the mission thread with one line per decision, action and outcome (printing, logs).
 using MissionLog = std::function<void(const std::string& line)>;
+// Called on the mission thread with each decision that passed the safety check, before its
+// motion is sent (pictures, records): the observation it was made on, the plan, its number from 1.
+using DecisionHook = std::function<void(const Observation& seen, const anytime_mcts::Plan& plan, int action)>;
 
 class Mission {
  public:
@@ -115,6 +118,7 @@ class Mission {
   // when Run starts, and Run returns with it held; release it before stopping the cycle thread.
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
   void SetLog(MissionLog log) { log_ = std::move(log); }
+  void SetDecisionHook(DecisionHook hook) { decision_hook_ = std::move(hook); }
   // The arm's kinematics and limits, to run each decision's motion through a motion generator
   // before it is sent (reachability, joint limits, singularities, the tool box); must outlive
   // the mission; with it the safety check follows the arm's links and the gripper along the whole
@@ -191,6 +195,7 @@ class Mission {
   double period_s_ = 0.004;
   ToolBox tool_box_{};
   MissionLog log_;
+  DecisionHook decision_hook_;
   std::uint64_t next_id_ = 1;
   std::unique_ptr<models::PushModel> model_;  // from MissionConfig::push_params, or null
   int pending_ = -1;  // the log entry whose prediction awaits a fresh frame, or -1
