@@ -41,12 +41,14 @@ void MakeDirectory(const std::filesystem::path& dir) {
   if (ec) throw CommandError(dir.string() + ": cannot create folder: " + ec.message());
 }
 
-void WriteJson(const std::filesystem::path& path, const nlohmann::json& j) {
+void WriteText(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path);
   if (!out) throw CommandError(path.string() + ": cannot open for writing");
-  out << j.dump(2) << "\n";
+  out << text;
   if (!out) throw CommandError(path.string() + ": write failed");
 }
+
+void WriteJson(const std::filesystem::path& path, const nlohmann::json& j) { WriteText(path, j.dump(2) + "\n"); }
 
 void PrintReport(const nlohmann::json& report, const std::string& json_path) {
   for (const auto& [key, value] : report.items()) std::printf("  %-30s %s\n", key.c_str(), value.dump().c_str());

@@ -23,6 +23,8 @@ void MakeDirectory(const std::filesystem::path& dir);
 
 // Writes JSON (indented) to a file; throws CommandError when it cannot.
 void WriteJson(const std::filesystem::path& path, const nlohmann::json& j);
+// Writes `text` as the whole file; errors name the file.
+void WriteText(const std::filesystem::path& path, const std::string& text);
 
 // Prints a benchmark report (one "key value" line per figure) and writes it as JSON when
 // json_path is not empty.

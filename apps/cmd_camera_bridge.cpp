@@ -4,6 +4,7 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 
+#include "foresight/drivers/can_transport.hpp"
 #include "foresight/perception/shm_camera.hpp"
 #include "foresight/sim_hil/scene_view.hpp"
 
@@ -26,10 +27,6 @@ struct BridgeOptions {
 
 std::atomic<bool> g_stop{false};
 extern "C" void OnBridgeSignal(int) { g_stop.store(true); }
-
-std::int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // The frames to publish, one per call; false when there are no more.
 class FrameFeed {
@@ -78,7 +75,7 @@ void RunBridge(const BridgeOptions& opt) {
     const auto start = std::chrono::steady_clock::now();
     auto next = start;
     do {
-      writer.Write(frame.input.depth, frame.input.rgb, NowNs());
+      writer.Write(frame.input.depth, frame.input.rgb, drivers::MonotonicNowNs());
       next += period;
       std::this_thread::sleep_until(next);
       if (opt.seconds && std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(*opt.seconds)) break;

@@ -78,9 +78,7 @@ void RunDemo(const DemoOptions& opt) {
   sim_hil::WorldConfig wc;
   wc.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, sim_hil::DefaultCollisionMarginForFile_m(file));
   sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
-  rt::CameraObserverConfig seeing;
-  seeing.held_min_top_m = config.camera.held_min_top_m;
-  seeing.object_margin_m = wc.collision_margin_m;
+  const rt::CameraObserverConfig seeing = rt::CameraObserverSettings(config.camera, wc.collision_margin_m);
   sim_hil::CameraConfig frames;
   frames.noise.enabled = true;
   frames.noise.seed = static_cast<std::uint64_t>(opt.trial);

@@ -158,10 +158,7 @@ std::unique_ptr<perception::CameraSource> OpenCamera(const rt::CameraSourceConfi
 void RunOnRobot(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
                 anytime_mcts::PlannerKind kind) {
   const std::unique_ptr<perception::CameraSource> camera = OpenCamera(config.camera);
-  rt::CameraObserverConfig seeing;
-  seeing.max_wait_ns = static_cast<std::int64_t>(1e6 * config.camera.watchdog_ms);
-  seeing.held_min_top_m = config.camera.held_min_top_m;
-  rt::CameraObserver observer(*camera, seeing);
+  rt::CameraObserver observer(*camera, rt::CameraObserverSettings(config.camera));
   drivers::SocketCanOptions can;
   can.interface = config.can_interface;
   std::unique_ptr<drivers::SocketCanTransport> bus;
@@ -189,10 +186,7 @@ void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_
   std::optional<rt::CameraObserverConfig> seeing;
   sim_hil::CameraConfig frames;
   if (!opt.ground_truth) {
-    seeing.emplace();
-    seeing->max_wait_ns = static_cast<std::int64_t>(1e6 * config.camera.watchdog_ms);
-    seeing->held_min_top_m = config.camera.held_min_top_m;
-    seeing->object_margin_m = wc.collision_margin_m;
+    seeing = rt::CameraObserverSettings(config.camera, wc.collision_margin_m);
     frames.noise.enabled = !opt.clean_depth;
     frames.noise.seed = static_cast<std::uint64_t>(opt.trial);
   }

@@ -43,7 +43,7 @@ void WriteSnapshot(const std::filesystem::path& dir, const sim_hil::ReferenceWor
   poses["stage"] = stage;
   poses["scenario"] = world.scenario().source;
   WriteJson(dir / "poses.json", poses);
-  WriteJson(dir / "camera.json", nlohmann::json::parse(perception::CameraJson(renderer.camera().model)));
+  WriteText(dir / "camera.json", perception::CameraJson(renderer.camera().model));
 }
 
 }  // namespace foresight::apps

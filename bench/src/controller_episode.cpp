@@ -1,6 +1,7 @@
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/sim_robot.hpp"
 #include "foresight/rt/controller.hpp"
+#include "foresight/rt/robot_config.hpp"
 
 #include <filesystem>
 
@@ -35,10 +36,7 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   cc.mission.push_params = config.params;  // the planner's model predicts each push
   // Perceived objects are planned with the world's collision margin, as the harness plans them.
   std::optional<rt::CameraObserverConfig> seeing;
-  if (camera) {
-    seeing.emplace();
-    seeing->object_margin_m = config.collision_margin_m;
-  }
+  if (camera) seeing = rt::CameraObserverSettings(rt::CameraSourceConfig{}, config.collision_margin_m);
   SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1, seeing, camera.value_or(sim_hil::CameraConfig{}));
   const rt::ControllerReport report = cell.controller().Run();
   const SimRobot& robot = cell.robot();
@@ -73,7 +71,8 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   }
   r.discarded_plans = m.discarded_plans;
   r.safety_refusals = m.safety_refusals;
-  if (m.reason.rfind("safety_refused: ", 0) == 0) r.refusals.push_back(m.reason.substr(16));
+  const std::string refused = "safety_refused: ";
+  if (m.reason.rfind(refused, 0) == 0) r.refusals.push_back(m.reason.substr(refused.size()));
   r.cycles = report.cycle.cycles;
   r.overruns = report.cycle.overruns;
   r.motion_s = robot.motion_s();

@@ -18,7 +18,7 @@ namespace {
 sim_hil::DriveEmulatorOptions EmulatorOptions(const drivers::DeviceConfig& config, const Eigen::Vector3d& home_B_m) {
   const drivers::Ur5eKinematics kinematics(config.arm.tool_length_m);
   drivers::JointVector q_ref, q;
-  q_ref << 3.14159, -1.6, 1.6, -1.57, -1.57, 0.0;
+  q_ref << models::kPi, -1.6, 1.6, -1.57, -1.57, 0.0;
   if (!kinematics.Inverse(drivers::Ur5eKinematics::TopDownPose(home_B_m, 0.0), q_ref, q)) {
     throw std::runtime_error("sim robot: the home pose is out of the arm's reach");
   }
@@ -58,7 +58,6 @@ SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, 
   world_.AttachArmGripper({X_WT, sim_hil::kGripperMaxOpening_m, options_.gripper_force_n});
   last_tool_W_ = X_WT.translation();
   target_start_z_m_ = world_.Pose(world_.target_index()).p_W.z();
-  camera_model_ = renderer_.camera().model;
 }
 
 void SimRobot::AdvanceTo(std::int64_t now_ns) {
@@ -177,6 +176,11 @@ rt::Observation SimRobot::Observe(std::int64_t not_before_ns) {
   return observation_;
 }
 
+const std::string& SimRobot::name() const {
+  static const std::string kName = "simulated camera";
+  return kName;
+}
+
 void SimRobot::Want(std::int64_t not_before_ns) {
   if (not_before_ns != wanted_ns_) {
     wanted_ns_ = not_before_ns;
@@ -204,7 +208,7 @@ bool SimRobot::Grab(perception::CameraFrame* frame) {
   }
   frame->input.depth = f.depth;
   frame->input.rgb = f.rgb;
-  frame->input.camera = camera_model_;
+  frame->input.camera = camera();
   frame->capture_ns = bodies_ns_;
   frame->sequence = frames_rendered_;
   return true;

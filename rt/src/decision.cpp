@@ -4,6 +4,14 @@
 
 namespace foresight::rt {
 
+bool UseFallback(anytime_mcts::Plan* plan) {
+  if (!plan->has_fallback) return false;
+  plan->kind = anytime_mcts::Plan::Kind::kPush;
+  plan->pushes[0] = plan->fallback_push;
+  plan->num_pushes = 1;
+  return true;
+}
+
 Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& world, const anytime_mcts::Budget& budget) {
   const anytime_mcts::TimeSource* clock = budget.clock;
   const auto now = [clock] { return clock != nullptr ? clock->Now() : std::chrono::steady_clock::now(); };
@@ -13,12 +21,7 @@ Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& w
   d.decision_ms = std::chrono::duration<double, std::milli>(now() - t0).count();
   if (budget.time_ms && d.decision_ms > *budget.time_ms + kLatePlanMargin_ms) {
     d.discarded = true;
-    if (d.plan.has_fallback) {
-      d.plan.kind = anytime_mcts::Plan::Kind::kPush;
-      d.plan.pushes[0] = d.plan.fallback_push;
-      d.plan.num_pushes = 1;
-      d.fallback_used = true;
-    }
+    d.fallback_used = UseFallback(&d.plan);
   }
   return d;
 }

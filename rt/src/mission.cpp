@@ -334,10 +334,8 @@ bool Mission::MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* pla
   ++result->safety_refusals;
   action->refused = refused;
   if (log_) log_("  refused: " + refused);
-  if (plan->kind == anytime_mcts::Plan::Kind::kPush && plan->has_fallback) {
-    anytime_mcts::Plan fallback = *plan;
-    fallback.pushes[0] = plan->fallback_push;
-    fallback.num_pushes = 1;
+  anytime_mcts::Plan fallback = *plan;
+  if (plan->kind == anytime_mcts::Plan::Kind::kPush && UseFallback(&fallback)) {
     if (Check(world, fallback).empty()) {
       *plan = fallback;
       if (log_) log_("  running the fallback push instead");
@@ -403,7 +401,7 @@ MissionResult Mission::Run() {
       ++r.grasp_attempts;
       // Grasp and lift, then look whether the target came along (the arm holds still meanwhile).
       const Step done = Act(GraspCommand(plan.grasp, next_id_++), &r);
-      action.done_ns = clock_.Now().time_since_epoch().count();
+      action.done_ns = NowNs(clock_);
       if (done == Step::kDone) action.held = observer_.Observe(action.done_ns).target_held;
       r.log.push_back(action);
       if (done == Step::kEnd) return r;
@@ -424,7 +422,7 @@ MissionResult Mission::Run() {
       Predict(seen, &action);
       ++r.pushes;
       const Step done = Act(PushCommand(plan.pushes[0], next_id_++), &r);
-      action.done_ns = clock_.Now().time_since_epoch().count();
+      action.done_ns = NowNs(clock_);
       r.log.push_back(action);
       if (done == Step::kEnd) return r;
       if (done == Step::kRecovered) continue;

@@ -133,6 +133,14 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
   return c;
 }
 
+CameraObserverConfig CameraObserverSettings(const CameraSourceConfig& camera, double object_margin_m) {
+  CameraObserverConfig c;
+  c.max_wait_ns = static_cast<std::int64_t>(1e6 * camera.watchdog_ms);
+  c.held_min_top_m = camera.held_min_top_m;
+  c.object_margin_m = object_margin_m;
+  return c;
+}
+
 RobotConfig LoadRobotConfig(const std::filesystem::path& path) {
   return ParseRobotConfig(Reader::ReadFile(path, "robot configuration"), path.string(), path.parent_path());
 }

@@ -112,6 +112,7 @@ SafetyVerdict Refusal(const models::PlanarWorld& world, const std::string& segme
 }
 
 constexpr auto kNothing = [](int) { return false; };  // no contact allowed
+constexpr auto kTouchNothing = [](const char*, int) { return false; };  // ... for any gripper part
 
 // The observed objects, to check shapes against.
 class Scene {
@@ -364,9 +365,8 @@ SafetyVerdict SafetyChecker::CheckPush(const models::PlanarWorld& world, const m
     const models::Pose2 &a = world.state.pose(i), &b = predicted->pose(i);
     return a.x_m != b.x_m || a.y_m != b.y_m || a.yaw_rad != b.yaw_rad;
   };
-  auto nothing = [](const char*, int) { return false; };
-  auto pads_push = [&](const char* part, int i) { return std::string(part) == "pads" && pushed(i); };
-  if (SafetyVerdict v = sweep.Line("push descent", top, low, push.direction_rad, 0.0, false, nothing); !v.safe) return v;
+  auto pads_push = [&](const char* part, int i) { return std::string_view(part) == "pads" && pushed(i); };
+  if (SafetyVerdict v = sweep.Line("push descent", top, low, push.direction_rad, 0.0, false, kTouchNothing); !v.safe) return v;
   if (SafetyVerdict v = sweep.Line("push line", low, end, push.direction_rad, 0.0, false, pads_push); !v.safe) return v;
   // The lift starts where the pushed objects now are (predicted, when known); the pads leave
   // what they pushed, the parts above them touch nothing.
@@ -380,8 +380,7 @@ SafetyVerdict SafetyChecker::CheckGrasp(const models::PlanarWorld& world, const 
   const Sweep sweep(world, config_);
   const Eigen::Vector3d top(grasp.pose_W.x_m, grasp.pose_W.y_m, safe_height_m);
   const Eigen::Vector3d low(grasp.pose_W.x_m, grasp.pose_W.y_m, grasp_height_m);
-  auto nothing = [](const char*, int) { return false; };
-  return sweep.Line("grasp descent", top, low, grasp.pose_W.yaw_rad, grasp.opening_m, false, nothing);
+  return sweep.Line("grasp descent", top, low, grasp.pose_W.yaw_rad, grasp.opening_m, false, kTouchNothing);
 }
 
 SafetyVerdict SafetyChecker::CheckArm(const models::PlanarWorld& world, const drivers::Ur5eKinematics& kinematics,

@@ -38,7 +38,7 @@ TEST(SimRobot, AnEpisodeThroughTheControllerRetrievesTheTargetOfASimpleScene) {
   EXPECT_EQ(r.prediction_unobserved, 0);
   const nlohmann::json j = ToJson(r);
   const double mean_mm = j["prediction_error_mm_mean"].get<double>(), p90_mm = j["prediction_error_mm_p90"].get<double>();
-  // The model is not the world, but it is within centimetres of it in a simple scene (8 mm here).
+  // The model is not the world, but it is within centimetres of it in a simple scene.
   EXPECT_GT(mean_mm, 0.0);
   EXPECT_LT(p90_mm, 30.0);
 }

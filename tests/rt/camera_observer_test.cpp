@@ -138,14 +138,18 @@ TEST(CameraObserver, ThePerceptionThreadAllocatesNothingAfterWarmUp) {
   perception::ShmCameraSource source(Segment("alloc"));
   CameraObserver observer(source, Watchdog(kPatient_ns));
   // Every slot of the latest-value buffer perceived into at least once, then counted.
+  // False when a frame is not perceived within a generous deadline (a stuck perception thread).
   auto feed = [&](int frames, std::int64_t t0) {
-    const std::uint64_t done = observer.stats().frames + static_cast<std::uint64_t>(frames);
     for (int i = 0; i < frames; ++i) {
       const std::uint64_t want = observer.stats().frames + 1;
       bridge.Write(frame.depth, frame.rgb, t0 + i);
-      while (observer.stats().frames < want) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+      while (observer.stats().frames < want) {
+        if (std::chrono::steady_clock::now() > deadline) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
     }
-    return observer.stats().frames == done;
+    return true;
   };
   ASSERT_TRUE(feed(6, 1));
   const testing::ProcessAllocationGuard guard;

@@ -61,8 +61,8 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   // Mission thread: ground truth of the settled scene (see above).
   rt::Observation Observe(std::int64_t not_before_ns) override;
   // Perception thread, with render_frames: the settled scene as the reference camera sees it.
-  const std::string& name() const override { return camera_name_; }
-  const models::CameraModel& camera() const override { return camera_model_; }
+  const std::string& name() const override;
+  const models::CameraModel& camera() const override { return renderer_.camera().model; }
   void Want(std::int64_t not_before_ns) override;
   bool Grab(perception::CameraFrame* frame) override;
 
@@ -105,8 +105,6 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   rt::Observation observation_;
   // The camera: the settled scene's bodies (cycle thread), rendered on the perception thread.
   sim_hil::SceneRenderer renderer_;
-  std::string camera_name_ = "simulated camera";
-  models::CameraModel camera_model_;
   std::vector<sim_hil::RenderBody> bodies_;
   std::int64_t bodies_ns_ = 0;
   std::int64_t wanted_ns_ = -1;  // perception thread

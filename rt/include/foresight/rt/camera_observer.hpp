@@ -31,7 +31,7 @@ struct CameraObserverConfig {
   perception::PerceptionConfig perception{};  // its camera's image size is replaced by the source's
   std::int64_t max_wait_ns = 2'000'000'000;    // the freshness watchdog (wall time)
   std::int64_t poll_period_ns = 2'000'000;     // the perception thread's pause when no frame came
-  double held_min_top_m = 0.12;  // a lifted block's top (about 0.14 m) clears a block stacked on another (0.094 m)
+  double held_min_top_m = 0.12;  // robot.yaml camera.held_min_top_m (rt::CameraObserverSettings)
   // Each perceived object is planned as this much larger on every side (models::WithCollisionMargin):
   // a clearance for the planner, e.g. the reference world's collision margin in simulation.
   double object_margin_m = 0.0;
@@ -41,7 +41,7 @@ struct CameraObserverStats {
   std::uint64_t frames = 0;          // grabbed and perceived
   std::uint64_t invalid_frames = 0;  // perceived as invalid input (the message says why)
   std::uint64_t source_errors = 0;   // Grab threw (the message is the next observation's problem)
-  std::uint64_t stale_answers = 0;   // Observe calls the watchdog answered
+  std::uint64_t stale_answers = 0;   // Observe calls answered without a fresh frame (silence or a broken source)
 };
 
 class CameraObserver final : public Observer {

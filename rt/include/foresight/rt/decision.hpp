@@ -18,6 +18,9 @@ struct Decision {
   bool fallback_used = false;          // ... and the fallback push runs instead
 };
 
+// Makes `plan` the planner's fallback push (when it has one); false when it has none.
+bool UseFallback(anytime_mcts::Plan* plan);
+
 Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& world, const anytime_mcts::Budget& budget);
 
 }  // namespace foresight::rt

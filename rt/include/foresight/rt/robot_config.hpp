@@ -5,6 +5,7 @@
 // names the file, the line and the key (RobotConfigError).
 #pragma once
 
+#include "foresight/rt/camera_observer.hpp"
 #include "foresight/rt/controller.hpp"
 
 #include <cstdint>
@@ -42,6 +43,10 @@ struct RobotConfig {
   std::filesystem::path push_params_path;
   CameraSourceConfig camera;
 };
+
+// The perception thread's settings from the camera section; perceived objects are planned
+// `object_margin_m` larger on every side.
+CameraObserverConfig CameraObserverSettings(const CameraSourceConfig& camera, double object_margin_m = 0.0);
 
 // Paths in the file are relative to the file's folder.
 RobotConfig LoadRobotConfig(const std::filesystem::path& path);
