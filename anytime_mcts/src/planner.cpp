@@ -634,13 +634,24 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     }
   }
   // The model is deterministic, so the push with the best return found wins; ties by visits,
-  // then by first seen.
-  int best = -1;
-  for (int m = 0; m < num_merged; ++m) {
-    const Merged& e = merged[static_cast<std::size_t>(m)];
-    const Merged* b = best >= 0 ? &merged[static_cast<std::size_t>(best)] : nullptr;
-    if (b == nullptr || e.best > b->best + 1e-12 || (std::abs(e.best - b->best) <= 1e-12 && e.visits > b->visits)) best = m;
+  // then by first seen. The runners-up in the same order become the alternatives.
+  const auto better = [&](int a, int b) {
+    const Merged& e = merged[static_cast<std::size_t>(a)];
+    const Merged& f = merged[static_cast<std::size_t>(b)];
+    return e.best > f.best + 1e-12 || (std::abs(e.best - f.best) <= 1e-12 && e.visits > f.visits);
+  };
+  std::array<int, kMaxAlternatives + 2> ranked{};
+  int num_ranked = 0;
+  for (; num_ranked < static_cast<int>(ranked.size()); ++num_ranked) {
+    int next = -1;
+    for (int m = 0; m < num_merged; ++m) {
+      if (std::find(ranked.begin(), ranked.begin() + num_ranked, m) != ranked.begin() + num_ranked) continue;
+      if (next < 0 || better(m, next)) next = m;
+    }
+    if (next < 0) break;
+    ranked[static_cast<std::size_t>(num_ranked)] = next;
   }
+  const int best = num_ranked > 0 ? ranked[0] : -1;
   if (best >= 0) {
     const Merged& e = merged[static_cast<std::size_t>(best)];
     const Tree& tree = *trees_[static_cast<std::size_t>(e.tree)];
@@ -670,6 +681,13 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     plan.pushes[0] = first_tree.candidates[static_cast<std::size_t>(
         first_tree.nodes[static_cast<std::size_t>(first_tree.nodes[0].first_child + polished.child)].candidate)].push;
     plan.num_pushes = 1;
+  }
+  for (int r = 0; r < num_ranked && plan.num_alternatives < kMaxAlternatives; ++r) {
+    const Merged& e = merged[static_cast<std::size_t>(ranked[static_cast<std::size_t>(r)])];
+    if (e.key == ActionKey(plan.pushes[0])) continue;
+    const Tree& tree = *trees_[static_cast<std::size_t>(e.tree)];
+    const Node& child = tree.nodes[static_cast<std::size_t>(tree.nodes[0].first_child + e.child)];
+    plan.alternatives[static_cast<std::size_t>(plan.num_alternatives++)] = tree.candidates[static_cast<std::size_t>(child.candidate)].push;
   }
   return finish();
 }
@@ -715,6 +733,20 @@ struct GreedyBest {
   }
 };
 
+// The best few candidates, best first: the choice and the alternatives after it.
+struct GreedyTop {
+  std::array<GreedyBest, kMaxAlternatives + 1> items{};
+  void Insert(const GreedyBest& c) {
+    if (!c.Beats(items.back())) return;
+    auto at = items.end() - 1;
+    while (at != items.begin() && c.Beats(*(at - 1))) {
+      *at = *(at - 1);
+      --at;
+    }
+    *at = c;
+  }
+};
+
 }  // namespace
 
 Plan GreedyPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
@@ -736,10 +768,10 @@ Plan GreedyPlanner::Plan(const models::PlanarWorld& world, const Budget& budget)
   const int threads = pool_.size();
   const std::int64_t max_calls = budget.model_calls.value_or(std::numeric_limits<std::int64_t>::max());
   std::atomic<std::int64_t> calls{0};
-  std::array<GreedyBest, kMaxThreads> found{};
+  std::array<GreedyTop, kMaxThreads> found{};
   std::array<std::int64_t, kMaxThreads> evaluated{};
   auto job = [&](int t) {
-    GreedyBest& best = found[static_cast<std::size_t>(t)];
+    GreedyTop& top = found[static_cast<std::size_t>(t)];
     for (int c = t; c < candidates_->size; c += threads) {
       if (stop_.load(std::memory_order_relaxed) || calls.fetch_add(1, std::memory_order_relaxed) >= max_calls) break;
       models::PlanarState after;
@@ -753,18 +785,22 @@ Plan GreedyPlanner::Plan(const models::PlanarWorld& world, const Budget& budget)
         const models::Grasp g = grasps_.Evaluate(world.scene, after);
         mine.score = g.score, mine.clearance_m = g.clearance_m;
       }
-      if (mine.Beats(best)) best = mine;
+      top.Insert(mine);
     }
   };
   pool_.Run(threads, job);
-  GreedyBest best;
+  GreedyTop top;
   for (int t = 0; t < threads; ++t) {
-    const GreedyBest& f = found[static_cast<std::size_t>(t)];
     plan.stats.model_calls += evaluated[static_cast<std::size_t>(t)];
     plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = evaluated[static_cast<std::size_t>(t)];
-    if (f.Beats(best)) best = f;
+    for (const GreedyBest& f : found[static_cast<std::size_t>(t)].items) top.Insert(f);
   }
   plan.stats.iterations = plan.stats.nodes = plan.stats.model_calls;
+  const GreedyBest& best = top.items[0];
+  for (std::size_t r = 1; r < top.items.size() && top.items[r].candidate >= 0; ++r) {
+    plan.alternatives[static_cast<std::size_t>(plan.num_alternatives++)] =
+        candidates_->items[static_cast<std::size_t>(top.items[r].candidate)].push;
+  }
   if (best.candidate >= 0) {
     plan.kind = anytime_mcts::Plan::Kind::kPush;
     plan.pushes[0] = candidates_->items[static_cast<std::size_t>(best.candidate)].push;

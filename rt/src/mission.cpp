@@ -236,8 +236,9 @@ bool Mission::ObserveFresh(std::int64_t after_ns, Observation* seen, MissionResu
     const bool found = seen->target_found && target >= 0 && target < seen->world.state.num_objects;
     if (!stale && found) return true;
     ++result->stale_observations;
-    result->reason = stale ? "perception_stale: no frame taken after the motion ended" : "target_not_found";
-    if (log_) log_("  holding: " + result->reason + (seen->problem.empty() ? "" : " (" + seen->problem + ")"));
+    const char* why = stale ? "perception_stale: no frame taken after the motion ended" : "target_not_found";
+    if (log_) log_(std::string("  holding: ") + why + (seen->problem.empty() ? "" : " (" + seen->problem + ")"));
+    if (attempt == config_.observe_attempts) result->reason = why;
   }
   return false;
 }
@@ -334,11 +335,21 @@ bool Mission::MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* pla
   ++result->safety_refusals;
   action->refused = refused;
   if (log_) log_("  refused: " + refused);
-  anytime_mcts::Plan fallback = *plan;
-  if (plan->kind == anytime_mcts::Plan::Kind::kPush && UseFallback(&fallback)) {
-    if (Check(world, fallback).empty()) {
-      *plan = fallback;
-      if (log_) log_("  running the fallback push instead");
+  // The next best first pushes the planner rated, then its heuristic fallback: the first that
+  // passes the checks runs instead (a refused push is never run).
+  if (plan->kind == anytime_mcts::Plan::Kind::kPush) {
+    for (int a = 0; a <= plan->num_alternatives; ++a) {
+      anytime_mcts::Plan instead = *plan;
+      if (a < plan->num_alternatives) {
+        instead.pushes[0] = plan->alternatives[static_cast<std::size_t>(a)];
+        instead.num_pushes = 1;
+      } else if (!UseFallback(&instead)) {
+        break;
+      }
+      if (!Check(world, instead).empty()) continue;
+      *plan = instead;
+      if (log_) log_(a < plan->num_alternatives ? "  running the next best push instead (alternative " + std::to_string(a + 1) + ")"
+                                                : std::string("  running the fallback push instead"));
       return true;
     }
   }

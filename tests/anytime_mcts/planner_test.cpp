@@ -56,6 +56,12 @@ TEST(MctsPlanner, FindsThePushThatFreesABlockedTarget) {
   models::PlanarState after;
   model.Predict(w.state, plan.pushes[0], &after);
   EXPECT_GE(grasps.Evaluate(w.scene, after).score, 0.8);
+  // The runners-up: other first pushes, each once, none of them the chosen one.
+  ASSERT_GT(plan.num_alternatives, 0);
+  for (int a = 0; a < plan.num_alternatives; ++a) {
+    EXPECT_NE(ActionKeyOf(plan.alternatives[a]), ActionKeyOf(plan.pushes[0])) << a;
+    for (int b = 0; b < a; ++b) EXPECT_NE(ActionKeyOf(plan.alternatives[a]), ActionKeyOf(plan.alternatives[b])) << a << b;
+  }
 }
 
 TEST(MctsPlanner, GraspsNowWhenTheTargetIsFree) {
@@ -322,6 +328,17 @@ TEST(GreedyPlanner, EvaluatesEveryCandidateOnEveryObjectAndTakesTheBest) {
   EXPECT_GT(plan.stats.per_thread_iterations[1], 0);
   EXPECT_EQ(ActionKeyOf(plan.pushes[0]), ActionKeyOf(candidates->items[best].push));
   EXPECT_DOUBLE_EQ(plan.expected_value, config.discount * scores[best].score);
+  // The alternatives are the next candidates in the same order.
+  std::vector<std::size_t> order(scores.size());
+  for (std::size_t c = 0; c < order.size(); ++c) order[c] = c;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return scores[a].score != scores[b].score ? scores[a].score > scores[b].score : scores[a].clearance_m > scores[b].clearance_m;
+  });
+  ASSERT_EQ(order[0], best);
+  ASSERT_EQ(plan.num_alternatives, kMaxAlternatives);
+  for (int a = 0; a < kMaxAlternatives; ++a) {
+    EXPECT_EQ(ActionKeyOf(plan.alternatives[a]), ActionKeyOf(candidates->items[order[a + 1]].push)) << a;
+  }
   // Candidates on every object, a far one too, not only those near the target.
   const models::PlanarWorld with_far = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
                                                   {ShapeClass::kCube, 0.5, 0.047, 0.0},

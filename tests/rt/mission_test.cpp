@@ -361,6 +361,39 @@ TEST(Mission, AMotionThatWouldFailIsRefusedBeforeItIsSentAndTheFallbackRuns) {
   EXPECT_EQ(r2.actions, 0);
 }
 
+TEST(Mission, ARefusedPushGivesWayToTheNextBestPushThatPassesBeforeTheFallback) {
+  // Planned and first alternative out of reach; the second alternative and the fallback within.
+  Plan planned = PushPlan(1.40, 0.0, 0.0, 0.05);
+  planned.alternatives[0] = PushPlan(1.30, 0.0, 0.0, 0.05).pushes[0];
+  planned.alternatives[1] = PushPlan(0.40, 0.05, 0.0, 0.08).pushes[0];
+  planned.num_alternatives = 2;
+  planned.fallback_push = PushPlan(0.40, -0.05, 0.0, 0.08).pushes[0];
+  planned.has_fallback = true;
+  Rig rig;
+  rig.plant.kinematics = &rig.kinematics;
+  // A stale frame first: the mission holds once, and the cap still ends it as such.
+  Observation stale = Seen(true);
+  stale.capture_ns = 1;
+  ScriptedObserver observer({stale, Seen(true)});
+  ScriptedPlanner planner({planned});
+  MissionConfig mc;
+  mc.budget.iterations = 1;
+  mc.max_actions = 1;
+  const MissionResult r = RunMission(rig, observer, planner, mc, /*dry_run=*/true);
+  EXPECT_EQ(r.safety_refusals, 1);
+  EXPECT_EQ(r.stale_observations, 1);
+  EXPECT_EQ(r.actions, 1);
+  EXPECT_EQ(r.reason, "max_actions");
+  // The arm ran the second alternative's line (ending at x 0.48, y 0.05), not the fallback's.
+  double to_alternative = 1.0, to_fallback = 1.0;
+  for (const Eigen::Vector3d& p : rig.plant.tool_path) {
+    to_alternative = std::min(to_alternative, (p - Eigen::Vector3d(0.48, 0.05, 0.01)).norm());
+    to_fallback = std::min(to_fallback, (p - Eigen::Vector3d(0.48, -0.05, 0.01)).norm());
+  }
+  EXPECT_LT(to_alternative, 0.003);
+  EXPECT_GT(to_fallback, 0.02);
+}
+
 TEST(Mission, AFailedGraspLetsGoAndTriesAgainUpToTheActionCap) {
   Rig rig;
   ScriptedObserver observer({Seen(true)});  // never held

@@ -118,6 +118,7 @@ struct Budget {
 };
 
 inline constexpr int kMaxPlanDepth = 8;
+inline constexpr int kMaxAlternatives = 4;
 inline constexpr int kMaxThreads = 64;
 
 struct PlanStats {
@@ -143,6 +144,10 @@ struct Plan {
   // heuristic order): what a caller runs instead when the plan came back too late to use.
   models::Push fallback_push;
   bool has_fallback = false;
+  // The other first pushes the planner rated next, best first (the chosen one excluded): what
+  // a caller runs instead when the chosen push is refused, e.g. by the safety checks.
+  std::array<models::Push, kMaxAlternatives> alternatives{};
+  int num_alternatives = 0;
   PlanStats stats;
 };
 
