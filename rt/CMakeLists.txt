@@ -10,8 +10,10 @@ add_library(foresight_rt
   src/decision.cpp
   src/mission.cpp
   src/prediction.cpp
+  src/record_codec.cpp
   src/realtime.cpp
   src/robot_config.cpp
+  src/run_tap.cpp
   src/safety.cpp)
 add_library(foresight::rt ALIAS foresight_rt)
 target_include_directories(foresight_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${FORESIGHT_READERWRITERQUEUE_INCLUDE})
@@ -19,5 +21,5 @@ find_package(Threads REQUIRED)
 # FCL: the 3-D collision checks of each segment before it runs (rt/safety.hpp).
 find_package(fcl REQUIRED)
 target_link_libraries(foresight_rt
-  PUBLIC foresight::drivers foresight::perception foresight::anytime_mcts Threads::Threads
+  PUBLIC foresight::drivers foresight::perception foresight::anytime_mcts Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE foresight::compile_options fcl)

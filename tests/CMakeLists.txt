@@ -56,6 +56,7 @@ foresight_add_test(NAME rt_camera_observer_test SOURCES rt/camera_observer_test.
 foresight_add_test(NAME rt_safety_test SOURCES rt/safety_test.cpp LIBS foresight::rt)
 foresight_add_test(NAME rt_realtime_test SOURCES rt/realtime_test.cpp LIBS foresight::rt)
 foresight_add_test(NAME rt_robot_config_test SOURCES rt/robot_config_test.cpp LIBS foresight::rt)
+foresight_add_test(NAME rt_record_codec_test SOURCES rt/record_codec_test.cpp LIBS foresight::rt)
 target_compile_definitions(rt_robot_config_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 # The control cycle against emulated drives (tests may use sim_hil; rt itself does not).
 foreach(_t control_cycle mission)

@@ -25,17 +25,26 @@ Controller::Controller(const ControllerConfig& config, drivers::CanTransport& tr
       clock_(clock),
       lockstep_(lockstep),
       kinematics_(config_.devices.arm.tool_length_m),
-      hardware_(config_.devices, transport),
+      transport_(transport, clock),
+      observer_(observer),
+      planner_(planner, clock),
+      hardware_(config_.devices, transport_),
       motion_(kinematics_, drivers::MotionLimitsFromConfig(config_.devices), 1.0 / config_.devices.bus.cycle_rate_hz),
       commands_(16),
       cycle_(hardware_, motion_, kinematics_, commands_, state_, config_.control, plant),
-      mission_(MissionFrom(config_), clock, commands_, state_, observer, planner),
+      mission_(MissionFrom(config_), clock, commands_, state_, observer_, planner_),
       thread_(clock, CycleFrom(config_)) {
   if (config_.estop_can_id) hardware_.WatchEStopId(*config_.estop_can_id);
   cycle_.SetLockstepClock(lockstep_);
   mission_.SetLockstepClock(lockstep_);
   mission_.SetMotionModel(&kinematics_, drivers::MotionLimitsFromConfig(config_.devices), 1.0 / config_.devices.bus.cycle_rate_hz,
                           config_.control.tool_box);
+}
+
+void Controller::SetRunSink(RunSink* sink) {
+  transport_.SetSink(sink);
+  observer_.SetSink(sink);
+  planner_.SetSink(sink);
 }
 
 Controller::~Controller() {

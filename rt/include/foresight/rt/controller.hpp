@@ -9,6 +9,7 @@
 #include "foresight/rt/control_cycle.hpp"
 #include "foresight/rt/cycle_thread.hpp"
 #include "foresight/rt/mission.hpp"
+#include "foresight/rt/run_tap.hpp"
 
 #include <memory>
 #include <optional>
@@ -46,6 +47,9 @@ class Controller {
   void RequestEStop() { cycle_.RequestEStop(); }
   void SetLog(MissionLog log) { mission_.SetLog(std::move(log)); }
   void SetDecisionHook(DecisionHook hook) { mission_.SetDecisionHook(std::move(hook)); }
+  // What goes through the transport, the observer and the planner is told to `sink` (a run
+  // recorder); set before Run, null to stop. The sink must outlive Run.
+  void SetRunSink(RunSink* sink);
 
   const drivers::Ur5eKinematics& kinematics() const { return kinematics_; }
 
@@ -54,6 +58,9 @@ class Controller {
   Clock& clock_;
   VirtualClock* lockstep_;
   drivers::Ur5eKinematics kinematics_;
+  TappedTransport transport_;
+  TappedObserver observer_;
+  TappedPlanner planner_;
   drivers::RobotHardware hardware_;
   drivers::MotionGenerator motion_;
   SpscQueue<ControlCommand> commands_;

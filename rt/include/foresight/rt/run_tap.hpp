@@ -1,0 +1,87 @@
+// Where the controller's inputs and decisions can be watched: pass-through wrappers around the
+// CAN transport, the observer and the planner that tell a RunSink what went through them. The
+// controller always runs through them (rt::Controller owns one of each); with no sink they only
+// forward. A recorder (rt/run_recorder.hpp) is a sink; a replay (rt/run_replay.hpp) feeds a run
+// back through the same three doors. Everything the mission decides on passes one of them.
+#pragma once
+
+#include "foresight/anytime_mcts/planner.hpp"
+#include "foresight/drivers/can_transport.hpp"
+#include "foresight/rt/clock.hpp"
+#include "foresight/rt/observer.hpp"
+
+#include <cstdint>
+
+namespace foresight::rt {
+
+// One call of the transport, in order: each Receive (a frame, nothing, or an error) and each
+// Send. A Read drains the bus until nothing is left, so kNothing ends each drain.
+struct CanLogEntry {
+  enum class Kind : std::uint8_t { kReceived, kNothing, kReceiveError, kSent };
+  Kind kind = Kind::kNothing;
+  std::uint8_t send_status = 0;  // kSent: drivers::SendStatus
+  std::int64_t t_ns = 0;         // the controller's clock at the call
+  drivers::CanFrame frame{};     // kReceived, kSent
+};
+
+// One planner call as the planner answered it (before any late-plan or safety swap).
+struct DecisionRecord {
+  std::int64_t t_ns = 0;     // the request, on the controller's clock
+  double decision_ms = 0.0;  // request to plan on the budget's clock (what rt::Decide measures)
+  anytime_mcts::Plan plan;
+};
+
+class RunSink {
+ public:
+  virtual ~RunSink() = default;
+  // On the cycle thread: wait-free and allocation-free.
+  virtual void OnCan(const CanLogEntry& entry) = 0;
+  // On the mission thread (may allocate and lock).
+  virtual void OnObservation(std::int64_t asked_ns, const Observation& seen) = 0;
+  virtual void OnDecision(const DecisionRecord& decision) = 0;
+};
+
+// Set the sink before the controller starts its threads; it must outlive them.
+class TappedTransport final : public drivers::CanTransport {
+ public:
+  TappedTransport(drivers::CanTransport& inner, const Clock& clock) : inner_(inner), clock_(clock) {}
+  void SetSink(RunSink* sink) { sink_ = sink; }
+
+  drivers::SendStatus Send(const drivers::CanFrame& frame) override;
+  drivers::ReceiveStatus Receive(drivers::CanFrame& frame) override;
+  void Flush() override { inner_.Flush(); }
+  const drivers::TransportStats& stats() const override { return inner_.stats(); }
+
+ private:
+  drivers::CanTransport& inner_;
+  const Clock& clock_;
+  RunSink* sink_ = nullptr;
+};
+
+class TappedObserver final : public Observer {
+ public:
+  explicit TappedObserver(Observer& inner) : inner_(inner) {}
+  void SetSink(RunSink* sink) { sink_ = sink; }
+  Observation Observe(std::int64_t not_before_ns) override;
+
+ private:
+  Observer& inner_;
+  RunSink* sink_ = nullptr;
+};
+
+class TappedPlanner final : public anytime_mcts::PushPlanner {
+ public:
+  TappedPlanner(anytime_mcts::PushPlanner& inner, const Clock& clock) : inner_(inner), clock_(clock) {}
+  void SetSink(RunSink* sink) { sink_ = sink; }
+
+  anytime_mcts::Plan Plan(const models::PlanarWorld& world, const anytime_mcts::Budget& budget) override;
+  void Stop() override { inner_.Stop(); }
+  anytime_mcts::WorkerAffinity worker_affinity() const override { return inner_.worker_affinity(); }
+
+ private:
+  anytime_mcts::PushPlanner& inner_;
+  const Clock& clock_;
+  RunSink* sink_ = nullptr;
+};
+
+}  // namespace foresight::rt
