@@ -5,6 +5,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 2 REQUIRED)
 find_package(fcl REQUIRED)
+# zlib: only its crc32, for the MCAP chunk and section checksums (rt/mcap.hpp).
+find_package(ZLIB REQUIRED)
 
 # OpenCV: Debian's libopencv-dev ships the CMake config but drags in ~150 packages (Qt, VTK,
 # MPI); we need only core, imgproc and imgcodecs, whose -dev packages have no config. Use the

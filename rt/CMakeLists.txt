@@ -1,5 +1,14 @@
 # The controller (ARCHITECTURE.md): real-time cycle, clocks, wait-free buffers between threads.
 # The only module that sees planner, perception and drivers together; nothing here includes sim_hil.
+
+# MCAP recording (mcap.hpp): its own library on the standard library and zlib's crc32 alone, so a
+# tool that only reads or writes run logs needs nothing else of the controller.
+add_library(foresight_mcap src/mcap_reader.cpp src/mcap_writer.cpp)
+add_library(foresight::mcap ALIAS foresight_mcap)
+target_include_directories(foresight_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(foresight_mcap PRIVATE FORESIGHT_VERSION="${PROJECT_VERSION}")
+target_link_libraries(foresight_mcap PRIVATE foresight::compile_options ZLIB::ZLIB)
+
 find_path(FORESIGHT_READERWRITERQUEUE_INCLUDE readerwriterqueue/readerwriterqueue.h REQUIRED)
 add_library(foresight_rt
   src/camera_observer.cpp
@@ -19,5 +28,5 @@ find_package(Threads REQUIRED)
 # FCL: the 3-D collision checks of each segment before it runs (rt/safety.hpp).
 find_package(fcl REQUIRED)
 target_link_libraries(foresight_rt
-  PUBLIC foresight::drivers foresight::perception foresight::anytime_mcts Threads::Threads
+  PUBLIC foresight::drivers foresight::perception foresight::anytime_mcts foresight::mcap Threads::Threads
   PRIVATE foresight::compile_options fcl)

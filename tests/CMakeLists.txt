@@ -55,6 +55,16 @@ foresight_add_test(NAME rt_camera_observer_test SOURCES rt/camera_observer_test.
                    LABELS threaded)
 foresight_add_test(NAME rt_safety_test SOURCES rt/safety_test.cpp LIBS foresight::rt)
 foresight_add_test(NAME rt_realtime_test SOURCES rt/realtime_test.cpp LIBS foresight::rt)
+# MCAP recording: round trip, cut and damaged files, unknown records (zlib for the expected CRCs).
+foresight_add_test(NAME rt_mcap_test SOURCES rt/mcap_test.cpp LIBS foresight::mcap ZLIB::ZLIB)
+# The same files read by the reference TypeScript reader, @mcap/core (tests/mcap/, skipped without node).
+add_executable(mcap_sample_writer rt/mcap_sample_writer.cpp)
+target_link_libraries(mcap_sample_writer PRIVATE foresight::mcap foresight::compile_options)
+target_compile_definitions(mcap_sample_writer PRIVATE FORESIGHT_VERSION="${PROJECT_VERSION}")
+add_test(NAME rt_mcap_typescript_reader
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mcap/check_mcap.sh $<TARGET_FILE:mcap_sample_writer>
+                 ${CMAKE_CURRENT_BINARY_DIR}/mcap_sample.mcap)
+set_tests_properties(rt_mcap_typescript_reader PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 foresight_add_test(NAME rt_robot_config_test SOURCES rt/robot_config_test.cpp LIBS foresight::rt)
 target_compile_definitions(rt_robot_config_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 # The control cycle against emulated drives (tests may use sim_hil; rt itself does not).
