@@ -12,7 +12,9 @@ add_executable(foresight
   cmd_demo.cpp
   cmd_plan.cpp
   cmd_perceive.cpp
+  cmd_replay.cpp
   cmd_run.cpp
+  run_setup.cpp
   cmd_sim.cpp
   snapshot.cpp)
 target_link_libraries(foresight PRIVATE

@@ -3,6 +3,7 @@
 // virtual CAN bus) runs in the same process, in lockstep on a virtual clock.
 #include "cli_util.hpp"
 #include "commands.hpp"
+#include "run_setup.hpp"
 
 #include "foresight/anytime_mcts/planner_factory.hpp"
 #include "foresight/bench/retrieval.hpp"
@@ -11,6 +12,7 @@
 #include "foresight/perception/shm_camera.hpp"
 #include "foresight/rt/camera_observer.hpp"
 #include "foresight/rt/robot_config.hpp"
+#include "foresight/rt/run_recorder.hpp"
 #include "foresight/sim_hil/scenario.hpp"
 
 #include <nlohmann/json.hpp>
@@ -34,6 +36,7 @@ struct RunOptions {
   bool ground_truth = false;
   bool clean_depth = false;
   std::string json;
+  std::string record;  // an MCAP run log (rt/run_recorder.hpp)
 };
 
 // SIGINT / SIGTERM / SIGUSR1: an e-stop request (latched; the mission then ends with a fault).
@@ -106,16 +109,44 @@ nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenari
           {"planner_threads", {{"cpus", planner.asked}, {"pinned", planner.pinned}, {"warning", planner.warning}}}};
 }
 
+// With --record: the run log, its metadata (what replay needs to build the same controller) and
+// the controller's taps pointed at it.
+std::unique_ptr<rt::RunRecorder> StartRecording(rt::Controller& controller, const RunOptions& opt, const rt::RobotConfig& config) {
+  if (opt.record.empty()) return nullptr;
+  std::unique_ptr<rt::RunRecorder> recorder;
+  try {
+    recorder = std::make_unique<rt::RunRecorder>(opt.record);
+  } catch (const rt::McapError& e) {
+    throw CommandError(std::string("run --record: ") + e.what());
+  }
+  auto optional_text = [](const auto& v) { return v ? std::to_string(*v) : std::string(); };
+  recorder->WriteMetadata("foresight", {{"version", "foresight 0.1.0"},
+                                        {"sim", opt.sim ? "1" : "0"},
+                                        {"scenario", opt.scenario},
+                                        {"trial", std::to_string(opt.trial)},
+                                        {"budget_ms", optional_text(opt.budget_ms)},
+                                        {"threads", optional_text(opt.threads)},
+                                        {"iterations", optional_text(opt.iterations)},
+                                        {"ground_truth", opt.ground_truth ? "1" : "0"},
+                                        {"clock_start_ns", std::to_string(controller.clock().Now().time_since_epoch().count())},
+                                        {"lockstep", controller.lockstep() ? "1" : "0"}});
+  recorder->WriteMetadata("config", ConfigFiles(opt.config, config));
+  controller.SetRunSink(recorder.get());
+  return recorder;
+}
+
 // Runs the controller to the end of the mission, printing as it goes; a failed retrieval is an
 // error (exit status 1), the last line says what happened.
 void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planner, int cycle_cpu, const RunOptions& opt,
-             const std::string& what) {
+             const std::string& what, const rt::RobotConfig& config) {
   const anytime_mcts::WorkerAffinity placement = planner.worker_affinity();
   if (!placement.warning.empty()) std::fprintf(stderr, "warning: %s\n", placement.warning.c_str());
   std::printf("%s\n", PlannerPlacement(placement, cycle_cpu).c_str());
-  controller.SetLog([](const std::string& line) {
+  std::unique_ptr<rt::RunRecorder> recorder = StartRecording(controller, opt, config);
+  controller.SetLog([&recorder, &controller](const std::string& line) {
     std::printf("%s\n", line.c_str());
     std::fflush(stdout);
+    if (recorder) recorder->OnLog(controller.clock().Now().time_since_epoch().count(), line);
   });
   g_controller.store(&controller);
   for (int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, OnStopSignal);
@@ -126,7 +157,16 @@ void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planne
   std::printf("%lld control cycles, %lld overrun(s); %.1f s on the controller's clock\n",
               static_cast<long long>(report.cycle.cycles), static_cast<long long>(report.cycle.overruns),
               1e-9 * static_cast<double>(report.end_ns - report.start_ns));
-  if (!opt.json.empty()) WriteJson(opt.json, Summary(report, what, placement));
+  const nlohmann::json summary = Summary(report, what, placement);
+  if (!opt.json.empty()) WriteJson(opt.json, summary);
+  if (recorder) {
+    controller.SetRunSink(nullptr);
+    recorder->Finish(summary);
+    std::printf("recorded %s%s\n", opt.record.c_str(),
+                recorder->can_entries_dropped() > 0
+                    ? (" (" + std::to_string(recorder->can_entries_dropped()) + " CAN entries dropped: it cannot replay)").c_str()
+                    : "");
+  }
   std::fflush(stdout);
   if (!report.mission.success) {
     throw CommandError("not retrieved after " + std::to_string(report.mission.actions) + " action(s): " + report.mission.reason);
@@ -172,7 +212,7 @@ void RunOnRobot(const rt::RobotConfig& config, const RunOptions& opt, anytime_mc
   std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", config.can_interface.c_str(),
               camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
               config.threads);
-  Execute(controller, planner, config.controller.realtime.cpu, opt, camera->name());
+  Execute(controller, planner, config.controller.realtime.cpu, opt, camera->name(), config);
 }
 
 void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
@@ -194,7 +234,7 @@ void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_
   std::printf("run: %s, simulated robot (lockstep), %s, %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
               opt.ground_truth ? "ground truth" : (opt.clean_depth ? "rendered frames" : "rendered frames with depth noise"),
               anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(), config.threads);
-  Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario);
+  Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario, config);
 }
 
 void Run(const RunOptions& opt) {
@@ -205,27 +245,14 @@ void Run(const RunOptions& opt) {
       throw CommandError(e.what());
     }
   }();
-  if (opt.budget_ms) config.budget_ms = *opt.budget_ms;
-  if (opt.threads) config.threads = *opt.threads;
   if (opt.sim && opt.scenario.empty()) throw CommandError("run --sim: --scenario FILE is required");
   if (!opt.sim && !opt.scenario.empty()) throw CommandError("run: --scenario needs --sim (on the robot the camera shows the scene)");
-
   // The episode's planner, as bench retrieval makes it (threads, grasp threshold, seed = trial).
-  bench::EpisodeConfig episode;
-  episode.planner = anytime_mcts::ParsePlannerKind(config.planner);
-  episode.threads = config.threads;
-  episode.grasp_threshold = config.grasp_threshold;
-  episode.params = models::LoadPushParams(config.push_params_path);
-  // With more than two CPUs the planner's workers keep off the cycle's (rt::PlannerCpus).
-  episode.worker_cpus = rt::PlannerCpus(config.controller.realtime.cpu);
-  const anytime_mcts::PlannerKind kind = episode.planner;
-  const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
-  config.controller.mission.budget = anytime_mcts::DecisionBudget(kind, config.budget_ms, opt.iterations, std::nullopt);
-  config.controller.mission.push_params = episode.params;  // the planner's model predicts each push
+  const RunPlanner run = PrepareRun(&config, {opt.budget_ms, opt.threads, opt.iterations, opt.trial});
   if (opt.sim) {
-    RunSimulated(config, opt, *planner, kind);
+    RunSimulated(config, opt, *run.planner, run.kind);
   } else {
-    RunOnRobot(config, opt, *planner, kind);
+    RunOnRobot(config, opt, *run.planner, run.kind);
   }
 }
 
@@ -248,6 +275,8 @@ void RegisterRun(CLI::App& app) {
   sub->add_flag("--ground-truth", opt->ground_truth, "With --sim: the controller sees the simulator's ground truth, not camera frames");
   sub->add_flag("--clean-depth", opt->clean_depth, "With --sim: rendered frames without the depth noise model");
   sub->add_option("--json", opt->json, "Write a JSON summary here");
+  sub->add_option("--record", opt->record, "Record the run (every input, decision and CAN frame) to this MCAP file; "
+                                           "foresight replay re-runs it");
   sub->callback([opt]() { Run(*opt); });
 }
 

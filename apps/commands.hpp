@@ -20,6 +20,7 @@ void RegisterPlan(CLI::App& app);
 void RegisterPerceive(CLI::App& app);
 void RegisterSim(CLI::App& app);
 void RegisterRun(CLI::App& app);
+void RegisterReplay(CLI::App& app);
 void RegisterBench(CLI::App& app);
 void RegisterBenchCan(CLI::App& bench);
 void RegisterBenchModel(CLI::App& bench);

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   foresight::apps::RegisterPerceive(app);
   foresight::apps::RegisterSim(app);
   foresight::apps::RegisterRun(app);
+  foresight::apps::RegisterReplay(app);
   foresight::apps::RegisterBench(app);
   try {
     app.parse(argc, argv);

@@ -22,6 +22,8 @@ add_library(foresight_rt
   src/record_codec.cpp
   src/realtime.cpp
   src/robot_config.cpp
+  src/run_recorder.cpp
+  src/run_replay.cpp
   src/run_tap.cpp
   src/safety.cpp)
 add_library(foresight::rt ALIAS foresight_rt)

@@ -47,6 +47,8 @@ endforeach()
 foresight_add_test(NAME bench_retrieval_test SOURCES bench/retrieval_test.cpp LIBS foresight::bench)
 # Episodes through the controller against the simulated robot (lockstep; threads: cycle + mission).
 foresight_add_test(NAME bench_sim_robot_test SOURCES bench/sim_robot_test.cpp LIBS foresight::bench LABELS threaded)
+# Record and replay of an episode through the controller (rt/run_recorder.hpp, rt/run_replay.hpp).
+foresight_add_test(NAME rt_run_replay_test SOURCES rt/run_replay_test.cpp LIBS foresight::bench LABELS threaded)
 # rt: clocks, wait-free buffers, the cycle thread (virtual time).
 foreach(_t clock triple_buffer spsc_queue cycle_thread)
   foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt LABELS threaded)

@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 #include <stdexcept>
 
 namespace foresight::drivers {
@@ -69,6 +70,8 @@ SocketCanTransport::SocketCanTransport(const SocketCanOptions& options)
     }
     const int one = 1;
     if (::setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) Throw(interface_, "setsockopt(SO_RXQ_OVFL)", errno);
+    // The kernel's receive time of each frame (in CLOCK_REALTIME; Receive converts it).
+    if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) != 0) Throw(interface_, "setsockopt(SO_TIMESTAMPNS)", errno);
     if (options.receive_buffer_bytes > 0 &&
         ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes, sizeof options.receive_buffer_bytes) != 0) {
       Throw(interface_, "setsockopt(SO_RCVBUF)", errno);
@@ -138,7 +141,7 @@ void SocketCanTransport::Flush() {
 ReceiveStatus SocketCanTransport::Receive(CanFrame& frame) {
   can_frame k{};
   iovec iov{&k, sizeof k};
-  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(std::uint32_t))];
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(std::uint32_t)) + CMSG_SPACE(sizeof(timespec))];
   msghdr msg{};
   msg.msg_iov = &iov;
   msg.msg_iovlen = 1;
@@ -151,8 +154,20 @@ ReceiveStatus SocketCanTransport::Receive(CanFrame& frame) {
     return ReceiveStatus::kError;
   }
   const std::int64_t now_ns = MonotonicNowNs();
-  // SO_RXQ_OVFL: the kernel's running count of frames dropped on this socket.
+  std::int64_t received_ns = now_ns;
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    // SCM_TIMESTAMPNS: when the kernel took the frame, on CLOCK_REALTIME; moved to CLOCK_MONOTONIC
+    // by the two clocks' offset now (a wall-clock step between arrival and this read shows as
+    // the step; the read time is kept if the result would be in the future).
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+      timespec arrival{}, realtime{};
+      std::memcpy(&arrival, CMSG_DATA(c), sizeof arrival);
+      clock_gettime(CLOCK_REALTIME, &realtime);
+      const std::int64_t age_ns = (static_cast<std::int64_t>(realtime.tv_sec) - arrival.tv_sec) * 1'000'000'000 +
+                                  (realtime.tv_nsec - arrival.tv_nsec);
+      if (age_ns >= 0) received_ns = now_ns - age_ns;
+    }
+    // SO_RXQ_OVFL: the kernel's running count of frames dropped on this socket.
     if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
       std::uint32_t total = 0;
       std::memcpy(&total, CMSG_DATA(c), sizeof total);
@@ -165,7 +180,7 @@ ReceiveStatus SocketCanTransport::Receive(CanFrame& frame) {
     return ReceiveStatus::kEmpty;
   }
   frame = FromKernel(k);
-  frame.timestamp_ns = now_ns;
+  frame.timestamp_ns = received_ns;
   CountReceived(frame, stats_);
   return ReceiveStatus::kFrame;
 }

@@ -26,7 +26,7 @@ Controller::Controller(const ControllerConfig& config, drivers::CanTransport& tr
       lockstep_(lockstep),
       kinematics_(config_.devices.arm.tool_length_m),
       transport_(transport, clock),
-      observer_(observer),
+      observer_(observer, clock),
       planner_(planner, clock),
       hardware_(config_.devices, transport_),
       motion_(kinematics_, drivers::MotionLimitsFromConfig(config_.devices), 1.0 / config_.devices.bus.cycle_rate_hz),

@@ -33,7 +33,7 @@ drivers::ReceiveStatus TappedTransport::Receive(drivers::CanFrame& frame) {
 
 Observation TappedObserver::Observe(std::int64_t not_before_ns) {
   Observation seen = inner_.Observe(not_before_ns);
-  if (sink_ != nullptr) sink_->OnObservation(not_before_ns, seen);
+  if (sink_ != nullptr) sink_->OnObservation(not_before_ns, clock_.Now().time_since_epoch().count(), seen);
   return seen;
 }
 

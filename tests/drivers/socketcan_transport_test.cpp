@@ -4,15 +4,18 @@
 #include "foresight/drivers/socketcan_transport.hpp"
 
 #include <gtest/gtest.h>
+
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <thread>
 
 namespace foresight::drivers {
 namespace {
@@ -60,12 +63,19 @@ TEST(SocketCan, FramesTravelBetweenSocketsWithMonotonicTimestamps) {
   EXPECT_EQ(got, sent);
   EXPECT_GE(got.timestamp_ns, before);
   EXPECT_LE(got.timestamp_ns, MonotonicNowNs());
+  // The stamp is the kernel's arrival time, not the read's: a frame read 50 ms late says so.
+  ASSERT_EQ(a.Send(sent), SendStatus::kSent);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const std::int64_t read_ns = MonotonicNowNs();
+  ASSERT_EQ(ReceiveWithin(b, got), ReceiveStatus::kFrame);
+  EXPECT_LT(got.timestamp_ns, read_ns - 40'000'000);
+  EXPECT_GT(got.timestamp_ns, read_ns - 1'000'000'000);
   // Extended and remote frames keep their flags.
   CanFrame ext = MakeFrame(0x1ABCDE, {1});
   ASSERT_EQ(a.Send(ext), SendStatus::kSent);
   ASSERT_EQ(ReceiveWithin(b, got), ReceiveStatus::kFrame);
   EXPECT_EQ(got, ext);
-  EXPECT_EQ(b.stats().rx_frames, 2u);
+  EXPECT_EQ(b.stats().rx_frames, 3u);
   EXPECT_EQ(a.Receive(got), ReceiveStatus::kEmpty);  // own frames are not echoed
 }
 

@@ -1,7 +1,8 @@
 // SocketCAN raw-socket backend (Linux). Non-blocking: a write that meets a full device queue
 // (ENOBUFS, EAGAIN) keeps the frame in a fixed-capacity queue, sent in order by later Send or
 // Flush calls; a full queue is reported (kQueueFull), never a silent loss or a blocking wait.
-// Receives carry CLOCK_MONOTONIC timestamps taken at read (kernel SO_TIMESTAMP is wall-clock);
+// Receives carry the kernel's arrival time of each frame on CLOCK_MONOTONIC (SO_TIMESTAMPNS is
+// wall-clock time: converted by the offset between the two clocks at the read);
 // frames the kernel dropped for a full socket buffer are counted (SO_RXQ_OVFL); error frames
 // (error mask) update the bus state: bus-off and restarts are reported in stats().
 //

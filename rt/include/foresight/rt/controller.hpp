@@ -52,6 +52,8 @@ class Controller {
   void SetRunSink(RunSink* sink);
 
   const drivers::Ur5eKinematics& kinematics() const { return kinematics_; }
+  const Clock& clock() const { return clock_; }
+  bool lockstep() const { return lockstep_ != nullptr; }
 
  private:
   ControllerConfig config_;

@@ -37,7 +37,9 @@ class RunSink {
   // On the cycle thread: wait-free and allocation-free.
   virtual void OnCan(const CanLogEntry& entry) = 0;
   // On the mission thread (may allocate and lock).
-  virtual void OnObservation(std::int64_t asked_ns, const Observation& seen) = 0;
+  // `asked_ns`: the not-before time asked for; `returned_ns`: the controller's clock when the
+  // observer answered (in lockstep: the cycle that held the clock for the frame).
+  virtual void OnObservation(std::int64_t asked_ns, std::int64_t returned_ns, const Observation& seen) = 0;
   virtual void OnDecision(const DecisionRecord& decision) = 0;
 };
 
@@ -60,12 +62,13 @@ class TappedTransport final : public drivers::CanTransport {
 
 class TappedObserver final : public Observer {
  public:
-  explicit TappedObserver(Observer& inner) : inner_(inner) {}
+  TappedObserver(Observer& inner, const Clock& clock) : inner_(inner), clock_(clock) {}
   void SetSink(RunSink* sink) { sink_ = sink; }
   Observation Observe(std::int64_t not_before_ns) override;
 
  private:
   Observer& inner_;
+  const Clock& clock_;
   RunSink* sink_ = nullptr;
 };
 

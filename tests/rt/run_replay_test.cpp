@@ -1,0 +1,140 @@
+// Record and replay: an episode through the controller in lockstep (the simulated robot, an
+// iteration budget), recorded to MCAP, then run again on the log alone.
+#include "foresight/rt/run_replay.hpp"
+
+#include "foresight/bench/retrieval.hpp"
+#include "foresight/bench/sim_robot.hpp"
+#include "foresight/drivers/device_config.hpp"
+#include "foresight/rt/run_recorder.hpp"
+#include "foresight/sim_hil/suites.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <iterator>
+
+namespace foresight::rt {
+namespace {
+
+bench::EpisodeConfig Deterministic(std::uint64_t) {
+  bench::EpisodeConfig c;
+  c.planner = anytime_mcts::PlannerKind::kMcts;
+  c.iteration_budget = 40;
+  c.threads = 1;
+  c.collision_margin_m = 0.001;
+  return c;
+}
+
+ControllerConfig ControllerFor(const bench::EpisodeConfig& e) {
+  ControllerConfig cc;
+  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
+  cc.mission.budget = anytime_mcts::DecisionBudget(e.planner, e.budget_ms, e.iteration_budget, std::nullopt);
+  cc.mission.push_params = e.params;
+  return cc;
+}
+
+struct Recorded {
+  std::filesystem::path path;
+  MissionResult mission;
+};
+
+// One episode of the first simple scene through the controller, recorded.
+Recorded RecordEpisode(const std::string& name, int trial) {
+  const bench::EpisodeConfig e = Deterministic(0);
+  const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
+  sim_hil::ReferenceWorld world(scene, bench::TrialWorldConfig(e, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
+  const auto planner = bench::MakeEpisodePlanner(e, static_cast<std::uint64_t>(trial));
+  bench::SimulatedCell cell(world, ControllerFor(e), *planner, static_cast<std::uint64_t>(trial) + 1);
+  Recorded r;
+  r.path = std::filesystem::temp_directory_path() / (name + ".mcap");
+  RunRecorder recorder(r.path);
+  recorder.WriteMetadata("foresight", {{"clock_start_ns", "0"}, {"lockstep", "1"}});
+  recorder.WriteMetadata("config", {{"robot.yaml", "(the test's own controller configuration)"}});
+  cell.controller().SetRunSink(&recorder);
+  r.mission = cell.controller().Run().mission;
+  cell.controller().SetRunSink(nullptr);
+  recorder.Finish({{"reason", r.mission.reason}, {"actions", r.mission.actions}});
+  EXPECT_EQ(recorder.can_entries_dropped(), 0u);
+  return r;
+}
+
+TEST(RunReplay, ARecordedEpisodeReplaysBitIdentically) {
+  const Recorded rec = RecordEpisode("foresight-replay-test-a", 0);
+  ASSERT_TRUE(rec.mission.success) << rec.mission.reason;
+  const RunLog log = ReadRunLog(rec.path);
+  EXPECT_FALSE(log.damage);
+  EXPECT_GT(log.sent.size(), 1000u);
+  EXPECT_EQ(log.decisions.size(), static_cast<std::size_t>(rec.mission.actions));
+  // A fresh planner of the same seed plans every decision again.
+  const bench::EpisodeConfig e = Deterministic(0);
+  const auto planner = bench::MakeEpisodePlanner(e, 0);
+  const ReplayResult r = Replay(log, ControllerFor(e), planner.get());
+  EXPECT_TRUE(r.identical()) << (r.divergence ? r.divergence->channel + ": " + r.divergence->expected + " / " + r.divergence->actual
+                                               : r.stopped + r.unused);
+  EXPECT_EQ(r.frames_checked, log.sent.size());
+  EXPECT_EQ(r.plans_checked, log.decisions.size());
+  std::filesystem::remove(rec.path);
+}
+
+TEST(RunReplay, AnotherPlannerOrAChangedFrameIsReportedAtItsFirstDifference) {
+  const Recorded rec = RecordEpisode("foresight-replay-test-b", 0);
+  RunLog log = ReadRunLog(rec.path);
+  const bench::EpisodeConfig e = Deterministic(0);
+  // A planner of another seed: its first plan is not the recorded one.
+  const auto other = bench::MakeEpisodePlanner(e, 5);
+  const ReplayResult planned = Replay(log, ControllerFor(e), other.get());
+  ASSERT_TRUE(planned.divergence);
+  EXPECT_EQ(planned.divergence->channel, kTopicDecisions);
+  // One recorded frame sent changed: the replay stops at that frame, naming both versions.
+  const auto same = bench::MakeEpisodePlanner(e, 0);
+  const std::size_t k = log.sent.size() / 2;
+  log.sent[k].frame.data[0] ^= 0x01;
+  if (log.sent[k].frame.dlc == 0) log.sent[k].frame.dlc = 1;
+  const ReplayResult r = Replay(log, ControllerFor(e), same.get());
+  ASSERT_TRUE(r.divergence);
+  EXPECT_EQ(r.divergence->channel, kTopicCanTx);
+  EXPECT_EQ(r.divergence->t_ns, log.sent[k].t_ns);
+  EXPECT_NE(r.divergence->expected, r.divergence->actual);
+  std::filesystem::remove(rec.path);
+}
+
+TEST(RunReplay, ALogCutShortOrDamagedReplaysWhatPrecedesTheDamage) {
+  const Recorded rec = RecordEpisode("foresight-replay-test-c", 0);
+  std::ifstream in(rec.path, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  // Cut in the middle: the log of a run whose machine lost power.
+  const std::filesystem::path cut = std::filesystem::temp_directory_path() / "foresight-replay-test-cut.mcap";
+  std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  const RunLog log = ReadRunLog(cut);
+  ASSERT_TRUE(log.damage);
+  EXPECT_NE(log.damage->message.find("foresight-replay-test-cut.mcap"), std::string::npos) << log.damage->message;
+  EXPECT_GT(log.sent.size(), 100u);
+  const bench::EpisodeConfig e = Deterministic(0);
+  const auto planner = bench::MakeEpisodePlanner(e, 0);
+  const ReplayResult r = Replay(log, ControllerFor(e), planner.get());
+  EXPECT_TRUE(r.identical()) << (r.divergence ? r.divergence->channel + ": " + r.divergence->expected + " / " + r.divergence->actual : "");
+  EXPECT_TRUE(r.damaged_log);
+  EXPECT_EQ(r.frames_checked, log.sent.size());
+  std::filesystem::remove(cut);
+  std::filesystem::remove(rec.path);
+}
+
+TEST(RunReplay, AFileThatIsNotARunLogIsAnErrorNamingIt) {
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / "foresight-replay-test-empty.mcap";
+  {
+    McapWriter w(path);
+    w.Close();
+  }
+  try {
+    ReadRunLog(path);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), path.string() + ": no 'foresight' and 'config' metadata: not a run recorded by foresight run --record");
+  }
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace foresight::rt
