@@ -2,6 +2,7 @@ add_executable(foresight
   main.cpp
   cli_util.cpp
   plan_picture.cpp
+  latency_plot.cpp
   cmd_bench.cpp
   cmd_bench_can.cpp
   cmd_bench_model.cpp
@@ -12,6 +13,7 @@ add_executable(foresight
   cmd_demo.cpp
   cmd_plan.cpp
   cmd_perceive.cpp
+  cmd_profile.cpp
   cmd_run.cpp
   cmd_sim.cpp
   snapshot.cpp)

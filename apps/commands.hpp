@@ -18,6 +18,7 @@ void RegisterCameraBridge(CLI::App& app);
 void RegisterDemo(CLI::App& app);
 void RegisterPlan(CLI::App& app);
 void RegisterPerceive(CLI::App& app);
+void RegisterProfile(CLI::App& app);
 void RegisterSim(CLI::App& app);
 void RegisterRun(CLI::App& app);
 void RegisterBench(CLI::App& app);

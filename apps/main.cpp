@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   foresight::apps::RegisterDemo(app);
   foresight::apps::RegisterPlan(app);
   foresight::apps::RegisterPerceive(app);
+  foresight::apps::RegisterProfile(app);
   foresight::apps::RegisterSim(app);
   foresight::apps::RegisterRun(app);
   foresight::apps::RegisterBench(app);

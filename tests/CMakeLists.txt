@@ -61,3 +61,9 @@ target_compile_definitions(rt_robot_config_test PRIVATE FORESIGHT_CONFIG_DIR="${
 foreach(_t control_cycle mission)
   foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt foresight::sim_hil LABELS threaded)
 endforeach()
+# rt: the latency recorder and the trace; the histogram and ring tests run a writer and a reader thread.
+foreach(_t latency_histogram trace)
+  foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt LABELS threaded)
+endforeach()
+target_link_libraries(rt_trace_test PRIVATE nlohmann_json::nlohmann_json)
+foresight_add_test(NAME rt_latency_report_test SOURCES rt/latency_report_test.cpp LIBS foresight::rt)
