@@ -1,4 +1,5 @@
-# The controller (ARCHITECTURE.md): real-time cycle, clocks, wait-free buffers between threads.
+# The controller (ARCHITECTURE.md): real-time cycle, clocks, wait-free buffers between threads, latency
+# histograms and the trace (latency.json and Chrome trace JSON through nlohmann-json).
 # The only module that sees planner, perception and drivers together; nothing here includes sim_hil.
 
 # MCAP recording (mcap.hpp): its own library on the standard library and zlib's crc32 alone, so a
@@ -17,6 +18,8 @@ add_library(foresight_rt
   src/controller.cpp
   src/cycle_thread.cpp
   src/decision.cpp
+  src/latency_histogram.cpp
+  src/latency_report.cpp
   src/mission.cpp
   src/prediction.cpp
   src/record_codec.cpp
@@ -25,7 +28,8 @@ add_library(foresight_rt
   src/run_recorder.cpp
   src/run_replay.cpp
   src/run_tap.cpp
-  src/safety.cpp)
+  src/safety.cpp
+  src/trace.cpp)
 add_library(foresight::rt ALIAS foresight_rt)
 target_include_directories(foresight_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${FORESIGHT_READERWRITERQUEUE_INCLUDE})
 find_package(Threads REQUIRED)
