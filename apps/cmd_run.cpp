@@ -3,6 +3,7 @@
 // virtual CAN bus) runs in the same process, in lockstep on a virtual clock.
 #include "cli_util.hpp"
 #include "commands.hpp"
+#include "latency_plot.hpp"
 #include "run_setup.hpp"
 
 #include "foresight/anytime_mcts/planner_factory.hpp"
@@ -18,6 +19,8 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <chrono>
+#include <thread>
 #include <csignal>
 #include <cstdio>
 
@@ -36,7 +39,62 @@ struct RunOptions {
   bool ground_truth = false;
   bool clean_depth = false;
   std::string json;
-  std::string record;  // an MCAP run log (rt/run_recorder.hpp)
+  std::string record;   // an MCAP run log (rt/run_recorder.hpp)
+  std::string profile;  // a folder for latency.json, trace.json, latency.png
+};
+
+// --profile: the controller's trace rings drained into one trace while it runs (a ring that
+// fills between drains drops records, counted in the trace), then the three files.
+class Profiling {
+ public:
+  Profiling(rt::Controller& controller, const std::string& dir) : controller_(controller), dir_(dir) {
+    if (dir_.empty()) return;
+    std::error_code e;
+    std::filesystem::create_directories(dir_, e);
+    if (e) throw CommandError("run --profile: cannot make " + dir_.string() + ": " + e.message());
+    rt::ControllerProfile& p = controller.profile();
+    trace_.Register(*p.cycle_ring, "control cycle", 1);
+    trace_.Register(*p.mission_ring, "mission", 2);
+    trace_.Register(*p.perception_ring, "perception", 3);
+    for (int t = 0; t < rt::ControllerProfile::kPlannerRings; ++t) {
+      trace_.Register(*p.planner_rings[static_cast<std::size_t>(t)], "planner worker " + std::to_string(t), 10 + t);
+    }
+    drain_ = std::thread([this] {
+      while (!stop_.load(std::memory_order_acquire)) {
+        trace_.Drain();
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    });
+  }
+  ~Profiling() { StopDrain(); }
+
+  // After the run: latency.json, trace.json, latency.png, and the table on stdout.
+  void Write() {
+    if (dir_.empty()) return;
+    StopDrain();
+    const rt::LatencyReport report = controller_.profile().Report();
+    try {
+      rt::WriteLatencyJson(report, dir_ / "latency.json");
+      trace_.WriteChromeJson(dir_ / "trace.json");
+    } catch (const std::runtime_error& e) {
+      throw CommandError(std::string("run --profile: ") + e.what());
+    }
+    WriteLatencyPlot(report, dir_ / "latency.png");
+    std::printf("%s", rt::LatencyMarkdown(report).c_str());
+    std::printf("profile: %s (latency.json, trace.json with %zu events, %llu dropped, latency.png)\n", dir_.string().c_str(),
+                trace_.event_count(), static_cast<unsigned long long>(trace_.dropped()));
+  }
+
+ private:
+  void StopDrain() {
+    stop_.store(true, std::memory_order_release);
+    if (drain_.joinable()) drain_.join();
+  }
+  rt::Controller& controller_;
+  std::filesystem::path dir_;
+  rt::TraceWriter trace_;
+  std::atomic<bool> stop_{false};
+  std::thread drain_;
 };
 
 // SIGINT / SIGTERM / SIGUSR1: an e-stop request (latched; the mission then ends with a fault).
@@ -143,6 +201,7 @@ void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planne
   if (!placement.warning.empty()) std::fprintf(stderr, "warning: %s\n", placement.warning.c_str());
   std::printf("%s\n", PlannerPlacement(placement, cycle_cpu).c_str());
   std::unique_ptr<rt::RunRecorder> recorder = StartRecording(controller, opt, config);
+  Profiling profiling(controller, opt.profile);
   controller.SetLog([&recorder, &controller](const std::string& line) {
     std::printf("%s\n", line.c_str());
     std::fflush(stdout);
@@ -157,6 +216,7 @@ void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planne
   std::printf("%lld control cycles, %lld overrun(s); %.1f s on the controller's clock\n",
               static_cast<long long>(report.cycle.cycles), static_cast<long long>(report.cycle.overruns),
               1e-9 * static_cast<double>(report.end_ns - report.start_ns));
+  profiling.Write();
   const nlohmann::json summary = Summary(report, what, placement);
   if (!opt.json.empty()) WriteJson(opt.json, summary);
   if (recorder) {
@@ -208,7 +268,10 @@ void RunOnRobot(const rt::RobotConfig& config, const RunOptions& opt, anytime_mc
     throw CommandError(std::string("run: ") + e.what() + " (is the interface up? see docs/controller.md)");
   }
   rt::WallClock clock;
-  rt::Controller controller(config.controller, *bus, clock, observer, planner);
+  rt::ControllerConfig cc = config.controller;
+  cc.trace = !opt.profile.empty();
+  rt::Controller controller(cc, *bus, clock, observer, planner);
+  observer.SetProfile(&controller.profile(), /*capture_on_monotonic_clock=*/true);
   std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", config.can_interface.c_str(),
               camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
               config.threads);
@@ -230,7 +293,10 @@ void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_
     frames.noise.enabled = !opt.clean_depth;
     frames.noise.seed = static_cast<std::uint64_t>(opt.trial);
   }
-  bench::SimulatedCell cell(world, config.controller, planner, static_cast<std::uint64_t>(opt.trial) + 1, seeing, frames);
+  rt::ControllerConfig cc = config.controller;
+  cc.trace = !opt.profile.empty();
+  bench::SimulatedCell cell(world, cc, planner, static_cast<std::uint64_t>(opt.trial) + 1, seeing, frames);
+  if (cell.camera() != nullptr) cell.camera()->SetProfile(&cell.controller().profile(), /*capture_on_monotonic_clock=*/false);
   std::printf("run: %s, simulated robot (lockstep), %s, %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
               opt.ground_truth ? "ground truth" : (opt.clean_depth ? "rendered frames" : "rendered frames with depth noise"),
               anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(), config.threads);
@@ -275,6 +341,7 @@ void RegisterRun(CLI::App& app) {
   sub->add_flag("--ground-truth", opt->ground_truth, "With --sim: the controller sees the simulator's ground truth, not camera frames");
   sub->add_flag("--clean-depth", opt->clean_depth, "With --sim: rendered frames without the depth noise model");
   sub->add_option("--json", opt->json, "Write a JSON summary here");
+  sub->add_option("--profile", opt->profile, "Write latency.json, trace.json (Perfetto) and latency.png to this folder");
   sub->add_option("--record", opt->record, "Record the run (every input, decision and CAN frame) to this MCAP file; "
                                            "foresight replay re-runs it");
   sub->callback([opt]() { Run(*opt); });

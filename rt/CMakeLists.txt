@@ -16,6 +16,7 @@ add_library(foresight_rt
   src/clock.cpp
   src/control_cycle.cpp
   src/controller.cpp
+  src/controller_profile.cpp
   src/cycle_thread.cpp
   src/decision.cpp
   src/latency_histogram.cpp

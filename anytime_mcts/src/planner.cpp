@@ -565,6 +565,7 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     thread_local std::unique_ptr<CandidateList> scratch;
     if (!scratch) scratch = std::make_unique<CandidateList>();
     Tree& tree = ctx.shared ? *trees_.front() : *trees_[static_cast<std::size_t>(t)];
+    const auto began = std::chrono::steady_clock::now();
     std::int64_t mine = 0;
     // Under a deadline, an iteration is started only if the slowest one of this search would
     // still end in time: a push with many contacts costs milliseconds, and cheap iterations in
@@ -580,6 +581,7 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
       if (ctx.has_deadline) peak = std::max(peak, Now(ctx.clock) - start);
     }
     plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = mine;
+    plan.stats.per_thread_search_ns[static_cast<std::size_t>(t)] = (std::chrono::steady_clock::now() - began).count();
   };
   pool_.Run(threads, job);
 
@@ -770,7 +772,9 @@ Plan GreedyPlanner::Plan(const models::PlanarWorld& world, const Budget& budget)
   std::atomic<std::int64_t> calls{0};
   std::array<GreedyTop, kMaxThreads> found{};
   std::array<std::int64_t, kMaxThreads> evaluated{};
+  std::array<std::int64_t, kMaxThreads> busy_ns{};
   auto job = [&](int t) {
+    const auto began = std::chrono::steady_clock::now();
     GreedyTop& top = found[static_cast<std::size_t>(t)];
     for (int c = t; c < candidates_->size; c += threads) {
       if (stop_.load(std::memory_order_relaxed) || calls.fetch_add(1, std::memory_order_relaxed) >= max_calls) break;
@@ -787,12 +791,14 @@ Plan GreedyPlanner::Plan(const models::PlanarWorld& world, const Budget& budget)
       }
       top.Insert(mine);
     }
+    busy_ns[static_cast<std::size_t>(t)] = (std::chrono::steady_clock::now() - began).count();
   };
   pool_.Run(threads, job);
   GreedyTop top;
   for (int t = 0; t < threads; ++t) {
     plan.stats.model_calls += evaluated[static_cast<std::size_t>(t)];
     plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = evaluated[static_cast<std::size_t>(t)];
+    plan.stats.per_thread_search_ns[static_cast<std::size_t>(t)] = busy_ns[static_cast<std::size_t>(t)];
     for (const GreedyBest& f : found[static_cast<std::size_t>(t)].items) top.Insert(f);
   }
   plan.stats.iterations = plan.stats.nodes = plan.stats.model_calls;

@@ -42,12 +42,20 @@ bool CameraObserver::PerceiveOne(perception::CameraFrame* frame, perception::Per
     return false;
   }
   // Perceive straight into the slot the reader gets next: no copy of the estimate.
+  const std::int64_t grabbed_ns = TraceNowNs();
   pipeline_.Perceive(frame->input, perception::TargetRequest::ByColour(), context, &e.observation);
   e.capture_ns = frame->capture_ns;
   e.sequence = frame->sequence;
   if (e.observation.status == perception::FrameStatus::kInvalidInput) invalid_.fetch_add(1, std::memory_order_relaxed);
   frames_.fetch_add(1, std::memory_order_relaxed);
   latest_.Publish();
+  // From the capture when the frame's stamp is on this machine's monotonic clock, else the grab.
+  if (ControllerProfile* p = profile_.load(std::memory_order_acquire)) {
+    const std::int64_t published_ns = TraceNowNs();
+    const bool from_capture = capture_on_monotonic_clock_.load(std::memory_order_relaxed);
+    p->perception.Record(published_ns - (from_capture ? frame->capture_ns : grabbed_ns));
+    if (p->perception_ring) p->perception_ring->Complete("perceive", grabbed_ns, published_ns - grabbed_ns, static_cast<std::int64_t>(frame->sequence));
+  }
   return true;
 }
 

@@ -3,6 +3,11 @@
 #include <chrono>
 
 namespace foresight::rt {
+namespace {
+
+std::int64_t SteadyNowNs() { return std::chrono::steady_clock::now().time_since_epoch().count(); }
+
+}  // namespace
 
 ControlCycle::ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGenerator& motion,
                            const drivers::Ur5eKinematics& kinematics, SpscQueue<ControlCommand>& commands,
@@ -20,21 +25,11 @@ SetpointCheck CheckSetpoint(const drivers::Ur5eKinematics& kinematics, const Too
   return c;
 }
 
-double ComputeHistogram::QuantileUs(double q) const {
-  if (count_ == 0) return 0.0;
-  const double wanted = q * static_cast<double>(count_);
-  std::int64_t seen = 0;
-  for (int b = 0; b < kBins; ++b) {
-    seen += bins_[static_cast<std::size_t>(b)];
-    if (static_cast<double>(seen) >= wanted) return b + 1.0;
-  }
-  return kBins;
-}
-
 void ControlCycle::Cycle(const CycleTiming& timing) {
   const std::int64_t now_ns = timing.scheduled.time_since_epoch().count();
   // The work itself on the wall clock, whatever clock schedules the cycle (lockstep included).
-  const auto work_start = std::chrono::steady_clock::now();
+  const std::int64_t work_start_ns = SteadyNowNs();
+  const std::uint64_t rx_before = transport_ != nullptr ? transport_->frames_received() : 0;
   hardware_.Read(now_ns);
   if ((estop_request_.exchange(false, std::memory_order_relaxed) || hardware_.TakeEStopFrame()) && !estop_latched_) {
     // CiA 402 quick stop on every drive, in this cycle's Write.
@@ -45,7 +40,7 @@ void ControlCycle::Cycle(const CycleTiming& timing) {
   if (recovering_) FinishRecovery();
   Update();
   hardware_.Write();
-  compute_.Add(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - work_start).count());
+  if (profile_ != nullptr) Measure(timing, work_start_ns, SteadyNowNs(), rx_before);
   Publish(timing);
   if (plant_ != nullptr) plant_->AdvanceTo(now_ns + static_cast<std::int64_t>(hardware_.cycle_period_s() * 1e9 + 0.5));
   // Held only once this cycle's work, the plant's included, is done: what the mission does
@@ -88,6 +83,7 @@ void ControlCycle::TakeCommands(std::int64_t now_ns) {
         for (int i = 0; fits && i < c.count; ++i) fits = motion_.Enqueue(c.primitives[static_cast<std::size_t>(i)]);
         if (fits) {
           pending_id_ = c.id;
+          motion_observed_ns_ = c.observed_ns;
         } else {
           motion_.Reset(motion_.setpoint_rad());
           ++dropped_;
@@ -138,6 +134,26 @@ void ControlCycle::Update() {
   }
   if (motion_.idle() && out.status == drivers::MotionStatus::kIdle) done_id_ = pending_id_;
   last_ = out;
+}
+
+void ControlCycle::Measure(const CycleTiming& timing, std::int64_t work_start_ns, std::int64_t work_end_ns, std::uint64_t rx_before) {
+  ControllerProfile& p = *profile_;
+  p.cycle_compute.Record(work_end_ns - work_start_ns);
+  // On a virtual clock the wake-up is exact and the bus has no arrival times: the work stands in.
+  if (lockstep_ == nullptr) {
+    p.cycle_wakeup.Record((timing.woke - timing.scheduled).count());
+    if (transport_ != nullptr && transport_->frames_received() != rx_before) {
+      p.can_rx_to_tx.Record(work_end_ns - transport_->newest_received_ns());
+    }
+  } else {
+    p.can_rx_to_tx.Record(work_end_ns - work_start_ns);
+  }
+  // The first set point of a motion planned on a frame went out in this Write.
+  if (motion_observed_ns_ >= 0 && !motion_.idle()) {
+    p.end_to_end.Record(timing.woke.time_since_epoch().count() + (work_end_ns - work_start_ns) - motion_observed_ns_);
+    motion_observed_ns_ = -1;
+  }
+  if (p.cycle_ring) p.cycle_ring->Complete("cycle", work_start_ns, work_end_ns - work_start_ns, timing.index);
 }
 
 void ControlCycle::Publish(const CycleTiming& timing) {

@@ -25,6 +25,7 @@ Controller::Controller(const ControllerConfig& config, drivers::CanTransport& tr
       clock_(clock),
       lockstep_(lockstep),
       kinematics_(config_.devices.arm.tool_length_m),
+      profile_(config_.devices.bus.CyclePeriodNs(), config_.mission.budget.time_ms.value_or(0.0), config_.trace),
       transport_(transport, clock),
       observer_(observer, clock),
       planner_(planner, clock),
@@ -35,6 +36,9 @@ Controller::Controller(const ControllerConfig& config, drivers::CanTransport& tr
       mission_(MissionFrom(config_), clock, commands_, state_, observer_, planner_),
       thread_(clock, CycleFrom(config_)) {
   if (config_.estop_can_id) hardware_.WatchEStopId(*config_.estop_can_id);
+  cycle_.SetProfile(&profile_, &transport_);
+  mission_.SetProfile(&profile_);
+  planner_.SetProfile(&profile_);
   cycle_.SetLockstepClock(lockstep_);
   mission_.SetLockstepClock(lockstep_);
   mission_.SetMotionModel(&kinematics_, drivers::MotionLimitsFromConfig(config_.devices), 1.0 / config_.devices.bus.cycle_rate_hz,
@@ -64,9 +68,10 @@ ControllerReport Controller::Run() {
   if (lockstep_ != nullptr) lockstep_->Hold(false);
   thread_.Stop();
   report.cycle = thread_.stats();
-  report.cycle_compute_us_p50 = cycle_.compute().QuantileUs(0.50);
-  report.cycle_compute_us_p99 = cycle_.compute().QuantileUs(0.99);
-  report.cycle_compute_us_max = cycle_.compute().QuantileUs(1.0);
+  const LatencySummary compute = profile_.cycle_compute.Snapshot();
+  report.cycle_compute_us_p50 = 1e-3 * static_cast<double>(compute.p50_ns);
+  report.cycle_compute_us_p99 = 1e-3 * static_cast<double>(compute.p99_ns);
+  report.cycle_compute_us_max = 1e-3 * static_cast<double>(compute.max_ns);
   return report;
 }
 

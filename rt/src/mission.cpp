@@ -10,6 +10,23 @@
 namespace foresight::rt {
 namespace {
 
+// A span on the mission's trace track, when the controller keeps a trace.
+class Phase {
+ public:
+  Phase(ControllerProfile* profile, const char* name)
+      : ring_(profile != nullptr ? profile->mission_ring.get() : nullptr), name_(name), start_ns_(TraceNowNs()) {}
+  ~Phase() {
+    if (ring_ != nullptr) ring_->Complete(name_, start_ns_, TraceNowNs() - start_ns_);
+  }
+  Phase(const Phase&) = delete;
+  Phase& operator=(const Phase&) = delete;
+
+ private:
+  TraceRing* ring_;
+  const char* name_;
+  std::int64_t start_ns_;
+};
+
 using drivers::LifecycleState;
 using drivers::Primitive;
 
@@ -258,7 +275,9 @@ void Mission::VerifyPrediction(const Observation& seen, std::int64_t after_ns, M
 }
 
 anytime_mcts::Plan Mission::Decide(const models::PlanarWorld& world, MissionAction* action, MissionResult* result) {
+  const Phase phase(profile_, "decide");
   const Decision d = rt::Decide(planner_, world, config_.budget);
+  if (profile_ != nullptr) profile_->data_age.Record(NowNs(clock_) - action->observed_ns);
   action->decision_ms = d.decision_ms;
   action->iterations = d.plan.stats.iterations;
   action->model_calls = d.plan.stats.model_calls;
@@ -357,13 +376,15 @@ bool Mission::MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* pla
   return false;
 }
 
-Mission::Step Mission::Act(const ControlCommand& command, MissionResult* result) {
+Mission::Step Mission::Act(const ControlCommand& command, MissionResult* result, const char* phase_name) {
+  const Phase phase(profile_, phase_name);
   const Wait done = Execute(command, result);
   if (done == Wait::kDone) return Step::kDone;
   // A device fault (not an e-stop, which waits for the operator): recover, go home, look again.
   const RobotState& s = state_.Read();
   if (done != Wait::kFault || s.estop_latched || result->recoveries >= config_.max_recoveries) return Step::kEnd;
   result->faults.push_back(result->reason);
+  if (profile_ != nullptr && profile_->mission_ring) profile_->mission_ring->Instant("fault");
   if (log_) log_("  " + result->reason + "; recovering");
   ++result->recoveries;
   Send(Lifecycle(ControlCommand::Kind::kRecover));
@@ -391,7 +412,11 @@ MissionResult Mission::Run() {
     // The last push's prediction is checked on the first look at what came of it.
     Observation seen;
     const std::int64_t after_ns = NowNs(clock_);
-    const bool usable = ObserveFresh(after_ns, &seen, &r);
+    bool usable = false;
+    {
+      const Phase phase(profile_, "observe");
+      usable = ObserveFresh(after_ns, &seen, &r);
+    }
     VerifyPrediction(seen, after_ns, &r);
     if (!usable) break;
     const int target = seen.world.scene.target;
@@ -411,7 +436,9 @@ MissionResult Mission::Run() {
       action.planned = plan.grasp;
       ++r.grasp_attempts;
       // Grasp and lift, then look whether the target came along (the arm holds still meanwhile).
-      const Step done = Act(GraspCommand(plan.grasp, next_id_++), &r);
+      ControlCommand grasp = GraspCommand(plan.grasp, next_id_++);
+      grasp.observed_ns = seen.capture_ns;
+      const Step done = Act(grasp, &r, "grasp");
       action.done_ns = NowNs(clock_);
       if (done == Step::kDone) action.held = observer_.Observe(action.done_ns).target_held;
       r.log.push_back(action);
@@ -425,21 +452,23 @@ MissionResult Mission::Run() {
         break;
       }
       // Let go of whatever the fingers hold where they are, then go home and look again.
-      const Step released = Act(Motion(next_id_++, {LetGo()}), &r);
+      const Step released = Act(Motion(next_id_++, {LetGo()}), &r, "let go");
       if (released == Step::kEnd) return r;
       if (released == Step::kRecovered) continue;
     } else {
       action.push = plan.pushes[0];
       Predict(seen, &action);
       ++r.pushes;
-      const Step done = Act(PushCommand(plan.pushes[0], next_id_++), &r);
+      ControlCommand push = PushCommand(plan.pushes[0], next_id_++);
+      push.observed_ns = seen.capture_ns;
+      const Step done = Act(push, &r, "push");
       action.done_ns = NowNs(clock_);
       r.log.push_back(action);
       if (done == Step::kEnd) return r;
       if (done == Step::kRecovered) continue;
       if (model_ != nullptr) pending_ = static_cast<int>(r.log.size()) - 1;  // finished: check it next
     }
-    if (Act(ReturnCommand(next_id_++), &r) == Step::kEnd) return r;
+    if (Act(ReturnCommand(next_id_++), &r, "return") == Step::kEnd) return r;
   }
   // The action cap ended the mission after a push: one more frame to check what it did.
   if (pending_ >= 0) {

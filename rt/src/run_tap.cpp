@@ -1,5 +1,6 @@
 #include "foresight/rt/run_tap.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 namespace foresight::rt {
@@ -19,6 +20,10 @@ drivers::SendStatus TappedTransport::Send(const drivers::CanFrame& frame) {
 
 drivers::ReceiveStatus TappedTransport::Receive(drivers::CanFrame& frame) {
   const drivers::ReceiveStatus status = inner_.Receive(frame);
+  if (status == drivers::ReceiveStatus::kFrame) {
+    newest_received_ns_ = frame.timestamp_ns;
+    ++frames_received_;
+  }
   if (sink_ != nullptr) {
     CanLogEntry e;
     e.kind = status == drivers::ReceiveStatus::kFrame   ? CanLogEntry::Kind::kReceived
@@ -43,9 +48,21 @@ anytime_mcts::Plan TappedPlanner::Plan(const models::PlanarWorld& world, const a
   const auto now = [on] { return on != nullptr ? on->Now() : std::chrono::steady_clock::now(); };
   DecisionRecord d;
   d.t_ns = clock_.Now().time_since_epoch().count();
+  const std::int64_t started_ns = std::chrono::steady_clock::now().time_since_epoch().count();
   const auto t0 = now();
   d.plan = inner_.Plan(world, budget);
-  d.decision_ms = std::chrono::duration<double, std::milli>(now() - t0).count();
+  const auto t1 = now();
+  d.decision_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  if (profile_ != nullptr) {
+    profile_->decision.Record((t1 - t0).count());
+    // Each worker's search, on its own track (the planner's threads write no trace themselves).
+    const int workers = std::min(d.plan.stats.threads, ControllerProfile::kPlannerRings);
+    for (int t = 0; t < workers && profile_->planner_rings[0]; ++t) {
+      profile_->planner_rings[static_cast<std::size_t>(t)]->Complete(
+          "search", started_ns, d.plan.stats.per_thread_search_ns[static_cast<std::size_t>(t)],
+          d.plan.stats.per_thread_iterations[static_cast<std::size_t>(t)]);
+    }
+  }
   if (sink_ != nullptr) sink_->OnDecision(d);
   return d.plan;
 }

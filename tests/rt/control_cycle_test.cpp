@@ -181,6 +181,9 @@ TEST(ControlCycle, AllocatesNothingOnTheCycleThreadAfterStart) {
   } counting;
   counting.inner = &rig.cycle;
   counting.plant = &rig.plant;
+  // With the latency histograms and a trace ring, as `foresight run --profile` runs it.
+  ControllerProfile profile(rig.config.bus.CyclePeriodNs(), 200.0, /*trace=*/true);
+  rig.cycle.SetProfile(&profile, nullptr);
   rig.SendMotion(9, {Primitive::MoveAbove(0.40, 0.10, 0.25, 0.5), Primitive::Descend(0.08), Primitive::PushLine(0.52, 0.10),
                      Primitive::Lift(0.25), Primitive::OpenGripper(60.0), Primitive::CloseGripper(40.0)});
   CycleThread thread(clock, cc);
@@ -188,6 +191,11 @@ TEST(ControlCycle, AllocatesNothingOnTheCycleThreadAfterStart) {
   while (counting.n.load(std::memory_order_acquire) < 1101) std::this_thread::yield();
   thread.Stop();
   EXPECT_EQ((counting.at_1100 - counting.at_100) - (counting.plant_at_1100 - counting.plant_at_100), 0u);
+  EXPECT_GE(profile.cycle_compute.Snapshot().count, 1100u);
+  EXPECT_GE(profile.cycle_wakeup.Snapshot().count, 1100u);
+  TraceRecord first;
+  ASSERT_TRUE(profile.cycle_ring->TryPop(&first));
+  EXPECT_STREQ(first.name, "cycle");
 }
 
 }  // namespace

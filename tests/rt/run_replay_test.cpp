@@ -13,6 +13,7 @@
 
 #include <fstream>
 #include <iterator>
+#include <set>
 
 namespace foresight::rt {
 namespace {
@@ -45,7 +46,9 @@ Recorded RecordEpisode(const std::string& name, int trial) {
   const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
   sim_hil::ReferenceWorld world(scene, bench::TrialWorldConfig(e, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
   const auto planner = bench::MakeEpisodePlanner(e, static_cast<std::uint64_t>(trial));
-  bench::SimulatedCell cell(world, ControllerFor(e), *planner, static_cast<std::uint64_t>(trial) + 1);
+  ControllerConfig cc = ControllerFor(e);
+  cc.trace = true;
+  bench::SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1);
   Recorded r;
   r.path = std::filesystem::temp_directory_path() / (name + ".mcap");
   RunRecorder recorder(r.path);
@@ -56,6 +59,19 @@ Recorded RecordEpisode(const std::string& name, int trial) {
   cell.controller().SetRunSink(nullptr);
   recorder.Finish({{"reason", r.mission.reason}, {"actions", r.mission.actions}});
   EXPECT_EQ(recorder.can_entries_dropped(), 0u);
+  // The profile saw each decision, and each action's motion from the frame it was planned on.
+  const ControllerProfile& p = cell.controller().profile();
+  const auto actions = static_cast<std::uint64_t>(r.mission.actions);
+  EXPECT_EQ(p.decision.Snapshot().count, actions);
+  EXPECT_EQ(p.data_age.Snapshot().count, actions);
+  EXPECT_EQ(p.end_to_end.Snapshot().count, actions);
+  EXPECT_GT(p.cycle_compute.Snapshot().count, 1000u);
+  EXPECT_EQ(p.cycle_wakeup.Snapshot().count, 0u);  // lockstep: a virtual clock wakes exactly
+  std::vector<TraceRecord> mission;
+  p.mission_ring->DrainInto(mission);
+  std::set<std::string> phases;
+  for (const TraceRecord& t : mission) phases.insert(t.name);
+  EXPECT_TRUE(phases.count("observe") && phases.count("decide") && phases.count("return")) << mission.size();
   return r;
 }
 

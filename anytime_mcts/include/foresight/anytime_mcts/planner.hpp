@@ -129,6 +129,7 @@ struct PlanStats {
   double time_used_ms = 0.0;
   int threads = 1;
   std::array<std::int64_t, kMaxThreads> per_thread_iterations{};
+  std::array<std::int64_t, kMaxThreads> per_thread_search_ns{};  // each worker's time in the search (steady clock)
   bool node_cap_reached = false;
   bool used_fallback = false;   // the search never beat the heuristic fallback
 };

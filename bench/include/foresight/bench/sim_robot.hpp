@@ -124,6 +124,7 @@ class SimulatedCell {
                 const sim_hil::CameraConfig& rendering = {});
   rt::Controller& controller() { return controller_; }
   SimRobot& robot() { return robot_; }
+  rt::CameraObserver* camera() { return camera_.get(); }  // null without a camera configuration
 
  private:
   static rt::ControllerConfig Lockstep(rt::ControllerConfig config);

@@ -18,6 +18,7 @@
 
 #include "foresight/perception/camera_source.hpp"
 #include "foresight/perception/pipeline.hpp"
+#include "foresight/rt/controller_profile.hpp"
 #include "foresight/rt/observer.hpp"
 #include "foresight/rt/triple_buffer.hpp"
 
@@ -54,6 +55,14 @@ class CameraObserver final : public Observer {
 
   Observation Observe(std::int64_t not_before_ns) override;
   CameraObserverStats stats() const;
+  // Perception latency per frame and, with a trace, each frame's span (rt/controller_profile.hpp).
+  // `capture_on_monotonic_clock`: frames are stamped on this machine's CLOCK_MONOTONIC (a camera
+  // bridge), so the latency counts from the capture; otherwise (a simulated camera on a virtual
+  // clock) from the grab. Any thread, any time; the profile must outlive the observer.
+  void SetProfile(ControllerProfile* profile, bool capture_on_monotonic_clock) {
+    capture_on_monotonic_clock_.store(capture_on_monotonic_clock, std::memory_order_relaxed);
+    profile_.store(profile, std::memory_order_release);
+  }
 
  private:
   // One perceived frame, as the perception thread publishes it.
@@ -76,6 +85,8 @@ class CameraObserver final : public Observer {
   std::uint64_t stale_ = 0;  // mission thread
   std::atomic<std::int64_t> wanted_ns_{-1};  // the mission's moment, passed on to the source
   std::atomic<bool> stop_{false};
+  std::atomic<ControllerProfile*> profile_{nullptr};
+  std::atomic<bool> capture_on_monotonic_clock_{false};
   std::thread thread_;
 };
 

@@ -12,7 +12,9 @@
 #include "foresight/drivers/motion.hpp"
 #include "foresight/drivers/robot_hardware.hpp"
 #include "foresight/rt/clock.hpp"
+#include "foresight/rt/controller_profile.hpp"
 #include "foresight/rt/cycle_thread.hpp"
+#include "foresight/rt/run_tap.hpp"
 #include "foresight/rt/spsc_queue.hpp"
 #include "foresight/rt/triple_buffer.hpp"
 
@@ -39,6 +41,7 @@ struct ControlCommand {
   std::uint64_t id = 0;  // echoed in RobotState::command_done when its motion has finished
   std::array<drivers::Primitive, kMaxPrimitives> primitives{};
   int count = 0;
+  std::int64_t observed_ns = -1;  // kMotion: capture time of the frame its plan used (end-to-end latency)
 };
 
 // The tool point's allowed box in the robot base frame: a set point that would take the tool
@@ -91,24 +94,6 @@ class LockstepPlant {
   virtual void AdvanceTo(std::int64_t now_ns) = 0;
 };
 
-// Wall-clock time of the cycle's own work, Read through Write (no sleep, no plant), in 1 us bins.
-class ComputeHistogram {
- public:
-  static constexpr int kBins = 2000;  // the last bin counts everything from 1999 us up
-  void Add(std::int64_t ns) {
-    const std::int64_t us = ns / 1000;
-    ++bins_[static_cast<std::size_t>(us < 0 ? 0 : (us >= kBins ? kBins - 1 : us))];
-    ++count_;
-  }
-  std::int64_t count() const { return count_; }
-  // The smallest bin edge below which at least `q` of the cycles fall (us); 0 with no cycles.
-  double QuantileUs(double q) const;
-
- private:
-  std::array<std::int64_t, kBins> bins_{};
-  std::int64_t count_ = 0;
-};
-
 struct ControlConfig {
   ToolBox tool_box{};
   double gripper_force_n = 40.0;  // for kOpenGripper (moving freely)
@@ -127,13 +112,19 @@ class ControlCycle final : public CycleTask {
   // Lockstep: hold this clock at the end of every cycle whose state changed in a way the mission
   // waits for (a command done, a lifecycle transition, a stop, a fault, a refusal).
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
-  // Read when the cycle thread is stopped.
-  const ComputeHistogram& compute() const { return compute_; }
+  // Where the cycle's latencies and trace go (rt/controller_profile.hpp): wake-up, compute, CAN
+  // receive to send (newest arrival from `transport`), end to end. Set before the thread starts;
+  // both must outlive it. Null: nothing is recorded.
+  void SetProfile(ControllerProfile* profile, const TappedTransport* transport) {
+    profile_ = profile;
+    transport_ = transport;
+  }
 
  private:
   void TakeCommands(std::int64_t now_ns);
   void Update();
   void Publish(const CycleTiming& timing);
+  void Measure(const CycleTiming& timing, std::int64_t work_start_ns, std::int64_t work_end_ns, std::uint64_t rx_before);
   static bool MissionEvent(const RobotState& before, const RobotState& after);
   void FinishRecovery();
 
@@ -148,7 +139,9 @@ class ControlCycle final : public CycleTask {
   RobotState published_{};  // the previous cycle's state, for MissionEvent
   bool hold_ = false;       // this cycle ends with the lockstep clock held
   bool recovering_ = false; // kRecover taken; the devices are not all enabled again yet
-  ComputeHistogram compute_;
+  ControllerProfile* profile_ = nullptr;
+  const TappedTransport* transport_ = nullptr;
+  std::int64_t motion_observed_ns_ = -1;  // the newest motion command's frame, until its first set point
   std::atomic<bool> estop_request_{false};
   bool estop_latched_ = false;
   bool setpoint_refused_ = false;

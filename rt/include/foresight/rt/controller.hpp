@@ -7,6 +7,7 @@
 
 #include "foresight/drivers/device_config.hpp"
 #include "foresight/rt/control_cycle.hpp"
+#include "foresight/rt/controller_profile.hpp"
 #include "foresight/rt/cycle_thread.hpp"
 #include "foresight/rt/mission.hpp"
 #include "foresight/rt/run_tap.hpp"
@@ -22,13 +23,14 @@ struct ControllerConfig {
   ControlConfig control{};
   MissionConfig mission{};
   std::optional<std::uint32_t> estop_can_id;  // a frame with this id latches the e-stop
+  bool trace = false;  // record trace events per thread (foresight run --profile)
 };
 
 // What a run measured besides the mission's result.
 struct ControllerReport {
   MissionResult mission;
   CycleStats cycle;
-  double cycle_compute_us_p50 = 0.0, cycle_compute_us_p99 = 0.0, cycle_compute_us_max = 0.0;  // Read..Write
+  double cycle_compute_us_p50 = 0.0, cycle_compute_us_p99 = 0.0, cycle_compute_us_max = 0.0;  // Read..Write (profile)
   RealtimeReport realtime;
   std::int64_t start_ns = 0, end_ns = 0;  // the mission's run on the controller's clock
 };
@@ -53,6 +55,8 @@ class Controller {
 
   const drivers::Ur5eKinematics& kinematics() const { return kinematics_; }
   const Clock& clock() const { return clock_; }
+  // The latency histograms and trace rings (rt/controller_profile.hpp); written while Run runs.
+  ControllerProfile& profile() { return profile_; }
   bool lockstep() const { return lockstep_ != nullptr; }
 
  private:
@@ -60,6 +64,7 @@ class Controller {
   Clock& clock_;
   VirtualClock* lockstep_;
   drivers::Ur5eKinematics kinematics_;
+  ControllerProfile profile_;
   TappedTransport transport_;
   TappedObserver observer_;
   TappedPlanner planner_;

@@ -29,6 +29,7 @@
 #include "foresight/anytime_mcts/planner.hpp"
 #include "foresight/rt/clock.hpp"
 #include "foresight/rt/control_cycle.hpp"
+#include "foresight/rt/controller_profile.hpp"
 #include "foresight/rt/observer.hpp"
 #include "foresight/rt/prediction.hpp"
 #include "foresight/rt/safety.hpp"
@@ -119,6 +120,9 @@ class Mission {
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
   void SetLog(MissionLog log) { log_ = std::move(log); }
   void SetDecisionHook(DecisionHook hook) { decision_hook_ = std::move(hook); }
+  // Data age at each decision, and with a trace the mission's phases (rt/controller_profile.hpp);
+  // must outlive Run.
+  void SetProfile(ControllerProfile* profile) { profile_ = profile; }
   // The arm's kinematics and limits, to run each decision's motion through a motion generator
   // before it is sent (reachability, joint limits, singularities, the tool box); must outlive
   // the mission; with it the safety check follows the arm's links and the gripper along the whole
@@ -142,7 +146,7 @@ class Mission {
   enum class Wait : std::uint8_t { kDone, kRefused, kMotionError, kFault, kTimeout };
   enum class Step : std::uint8_t { kDone, kRecovered, kEnd };
   // Execute, and after a device fault recover (kRecover, re-enable, home) while recoveries last.
-  Step Act(const ControlCommand& command, MissionResult* result);
+  Step Act(const ControlCommand& command, MissionResult* result, const char* phase_name = "motion");
   bool BringUp(MissionResult* result);
   // The first frame taken at or after `after_ns` that shows the target (false: none came).
   bool ObserveFresh(std::int64_t after_ns, Observation* seen, MissionResult* result);
@@ -196,6 +200,7 @@ class Mission {
   ToolBox tool_box_{};
   MissionLog log_;
   DecisionHook decision_hook_;
+  ControllerProfile* profile_ = nullptr;
   std::uint64_t next_id_ = 1;
   std::unique_ptr<models::PushModel> model_;  // from MissionConfig::push_params, or null
   int pending_ = -1;  // the log entry whose prediction awaits a fresh frame, or -1

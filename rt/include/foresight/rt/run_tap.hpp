@@ -8,6 +8,7 @@
 #include "foresight/anytime_mcts/planner.hpp"
 #include "foresight/drivers/can_transport.hpp"
 #include "foresight/rt/clock.hpp"
+#include "foresight/rt/controller_profile.hpp"
 #include "foresight/rt/observer.hpp"
 
 #include <cstdint>
@@ -53,11 +54,16 @@ class TappedTransport final : public drivers::CanTransport {
   drivers::ReceiveStatus Receive(drivers::CanFrame& frame) override;
   void Flush() override { inner_.Flush(); }
   const drivers::TransportStats& stats() const override { return inner_.stats(); }
+  // The receive timestamp of the last frame received, and how many were (the cycle's thread).
+  std::int64_t newest_received_ns() const { return newest_received_ns_; }
+  std::uint64_t frames_received() const { return frames_received_; }
 
  private:
   drivers::CanTransport& inner_;
   const Clock& clock_;
   RunSink* sink_ = nullptr;
+  std::int64_t newest_received_ns_ = 0;
+  std::uint64_t frames_received_ = 0;
 };
 
 class TappedObserver final : public Observer {
@@ -76,6 +82,8 @@ class TappedPlanner final : public anytime_mcts::PushPlanner {
  public:
   TappedPlanner(anytime_mcts::PushPlanner& inner, const Clock& clock) : inner_(inner), clock_(clock) {}
   void SetSink(RunSink* sink) { sink_ = sink; }
+  // Each decision's latency, and with a trace each worker's search span (mission thread).
+  void SetProfile(ControllerProfile* profile) { profile_ = profile; }
 
   anytime_mcts::Plan Plan(const models::PlanarWorld& world, const anytime_mcts::Budget& budget) override;
   void Stop() override { inner_.Stop(); }
@@ -85,6 +93,7 @@ class TappedPlanner final : public anytime_mcts::PushPlanner {
   anytime_mcts::PushPlanner& inner_;
   const Clock& clock_;
   RunSink* sink_ = nullptr;
+  ControllerProfile* profile_ = nullptr;
 };
 
 }  // namespace foresight::rt
