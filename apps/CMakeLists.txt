@@ -12,6 +12,7 @@ add_executable(foresight
   cmd_camera_bridge.cpp
   cmd_demo.cpp
   cmd_plan.cpp
+  cmd_log.cpp
   cmd_perceive.cpp
   cmd_profile.cpp
   cmd_replay.cpp

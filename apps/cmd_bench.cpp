@@ -3,10 +3,12 @@
 #include "commands.hpp"
 
 #include "foresight/bench/planner_bench.hpp"
+#include "foresight/bench/replay_bench.hpp"
 #include "foresight/bench/sim_bench.hpp"
 
 #include <cstdio>
 #include <memory>
+#include <unistd.h>
 
 namespace foresight::apps {
 namespace {
@@ -51,6 +53,40 @@ void RegisterBenchPlanner(CLI::App& bench) {
   });
 }
 
+void RegisterBenchReplay(CLI::App& bench) {
+  struct Options {
+    bench::ReplayBenchOptions bench;
+    std::int64_t iterations = 200;
+    bool ground_truth = false;
+    std::string json;
+  };
+  auto opt = std::make_shared<Options>();
+  opt->bench.episode.threads = 2;
+  opt->bench.episode.collision_margin_m = 0.001;
+  CLI::App* sub = bench.add_subcommand("replay", "Record every scene of a suite through the controller (lockstep, iteration "
+                                                 "budget) and replay each log: bit-identical frames and plans?");
+  sub->add_option("--suite", opt->bench.suite, "Suite or folder")->capture_default_str();
+  sub->add_option("--trial", opt->bench.trial, "Trial seed")->capture_default_str();
+  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget")->check(CLI::Range(1, 1000000))->capture_default_str();
+  sub->add_option("--threads", opt->bench.episode.threads, "Planner threads")->check(CLI::Range(1, 64))->capture_default_str();
+  sub->add_flag("--ground-truth", opt->ground_truth, "The controller sees the ground truth instead of rendered frames");
+  sub->add_option("--keep", opt->bench.scratch, "Keep the logs in this folder");
+  sub->add_option("--json", opt->json, "Write the report here");
+  sub->callback([opt]() {
+    bench::ReplayBenchOptions o = opt->bench;
+    o.episode.iteration_budget = opt->iterations;
+    o.perception = !opt->ground_truth;
+    o.keep = !o.scratch.empty();
+    if (o.scratch.empty()) o.scratch = std::filesystem::temp_directory_path() / ("foresight-bench-replay-" + std::to_string(::getpid()));
+    std::printf("bench replay: %s, trial %d, %lld iterations per decision, %d thread(s), %s\n", o.suite.c_str(), o.trial,
+                static_cast<long long>(opt->iterations), o.episode.threads, o.perception ? "perception on rendered frames" : "ground truth");
+    const nlohmann::json report = bench::RunReplayBench(o);
+    if (!o.keep) std::filesystem::remove_all(o.scratch);
+    std::printf("replayed bit-identically: %d of %d\n", report["identical"].get<int>(), report["runs"].get<int>());
+    if (!opt->json.empty()) WriteJson(opt->json, report);
+  });
+}
+
 }  // namespace
 
 void RegisterBench(CLI::App& app) {
@@ -62,6 +98,7 @@ void RegisterBench(CLI::App& app) {
   RegisterBenchModel(*bench);
   RegisterBenchRetrieval(*bench);
   RegisterBenchPerception(*bench);
+  RegisterBenchReplay(*bench);
 }
 
 }  // namespace foresight::apps

@@ -22,6 +22,7 @@ void RegisterProfile(CLI::App& app);
 void RegisterSim(CLI::App& app);
 void RegisterRun(CLI::App& app);
 void RegisterReplay(CLI::App& app);
+void RegisterLog(CLI::App& app);
 void RegisterBench(CLI::App& app);
 void RegisterBenchCan(CLI::App& bench);
 void RegisterBenchModel(CLI::App& bench);

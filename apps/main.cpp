@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   foresight::apps::RegisterSim(app);
   foresight::apps::RegisterRun(app);
   foresight::apps::RegisterReplay(app);
+  foresight::apps::RegisterLog(app);
   foresight::apps::RegisterBench(app);
   try {
     app.parse(argc, argv);

@@ -8,6 +8,7 @@ add_library(foresight_bench
   src/perception_bench.cpp
   src/planner_bench.cpp
   src/push_dataset.cpp
+  src/replay_bench.cpp
   src/retrieval.cpp
   src/sim_bench.cpp
   src/sim_robot.cpp

@@ -4,7 +4,9 @@
 # can-utils, runs tests/kernel/init.sh inside, and writes the serial log. The kernel package is
 # downloaded once with apt-get and cached under the build folder.
 #
-#   run_kernel_tests.sh boot WORK_DIR SOCKETCAN_TEST PROBE CONFIG   boot and run everything
+#   run_kernel_tests.sh boot WORK_DIR SOCKETCAN_TEST PROBE CONFIG CANDUMP_LOG
+#                                          boot and run everything (CANDUMP_LOG: a run log's CAN
+#                                          traffic from foresight log export --candump, for canplayer)
 #   run_kernel_tests.sh check WORK_DIR NAME                        did test NAME pass in that run?
 #
 # A missing tool fails with the package to install; nothing here passes without the kernel run.
@@ -22,8 +24,8 @@ if [ "${1:-}" = check ]; then
   exit 0
 fi
 
-[ "${1:-}" = boot ] && [ $# -eq 5 ] || fail "usage: $0 boot WORK_DIR SOCKETCAN_TEST PROBE CONFIG"
-work=$2 socketcan_test=$3 probe=$4 config=$5
+[ "${1:-}" = boot ] && [ $# -eq 6 ] || fail "usage: $0 boot WORK_DIR SOCKETCAN_TEST PROBE CONFIG CANDUMP_LOG"
+work=$2 socketcan_test=$3 probe=$4 config=$5 candump_log=$6
 mkdir -p "$work"
 rm -f "$work/serial.log"
 here=$(cd "$(dirname "$0")" && pwd)
@@ -34,6 +36,7 @@ need qemu-system-x86_64 qemu-system-x86
 need cpio cpio
 need candump can-utils
 need cansend can-utils
+need canplayer can-utils
 need dpkg-deb dpkg
 need tar tar
 need gzip gzip
@@ -45,7 +48,7 @@ need tc iproute2
 busybox=/bin/busybox
 [ -x "$busybox" ] || fail "$busybox not found: install the Debian package busybox-static (scripts/install-deps)"
 ldd "$busybox" >/dev/null 2>&1 && fail "$busybox is dynamically linked: install the Debian package busybox-static"
-for f in "$socketcan_test" "$probe" "$config"; do [ -f "$f" ] || fail "missing $f"; done
+for f in "$socketcan_test" "$probe" "$config" "$candump_log"; do [ -f "$f" ] || fail "missing $f"; done
 
 # The kernel: the versioned image package that linux-image-amd64 depends on, cached.
 cache="$work/kernel-cache"
@@ -102,9 +105,11 @@ copy_with_libs "$socketcan_test" /tests/drivers_socketcan_transport_test
 copy_with_libs "$probe" /tests/foresight_can_probe
 copy_with_libs "$(command -v candump)" /usr/bin/candump
 copy_with_libs "$(command -v cansend)" /usr/bin/cansend
+copy_with_libs "$(command -v canplayer)" /usr/bin/canplayer
 copy_with_libs "$ip_tool" /usr/sbin/ip
 copy_with_libs "$(command -v tc)" /usr/sbin/tc
 cp "$config" "$root/config/drives.yaml"
+cp "$candump_log" "$root/config/export.log"
 cp "$here/init.sh" "$root/init"
 chmod +x "$root/init"
 (cd "$root" && find . | cpio -o -H newc 2>/dev/null | gzip -1) > "$work/initramfs.cpio.gz"

@@ -2,6 +2,7 @@
 // iteration budget), recorded to MCAP, then run again on the log alone.
 #include "foresight/rt/run_replay.hpp"
 
+#include "foresight/bench/replay_bench.hpp"
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/sim_robot.hpp"
 #include "foresight/drivers/device_config.hpp"
@@ -27,56 +28,19 @@ bench::EpisodeConfig Deterministic(std::uint64_t) {
   return c;
 }
 
-ControllerConfig ControllerFor(const bench::EpisodeConfig& e) {
-  ControllerConfig cc;
-  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
-  cc.mission.budget = anytime_mcts::DecisionBudget(e.planner, e.budget_ms, e.iteration_budget, std::nullopt);
-  cc.mission.push_params = e.params;
-  return cc;
-}
-
-struct Recorded {
-  std::filesystem::path path;
-  MissionResult mission;
-};
+ControllerConfig ControllerFor(const bench::EpisodeConfig& e) { return bench::EpisodeControllerConfig(e); }
 
 // One episode of the first simple scene through the controller, recorded.
-Recorded RecordEpisode(const std::string& name, int trial) {
-  const bench::EpisodeConfig e = Deterministic(0);
+bench::RecordedRun RecordEpisode(const std::string& name, int trial) {
   const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
-  sim_hil::ReferenceWorld world(scene, bench::TrialWorldConfig(e, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
-  const auto planner = bench::MakeEpisodePlanner(e, static_cast<std::uint64_t>(trial));
-  ControllerConfig cc = ControllerFor(e);
-  cc.trace = true;
-  bench::SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1);
-  Recorded r;
-  r.path = std::filesystem::temp_directory_path() / (name + ".mcap");
-  RunRecorder recorder(r.path);
-  recorder.WriteMetadata("foresight", {{"clock_start_ns", "0"}, {"lockstep", "1"}});
-  recorder.WriteMetadata("config", {{"robot.yaml", "(the test's own controller configuration)"}});
-  cell.controller().SetRunSink(&recorder);
-  r.mission = cell.controller().Run().mission;
-  cell.controller().SetRunSink(nullptr);
-  recorder.Finish({{"reason", r.mission.reason}, {"actions", r.mission.actions}});
-  EXPECT_EQ(recorder.can_entries_dropped(), 0u);
-  // The profile saw each decision, and each action's motion from the frame it was planned on.
-  const ControllerProfile& p = cell.controller().profile();
-  const auto actions = static_cast<std::uint64_t>(r.mission.actions);
-  EXPECT_EQ(p.decision.Snapshot().count, actions);
-  EXPECT_EQ(p.data_age.Snapshot().count, actions);
-  EXPECT_EQ(p.end_to_end.Snapshot().count, actions);
-  EXPECT_GT(p.cycle_compute.Snapshot().count, 1000u);
-  EXPECT_EQ(p.cycle_wakeup.Snapshot().count, 0u);  // lockstep: a virtual clock wakes exactly
-  std::vector<TraceRecord> mission;
-  p.mission_ring->DrainInto(mission);
-  std::set<std::string> phases;
-  for (const TraceRecord& t : mission) phases.insert(t.name);
-  EXPECT_TRUE(phases.count("observe") && phases.count("decide") && phases.count("return")) << mission.size();
+  const bench::RecordedRun r =
+      bench::RecordControllerEpisode(scene, trial, Deterministic(0), std::nullopt, std::filesystem::temp_directory_path() / (name + ".mcap"));
+  EXPECT_EQ(r.can_entries_dropped, 0u);
   return r;
 }
 
 TEST(RunReplay, ARecordedEpisodeReplaysBitIdentically) {
-  const Recorded rec = RecordEpisode("foresight-replay-test-a", 0);
+  const bench::RecordedRun rec = RecordEpisode("foresight-replay-test-a", 0);
   ASSERT_TRUE(rec.mission.success) << rec.mission.reason;
   const RunLog log = ReadRunLog(rec.path);
   EXPECT_FALSE(log.damage);
@@ -94,7 +58,7 @@ TEST(RunReplay, ARecordedEpisodeReplaysBitIdentically) {
 }
 
 TEST(RunReplay, AnotherPlannerOrAChangedFrameIsReportedAtItsFirstDifference) {
-  const Recorded rec = RecordEpisode("foresight-replay-test-b", 0);
+  const bench::RecordedRun rec = RecordEpisode("foresight-replay-test-b", 0);
   RunLog log = ReadRunLog(rec.path);
   const bench::EpisodeConfig e = Deterministic(0);
   // A planner of another seed: its first plan is not the recorded one.
@@ -116,7 +80,7 @@ TEST(RunReplay, AnotherPlannerOrAChangedFrameIsReportedAtItsFirstDifference) {
 }
 
 TEST(RunReplay, ALogCutShortOrDamagedReplaysWhatPrecedesTheDamage) {
-  const Recorded rec = RecordEpisode("foresight-replay-test-c", 0);
+  const bench::RecordedRun rec = RecordEpisode("foresight-replay-test-c", 0);
   std::ifstream in(rec.path, std::ios::binary);
   std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   in.close();
@@ -135,6 +99,34 @@ TEST(RunReplay, ALogCutShortOrDamagedReplaysWhatPrecedesTheDamage) {
   EXPECT_EQ(r.frames_checked, log.sent.size());
   std::filesystem::remove(cut);
   std::filesystem::remove(rec.path);
+}
+
+TEST(ControllerProfile, SeesEachDecisionEachMotionAndTheMissionsPhases) {
+  const bench::EpisodeConfig e = Deterministic(0);
+  const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
+  sim_hil::ReferenceWorld world(scene, bench::TrialWorldConfig(e, 0), sim_hil::Perturbation{0});
+  const auto planner = bench::MakeEpisodePlanner(e, 0);
+  ControllerConfig cc = ControllerFor(e);
+  cc.trace = true;
+  bench::SimulatedCell cell(world, cc, *planner, 1);
+  const MissionResult m = cell.controller().Run().mission;
+  ASSERT_TRUE(m.success) << m.reason;
+  // Each decision, and each action's motion from the frame it was planned on.
+  const ControllerProfile& p = cell.controller().profile();
+  const auto actions = static_cast<std::uint64_t>(m.actions);
+  EXPECT_EQ(p.decision.Snapshot().count, actions);
+  EXPECT_EQ(p.data_age.Snapshot().count, actions);
+  EXPECT_EQ(p.end_to_end.Snapshot().count, actions);
+  EXPECT_GT(p.cycle_compute.Snapshot().count, 1000u);
+  EXPECT_EQ(p.cycle_wakeup.Snapshot().count, 0u);  // lockstep: a virtual clock wakes exactly
+  std::vector<TraceRecord> mission;
+  p.mission_ring->DrainInto(mission);
+  std::set<std::string> phases;
+  for (const TraceRecord& t : mission) phases.insert(t.name);
+  EXPECT_TRUE(phases.count("observe") && phases.count("decide") && phases.count("grasp") && phases.count("return")) << mission.size();
+  std::vector<TraceRecord> worker;
+  p.planner_rings[0]->DrainInto(worker);
+  EXPECT_EQ(worker.size(), actions);
 }
 
 TEST(RunReplay, AFileThatIsNotARunLogIsAnErrorNamingIt) {
