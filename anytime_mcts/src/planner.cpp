@@ -491,8 +491,8 @@ std::int64_t MctsPlanner::node_capacity() const {
 
 Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   const Clock::time_point t0 = Now(budget.clock);
-  if (!budget.time_ms && !budget.iterations && !budget.model_calls) {
-    throw std::invalid_argument("planner: the budget sets no limit (time_ms, iterations or model_calls)");
+  if (!budget.time_ms && !budget.iterations && !budget.model_calls && !budget.thread_iterations) {
+    throw std::invalid_argument("planner: the budget sets no limit (time_ms, iterations, model_calls or thread_iterations)");
   }
   stop_.store(false, std::memory_order_relaxed);
   for (auto& m : models_) m->Reset(world.scene);
@@ -521,13 +521,13 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   ctx.stop = &stop_;
   std::atomic<bool> solved{false};
   ctx.solved = &solved;
-  if (budget.time_ms) {
+  if (budget.time_ms && !budget.thread_iterations) {
     ctx.has_deadline = true;
     ctx.deadline = t0 + std::chrono::duration_cast<Clock::duration>(
                             std::chrono::duration<double, std::milli>(*budget.time_ms - config_.safety_margin_ms));
   }
-  if (budget.iterations) ctx.max_iterations = *budget.iterations;
-  if (budget.model_calls) ctx.max_model_calls = *budget.model_calls;
+  if (budget.iterations && !budget.thread_iterations) ctx.max_iterations = *budget.iterations;
+  if (budget.model_calls && !budget.thread_iterations) ctx.max_model_calls = *budget.model_calls;
   ctx.shared = config_.mode == ParallelMode::kSharedTree;
   std::atomic<std::int64_t> shared_calls{0};
   if (ctx.shared || trees_.size() > 1) ctx.shared_model_calls = &shared_calls;
@@ -567,6 +567,16 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     Tree& tree = ctx.shared ? *trees_.front() : *trees_[static_cast<std::size_t>(t)];
     const auto began = std::chrono::steady_clock::now();
     std::int64_t mine = 0;
+    // A replayed decision: exactly the recorded iterations, whatever the other threads found.
+    if (budget.thread_iterations) {
+      const std::int64_t recorded = (*budget.thread_iterations)[static_cast<std::size_t>(t)];
+      for (; mine < recorded && !stop_.load(std::memory_order_relaxed); ++mine) {
+        Iterate(tree, ctx, scratch.get(), tree.iterations.fetch_add(1, std::memory_order_relaxed));
+      }
+      plan.stats.per_thread_iterations[static_cast<std::size_t>(t)] = mine;
+      plan.stats.per_thread_search_ns[static_cast<std::size_t>(t)] = (std::chrono::steady_clock::now() - began).count();
+      return;
+    }
     // Under a deadline, an iteration is started only if the slowest one of this search would
     // still end in time: a push with many contacts costs milliseconds, and cheap iterations in
     // between say nothing about the next expansion.

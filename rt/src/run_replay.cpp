@@ -164,6 +164,7 @@ anytime_mcts::Plan ReplayRig::Plan(const models::PlanarWorld& world, const anyti
   if (replanner_ == nullptr || budget.time_ms) return d.plan;
   anytime_mcts::Budget again = budget;
   again.clock = nullptr;
+  again.thread_iterations = d.plan.stats.per_thread_iterations;  // where each recorded thread stopped
   const anytime_mcts::Plan plan = replanner_->Plan(world, again);
   ++plans_checked_;
   const std::string want = PlanJson(d.plan).dump(), got = PlanJson(plan).dump();

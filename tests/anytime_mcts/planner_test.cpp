@@ -168,6 +168,29 @@ TEST(MctsPlanner, RootParallelWithAnIterationBudgetIsDeterministic) {
   EXPECT_EQ(a.stats.per_thread_iterations[1], 300);
 }
 
+TEST(MctsPlanner, ADecisionWithAnIterationBudgetReplaysFromItsPerThreadCountsOnAnyNumberOfThreads) {
+  // Two threads that stop when one finds a sure push: where the other stops depends on timing.
+  // Given each thread's count, a fresh planner makes the same plan again.
+  PlannerConfig cfg = Config(2);
+  cfg.seed = 11;
+  ASSERT_TRUE(cfg.stop_when_solved);
+  Budget budget;
+  budget.iterations = 3000;
+  const Plan recorded = MctsPlanner(cfg, Particles()).Plan(Blocked(), budget);
+  ASSERT_GT(recorded.stats.per_thread_iterations[0] + recorded.stats.per_thread_iterations[1], 0);
+  Budget replay = budget;
+  replay.thread_iterations = recorded.stats.per_thread_iterations;
+  for (int again = 0; again < 3; ++again) {
+    const Plan plan = MctsPlanner(cfg, Particles()).Plan(Blocked(), replay);
+    ExpectSamePlan(recorded, plan);
+    EXPECT_EQ(plan.stats.per_thread_iterations, recorded.stats.per_thread_iterations);
+    ASSERT_EQ(plan.num_alternatives, recorded.num_alternatives);
+    for (int a = 0; a < recorded.num_alternatives; ++a) {
+      EXPECT_EQ(ActionKeyOf(plan.alternatives[static_cast<std::size_t>(a)]), ActionKeyOf(recorded.alternatives[static_cast<std::size_t>(a)]));
+    }
+  }
+}
+
 TEST(MctsPlanner, WorkersGivenACpuSetRunOffTheCyclesCpuAndFindTheSamePlan) {
   cpu_set_t set;
   CPU_ZERO(&set);

@@ -109,17 +109,24 @@ class TimeSource {
   virtual std::chrono::steady_clock::time_point Now() const = 0;
 };
 
+inline constexpr int kMaxPlanDepth = 8;
+inline constexpr int kMaxAlternatives = 4;
+inline constexpr int kMaxThreads = 64;
+
 // What may stop the search: any set limit (at least one must be set).
 struct Budget {
   std::optional<double> time_ms;          // from the call, on `clock`
   std::optional<std::int64_t> iterations; // per tree in root-parallel mode, total in shared mode
   std::optional<std::int64_t> model_calls;
   const TimeSource* clock = nullptr;      // null: std::chrono::steady_clock; must outlive Plan()
+  // Replay of a decision made with an iteration budget: search thread t runs exactly this many
+  // iterations (the recorded PlanStats::per_thread_iterations), whatever the others find, and
+  // every other limit is ignored. Root-parallel MCTS then makes the recorded plan again bit for
+  // bit even when a sure push stopped the threads at different points; a search cut short by the
+  // clock is not reproduced this way (its last playout and its polish depended on the time).
+  std::optional<std::array<std::int64_t, kMaxThreads>> thread_iterations;
 };
 
-inline constexpr int kMaxPlanDepth = 8;
-inline constexpr int kMaxAlternatives = 4;
-inline constexpr int kMaxThreads = 64;
 
 struct PlanStats {
   std::int64_t iterations = 0;
