@@ -196,11 +196,13 @@ std::unique_ptr<rt::RunRecorder> StartRecording(rt::Controller& controller, cons
 // Runs the controller to the end of the mission, printing as it goes; a failed retrieval is an
 // error (exit status 1), the last line says what happened.
 void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planner, int cycle_cpu, const RunOptions& opt,
-             const std::string& what, const rt::RobotConfig& config) {
+             const std::string& what, const rt::RobotConfig& config, rt::CameraObserver* camera) {
   const anytime_mcts::WorkerAffinity placement = planner.worker_affinity();
   if (!placement.warning.empty()) std::fprintf(stderr, "warning: %s\n", placement.warning.c_str());
   std::printf("%s\n", PlannerPlacement(placement, cycle_cpu).c_str());
   std::unique_ptr<rt::RunRecorder> recorder = StartRecording(controller, opt, config);
+  // The frame of each observation goes into the log too.
+  if (recorder && camera != nullptr) camera->SetFrameTap(recorder.get());
   Profiling profiling(controller, opt.profile);
   controller.SetLog([&recorder, &controller](const std::string& line) {
     std::printf("%s\n", line.c_str());
@@ -221,6 +223,7 @@ void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planne
   if (!opt.json.empty()) WriteJson(opt.json, summary);
   if (recorder) {
     controller.SetRunSink(nullptr);
+    if (camera != nullptr) camera->SetFrameTap(nullptr);
     recorder->Finish(summary);
     std::printf("recorded %s%s\n", opt.record.c_str(),
                 recorder->can_entries_dropped() > 0
@@ -275,7 +278,7 @@ void RunOnRobot(const rt::RobotConfig& config, const RunOptions& opt, anytime_mc
   std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", config.can_interface.c_str(),
               camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
               config.threads);
-  Execute(controller, planner, config.controller.realtime.cpu, opt, camera->name(), config);
+  Execute(controller, planner, config.controller.realtime.cpu, opt, camera->name(), config, &observer);
 }
 
 void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
@@ -297,10 +300,11 @@ void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_
   cc.trace = !opt.profile.empty();
   bench::SimulatedCell cell(world, cc, planner, static_cast<std::uint64_t>(opt.trial) + 1, seeing, frames);
   if (cell.camera() != nullptr) cell.camera()->SetProfile(&cell.controller().profile(), /*capture_on_monotonic_clock=*/false);
+
   std::printf("run: %s, simulated robot (lockstep), %s, %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
               opt.ground_truth ? "ground truth" : (opt.clean_depth ? "rendered frames" : "rendered frames with depth noise"),
               anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(), config.threads);
-  Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario, config);
+  Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario, config, cell.camera());
 }
 
 void Run(const RunOptions& opt) {

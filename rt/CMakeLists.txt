@@ -39,4 +39,4 @@ find_package(fcl REQUIRED)
 target_link_libraries(foresight_rt
   PUBLIC foresight::drivers foresight::perception foresight::anytime_mcts foresight::mcap Threads::Threads
          nlohmann_json::nlohmann_json
-  PRIVATE foresight::compile_options fcl)
+  PRIVATE foresight::compile_options fcl opencv_imgcodecs opencv_imgproc)

@@ -49,6 +49,7 @@ bool CameraObserver::PerceiveOne(perception::CameraFrame* frame, perception::Per
   if (e.observation.status == perception::FrameStatus::kInvalidInput) invalid_.fetch_add(1, std::memory_order_relaxed);
   frames_.fetch_add(1, std::memory_order_relaxed);
   latest_.Publish();
+  if (FrameTap* tap = tap_.load(std::memory_order_acquire)) tap->OnFrame(*frame);
   // From the capture when the frame's stamp is on this machine's monotonic clock, else the grab.
   if (ControllerProfile* p = profile_.load(std::memory_order_acquire)) {
     const std::int64_t published_ns = TraceNowNs();

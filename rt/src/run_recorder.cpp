@@ -3,6 +3,8 @@
 #include "foresight/rt/record_codec.hpp"
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cstdio>
 
@@ -21,6 +23,24 @@ constexpr const char* kSceneSchema = R"({"title":"foxglove.SceneUpdate","type":"
 "timestamp":{"type":"object"},"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":{"type":"object"},
 "frame_locked":{"type":"boolean"},"metadata":{"type":"array"},"lines":{"type":"array"}}}}}})";
 constexpr const char* kJsonObject = R"({"type":"object"})";
+constexpr const char* kImageSchema = R"({"title":"foxglove.CompressedImage","type":"object","properties":{
+"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},
+"frame_id":{"type":"string"},"data":{"type":"string","contentEncoding":"base64"},"format":{"type":"string"}}})";
+
+std::string Base64(const std::vector<std::uint8_t>& bytes) {
+  static constexpr char kDigits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const std::uint32_t b = (std::uint32_t{bytes[i]} << 16) | (i + 1 < bytes.size() ? std::uint32_t{bytes[i + 1]} << 8 : 0u) |
+                            (i + 2 < bytes.size() ? std::uint32_t{bytes[i + 2]} : 0u);
+    out += kDigits[(b >> 18) & 63];
+    out += kDigits[(b >> 12) & 63];
+    out += i + 1 < bytes.size() ? kDigits[(b >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kDigits[b & 63] : '=';
+  }
+  return out;
+}
 
 json FoxgloveTime(std::int64_t t_ns) { return {{"sec", t_ns / 1'000'000'000}, {"nsec", t_ns % 1'000'000'000}}; }
 
@@ -84,6 +104,9 @@ RunRecorder::RunRecorder(const std::filesystem::path& path, const RunRecorderOpt
   channels_.log = writer_.AddChannel(kTopicMissionLog, "json", log);
   channels_.scene = writer_.AddChannel(kTopicScene, "json", scene);
   channels_.summary = writer_.AddChannel(kTopicSummary, "json", raw);
+  const std::uint16_t image = writer_.AddSchema("foxglove.CompressedImage", "jsonschema", McapBytes(kImageSchema));
+  channels_.depth = writer_.AddChannel("/camera/depth", "json", image);
+  channels_.color = writer_.AddChannel("/camera/color", "json", image);
   drain_ = std::thread([this] { DrainLoop(); });
 }
 
@@ -109,6 +132,33 @@ void RunRecorder::OnObservation(std::int64_t asked_ns, std::int64_t returned_ns,
   const std::lock_guard<std::mutex> lock(mutex_);
   WriteJson(channels_.observations, seen.capture_ns, {{"asked_ns", asked_ns}, {"returned_ns", returned_ns}, {"observation", ObservationJson(seen)}});
   WriteJson(channels_.scene, seen.capture_ns, SceneUpdate(seen));
+  WriteFrame(seen);
+}
+
+void RunRecorder::OnFrame(const perception::CameraFrame& frame) {
+  std::unique_lock<std::mutex> lock(frame_mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return;  // the writer has the kept frame: this one is not kept
+  frame.input.depth.copyTo(kept_.input.depth);
+  frame.input.rgb.copyTo(kept_.input.rgb);
+  kept_.capture_ns = frame.capture_ns;
+  kept_capture_ns_ = frame.capture_ns;
+}
+
+void RunRecorder::WriteFrame(const Observation& seen) {
+  const std::lock_guard<std::mutex> lock(frame_mutex_);
+  if (kept_capture_ns_ < 0 || kept_capture_ns_ != seen.capture_ns) return;
+  auto image = [&](std::uint16_t channel, const cv::Mat& m, bool rgb) {
+    if (m.empty()) return;
+    std::vector<std::uint8_t> png;
+    cv::Mat bgr;
+    if (rgb) cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+    if (!cv::imencode(".png", rgb ? bgr : m, png)) return;
+    WriteJson(channel, seen.capture_ns,
+              {{"timestamp", FoxgloveTime(seen.capture_ns)}, {"frame_id", "camera"}, {"data", Base64(png)}, {"format", "png"}});
+  };
+  image(channels_.depth, kept_.input.depth, false);
+  image(channels_.color, kept_.input.rgb, true);
+  kept_capture_ns_ = -1;
 }
 
 void RunRecorder::OnDecision(const DecisionRecord& d) {

@@ -45,6 +45,14 @@ struct CameraObserverStats {
   std::uint64_t stale_answers = 0;   // Observe calls answered without a fresh frame (silence or a broken source)
 };
 
+// Sees each perceived frame on the perception thread (a run recorder keeps the newest one for
+// the log). Must not block or allocate after its first frame: the perception thread waits for it.
+class FrameTap {
+ public:
+  virtual ~FrameTap() = default;
+  virtual void OnFrame(const perception::CameraFrame& frame) = 0;
+};
+
 class CameraObserver final : public Observer {
  public:
   // The source must outlive the observer. Starts the perception thread.
@@ -59,6 +67,9 @@ class CameraObserver final : public Observer {
   // `capture_on_monotonic_clock`: frames are stamped on this machine's CLOCK_MONOTONIC (a camera
   // bridge), so the latency counts from the capture; otherwise (a simulated camera on a virtual
   // clock) from the grab. Any thread, any time; the profile must outlive the observer.
+  // Each perceived frame to `tap` (null: none). Any thread, any time; the tap must outlive the
+  // observer or be unset first.
+  void SetFrameTap(FrameTap* tap) { tap_.store(tap, std::memory_order_release); }
   void SetProfile(ControllerProfile* profile, bool capture_on_monotonic_clock) {
     capture_on_monotonic_clock_.store(capture_on_monotonic_clock, std::memory_order_relaxed);
     profile_.store(profile, std::memory_order_release);
@@ -86,6 +97,7 @@ class CameraObserver final : public Observer {
   std::atomic<std::int64_t> wanted_ns_{-1};  // the mission's moment, passed on to the source
   std::atomic<bool> stop_{false};
   std::atomic<ControllerProfile*> profile_{nullptr};
+  std::atomic<FrameTap*> tap_{nullptr};
   std::atomic<bool> capture_on_monotonic_clock_{false};
   std::thread thread_;
 };

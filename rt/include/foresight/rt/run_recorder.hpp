@@ -7,6 +7,8 @@
 //   /decisions       each planner call: {"t_ns", "decision_ms", "plan"}          (replay input or check)
 //   /mission/log     the mission's lines, schema foxglove.Log
 //   /scene           the objects of each observation as prisms, schema foxglove.SceneUpdate
+//   /camera/depth, /camera/color   the frame of each observation that had one (a camera
+//                    observer's frame tap), PNG, schema foxglove.CompressedImage
 //   /summary         the run's JSON summary and latency figures, once at the end
 // Metadata records: "foresight" (version, command line, options) and "config" (each
 // configuration file's text, by its name). The CAN entries come from the cycle thread through a
@@ -15,6 +17,7 @@
 // the file is flushed every wall-clock second, so a run cut short replays to its last chunk.
 #pragma once
 
+#include "foresight/rt/camera_observer.hpp"
 #include "foresight/rt/mcap.hpp"
 #include "foresight/rt/run_tap.hpp"
 #include "foresight/rt/spsc_queue.hpp"
@@ -45,7 +48,7 @@ struct RunRecorderOptions {
   std::chrono::milliseconds flush_period{1000};
 };
 
-class RunRecorder final : public RunSink {
+class RunRecorder final : public RunSink, public FrameTap {
  public:
   // Opens the file and starts the drain thread. Throws McapError naming the file.
   explicit RunRecorder(const std::filesystem::path& path, const RunRecorderOptions& options = {});
@@ -59,6 +62,9 @@ class RunRecorder final : public RunSink {
   void OnCan(const CanLogEntry& entry) override;
   void OnObservation(std::int64_t asked_ns, std::int64_t returned_ns, const Observation& seen) override;
   void OnDecision(const DecisionRecord& decision) override;
+  // The perception thread's newest frame, kept (copied into reused buffers) when the writer is
+  // not holding it; written as PNG when an observation of that frame is recorded.
+  void OnFrame(const perception::CameraFrame& frame) override;
   // A mission log line at `t_ns` on the controller's clock.
   void OnLog(std::int64_t t_ns, const std::string& line);
 
@@ -70,7 +76,7 @@ class RunRecorder final : public RunSink {
 
  private:
   struct Channels {
-    std::uint16_t can_rx = 0, can_tx = 0, observations = 0, decisions = 0, log = 0, scene = 0, summary = 0;
+    std::uint16_t can_rx = 0, can_tx = 0, observations = 0, decisions = 0, log = 0, scene = 0, summary = 0, depth = 0, color = 0;
   };
   void Drain();         // CAN entries to the file; takes mutex_
   void DrainLoop();
@@ -82,6 +88,10 @@ class RunRecorder final : public RunSink {
   std::array<std::uint32_t, 16> sequence_{};
   SpscQueue<CanLogEntry> can_;
   std::mutex mutex_;  // the writer, between the drain thread and the mission thread
+  std::mutex frame_mutex_;  // kept_: try-locked by the perception thread
+  perception::CameraFrame kept_;
+  std::int64_t kept_capture_ns_ = -1;
+  void WriteFrame(const Observation& seen);  // mutex_ held
   std::atomic<bool> stop_{false};
   bool finished_ = false;
   std::thread drain_;
