@@ -19,7 +19,8 @@ add_executable(foresight
   cmd_run.cpp
   run_setup.cpp
   cmd_sim.cpp
-  snapshot.cpp)
+  snapshot.cpp
+  trace_picture.cpp)
 target_link_libraries(foresight PRIVATE
   foresight::anytime_mcts foresight::bench foresight::sim_hil foresight::models
   CLI11::CLI11 nlohmann_json::nlohmann_json opencv_imgcodecs foresight::compile_options)
