@@ -7,6 +7,7 @@ add_executable(foresight
   cmd_bench_model.cpp
   cmd_bench_retrieval.cpp
   cmd_bench_perception.cpp
+  cmd_bench_rt.cpp
   cmd_calibrate.cpp
   cmd_camera_bridge.cpp
   cmd_demo.cpp

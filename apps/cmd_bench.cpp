@@ -62,6 +62,7 @@ void RegisterBench(CLI::App& app) {
   RegisterBenchModel(*bench);
   RegisterBenchRetrieval(*bench);
   RegisterBenchPerception(*bench);
+  RegisterBenchRt(*bench);
 }
 
 }  // namespace foresight::apps

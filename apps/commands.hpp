@@ -25,5 +25,6 @@ void RegisterBenchCan(CLI::App& bench);
 void RegisterBenchModel(CLI::App& bench);
 void RegisterBenchRetrieval(CLI::App& bench);
 void RegisterBenchPerception(CLI::App& bench);
+void RegisterBenchRt(CLI::App& bench);
 
 }  // namespace foresight::apps

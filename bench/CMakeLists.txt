@@ -9,6 +9,7 @@ add_library(foresight_bench
   src/planner_bench.cpp
   src/push_dataset.cpp
   src/retrieval.cpp
+  src/rt_bench.cpp
   src/sim_bench.cpp
   src/sim_robot.cpp
   src/summary.cpp

@@ -45,6 +45,8 @@ foreach(_t stats matching summary)
   foresight_add_test(NAME bench_${_t}_test SOURCES bench/${_t}_test.cpp LIBS foresight::bench)
 endforeach()
 foresight_add_test(NAME bench_retrieval_test SOURCES bench/retrieval_test.cpp LIBS foresight::bench)
+# bench rt's pure parts: the cyclictest histogram parser, percentiles, the paired block bootstrap.
+foresight_add_test(NAME rt_bench_test SOURCES bench/rt_bench_test.cpp LIBS foresight::bench)
 # Episodes through the controller against the simulated robot (lockstep; threads: cycle + mission).
 foresight_add_test(NAME bench_sim_robot_test SOURCES bench/sim_robot_test.cpp LIBS foresight::bench LABELS threaded)
 # rt: clocks, wait-free buffers, the cycle thread (virtual time).

@@ -18,6 +18,10 @@ CycleThread::CycleThread(Clock& clock, const CycleConfig& config) : clock_(clock
   if (config_.period.count() <= 0) {
     throw std::invalid_argument("cycle: period must be positive, got " + std::to_string(config_.period.count()) + " ns");
   }
+  if (config_.phase >= config_.period) {
+    throw std::invalid_argument("cycle: phase must be below the period (" + std::to_string(config_.period.count()) + " ns), got " +
+                                std::to_string(config_.phase.count()) + " ns");
+  }
   ValidateRealtimeOptions(config_.realtime);
 }
 
@@ -44,6 +48,11 @@ void CycleThread::Stop() {
 void CycleThread::Loop(CycleTask& task) {
   const Nanoseconds period = config_.period;
   TimePoint next = clock_.Now() + period;
+  if (config_.phase.count() >= 0) {
+    // Forward to the next deadline at the asked phase.
+    const Nanoseconds ahead = (config_.phase - next.time_since_epoch() % period + period) % period;
+    next += ahead;
+  }
   std::int64_t index = 0, run = 0;
   while (!stop_.load(std::memory_order_relaxed)) {
     const TimePoint woke = clock_.SleepUntil(next);

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <thread>
+#include <utility>
 
 namespace foresight::rt {
 namespace {
@@ -62,6 +63,33 @@ TEST(CycleThread, RunsAtAbsoluteDeadlinesOnAVirtualClock) {
   EXPECT_GE(s.cycles, 40);
   EXPECT_EQ(s.overruns, 0);
   EXPECT_EQ(s.max_wake_latency_ns, 0);
+}
+
+TEST(CycleThread, PutsItsDeadlinesAtTheAskedPhase) {
+  // Started at 100.5 ms: one period later is 104.5 ms, the next deadline at 1 ms past a multiple
+  // of 4 ms is 105 ms; with phase 0.5 ms it is 104.5 ms itself.
+  for (const auto& [phase_ns, first_ns] : {std::pair{1'000'000, 105'000'000}, std::pair{500'000, 104'500'000}}) {
+    VirtualClock clock(TimePoint(Nanoseconds(100'500'000)));
+    CycleConfig c = NormalScheduling(milliseconds(4));
+    c.phase = Nanoseconds(phase_ns);
+    CycleThread cycle(clock, c);
+    RecordingTask task;
+    cycle.Start(task);
+    task.WaitFor(3);
+    cycle.Stop();
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(task.timings[static_cast<std::size_t>(k)].scheduled, TimePoint(Nanoseconds(first_ns + 4'000'000 * k))) << phase_ns;
+    }
+  }
+  VirtualClock clock;
+  CycleConfig c = NormalScheduling(milliseconds(4));
+  c.phase = milliseconds(4);
+  try {
+    CycleThread bad(clock, c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "cycle: phase must be below the period (4000000 ns), got 4000000 ns");
+  }
 }
 
 TEST(CycleThread, SkipsMissedPeriodsAndCountsRunsOfOverruns) {

@@ -127,8 +127,9 @@ class ControlCycle final : public CycleTask {
   // Lockstep: hold this clock at the end of every cycle whose state changed in a way the mission
   // waits for (a command done, a lifecycle transition, a stop, a fault, a refusal).
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
-  // Read when the cycle thread is stopped.
+  // Read, or start again from no cycle, when the cycle thread is stopped.
   const ComputeHistogram& compute() const { return compute_; }
+  void ResetCompute() { compute_ = ComputeHistogram{}; }
 
  private:
   void TakeCommands(std::int64_t now_ns);

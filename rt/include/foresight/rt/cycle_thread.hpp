@@ -17,6 +17,10 @@ namespace foresight::rt {
 
 struct CycleConfig {
   Nanoseconds period{4'000'000};  // the drives' 250 Hz
+  // Where the deadlines fall: at multiples of the period on the clock plus this (0 to period - 1),
+  // the first one at least a period after Start; negative: one period after Start, wherever that
+  // is. (With a period that is a multiple of the kernel's tick, this is the phase to the tick.)
+  Nanoseconds phase{-1};
   RealtimeOptions realtime{};
 };
 
@@ -45,8 +49,8 @@ struct CycleStats {
 
 class CycleThread {
  public:
-  // The clock must outlive the thread. Throws std::invalid_argument for a non-positive period or
-  // bad real-time options.
+  // The clock must outlive the thread. Throws std::invalid_argument for a non-positive period, a
+  // phase of a period or more, or bad real-time options.
   CycleThread(Clock& clock, const CycleConfig& config);
   ~CycleThread();  // stops
   CycleThread(const CycleThread&) = delete;
