@@ -99,6 +99,7 @@ void RegisterBench(CLI::App& app) {
   RegisterBenchRetrieval(*bench);
   RegisterBenchPerception(*bench);
   RegisterBenchReplay(*bench);
+  RegisterBenchRt(*bench);
 }
 
 }  // namespace foresight::apps

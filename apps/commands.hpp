@@ -28,5 +28,6 @@ void RegisterBenchCan(CLI::App& bench);
 void RegisterBenchModel(CLI::App& bench);
 void RegisterBenchRetrieval(CLI::App& bench);
 void RegisterBenchPerception(CLI::App& bench);
+void RegisterBenchRt(CLI::App& bench);
 
 }  // namespace foresight::apps

@@ -10,6 +10,7 @@ add_library(foresight_bench
   src/push_dataset.cpp
   src/replay_bench.cpp
   src/retrieval.cpp
+  src/rt_bench.cpp
   src/sim_bench.cpp
   src/sim_robot.cpp
   src/summary.cpp

@@ -60,7 +60,14 @@ ControllerReport Controller::Run() {
   ControllerReport report;
   // Lockstep: time starts when the mission has sent its first command.
   if (lockstep_ != nullptr) lockstep_->Hold(true);
+  // Locked memory first (pages touched from here on stay resident), then the cycle's thread.
+  const RealtimeReport memory = config_.realtime.lock_memory ? LockProcessMemory() : RealtimeReport{};
   report.realtime = thread_.Start(cycle_);
+  report.realtime.memory_locked = memory.memory_locked;
+  report.realtime.warnings.insert(report.realtime.warnings.begin(), memory.warnings.begin(), memory.warnings.end());
+  if (log_) {
+    for (const std::string& w : report.realtime.warnings) log_("warning: " + w);
+  }
   report.start_ns = clock_.Now().time_since_epoch().count();
   report.mission = mission_.Run();
   report.end_ns = clock_.Now().time_since_epoch().count();

@@ -47,7 +47,11 @@ class Controller {
   ControllerReport Run();
   // From any thread or a signal handler: latch an e-stop (the mission then ends with a fault).
   void RequestEStop() { cycle_.RequestEStop(); }
-  void SetLog(MissionLog log) { mission_.SetLog(std::move(log)); }
+  // The mission's lines, and the real-time settings refused at start (one "warning: " line each).
+  void SetLog(MissionLog log) {
+    log_ = log;
+    mission_.SetLog(std::move(log));
+  }
   void SetDecisionHook(DecisionHook hook) { mission_.SetDecisionHook(std::move(hook)); }
   // What goes through the transport, the observer and the planner is told to `sink` (a run
   // recorder); set before Run, null to stop. The sink must outlive Run.
@@ -61,6 +65,7 @@ class Controller {
 
  private:
   ControllerConfig config_;
+  MissionLog log_;
   Clock& clock_;
   VirtualClock* lockstep_;
   drivers::Ur5eKinematics kinematics_;
