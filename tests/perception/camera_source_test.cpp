@@ -1,9 +1,11 @@
 // Camera sources: PNG replay with camera.json, and frames through shared memory (the bridge's
 // writer and the controller's reader in one process, in turn).
 #include "foresight/perception/camera_source.hpp"
+
 #include "foresight/perception/shm_camera.hpp"
 
 #include "alloc_counter.hpp"
+#include "test_files.hpp"
 #include "frames.hpp"
 
 #include <fcntl.h>
@@ -19,6 +21,8 @@
 namespace foresight::perception {
 namespace {
 
+using foresight::testing::TempDir;
+
 namespace fs = std::filesystem;
 using test::Block;
 using test::Render;
@@ -30,14 +34,6 @@ std::string ErrorOf(const std::function<void()>& f) {
     return e.what();
   }
   return "";
-}
-
-// A fresh directory under the test's temporary folder.
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("foresight-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
 }
 
 sim_hil::RgbdFrame Scene(double target_x) {

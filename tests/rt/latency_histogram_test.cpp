@@ -1,6 +1,7 @@
 #include "foresight/rt/latency_histogram.hpp"
 
 #include "alloc_counter.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -18,17 +19,9 @@
 namespace foresight::rt {
 namespace {
 
-constexpr std::int64_t kUs = 1000, kMs = 1'000'000, kS = 1'000'000'000;
+using foresight::testing::ErrorOf;
 
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+constexpr std::int64_t kUs = 1000, kMs = 1'000'000, kS = 1'000'000'000;
 
 // The true percentile at the rank Snapshot uses: ceil(q·n), at least 1.
 std::int64_t Reference(const std::vector<std::int64_t>& sorted, std::uint64_t num, std::uint64_t den) {

@@ -1,5 +1,7 @@
 #include "foresight/rt/latency_report.hpp"
 
+#include "test_files.hpp"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -14,26 +16,11 @@
 namespace foresight::rt {
 namespace {
 
+using foresight::testing::ErrorOf;
+using foresight::testing::TempDir;
+
 namespace fs = std::filesystem;
 constexpr std::int64_t kUs = 1000, kMs = 1'000'000;
-
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
-
-// A fresh directory under the test's temporary folder.
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("foresight-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 void WriteText(const fs::path& file, const std::string& text) { std::ofstream(file) << text; }
 std::string ReadText(const fs::path& file) {

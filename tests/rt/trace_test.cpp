@@ -1,6 +1,7 @@
 #include "foresight/rt/trace.hpp"
 
 #include "alloc_counter.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -18,26 +19,11 @@
 namespace foresight::rt {
 namespace {
 
+using foresight::testing::ErrorOf;
+using foresight::testing::TempDir;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
-
-// A fresh directory under the test's temporary folder.
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("foresight-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 json ReadJson(const fs::path& path) {
   std::ifstream in(path);
