@@ -41,6 +41,7 @@ struct RunOptions {
   std::string json;
   std::string record;   // an MCAP run log (rt/run_recorder.hpp)
   std::string profile;  // a folder for latency.json, trace.json, latency.png
+  bool record_every_frame = false;
 };
 
 // --profile: the controller's trace rings drained into one trace while it runs (a ring that
@@ -173,7 +174,9 @@ std::unique_ptr<rt::RunRecorder> StartRecording(rt::Controller& controller, cons
   if (opt.record.empty()) return nullptr;
   std::unique_ptr<rt::RunRecorder> recorder;
   try {
-    recorder = std::make_unique<rt::RunRecorder>(opt.record);
+    rt::RunRecorderOptions options;
+    options.every_frame = opt.record_every_frame;
+    recorder = std::make_unique<rt::RunRecorder>(opt.record, options);
   } catch (const rt::McapError& e) {
     throw CommandError(std::string("run --record: ") + e.what());
   }
@@ -316,6 +319,7 @@ void Run(const RunOptions& opt) {
     }
   }();
   if (opt.sim && opt.scenario.empty()) throw CommandError("run --sim: --scenario FILE is required");
+  if (opt.record_every_frame && opt.record.empty()) throw CommandError("run: --record-every-frame needs --record FILE.mcap");
   if (!opt.sim && !opt.scenario.empty()) throw CommandError("run: --scenario needs --sim (on the robot the camera shows the scene)");
   // The episode's planner, as bench retrieval makes it (threads, grasp threshold, seed = trial).
   const RunPlanner run = PrepareRun(&config, {opt.budget_ms, opt.threads, opt.iterations, opt.trial});
@@ -348,6 +352,8 @@ void RegisterRun(CLI::App& app) {
   sub->add_option("--profile", opt->profile, "Write latency.json, trace.json (Perfetto) and latency.png to this folder");
   sub->add_option("--record", opt->record, "Record the run (every input, decision and CAN frame) to this MCAP file; "
                                            "foresight replay re-runs it");
+  sub->add_flag("--record-every-frame", opt->record_every_frame,
+                "With --record: every perceived camera frame, not only those the mission decided on");
   sub->callback([opt]() { Run(*opt); });
 }
 

@@ -137,7 +137,11 @@ void RunRecorder::OnObservation(std::int64_t asked_ns, std::int64_t returned_ns,
 
 void RunRecorder::OnFrame(const perception::CameraFrame& frame) {
   std::unique_lock<std::mutex> lock(frame_mutex_, std::try_to_lock);
-  if (!lock.owns_lock()) return;  // the writer has the kept frame: this one is not kept
+  // The writer has the kept frame, or (every frame) has not written it yet: this one is not kept.
+  if (!lock.owns_lock() || (options_.every_frame && kept_capture_ns_ >= 0)) {
+    if (options_.every_frame) frames_dropped_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
   frame.input.depth.copyTo(kept_.input.depth);
   frame.input.rgb.copyTo(kept_.input.rgb);
   kept_.capture_ns = frame.capture_ns;
@@ -146,19 +150,23 @@ void RunRecorder::OnFrame(const perception::CameraFrame& frame) {
 
 void RunRecorder::WriteFrame(const Observation& seen) {
   const std::lock_guard<std::mutex> lock(frame_mutex_);
-  if (kept_capture_ns_ < 0 || kept_capture_ns_ != seen.capture_ns) return;
+  if (kept_capture_ns_ >= 0 && kept_capture_ns_ == seen.capture_ns) WriteKeptFrame();
+}
+
+void RunRecorder::WriteKeptFrame() {
+  const std::int64_t t_ns = kept_capture_ns_;
   auto image = [&](std::uint16_t channel, const cv::Mat& m, bool rgb) {
     if (m.empty()) return;
     std::vector<std::uint8_t> png;
     cv::Mat bgr;
     if (rgb) cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
     if (!cv::imencode(".png", rgb ? bgr : m, png)) return;
-    WriteJson(channel, seen.capture_ns,
-              {{"timestamp", FoxgloveTime(seen.capture_ns)}, {"frame_id", "camera"}, {"data", Base64(png)}, {"format", "png"}});
+    WriteJson(channel, t_ns, {{"timestamp", FoxgloveTime(t_ns)}, {"frame_id", "camera"}, {"data", Base64(png)}, {"format", "png"}});
   };
   image(channels_.depth, kept_.input.depth, false);
   image(channels_.color, kept_.input.rgb, true);
   kept_capture_ns_ = -1;
+  frames_written_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void RunRecorder::OnDecision(const DecisionRecord& d) {
@@ -181,6 +189,10 @@ void RunRecorder::WriteJson(std::uint16_t channel, std::int64_t t_ns, const json
 
 void RunRecorder::Drain() {
   const std::lock_guard<std::mutex> lock(mutex_);
+  if (options_.every_frame) {
+    const std::lock_guard<std::mutex> frame_lock(frame_mutex_);
+    if (kept_capture_ns_ >= 0) WriteKeptFrame();
+  }
   CanLogEntry e;
   while (can_.TryPop(&e)) {
     if (e.kind == CanLogEntry::Kind::kSent) {
@@ -219,6 +231,8 @@ void RunRecorder::Finish(json summary) {
   if (drain_.joinable()) drain_.join();
   Drain();
   summary["can_entries_dropped"] = can_.dropped();
+  summary["camera_frames_written"] = frames_written_.load();
+  summary["camera_frames_dropped"] = frames_dropped_.load();
   const std::lock_guard<std::mutex> lock(mutex_);
   WriteJson(channels_.summary, summary.value("end_ns", std::int64_t{0}), summary);
   writer_.Close();

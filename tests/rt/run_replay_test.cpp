@@ -11,9 +11,11 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <set>
 
 namespace foresight::rt {
@@ -127,6 +129,45 @@ TEST(ControllerProfile, SeesEachDecisionEachMotionAndTheMissionsPhases) {
   std::vector<TraceRecord> worker;
   p.planner_rings[0]->DrainInto(worker);
   EXPECT_EQ(worker.size(), actions);
+}
+
+TEST(RunRecorder, EveryFrameOnRequestAndAFrameThatCameTooSoonIsCounted) {
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / "foresight-recorder-frames.mcap";
+  RunRecorderOptions options;
+  options.every_frame = true;
+  options.drain_period = std::chrono::milliseconds(500);  // the writer stays away while the frames come
+  perception::CameraFrame frame;
+  frame.input.depth = cv::Mat(4, 6, CV_16UC1, cv::Scalar(700));
+  frame.input.rgb = cv::Mat(4, 6, CV_8UC3, cv::Scalar(10, 20, 30));
+  {
+    RunRecorder recorder(path, options);
+    recorder.WriteMetadata("foresight", {{"lockstep", "1"}});
+    frame.capture_ns = 1000;
+    recorder.OnFrame(frame);  // kept until the writer takes it
+    frame.capture_ns = 2000;
+    recorder.OnFrame(frame);  // the first one still waits: dropped
+    recorder.Finish(nlohmann::json::object());
+  }
+  const McapContents log = ReadMcap(path);
+  std::map<std::uint16_t, std::string> topics;
+  for (const McapChannel& c : log.channels) topics[c.id] = c.topic;
+  int depth = 0, color = 0;
+  nlohmann::json summary;
+  for (const McapMessage& m : log.messages) {
+    depth += topics[m.channel_id] == "/camera/depth" ? 1 : 0;
+    color += topics[m.channel_id] == "/camera/color" ? 1 : 0;
+    if (topics[m.channel_id] == kTopicSummary) summary = nlohmann::json::parse(m.data.begin(), m.data.end());
+    if (topics[m.channel_id] == "/camera/depth") {
+      const nlohmann::json image = nlohmann::json::parse(m.data.begin(), m.data.end());
+      EXPECT_EQ(image["format"], "png");
+      EXPECT_EQ(image["timestamp"]["nsec"], 1000);
+    }
+  }
+  EXPECT_EQ(depth, 1);
+  EXPECT_EQ(color, 1);
+  EXPECT_EQ(summary["camera_frames_written"], 1);
+  EXPECT_EQ(summary["camera_frames_dropped"], 1);
+  std::filesystem::remove(path);
 }
 
 TEST(RunReplay, AFileThatIsNotARunLogIsAnErrorNamingIt) {

@@ -46,6 +46,9 @@ struct RunRecorderOptions {
   std::size_t can_queue_entries = std::size_t{1} << 17;  // ~0.5 s of traffic at 250 Hz with margin
   std::chrono::milliseconds drain_period{20};
   std::chrono::milliseconds flush_period{1000};
+  // Every perceived frame, not only those of observations (the drain thread encodes them; a
+  // frame that comes while the previous one is still waiting is dropped and counted).
+  bool every_frame = false;
 };
 
 class RunRecorder final : public RunSink, public FrameTap {
@@ -90,8 +93,10 @@ class RunRecorder final : public RunSink, public FrameTap {
   std::mutex mutex_;  // the writer, between the drain thread and the mission thread
   std::mutex frame_mutex_;  // kept_: try-locked by the perception thread
   perception::CameraFrame kept_;
-  std::int64_t kept_capture_ns_ = -1;
-  void WriteFrame(const Observation& seen);  // mutex_ held
+  std::int64_t kept_capture_ns_ = -1;  // the kept frame's, until written; -1: none waiting
+  std::atomic<std::uint64_t> frames_written_{0}, frames_dropped_{0};
+  void WriteFrame(const Observation& seen);   // mutex_ held
+  void WriteKeptFrame();                       // mutex_ and frame_mutex_ held
   std::atomic<bool> stop_{false};
   bool finished_ = false;
   std::thread drain_;
