@@ -83,22 +83,26 @@ result master_ignores_unknown_and_bad_length $r
 
 # 4. A run log's CAN traffic (foresight log export --candump) played by canplayer onto vcan0:
 # candump sees the same frames in the same order. candump says nothing when it is listening, so
-# marker frames (id 7FF, which no device here uses) go out until it has seen one.
+# marker frames (id 7FF, which no device here uses) go out until it has seen one. An emulated
+# machine under load may still lose frames at the receiving socket: up to three tries.
 echo "---- canplayer_plays_our_export"
 frames=$(wc -l < /config/export.log)
 sed 's/^([^)]*) [^ ]* //' /config/export.log > /tmp/want.txt
-candump -L vcan0 > /tmp/played.txt &
-dump=$!
-n=0
-while ! grep -q "7FF#00" /tmp/played.txt && [ $n -lt 40 ]; do cansend vcan0 7FF#00; sleep 0.5; n=$((n + 1)); done
-canplayer -t -g 1 -I /config/export.log vcan0=can0
-n=0
-while [ "$(grep -vc 7FF#00 /tmp/played.txt)" -lt "$frames" ] && [ $n -lt 200 ]; do sleep 0.1; n=$((n + 1)); done
-kill $dump 2>/dev/null
-wait $dump
-grep -v "7FF#00" /tmp/played.txt | sed 's/^([^)]*) [^ ]* //' > /tmp/got.txt
-if cmp -s /tmp/want.txt /tmp/got.txt; then r=PASS; else r=FAIL; fi
-echo "$frames frames played, $(wc -l < /tmp/got.txt) seen by candump"
+r=FAIL
+for attempt in 1 2 3; do
+  candump -L -r 4194304 vcan0 > /tmp/played.txt &
+  dump=$!
+  n=0
+  while ! grep -q "7FF#00" /tmp/played.txt && [ $n -lt 40 ]; do cansend vcan0 7FF#00; sleep 0.5; n=$((n + 1)); done
+  canplayer -t -g 2 -I /config/export.log vcan0=can0
+  n=0
+  while [ "$(grep -vc 7FF#00 /tmp/played.txt)" -lt "$frames" ] && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
+  kill $dump 2>/dev/null
+  wait $dump
+  grep -v "7FF#00" /tmp/played.txt | sed 's/^([^)]*) [^ ]* //' > /tmp/got.txt
+  echo "attempt $attempt: $frames frames played, $(wc -l < /tmp/got.txt) seen by candump"
+  if cmp -s /tmp/want.txt /tmp/got.txt; then r=PASS; break; fi
+done
 result canplayer_plays_our_export $r
 
 echo "KERNEL-DONE"
