@@ -82,3 +82,8 @@ foreach(_t latency_histogram trace)
 endforeach()
 target_link_libraries(rt_trace_test PRIVATE nlohmann_json::nlohmann_json)
 foresight_add_test(NAME rt_latency_report_test SOURCES rt/latency_report_test.cpp LIBS foresight::rt)
+# Wireshark's CANopen dissector (tshark) judges a recorded run's CAN traffic (skipped without tshark).
+add_test(NAME canopen_wireshark_judge
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can/wireshark_judges_canopen.sh $<TARGET_FILE:foresight>
+                 ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/simple/testo01.txt ${CMAKE_CURRENT_BINARY_DIR}/can-judge)
+set_tests_properties(canopen_wireshark_judge PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 300)
