@@ -20,6 +20,16 @@ void AddPredictionErrors(const rt::PushPrediction& prediction, EpisodeResult* r)
 
 }  // namespace
 
+rt::ControllerConfig EpisodeControllerConfig(const EpisodeConfig& config) {
+  rt::ControllerConfig cc;
+  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
+  cc.mission.max_actions = config.max_actions;
+  cc.mission.budget =
+      anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);
+  cc.mission.push_params = config.params;  // the planner's model predicts each push
+  return cc;
+}
+
 EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
                                    const EpisodeConfig& config, const std::optional<sim_hil::CameraConfig>& camera) {
   EpisodeResult r = EpisodeHeader(scenario, suite, trial, config);
@@ -28,12 +38,7 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
 
-  rt::ControllerConfig cc;
-  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
-  cc.mission.max_actions = config.max_actions;
-  cc.mission.budget =
-      anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);
-  cc.mission.push_params = config.params;  // the planner's model predicts each push
+  const rt::ControllerConfig cc = EpisodeControllerConfig(config);
   // Perceived objects are planned with the world's collision margin, as the harness plans them.
   std::optional<rt::CameraObserverConfig> seeing;
   if (camera) seeing = rt::CameraObserverSettings(rt::CameraSourceConfig{}, config.collision_margin_m);

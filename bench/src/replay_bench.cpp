@@ -24,15 +24,6 @@ std::string FileText(const std::filesystem::path& path) {
 
 }  // namespace
 
-rt::ControllerConfig EpisodeControllerConfig(const EpisodeConfig& config) {
-  rt::ControllerConfig cc;
-  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
-  cc.mission.max_actions = config.max_actions;
-  cc.mission.budget = anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);
-  cc.mission.push_params = config.params;
-  return cc;
-}
-
 RecordedRun RecordControllerEpisode(const sim_hil::Scenario& scenario, int trial, const EpisodeConfig& config,
                                     const std::optional<sim_hil::CameraConfig>& camera, const std::filesystem::path& path) {
   sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});

@@ -4,6 +4,7 @@
 
 #include "foresight/anytime_mcts/planner_factory.hpp"
 #include "foresight/bench/retrieval.hpp"
+#include "foresight/bench/sim_robot.hpp"
 #include "foresight/bench/stats.hpp"
 #include "foresight/drivers/motion.hpp"
 #include "foresight/drivers/robot_hardware.hpp"
@@ -236,20 +237,6 @@ class TempDir {
 // ---------------------------------------------------------------------------------------------
 // The cycle under test
 
-// The emulated axes start with the tool at home, pointing down, the base turned to face +x (as
-// the simulated robot's).
-sim_hil::DriveEmulatorOptions EmulatorOptions(const drivers::DeviceConfig& config, const Eigen::Vector3d& home_B_m) {
-  const drivers::Ur5eKinematics kinematics(config.arm.tool_length_m);
-  drivers::JointVector q_ref, q;
-  q_ref << models::kPi, -1.6, 1.6, -1.57, -1.57, 0.0;
-  if (!kinematics.Inverse(drivers::Ur5eKinematics::TopDownPose(home_B_m, 0.0), q_ref, q)) {
-    throw std::runtime_error("bench rt: the home pose is out of the arm's reach");
-  }
-  sim_hil::DriveEmulatorOptions o;
-  for (int j = 0; j < drivers::kArmJoints; ++j) o.initial_joint_rad[static_cast<std::size_t>(j)] = q[j];
-  return o;
-}
-
 // The controller's cycle on the wall clock against the drive emulators: the hardware interface,
 // motion generator and ControlCycle of rt::Controller on a CycleThread, the emulators advanced at
 // the end of each cycle as in lockstep. Each wake-up latency goes into a sample array allocated
@@ -265,7 +252,7 @@ class CycleUnderTest final : public rt::CycleTask, public rt::LockstepPlant {
         master_(bus_.AddPort()),
         drive_port_(bus_.AddPort()),
         hardware_(config_, master_),
-        drives_(config_, drive_port_, EmulatorOptions(config_, o.home_B_m)),
+        drives_(config_, drive_port_, HomeEmulatorOptions(config_, o.home_B_m)),
         kinematics_(config_.arm.tool_length_m),
         motion_(kinematics_, drivers::MotionLimitsFromConfig(config_), 1.0 / config_.bus.cycle_rate_hz),
         commands_(16),

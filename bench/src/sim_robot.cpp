@@ -10,12 +10,10 @@
 #include <thread>
 
 namespace foresight::bench {
-namespace {
 
-// The emulated axes start where the arm would stand with its tool at home, pointing down, the
-// elbow up (the base turned to face +x: nearer q1 = 0 the solution folds the elbow down onto
-// the table, where the safety check refuses every move).
-sim_hil::DriveEmulatorOptions EmulatorOptions(const drivers::DeviceConfig& config, const Eigen::Vector3d& home_B_m) {
+// The base turned to face +x: nearer q1 = 0 the solution folds the elbow down onto the table,
+// where the safety check refuses every move.
+sim_hil::DriveEmulatorOptions HomeEmulatorOptions(const drivers::DeviceConfig& config, const Eigen::Vector3d& home_B_m) {
   const drivers::Ur5eKinematics kinematics(config.arm.tool_length_m);
   drivers::JointVector q_ref, q;
   q_ref << models::kPi, -1.6, 1.6, -1.57, -1.57, 0.0;
@@ -27,6 +25,8 @@ sim_hil::DriveEmulatorOptions EmulatorOptions(const drivers::DeviceConfig& confi
   o.initial_opening_mm = 1000.0 * sim_hil::kGripperMaxOpening_m;
   return o;
 }
+
+namespace {
 
 void HashFrame(const drivers::CanFrame& f, std::uint64_t* h) {
   auto mix = [h](std::uint64_t byte) { *h = (*h ^ byte) * 1099511628211ull; };
@@ -48,7 +48,7 @@ SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, 
       kinematics_(config.arm.tool_length_m),
       drive_port_(bus.AddPort()),
       listener_(bus.AddPort()),
-      drives_(config, drive_port_, EmulatorOptions(config, options.home_B_m)),
+      drives_(config, drive_port_, HomeEmulatorOptions(config, options.home_B_m)),
       gripper_node_(config.GripperNode()),
       renderer_(options.camera) {
   if (gripper_node_ < 0) throw std::runtime_error("sim robot: the device configuration has no gripper");

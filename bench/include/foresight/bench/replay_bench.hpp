@@ -20,12 +20,11 @@ struct RecordedRun {
   std::uint64_t can_entries_dropped = 0;
 };
 
-// One episode of `scenario` (trial `trial`) through the controller, recorded to `path`; with a
-// camera configuration the controller sees rendered frames through its perception thread.
+// One episode of `scenario` (trial `trial`) through the controller (EpisodeControllerConfig),
+// recorded to `path`; with a camera configuration the controller sees rendered frames through
+// its perception thread.
 RecordedRun RecordControllerEpisode(const sim_hil::Scenario& scenario, int trial, const EpisodeConfig& config,
                                     const std::optional<sim_hil::CameraConfig>& camera, const std::filesystem::path& path);
-// The controller configuration RecordControllerEpisode runs (and a replay must run).
-rt::ControllerConfig EpisodeControllerConfig(const EpisodeConfig& config);
 
 struct ReplayBenchOptions {
   std::string suite = "vft-hard";

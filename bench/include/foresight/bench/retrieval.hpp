@@ -2,6 +2,7 @@
 // budget, push or grasp, repeat; and the benchmark sweep over suites with sharding and merging.
 #pragma once
 
+#include "foresight/rt/controller.hpp"
 #include "foresight/rt/observer.hpp"
 #include "foresight/sim_hil/rgbd_camera.hpp"
 
@@ -181,6 +182,9 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
 // perception thread. Reasons as RunEpisode's, or the mission's fault / timeout reasons.
 EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
                                    const EpisodeConfig& config, const std::optional<sim_hil::CameraConfig>& camera = std::nullopt);
+// The controller configuration such an episode runs (the default drives, the episode's action
+// cap, decision budget and push model); a replay of its log runs the same.
+rt::ControllerConfig EpisodeControllerConfig(const EpisodeConfig& config);
 
 // The planner an episode uses: anytime_mcts::MakePlanner with the episode's threads, grasp
 // threshold, seed and development overrides.

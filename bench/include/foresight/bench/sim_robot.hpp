@@ -39,6 +39,10 @@
 
 namespace foresight::bench {
 
+// The emulated axes at power-up: the tool at `home_B_m` pointing down, the elbow up, the gripper
+// open (the simulated robot's start; bench rt's too).
+sim_hil::DriveEmulatorOptions HomeEmulatorOptions(const drivers::DeviceConfig& config, const Eigen::Vector3d& home_B_m);
+
 struct SimRobotOptions {
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();  // the arm's base in the world (published: the origin)
   Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};               // tool point at power-up

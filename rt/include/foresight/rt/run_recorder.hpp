@@ -43,7 +43,7 @@ inline constexpr const char* kTopicScene = "/scene";
 inline constexpr const char* kTopicSummary = "/summary";
 
 struct RunRecorderOptions {
-  std::size_t can_queue_entries = std::size_t{1} << 17;  // ~0.5 s of traffic at 250 Hz with margin
+  std::size_t can_queue_entries = std::size_t{1} << 17;  // many drain periods of a busy bus
   std::chrono::milliseconds drain_period{20};
   std::chrono::milliseconds flush_period{1000};
   // Every perceived frame, not only those of observations (the drain thread encodes them; a
