@@ -8,6 +8,7 @@ add_library(foresight_drivers
   src/canopen_master.cpp
   src/cia402.cpp
   src/device_config.cpp
+  src/fault_transport.cpp
   src/gripper_drive.cpp
   src/motion.cpp
   src/robot_hardware.cpp

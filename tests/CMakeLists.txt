@@ -15,6 +15,7 @@ foresight_add_test(NAME sim_hil_dense_generator_test SOURCES sim_hil/dense_gener
 
 # drivers: codecs, transports, CANopen master, CiA 402, kinematics, motion (virtual time).
 foreach(_t can_frame can_transport virtual_can_bus cannelloni canopen_codec cia402 device_config bus_load sdo_client
+           fault_transport
            ur5e_kinematics motion gripper_drive)
   foresight_add_test(NAME drivers_${_t}_test SOURCES drivers/${_t}_test.cpp LIBS foresight::drivers)
 endforeach()
@@ -36,6 +37,8 @@ foreach(_header rgbd_input point_cloud heightmap foreground segmentation instanc
 endforeach()
 foresight_add_test(NAME perception_camera_source_test SOURCES perception/camera_source_test.cpp
                    LIBS foresight::perception foresight::sim_hil opencv_imgcodecs opencv_imgproc)
+foresight_add_test(NAME perception_shm_camera_test SOURCES perception/shm_camera_test.cpp
+                   LIBS foresight::perception foresight::sim_hil opencv_imgcodecs opencv_imgproc LABELS threaded)
 foresight_add_test(NAME anytime_mcts_planner_test SOURCES anytime_mcts/planner_test.cpp LIBS foresight::anytime_mcts
                    LABELS threaded)
 foresight_add_test(NAME anytime_mcts_thread_pool_test SOURCES anytime_mcts/thread_pool_test.cpp LIBS foresight::anytime_mcts
