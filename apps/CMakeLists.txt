@@ -20,6 +20,7 @@ add_executable(foresight
   cmd_run.cpp
   run_setup.cpp
   cmd_sim.cpp
+  cmd_sim_hil.cpp
   snapshot.cpp
   trace_picture.cpp)
 target_link_libraries(foresight PRIVATE

@@ -8,20 +8,25 @@
 
 #include "foresight/anytime_mcts/planner_factory.hpp"
 #include "foresight/bench/retrieval.hpp"
+#include "foresight/bench/hil_simulator.hpp"
 #include "foresight/bench/sim_robot.hpp"
+#include "foresight/drivers/udp_can_transport.hpp"
 #include "foresight/drivers/socketcan_transport.hpp"
 #include "foresight/perception/shm_camera.hpp"
 #include "foresight/rt/camera_observer.hpp"
 #include "foresight/rt/robot_config.hpp"
 #include "foresight/rt/run_recorder.hpp"
+#include "foresight/rt/sim_link.hpp"
 #include "foresight/sim_hil/scenario.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <functional>
 #include <chrono>
 #include <thread>
 #include <csignal>
+#include <unistd.h>
 #include <cstdio>
 
 namespace foresight::apps {
@@ -42,6 +47,12 @@ struct RunOptions {
   std::string record;   // an MCAP run log (rt/run_recorder.hpp)
   std::string profile;  // a folder for latency.json, trace.json, latency.png
   bool record_every_frame = false;
+  std::string can;             // overrides robot.yaml's can.interface: an interface, "udp" or "udp:L:HOST:R"
+  bool lockstep = false;       // with --can udp: in lockstep with foresight sim-hil
+  std::string clock_segment = "/foresight-sim-clock";
+  std::string camera_segment;  // overrides robot.yaml's camera.segment
+  double wait_s = 10.0;        // how long to wait for the simulator
+  std::string sim_config;      // with --sim: the streaming simulator of sim-hil, in this process
 };
 
 // --profile: the controller's trace rings drained into one trace while it runs (a ring that
@@ -199,7 +210,8 @@ std::unique_ptr<rt::RunRecorder> StartRecording(rt::Controller& controller, cons
 // Runs the controller to the end of the mission, printing as it goes; a failed retrieval is an
 // error (exit status 1), the last line says what happened.
 void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planner, int cycle_cpu, const RunOptions& opt,
-             const std::string& what, const rt::RobotConfig& config, rt::CameraObserver* camera) {
+             const std::string& what, const rt::RobotConfig& config, rt::CameraObserver* camera,
+             const std::function<void(nlohmann::json*)>& amend = {}) {
   const anytime_mcts::WorkerAffinity placement = planner.worker_affinity();
   if (!placement.warning.empty()) std::fprintf(stderr, "warning: %s\n", placement.warning.c_str());
   std::printf("%s\n", PlannerPlacement(placement, cycle_cpu).c_str());
@@ -222,7 +234,8 @@ void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planne
               static_cast<long long>(report.cycle.cycles), static_cast<long long>(report.cycle.overruns),
               1e-9 * static_cast<double>(report.end_ns - report.start_ns));
   profiling.Write();
-  const nlohmann::json summary = Summary(report, what, placement);
+  nlohmann::json summary = Summary(report, what, placement);
+  if (amend) amend(&summary);
   if (!opt.json.empty()) WriteJson(opt.json, summary);
   if (recorder) {
     controller.SetRunSink(nullptr);
@@ -259,33 +272,130 @@ std::unique_ptr<perception::CameraSource> OpenCamera(const rt::CameraSourceConfi
   }
 }
 
-// On the robot: the camera source, SocketCAN and the wall clock; the cycle thread asks for its
-// real-time settings and warns once for each one refused.
-void RunOnRobot(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
-                anytime_mcts::PlannerKind kind) {
-  const std::unique_ptr<perception::CameraSource> camera = OpenCamera(config.camera);
-  rt::CameraObserver observer(*camera, rt::CameraObserverSettings(config.camera));
-  drivers::SocketCanOptions can;
-  can.interface = config.can_interface;
-  std::unique_ptr<drivers::SocketCanTransport> bus;
+// The controller's CAN link: SocketCAN on the configured (or --can) interface, or CAN over UDP
+// (a simulator process, or cannelloni to a bus elsewhere).
+std::unique_ptr<drivers::CanTransport> OpenCan(const rt::RobotConfig& config, const RunOptions& opt, std::string* where) {
+  const std::string can = opt.can.empty() ? config.can_interface : opt.can;
   try {
-    bus = std::make_unique<drivers::SocketCanTransport>(can);
+    if (can == "udp" || can.rfind("udp:", 0) == 0) {
+      const drivers::UdpCanOptions o = bench::ParseUdpLink(can, 20001, "127.0.0.1", 20000);
+      *where = "CAN over UDP :" + std::to_string(o.local_port) + " -> " + o.remote_address + ":" + std::to_string(o.remote_port);
+      return std::make_unique<drivers::UdpCanTransport>(o);
+    }
+    drivers::SocketCanOptions o;
+    o.interface = can;
+    *where = can;
+    return std::make_unique<drivers::SocketCanTransport>(o);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(std::string("run --can: ") + e.what());
   } catch (const std::runtime_error& e) {
     throw CommandError(std::string("run: ") + e.what() + " (is the interface up? see docs/controller.md)");
   }
+}
+
+// On the robot: the camera source, the CAN link and the wall clock; the cycle thread asks for its
+// real-time settings and warns once for each one refused.
+void RunOnRobot(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
+                anytime_mcts::PlannerKind kind) {
+  if (!opt.camera_segment.empty()) config.camera.segment = opt.camera_segment;
+  const std::unique_ptr<perception::CameraSource> camera = OpenCamera(config.camera);
+  rt::CameraObserver observer(*camera, rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.0)));
+  std::string where;
+  const std::unique_ptr<drivers::CanTransport> bus = OpenCan(config, opt, &where);
   rt::WallClock clock;
   rt::ControllerConfig cc = config.controller;
   cc.trace = !opt.profile.empty();
   rt::Controller controller(cc, *bus, clock, observer, planner);
   observer.SetProfile(&controller.profile(), /*capture_on_monotonic_clock=*/true);
-  std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", config.can_interface.c_str(),
+  std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", where.c_str(),
               camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
               config.threads);
   Execute(controller, planner, config.controller.realtime.cpu, opt, camera->name(), config, &observer);
 }
 
+// In lockstep with foresight sim-hil in another process: CAN over UDP, the clock segment, the
+// simulator's camera ring (rt/sim_link.hpp). Real-time scheduling is off: lockstep buys nothing.
+void RunLockstepHil(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
+                    anytime_mcts::PlannerKind kind) {
+  const std::string can = opt.can.empty() ? "udp" : opt.can;
+  drivers::UdpCanOptions udp;
+  try {
+    udp = bench::ParseUdpLink(can, 20001, "127.0.0.1", 20000);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(std::string("run --lockstep: ") + e.what());
+  }
+  rt::ControllerConfig cc = config.controller;
+  cc.realtime.fifo_priority = 0;
+  cc.realtime.lock_memory = false;
+  cc.trace = !opt.profile.empty();
+  const std::string segment = opt.camera_segment.empty() ? config.camera.segment : opt.camera_segment;
+  try {
+    drivers::UdpCanTransport link_can(udp);
+    rt::VirtualClock clock{rt::TimePoint(rt::Nanoseconds(0))};
+    std::printf("run: waiting up to %g s for the simulator on %s\n", opt.wait_s, opt.clock_segment.c_str());
+    std::fflush(stdout);
+    rt::SimLink link(opt.clock_segment, link_can, cc.devices.bus.CyclePeriodNs(), static_cast<std::int64_t>(opt.wait_s * 1e9));
+    perception::ShmCameraSource source(segment);
+    rt::LockstepCamera camera(source, link, clock);
+    rt::CameraObserver observer(camera, rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.001)));
+    rt::Controller controller(cc, link_can, clock, observer, planner, &camera, &clock);
+    observer.SetProfile(&controller.profile(), /*capture_on_monotonic_clock=*/false);
+    std::printf("run: simulator process in lockstep, CAN over UDP :%u -> %s:%u, camera %s, %s, %s per decision, %d thread(s)\n",
+                static_cast<unsigned>(udp.local_port), udp.remote_address.c_str(), static_cast<unsigned>(udp.remote_port),
+                source.name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
+                config.threads);
+    Execute(controller, planner, config.controller.realtime.cpu, opt, source.name(), config, &observer);
+    const rt::SimLinkStats s = link.stats();
+    std::printf("simulator link: %llu period(s), %llu unanswered, %llu frame(s) missing\n",
+                static_cast<unsigned long long>(s.periods), static_cast<unsigned long long>(s.lost_answers),
+                static_cast<unsigned long long>(s.missing_frames));
+  } catch (const perception::CameraError& e) {
+    throw CommandError(std::string("run --lockstep: camera: ") + e.what());
+  } catch (const CommandError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw CommandError(std::string("run --lockstep: ") + e.what());
+  }
+}
+
+// --sim --sim-config: foresight sim-hil's simulated robot, streaming camera ring included, in this
+// process (the in-process twin of a two-process HIL run).
+void RunStreamingTwin(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
+                      anytime_mcts::PlannerKind kind) {
+  const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
+  bench::HilConfig hil = [&] {
+    try {
+      return bench::LoadHilConfig(opt.sim_config);
+    } catch (const bench::HilConfigError& e) {
+      throw CommandError(e.what());
+    }
+  }();
+  if (opt.collision_margin_mm) hil.collision_margin_m = 1e-3 * *opt.collision_margin_mm;
+  sim_hil::WorldConfig wc;
+  wc.collision_margin_m = hil.collision_margin_m;
+  sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
+  rt::ControllerConfig cc = config.controller;
+  cc.trace = !opt.profile.empty();
+  const std::string segment = "/foresight-twin-" + std::to_string(::getpid());
+  bench::StreamingCell cell(world, cc, planner, hil, static_cast<std::uint64_t>(opt.trial),
+                            rt::CameraObserverSettings(config.camera, wc.collision_margin_m), segment);
+  cell.camera().SetProfile(&cell.controller().profile(), /*capture_on_monotonic_clock=*/false);
+  std::printf("run: %s, simulated robot of %s in this process (lockstep), streaming camera %g Hz, %s, %s per decision, %d thread(s)\n",
+              opt.scenario.c_str(), opt.sim_config.c_str(), hil.camera_rate_hz, anytime_mcts::PlannerName(kind).c_str(),
+              BudgetText(opt, config.budget_ms).c_str(), config.threads);
+  Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario, config, &cell.camera(),
+          [&cell](nlohmann::json* j) {
+            (*j)["can_hash"] = std::to_string(cell.robot().frames_hash());
+            (*j)["camera_frames"] = cell.robot().frames_streamed();
+          });
+}
+
 void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
                   anytime_mcts::PlannerKind kind) {
+  if (!opt.sim_config.empty()) {
+    RunStreamingTwin(config, opt, planner, kind);
+    return;
+  }
   const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
   sim_hil::WorldConfig wc;
   wc.collision_margin_m = CollisionMargin_m(opt.collision_margin_mm, 0.001);
@@ -323,8 +433,11 @@ void Run(const RunOptions& opt) {
   if (!opt.sim && !opt.scenario.empty()) throw CommandError("run: --scenario needs --sim (on the robot the camera shows the scene)");
   // The episode's planner, as bench retrieval makes it (threads, grasp threshold, seed = trial).
   const RunPlanner run = PrepareRun(&config, {opt.budget_ms, opt.threads, opt.iterations, opt.trial});
+  if (opt.lockstep && opt.sim) throw CommandError("run: --lockstep is for a simulator in another process; --sim runs it in this one");
   if (opt.sim) {
     RunSimulated(config, opt, *run.planner, run.kind);
+  } else if (opt.lockstep) {
+    RunLockstepHil(config, opt, *run.planner, run.kind);
   } else {
     RunOnRobot(config, opt, *run.planner, run.kind);
   }
@@ -354,6 +467,16 @@ void RegisterRun(CLI::App& app) {
                                            "foresight replay re-runs it");
   sub->add_flag("--record-every-frame", opt->record_every_frame,
                 "With --record: every perceived camera frame, not only those the mission decided on");
+  sub->add_option("--can", opt->can, "The CAN link instead of robot.yaml's can.interface: a SocketCAN interface, "
+                                     "udp (CAN over UDP, :20001 -> 127.0.0.1:20000) or udp:LOCAL_PORT:HOST:REMOTE_PORT");
+  sub->add_flag("--lockstep", opt->lockstep, "In lockstep with foresight sim-hil in another process (CAN over UDP, virtual clock)");
+  sub->add_option("--clock-segment", opt->clock_segment, "With --lockstep: the simulator's clock segment")->capture_default_str();
+  sub->add_option("--camera-segment", opt->camera_segment, "The camera ring instead of robot.yaml's camera.segment");
+  sub->add_option("--sim-config", opt->sim_config, "With --sim: run foresight sim-hil's simulated robot (streaming camera) "
+                                                   "from this configuration in this process")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--wait-s", opt->wait_s, "With --lockstep: how long to wait for the simulator")
+      ->check(CLI::Range(0.0, 3600.0))->capture_default_str();
   sub->callback([opt]() { Run(*opt); });
 }
 

@@ -21,6 +21,7 @@ void RegisterPerceive(CLI::App& app);
 void RegisterProfile(CLI::App& app);
 void RegisterSim(CLI::App& app);
 void RegisterRun(CLI::App& app);
+void RegisterSimHil(CLI::App& app);
 void RegisterReplay(CLI::App& app);
 void RegisterLog(CLI::App& app);
 void RegisterBench(CLI::App& app);

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   foresight::apps::RegisterProfile(app);
   foresight::apps::RegisterSim(app);
   foresight::apps::RegisterRun(app);
+  foresight::apps::RegisterSimHil(app);
   foresight::apps::RegisterReplay(app);
   foresight::apps::RegisterLog(app);
   foresight::apps::RegisterBench(app);

@@ -3,6 +3,7 @@ add_library(foresight_bench
   src/calibration.cpp
   src/can_bench.cpp
   src/controller_episode.cpp
+  src/hil_simulator.cpp
   src/matching.cpp
   src/model_bench.cpp
   src/perception_bench.cpp

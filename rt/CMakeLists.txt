@@ -30,6 +30,7 @@ add_library(foresight_rt
   src/run_replay.cpp
   src/run_tap.cpp
   src/safety.cpp
+  src/sim_link.cpp
   src/trace.cpp)
 add_library(foresight::rt ALIAS foresight_rt)
 target_include_directories(foresight_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${FORESIGHT_READERWRITERQUEUE_INCLUDE})

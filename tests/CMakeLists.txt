@@ -90,3 +90,15 @@ add_test(NAME canopen_wireshark_judge
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can/wireshark_judges_canopen.sh $<TARGET_FILE:foresight>
                  ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/simple/testo01.txt ${CMAKE_CURRENT_BINARY_DIR}/can-judge)
 set_tests_properties(canopen_wireshark_judge PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 300)
+# Hardware in the loop: foresight sim-hil and foresight run --lockstep as two processes over CAN
+# over UDP (loopback), each against the in-process twin of the same trial (tests/hil/).
+add_test(NAME hil_udp_simple_scene
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/two_processes.sh $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/config/sim.yaml
+                 ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/simple/testo01.txt 0 sim-first 21100 ${CMAKE_CURRENT_BINARY_DIR}/hil-simple)
+add_test(NAME hil_udp_hard_scene
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/two_processes.sh $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/config/sim.yaml
+                 ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/hard/test10.txt 0 controller-first 21102 ${CMAKE_CURRENT_BINARY_DIR}/hil-hard)
+set_tests_properties(hil_udp_simple_scene hil_udp_hard_scene PROPERTIES LABELS hil TIMEOUT 600)
+# The HIL simulator's configuration, links and the lockstep clock segment (a simulator thread).
+foresight_add_test(NAME bench_hil_simulator_test SOURCES bench/hil_simulator_test.cpp LIBS foresight::bench LABELS threaded)
+target_compile_definitions(bench_hil_simulator_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

@@ -50,7 +50,8 @@ SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, 
       listener_(bus.AddPort()),
       drives_(config, drive_port_, HomeEmulatorOptions(config, options.home_B_m)),
       gripper_node_(config.GripperNode()),
-      renderer_(options.camera) {
+      renderer_(options.camera),
+      next_capture_ns_(options.start_ns) {
   if (gripper_node_ < 0) throw std::runtime_error("sim robot: the device configuration has no gripper");
   drivers::JointVector q;
   for (int j = 0; j < drivers::kArmJoints; ++j) q[j] = drives_.drive(config_.AxisNode(j)).position();
@@ -96,6 +97,10 @@ void SimRobot::PhysicsStep(std::int64_t t_ns) {
   const double dt_s = world_.config().time_step_s;
   if ((X_WT.translation() - last_tool_W_).norm() > 1e-3 * dt_s) motion_s_ += dt_s;
   last_tool_W_ = X_WT.translation();
+  if (options_.stream != nullptr) {
+    Stream(t_ns);
+    return;
+  }
 
   // A pending observation: the first settled step at or after the asked time.
   const std::int64_t after = observe_after_ns_.load(std::memory_order_acquire);
@@ -105,6 +110,30 @@ void SimRobot::PhysicsStep(std::int64_t t_ns) {
   Capture(t_ns);
   observe_after_ns_.store(-1, std::memory_order_relaxed);
   frame_ready_ = true;
+}
+
+std::int64_t SimRobot::physics_now_ns() const {
+  return options_.start_ns + std::llround(static_cast<double>(step_) * world_.config().time_step_s * 1e9);
+}
+
+void SimRobot::Stream(std::int64_t t_ns) {
+  // Capture at the first physics step at or after each frame time; the image is written once its
+  // latency has passed (a frame is due before the next capture: latency below the frame period).
+  if (t_ns >= next_capture_ns_) {
+    if (captured_ns_ < 0) {
+      captured_ = sim_hil::RenderBodies(world_);
+      captured_ns_ = t_ns;
+    }
+    ++captures_;
+    next_capture_ns_ = options_.start_ns + std::llround(static_cast<double>(captures_) * 1e9 / options_.stream_rate_hz);
+  }
+  if (captured_ns_ < 0 || static_cast<double>(t_ns - captured_ns_) < options_.stream_latency_s * 1e9) return;
+  // A fresh noise draw per frame, deterministic in (seed, frame).
+  renderer_.SetNoiseSeed(models::HashKeys(options_.camera.noise.seed, frames_streamed_));
+  const sim_hil::RgbdFrame f = renderer_.RenderRgbd(captured_);
+  options_.stream->Write(f.depth, f.rgb, captured_ns_ - stamp_offset_ns_);
+  ++frames_streamed_;
+  captured_ns_ = -1;
 }
 
 void SimRobot::Capture(std::int64_t t_ns) {

@@ -263,8 +263,10 @@ HardwareStatus RobotHardware::Write() {
     }
     pd.controlword = cw;
   }
-  master_.SendOutputs();
+  // The heartbeat before the outputs: SendOutputs flushes, so it goes out in this cycle on
+  // every transport (CAN over UDP sends what Flush sends).
   master_.ProduceHeartbeat(now_ns_);
+  master_.SendOutputs();
   return master_.bus_off() ? HardwareStatus::kError : HardwareStatus::kOk;
 }
 

@@ -83,14 +83,13 @@ SendStatus UdpCanTransport::Send(const CanFrame& frame) {
 
 void UdpCanTransport::Flush() { SendBatch(); }
 
-ReceiveStatus UdpCanTransport::Receive(CanFrame& frame) {
-  // Refill from the next datagram only when the ring is empty.
-  while (rx_.empty()) {
+int UdpCanTransport::ReadDatagram() {
+  for (;;) {
     const ssize_t n = ::recv(fd_, rx_buffer_.data(), rx_buffer_.size(), MSG_DONTWAIT);
     if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) return ReceiveStatus::kEmpty;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return 0;
       stats_.last_errno = errno;
-      return ReceiveStatus::kError;
+      return -1;
     }
     const std::int64_t now_ns = MonotonicNowNs();
     const CannelloniPacket p = DecodeCannelloni(std::span(rx_buffer_.data(), static_cast<std::size_t>(n)), decoded_);
@@ -110,6 +109,24 @@ ReceiveStatus UdpCanTransport::Receive(CanFrame& frame) {
       decoded_[i].timestamp_ns = now_ns;
       if (!rx_.Push(decoded_[i])) ++stats_.rx_dropped;
     }
+    frames_arrived_ += p.frame_count;
+    return 1;
+  }
+}
+
+int UdpCanTransport::Pump() {
+  int status = 0;
+  while ((status = ReadDatagram()) > 0) {
+  }
+  return status;
+}
+
+ReceiveStatus UdpCanTransport::Receive(CanFrame& frame) {
+  // Refill from the next datagram only when the ring is empty.
+  while (rx_.empty()) {
+    const int status = ReadDatagram();
+    if (status == 0) return ReceiveStatus::kEmpty;
+    if (status < 0) return ReceiveStatus::kError;
   }
   rx_.Pop(frame);
   CountReceived(frame, stats_);

@@ -22,6 +22,7 @@
 #include "foresight/drivers/ur5e_kinematics.hpp"
 #include "foresight/drivers/virtual_can_bus.hpp"
 #include "foresight/perception/camera_source.hpp"
+#include "foresight/perception/shm_camera.hpp"
 #include "foresight/rt/camera_observer.hpp"
 #include "foresight/rt/control_cycle.hpp"
 #include "foresight/rt/controller.hpp"
@@ -49,7 +50,14 @@ struct SimRobotOptions {
   double gripper_force_n = 40.0;                           // per pad in the world
   std::int64_t start_ns = 0;                               // the controller clock's start
   bool render_frames = false;                              // a camera source, not ground truth
-  sim_hil::CameraConfig camera{};                          // with render_frames; noise drawn per frame
+  sim_hil::CameraConfig camera{};                          // with render_frames or stream; noise drawn per frame
+  // A streaming camera instead (foresight sim-hil and its in-process twin): a frame captured
+  // every 1 / stream_rate_hz of simulated time and written into `stream` stream_latency_s later;
+  // no observation handshake (the controller's rt::LockstepCamera waits for its frame). Must
+  // outlive the robot.
+  perception::ShmCameraWriter* stream = nullptr;
+  double stream_rate_hz = 30.0;
+  double stream_latency_s = 0.020;
 };
 
 class SimRobot final : public rt::LockstepPlant, public rt::Observer, public perception::CameraSource {
@@ -75,6 +83,12 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   std::uint64_t frames_seen() const { return frames_seen_; }
   double motion_s() const { return motion_s_; }               // time the wrist moved faster than 1 mm/s
   sim_hil::DriveEmulatorSet& drives() { return drives_; }
+  const sim_hil::ArmGripperState& arm() const { return arm_; }
+  std::uint64_t frames_streamed() const { return frames_streamed_; }
+  // The streamed frames' capture stamps are simulated time minus this (the controller's clock,
+  // when its session started later than the simulator). Cycle thread, between periods.
+  void SetStampOffset(std::int64_t offset_ns) { stamp_offset_ns_ = offset_ns; }
+  std::int64_t physics_now_ns() const;
 
  private:
   void PhysicsStep(std::int64_t t_ns);
@@ -83,6 +97,7 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   bool Settled() const;
   void Capture(std::int64_t t_ns);
   void AskFor(std::int64_t not_before_ns);
+  void Stream(std::int64_t t_ns);
 
   sim_hil::ReferenceWorld& world_;
   drivers::VirtualCanBus& bus_;
@@ -113,6 +128,12 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   std::int64_t bodies_ns_ = 0;
   std::int64_t wanted_ns_ = -1;  // perception thread
   std::uint64_t frames_rendered_ = 0;
+  // The streaming camera (cycle thread): the next capture, the captured scene awaiting its latency.
+  std::int64_t next_capture_ns_ = 0;
+  std::uint64_t captures_ = 0, frames_streamed_ = 0;
+  std::int64_t captured_ns_ = -1;  // -1: none waiting
+  std::vector<sim_hil::RenderBody> captured_;
+  std::int64_t stamp_offset_ns_ = 0;
 };
 
 // The controller and the simulated robot on one virtual bus, in lockstep on one virtual clock

@@ -62,6 +62,8 @@ class SceneRenderer {
 
   const CameraConfig& camera() const { return camera_; }
   const models::HeightmapGrid& grid() const { return grid_; }
+  // The depth noise of the next frames is drawn from `seed` (a streaming camera draws per frame).
+  void SetNoiseSeed(std::uint64_t seed) { camera_.noise.seed = seed; }
 
   // Colour and depth as the camera sees the table (grey, z = 0) and the bodies.
   RgbdFrame RenderRgbd(std::span<const RenderBody> bodies);

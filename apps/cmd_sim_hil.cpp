@@ -1,0 +1,138 @@
+// foresight sim-hil: the simulated robot as its own process (bench/hil_simulator.hpp): the
+// reference world, the drive emulators behind a CAN over UDP link, and the streaming camera ring.
+// The controller is `foresight run --lockstep` (or, with time.mode: wall_clock, a plain
+// `foresight run --can udp`) in another process.
+#include "cli_util.hpp"
+#include "commands.hpp"
+
+#include "foresight/bench/hil_simulator.hpp"
+#include "foresight/sim_hil/scenario.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+
+namespace foresight::apps {
+namespace {
+
+struct SimHilOptions {
+  std::string config = (ConfigDir() / "sim.yaml").string();
+  std::string scenario;
+  int trial = 0;
+  std::string can = "udp";
+  std::string camera_segment, clock_segment;
+  std::optional<double> collision_margin_mm;
+  bool keep_running = false;
+  bool wall_clock = false;
+  double max_s = 0.0;
+  std::string json;
+};
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSimHilSignal(int) { g_stop.store(true); }
+
+bench::HilConfig Configure(const SimHilOptions& opt) {
+  bench::HilConfig c = [&] {
+    try {
+      return bench::LoadHilConfig(opt.config);
+    } catch (const bench::HilConfigError& e) {
+      throw CommandError(e.what());
+    }
+  }();
+  if (!opt.camera_segment.empty()) c.camera_segment = opt.camera_segment;
+  if (!opt.clock_segment.empty()) c.clock_segment = opt.clock_segment;
+  if (opt.collision_margin_mm) c.collision_margin_m = 1e-3 * *opt.collision_margin_mm;
+  if (opt.wall_clock) c.lockstep = false;
+  return c;
+}
+
+nlohmann::json Summary(const bench::HilSimulator& sim, const SimHilOptions& opt, bench::HilSimulator& mutable_sim) {
+  const bench::HilStats& s = sim.stats();
+  return {{"scenario", opt.scenario},
+          {"trial", opt.trial},
+          {"periods", s.periods},
+          {"sessions", s.sessions},
+          {"simulated_s", s.simulated_s},
+          {"stepping_wall_s", s.stepping_wall_s},
+          {"wall_s", s.wall_s},
+          {"real_time_factor", s.real_time_factor()},
+          {"late_periods", s.late_periods},
+          {"silent_periods", s.silent_periods},
+          {"missing_frames", s.missing_frames},
+          {"camera_frames", mutable_sim.robot().frames_streamed()},
+          {"can_frames", mutable_sim.robot().frames_seen()},
+          {"can_hash", std::to_string(mutable_sim.robot().frames_hash())},
+          {"target_held", sim.target_held()}};
+}
+
+void RunSimHil(const SimHilOptions& opt) {
+  const bench::HilConfig config = Configure(opt);
+  const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
+  drivers::DeviceConfig devices;
+  drivers::UdpCanOptions udp;
+  try {
+    devices = drivers::LoadDeviceConfig(config.devices_path);
+    udp = bench::ParseUdpLink(opt.can, config.udp_local_port, config.udp_remote_address, config.udp_remote_port);
+  } catch (const drivers::DeviceConfigError& e) {
+    throw CommandError(std::string("sim-hil: devices: ") + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(std::string("sim-hil --can: ") + e.what());
+  }
+  sim_hil::WorldConfig wc;
+  wc.collision_margin_m = config.collision_margin_m;
+  sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
+  try {
+    drivers::UdpCanTransport link(udp);
+    bench::HilSimulator sim(world, config, devices, link, static_cast<std::uint64_t>(opt.trial));
+    std::printf("sim-hil: %s trial %d, %s, CAN over UDP :%u -> %s:%u, camera %s (%g Hz, %g ms latency, %d slots)%s\n",
+                opt.scenario.c_str(), opt.trial, config.lockstep ? ("lockstep on " + config.clock_segment).c_str() : "wall clock",
+                static_cast<unsigned>(udp.local_port), udp.remote_address.c_str(), static_cast<unsigned>(udp.remote_port),
+                config.camera_segment.c_str(), config.camera_rate_hz, 1e3 * config.camera_latency_s, config.camera_slots,
+                config.lockstep ? ", waiting for the controller" : "");
+    std::fflush(stdout);
+    for (int s : {SIGINT, SIGTERM}) std::signal(s, OnSimHilSignal);
+    sim.Run(g_stop, opt.keep_running, opt.max_s);
+    for (int s : {SIGINT, SIGTERM}) std::signal(s, SIG_DFL);
+    const nlohmann::json summary = Summary(sim, opt, sim);
+    const bench::HilStats& st = sim.stats();
+    std::printf("sim-hil: %llu period(s), %.2f simulated s, real-time factor %.2f (simulated s per wall s of stepping), "
+                "%llu camera frame(s), %llu late period(s), %llu silent-controller period(s); target %s\n",
+                static_cast<unsigned long long>(st.periods), st.simulated_s, st.real_time_factor(),
+                static_cast<unsigned long long>(sim.robot().frames_streamed()), static_cast<unsigned long long>(st.late_periods),
+                static_cast<unsigned long long>(st.silent_periods), sim.target_held() ? "held" : "not held");
+    if (!config.lockstep && st.late_periods > 0) {
+      std::printf("sim-hil: physics could not keep pace with the wall clock in %llu period(s)\n",
+                  static_cast<unsigned long long>(st.late_periods));
+    }
+    if (!opt.json.empty()) WriteJson(opt.json, summary);
+  } catch (const CommandError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw CommandError(std::string("sim-hil: ") + e.what());
+  }
+}
+
+}  // namespace
+
+void RegisterSimHil(CLI::App& app) {
+  auto opt = std::make_shared<SimHilOptions>();
+  CLI::App* sub = app.add_subcommand("sim-hil", "The simulated robot as its own process: reference world, drive emulators "
+                                                "on CAN over UDP, streaming camera into shared memory (the controller: "
+                                                "foresight run --lockstep)");
+  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--scenario", opt->scenario, "The scene file")->required()->check(CLI::ExistingFile);
+  sub->add_option("--trial", opt->trial, "The trial seed (start-pose perturbation, depth noise)")->capture_default_str();
+  sub->add_option("--can", opt->can, "udp (the configuration's ports) or udp:LOCAL_PORT:HOST:REMOTE_PORT")->capture_default_str();
+  sub->add_option("--camera-segment", opt->camera_segment, "The camera ring instead of camera.segment");
+  sub->add_option("--clock-segment", opt->clock_segment, "The lockstep clock segment instead of time.clock_segment");
+  AddCollisionMarginOption(sub, &opt->collision_margin_mm);
+  sub->add_flag("--wall-clock", opt->wall_clock, "Pace to real time instead of lockstep");
+  sub->add_flag("--keep-running", opt->keep_running, "Lockstep: serve the next controller session after one ends (until a signal)");
+  sub->add_option("--max-s", opt->max_s, "Wall clock: stop after this many simulated seconds (0: at a signal)")->capture_default_str();
+  sub->add_option("--json", opt->json, "Write a JSON summary here");
+  sub->callback([opt]() { RunSimHil(*opt); });
+}
+
+}  // namespace foresight::apps

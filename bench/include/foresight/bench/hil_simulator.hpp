@@ -1,0 +1,142 @@
+// The simulated robot as its own process (foresight sim-hil): the reference world in arm mode and
+// the drive emulators on a virtual CAN bus (bench/sim_robot.hpp), a bridge port between that bus
+// and the external CAN link the controller is on, and a streaming RGB-D camera written into the
+// shared-memory ring the controller's camera source reads. Two ways to keep time:
+// - lockstep: each period is stepped when the controller asks for it through the clock segment
+//   (rt/sim_link.hpp); frames are stamped on the controller's virtual clock; a controller silent
+//   for controller_silence_ns is not waited for: the world runs on in real time, so the drives'
+//   heartbeat consumers quick-stop the arm as they would on a robot whose controller died;
+// - wall clock: periods paced on CLOCK_MONOTONIC (absolute sleeps), frames stamped on it; a
+//   period that starts more than one period late is counted.
+//
+// StreamingCell is the same simulated robot and the controller in one process (the in-process
+// twin the HIL tests compare with): the controller's bus port replaces the bridge, the robot's
+// AdvanceTo the clock segment; everything else, camera ring included, is the same code.
+#pragma once
+
+#include "foresight/anytime_mcts/planner.hpp"
+#include "foresight/bench/sim_robot.hpp"
+#include "foresight/drivers/udp_can_transport.hpp"
+#include "foresight/perception/shm_camera.hpp"
+#include "foresight/rt/camera_observer.hpp"
+#include "foresight/rt/controller.hpp"
+#include "foresight/rt/sim_link.hpp"
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace foresight::bench {
+
+class HilConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// config/sim.yaml.
+struct HilConfig {
+  std::filesystem::path devices_path;  // the drives.yaml both sides use
+  double collision_margin_m = 0.001;
+  double gripper_force_n = 40.0;
+  Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};  // the tool point at power-up (robot.yaml's mission.home_B_m)
+  double camera_rate_hz = 30.0;
+  double camera_latency_s = 0.020;
+  bool depth_noise = true;
+  std::string camera_segment = "/foresight-camera";
+  int camera_slots = 4;
+  bool lockstep = true;
+  std::string clock_segment = "/foresight-sim-clock";
+  std::int64_t controller_silence_ns = 500'000'000;
+  std::uint16_t udp_local_port = 20000;      // the simulator's
+  std::string udp_remote_address = "127.0.0.1";
+  std::uint16_t udp_remote_port = 20001;     // the controller's
+};
+
+// Paths in the file are relative to its folder; errors name file:line:column and the key.
+HilConfig LoadHilConfig(const std::filesystem::path& path);
+HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir);
+
+// "udp" (the configuration's ports) or "udp:LOCAL_PORT:HOST:REMOTE_PORT"; throws
+// std::invalid_argument naming the text and the expected form.
+drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local_port, const std::string& remote_address,
+                                    std::uint16_t remote_port);
+
+struct HilStats {
+  std::uint64_t periods = 0;
+  std::uint64_t sessions = 0;
+  std::uint64_t late_periods = 0;         // wall clock: periods begun more than one period late
+  std::uint64_t silent_periods = 0;       // lockstep: periods run on in real time, the controller silent
+  std::uint64_t missing_frames = 0;       // controller frames announced that did not arrive in time
+  double simulated_s = 0.0;
+  double stepping_wall_s = 0.0;           // wall time spent stepping (waits for the controller excluded)
+  double wall_s = 0.0;                    // from the first period to the end
+  double real_time_factor() const { return stepping_wall_s > 0.0 ? simulated_s / stepping_wall_s : 0.0; }
+};
+
+class HilSimulator {
+ public:
+  // The world and the link must outlive the simulator. Creates the camera ring (and, in
+  // lockstep, the clock segment); throws std::runtime_error when either cannot be made.
+  HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& config, const drivers::DeviceConfig& devices,
+               drivers::UdpCanTransport& link, std::uint64_t trial);
+
+  // Lockstep: serves controller sessions until one finishes (or, keep_running, until *stop).
+  // Wall clock: steps in real time until *stop or max_s of simulated time.
+  void Run(const std::atomic<bool>& stop, bool keep_running, double max_s);
+  const HilStats& stats() const { return stats_; }
+  SimRobot& robot() { return robot_; }
+  // What the controller's last session saw: the target lifted and between both pads.
+  bool target_held() const;
+
+ private:
+  void RunLockstep(const std::atomic<bool>& stop, bool keep_running);
+  void RunWallClock(const std::atomic<bool>& stop, double max_s);
+  void Acknowledge(std::uint32_t session);
+  void Step(std::int64_t end_ns, std::uint64_t controller_frames, std::int64_t wait_ns);
+
+  sim_hil::ReferenceWorld& world_;
+  HilConfig config_;
+  drivers::UdpCanTransport& link_;
+  std::int64_t period_ns_;
+  drivers::VirtualCanBus bus_;
+  drivers::VirtualCanPort& bridge_;
+  perception::ShmCameraWriter camera_;
+  SimRobot robot_;
+  std::optional<rt::SimClockSegment> clock_;
+  HilStats stats_;
+  std::uint32_t session_ = 0, done_ = 0;
+  bool session_started_ = false;
+  std::int64_t offset_ns_ = 0, last_end_ns_ = 0;
+  std::uint64_t rx_base_ = 0, tx_base_ = 0;
+};
+
+// The streaming camera of a HIL configuration, as SimRobotOptions take it.
+SimRobotOptions StreamingRobotOptions(const HilConfig& config, perception::ShmCameraWriter* ring, std::uint64_t trial);
+
+// The in-process twin (see above). Real-time scheduling and memory locking are off, as in
+// SimulatedCell. `segment` names this cell's camera ring (unique per process).
+class StreamingCell {
+ public:
+  StreamingCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
+                const HilConfig& hil, std::uint64_t trial, const rt::CameraObserverConfig& seeing, const std::string& segment);
+  rt::Controller& controller() { return controller_; }
+  SimRobot& robot() { return robot_; }
+  rt::CameraObserver& camera() { return observer_; }
+
+ private:
+  rt::ControllerConfig config_;
+  rt::VirtualClock clock_{rt::TimePoint(rt::Nanoseconds(0))};
+  drivers::VirtualCanBus bus_;
+  drivers::VirtualCanPort& master_;
+  perception::ShmCameraWriter ring_;
+  SimRobot robot_;
+  perception::ShmCameraSource source_;
+  rt::LockstepCamera lockstep_camera_;
+  rt::CameraObserver observer_;
+  rt::Controller controller_;
+};
+
+}  // namespace foresight::bench

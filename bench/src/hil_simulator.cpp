@@ -1,0 +1,310 @@
+#include "foresight/bench/hil_simulator.hpp"
+
+#include "foresight/drivers/yaml_reader.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <poll.h>
+
+namespace foresight::bench {
+namespace {
+
+using Reader = drivers::YamlReader<HilConfigError>;
+
+std::int64_t SteadyNs() { return std::chrono::steady_clock::now().time_since_epoch().count(); }
+
+bool Boolean(const Reader& r, const YAML::Node& n, const std::string& path) {
+  const std::string t = n.IsScalar() ? n.Scalar() : std::string();
+  if (t == "true") return true;
+  if (t == "false") return false;
+  r.Fail(n, path, "expected true or false, got '" + Reader::Text(n) + "'");
+}
+
+std::string Segment(const Reader& r, const YAML::Node& n, const std::string& path) {
+  const std::string t = n.IsScalar() ? n.Scalar() : std::string();
+  if (t.size() < 2 || t[0] != '/' || t.find('/', 1) != std::string::npos || t.size() > 200) {
+    r.Fail(n, path, "expected a shared-memory name like /foresight-camera, got '" + Reader::Text(n) + "'");
+  }
+  return t;
+}
+
+void ReadWorld(const Reader& r, const YAML::Node& n, HilConfig* c) {
+  r.CheckKeys(n, "world", {"collision_margin_mm", "gripper_force_n", "home_B_m"});
+  c->collision_margin_m = 1e-3 * r.Number(r.Required(n, "world", "collision_margin_mm"), "world.collision_margin_mm", 0.0, 5.0);
+  c->gripper_force_n = r.Number(r.Required(n, "world", "gripper_force_n"), "world.gripper_force_n", 1.0, 235.0);
+  const YAML::Node home = r.Required(n, "world", "home_B_m");
+  if (!home.IsSequence() || home.size() != 3) r.Fail(home, "world.home_B_m", "expected [x, y, z] in metres");
+  for (int i = 0; i < 3; ++i) c->home_B_m[i] = r.Number(home[static_cast<std::size_t>(i)], "world.home_B_m", -1.0, 1.0);
+}
+
+void ReadCamera(const Reader& r, const YAML::Node& n, HilConfig* c) {
+  r.CheckKeys(n, "camera", {"rate_hz", "latency_ms", "depth_noise", "segment", "slots"});
+  c->camera_rate_hz = r.Number(r.Required(n, "camera", "rate_hz"), "camera.rate_hz", 1.0, 120.0);
+  c->camera_latency_s = 1e-3 * r.Number(r.Required(n, "camera", "latency_ms"), "camera.latency_ms", 0.0, 1000.0);
+  if (c->camera_latency_s * c->camera_rate_hz >= 1.0) {
+    r.Fail(n["latency_ms"], "camera.latency_ms", "must be below the frame period (1000 / rate_hz ms)");
+  }
+  c->depth_noise = Boolean(r, r.Required(n, "camera", "depth_noise"), "camera.depth_noise");
+  c->camera_segment = Segment(r, r.Required(n, "camera", "segment"), "camera.segment");
+  c->camera_slots = static_cast<int>(r.Integer(r.Required(n, "camera", "slots"), "camera.slots", 2, 64));
+}
+
+void ReadTime(const Reader& r, const YAML::Node& n, HilConfig* c) {
+  r.CheckKeys(n, "time", {"mode", "clock_segment", "controller_silence_ms"});
+  const YAML::Node mode = r.Required(n, "time", "mode");
+  const std::string m = mode.IsScalar() ? mode.Scalar() : std::string();
+  if (m != "lockstep" && m != "wall_clock") r.Fail(mode, "time.mode", "expected lockstep or wall_clock, got '" + Reader::Text(mode) + "'");
+  c->lockstep = m == "lockstep";
+  c->clock_segment = Segment(r, r.Required(n, "time", "clock_segment"), "time.clock_segment");
+  c->controller_silence_ns = static_cast<std::int64_t>(
+      1e6 * r.Number(r.Required(n, "time", "controller_silence_ms"), "time.controller_silence_ms", 50.0, 60000.0));
+}
+
+void ReadCan(const Reader& r, const YAML::Node& n, HilConfig* c) {
+  r.CheckKeys(n, "can", {"udp_local_port", "udp_remote", "udp_remote_port"});
+  c->udp_local_port = static_cast<std::uint16_t>(r.Integer(r.Required(n, "can", "udp_local_port"), "can.udp_local_port", 1, 65535));
+  const YAML::Node host = r.Required(n, "can", "udp_remote");
+  if (!host.IsScalar() || host.Scalar().empty()) r.Fail(host, "can.udp_remote", "expected an IPv4 address");
+  c->udp_remote_address = host.Scalar();
+  c->udp_remote_port = static_cast<std::uint16_t>(r.Integer(r.Required(n, "can", "udp_remote_port"), "can.udp_remote_port", 1, 65535));
+}
+
+std::uint16_t Port(const std::string& text, const std::string& whole) {
+  std::size_t used = 0;
+  int value = -1;
+  try {
+    value = std::stoi(text, &used);
+  } catch (const std::exception&) {
+  }
+  if (used != text.size() || value < 1 || value > 65535) {
+    throw std::invalid_argument("CAN link \"" + whole + "\": port \"" + text + "\" is not in 1..65535 (expected udp or udp:LOCAL_PORT:HOST:REMOTE_PORT)");
+  }
+  return static_cast<std::uint16_t>(value);
+}
+
+}  // namespace
+
+HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir) {
+  const Reader r(source_name);
+  const YAML::Node root = r.Load(yaml_text);
+  const std::string top = "(top level)";
+  r.CheckKeys(root, top, {"devices", "world", "camera", "time", "can"});
+  HilConfig c;
+  const YAML::Node devices = r.Required(root, top, "devices");
+  if (!devices.IsScalar() || devices.Scalar().empty()) r.Fail(devices, "devices", "expected a file name");
+  c.devices_path = base_dir / devices.Scalar();
+  if (!std::filesystem::is_regular_file(c.devices_path)) r.Fail(devices, "devices", "no such file: " + c.devices_path.string());
+  ReadWorld(r, r.Required(root, top, "world"), &c);
+  ReadCamera(r, r.Required(root, top, "camera"), &c);
+  ReadTime(r, r.Required(root, top, "time"), &c);
+  ReadCan(r, r.Required(root, top, "can"), &c);
+  return c;
+}
+
+HilConfig LoadHilConfig(const std::filesystem::path& path) {
+  return ParseHilConfig(Reader::ReadFile(path, "simulator configuration"), path.string(), path.parent_path());
+}
+
+drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local_port, const std::string& remote_address,
+                                    std::uint16_t remote_port) {
+  drivers::UdpCanOptions o;
+  o.local_port = local_port;
+  o.remote_address = remote_address;
+  o.remote_port = remote_port;
+  if (text == "udp") return o;
+  const std::string form = " (expected udp or udp:LOCAL_PORT:HOST:REMOTE_PORT)";
+  if (text.rfind("udp:", 0) != 0) throw std::invalid_argument("CAN link \"" + text + "\": unknown kind" + form);
+  const std::string rest = text.substr(4);
+  const std::size_t a = rest.find(':'), b = rest.rfind(':');
+  if (a == std::string::npos || a == b) throw std::invalid_argument("CAN link \"" + text + "\": expected three fields after udp:" + form);
+  o.local_port = Port(rest.substr(0, a), text);
+  o.remote_address = rest.substr(a + 1, b - a - 1);
+  o.remote_port = Port(rest.substr(b + 1), text);
+  if (o.remote_address.empty()) throw std::invalid_argument("CAN link \"" + text + "\": no host" + form);
+  return o;
+}
+
+SimRobotOptions StreamingRobotOptions(const HilConfig& config, perception::ShmCameraWriter* ring, std::uint64_t trial) {
+  SimRobotOptions o;
+  o.home_B_m = config.home_B_m;
+  o.gripper_force_n = config.gripper_force_n;
+  o.camera.noise.enabled = config.depth_noise;
+  o.camera.noise.seed = trial;
+  o.stream = ring;
+  o.stream_rate_hz = config.camera_rate_hz;
+  o.stream_latency_s = config.camera_latency_s;
+  return o;
+}
+
+namespace {
+
+SimRobotOptions WithStart(SimRobotOptions o, std::int64_t start_ns) {
+  o.start_ns = start_ns;
+  return o;
+}
+
+}  // namespace
+
+HilSimulator::HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& config, const drivers::DeviceConfig& devices,
+                           drivers::UdpCanTransport& link, std::uint64_t trial)
+    : world_(world),
+      config_(config),
+      link_(link),
+      period_ns_(devices.bus.CyclePeriodNs()),
+      bus_(drivers::VirtualBusOptions{.seed = trial + 1}),
+      bridge_(bus_.AddPort()),
+      camera_(config.camera_segment, sim_hil::CameraConfig{}.model, /*with_rgb=*/true, config.camera_slots),
+      robot_(world, bus_, devices, WithStart(StreamingRobotOptions(config, &camera_, trial), config.lockstep ? 0 : SteadyNs()),
+             nullptr) {
+  // The clock segment last: a controller that opens it finds the camera ring there already.
+  if (config.lockstep) clock_.emplace(rt::SimClockSegment::Create(config.clock_segment, period_ns_));
+}
+
+bool HilSimulator::target_held() const {
+  const sim_hil::ArmGripperState& arm = const_cast<SimRobot&>(robot_).arm();
+  return arm.target_left && arm.target_right && world_.Pose(world_.target_index()).p_W.z() > 0.05;
+}
+
+void HilSimulator::Run(const std::atomic<bool>& stop, bool keep_running, double max_s) {
+  if (config_.lockstep) {
+    RunLockstep(stop, keep_running);
+  } else {
+    RunWallClock(stop, max_s);
+  }
+}
+
+void HilSimulator::Acknowledge(std::uint32_t session) {
+  rt::SimClockWords& w = clock_->words();
+  session_ = session;
+  session_started_ = false;
+  done_ = 0;
+  link_.Pump();
+  rx_base_ = link_.frames_arrived();
+  tx_base_ = link_.stats().tx_frames;
+  ++stats_.sessions;
+  w.sim_frames.store(0, std::memory_order_relaxed);
+  w.done.store(0, std::memory_order_relaxed);
+  w.acked_session.store(session, std::memory_order_release);
+  rt::FutexWake(w.done);
+}
+
+void HilSimulator::Step(std::int64_t end_ns, std::uint64_t controller_frames, std::int64_t wait_ns) {
+  // Every frame the controller sent for this period, then onto the virtual bus at the period's
+  // start, as the controller's own port would have put them there.
+  const std::int64_t give_up = SteadyNs() + wait_ns;
+  for (;;) {
+    link_.Pump();
+    if (link_.frames_arrived() - rx_base_ >= controller_frames) break;
+    const std::int64_t left = give_up - SteadyNs();
+    if (left <= 0) {
+      stats_.missing_frames += controller_frames - (link_.frames_arrived() - rx_base_);
+      rx_base_ = link_.frames_arrived() - controller_frames;
+      break;
+    }
+    pollfd p{link_.fd(), POLLIN, 0};
+    ::poll(&p, 1, static_cast<int>(left / 1'000'000) + 1);
+  }
+  drivers::CanFrame f;
+  while (link_.Receive(f) == drivers::ReceiveStatus::kFrame) {
+    if (!f.error) bridge_.Send(f);
+  }
+  bridge_.Flush();
+  robot_.AdvanceTo(end_ns);
+  // What the drives answered, back over the link.
+  while (bridge_.Receive(f) == drivers::ReceiveStatus::kFrame) {
+    if (!f.error) link_.Send(f);
+  }
+  link_.Flush();
+  ++stats_.periods;
+}
+
+void HilSimulator::RunLockstep(const std::atomic<bool>& stop, bool keep_running) {
+  rt::SimClockWords& w = clock_->words();
+  std::int64_t first_ns = -1;
+  while (!stop.load(std::memory_order_relaxed)) {
+    const std::uint32_t request = w.request.load(std::memory_order_acquire);
+    const std::uint32_t session = w.session.load(std::memory_order_acquire);
+    if (session != session_) {
+      Acknowledge(session);
+      continue;
+    }
+    if (session_ != 0 && w.controller_finished.load(std::memory_order_acquire) == session_ && request == done_) {
+      if (!keep_running) break;
+    }
+    if (session_ == 0 || request == done_) {
+      const std::int64_t before = SteadyNs();
+      rt::FutexWait(w.request, request, config_.controller_silence_ns);
+      const bool silent = w.request.load(std::memory_order_acquire) == request && w.session.load() == session_ &&
+                          SteadyNs() - before >= config_.controller_silence_ns;
+      // A controller gone quiet mid-session: the world runs on in real time, one period at a time.
+      if (silent && session_started_ && w.controller_finished.load() != session_) {
+        last_end_ns_ += period_ns_;
+        Step(last_end_ns_ + offset_ns_, 0, 0);
+        ++stats_.silent_periods;
+      }
+      continue;
+    }
+    const std::int64_t end_ns = w.request_end_ns.load(std::memory_order_relaxed);
+    const std::uint64_t frames = w.controller_frames.load(std::memory_order_relaxed);
+    if (!session_started_) {
+      // The world's time goes on across sessions; frames are stamped on the controller's clock.
+      session_started_ = true;
+      offset_ns_ = std::max<std::int64_t>(0, robot_.physics_now_ns() - (end_ns - period_ns_));
+      robot_.SetStampOffset(offset_ns_);
+    }
+    const std::int64_t t0 = SteadyNs();
+    if (first_ns < 0) first_ns = t0;
+    const std::int64_t simulated = end_ns - last_end_ns_;
+    Step(end_ns + offset_ns_, frames, 1'000'000'000);
+    last_end_ns_ = end_ns;
+    const std::int64_t t1 = SteadyNs();
+    stats_.stepping_wall_s += 1e-9 * static_cast<double>(t1 - t0);
+    stats_.simulated_s += 1e-9 * static_cast<double>(std::max<std::int64_t>(simulated, 0));
+    stats_.wall_s = 1e-9 * static_cast<double>(t1 - first_ns);
+    done_ = request;
+    w.sim_frames.store(link_.stats().tx_frames - tx_base_, std::memory_order_relaxed);
+    w.done.store(done_, std::memory_order_release);
+    rt::FutexWake(w.done);
+  }
+}
+
+void HilSimulator::RunWallClock(const std::atomic<bool>& stop, double max_s) {
+  // Absolute deadlines on CLOCK_MONOTONIC; a late period is stepped at once and counted.
+  const std::int64_t start = SteadyNs();
+  for (std::int64_t k = 1; !stop.load(std::memory_order_relaxed); ++k) {
+    const std::int64_t deadline = start + k * period_ns_;
+    if (max_s > 0.0 && 1e-9 * static_cast<double>(deadline - start) > max_s) break;
+    timespec t{static_cast<time_t>(deadline / 1'000'000'000), static_cast<long>(deadline % 1'000'000'000)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
+    }
+    const std::int64_t t0 = SteadyNs();
+    if (t0 > deadline + period_ns_) ++stats_.late_periods;
+    Step(deadline, 0, 0);
+    const std::int64_t t1 = SteadyNs();
+    stats_.stepping_wall_s += 1e-9 * static_cast<double>(t1 - t0);
+    stats_.simulated_s += 1e-9 * static_cast<double>(period_ns_);
+    stats_.wall_s = 1e-9 * static_cast<double>(t1 - start);
+  }
+}
+
+StreamingCell::StreamingCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
+                             const HilConfig& hil, std::uint64_t trial, const rt::CameraObserverConfig& seeing,
+                             const std::string& segment)
+    : config_([&] {
+        config.realtime.fifo_priority = 0;
+        config.realtime.lock_memory = false;
+        return config;
+      }()),
+      bus_(drivers::VirtualBusOptions{.seed = trial + 1}),
+      master_(bus_.AddPort()),
+      ring_(segment, sim_hil::CameraConfig{}.model, /*with_rgb=*/true, hil.camera_slots),
+      robot_(world, bus_, config_.devices, StreamingRobotOptions(hil, &ring_, trial), nullptr),
+      source_(segment),
+      lockstep_camera_(source_, robot_, clock_),
+      observer_(lockstep_camera_, seeing),
+      controller_(config_, master_, clock_, observer_, planner, &lockstep_camera_, &clock_) {}
+
+}  // namespace foresight::bench
