@@ -9,6 +9,7 @@ add_executable(foresight
   cmd_bench_retrieval.cpp
   cmd_bench_perception.cpp
   cmd_bench_rt.cpp
+  cmd_bench_hil.cpp
   cmd_calibrate.cpp
   cmd_camera_bridge.cpp
   cmd_demo.cpp

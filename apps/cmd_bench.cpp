@@ -100,6 +100,7 @@ void RegisterBench(CLI::App& app) {
   RegisterBenchPerception(*bench);
   RegisterBenchReplay(*bench);
   RegisterBenchRt(*bench);
+  RegisterBenchHil(*bench);
 }
 
 }  // namespace foresight::apps

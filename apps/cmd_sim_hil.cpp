@@ -27,6 +27,7 @@ struct SimHilOptions {
   bool keep_running = false;
   bool wall_clock = false;
   double max_s = 0.0;
+  double exit_after_silence_s = 0.0;
   std::string json;
 };
 
@@ -64,7 +65,10 @@ nlohmann::json Summary(const bench::HilSimulator& sim, const SimHilOptions& opt,
           {"camera_frames", mutable_sim.robot().frames_streamed()},
           {"can_frames", mutable_sim.robot().frames_seen()},
           {"can_hash", std::to_string(mutable_sim.robot().frames_hash())},
-          {"target_held", sim.target_held()}};
+          {"target_held", sim.target_held()},
+          {"silent_s", s.silent_s},
+          {"tool_moved_while_silent_mm", 1e3 * s.tool_moved_while_silent_m},
+          {"drive_states", mutable_sim.drive_states()}};
 }
 
 void RunSimHil(const SimHilOptions& opt) {
@@ -93,6 +97,7 @@ void RunSimHil(const SimHilOptions& opt) {
                 config.lockstep ? ", waiting for the controller" : "");
     std::fflush(stdout);
     for (int s : {SIGINT, SIGTERM}) std::signal(s, OnSimHilSignal);
+    sim.SetExitAfterSilence(opt.exit_after_silence_s);
     sim.Run(g_stop, opt.keep_running, opt.max_s);
     for (int s : {SIGINT, SIGTERM}) std::signal(s, SIG_DFL);
     const nlohmann::json summary = Summary(sim, opt, sim);
@@ -102,6 +107,12 @@ void RunSimHil(const SimHilOptions& opt) {
                 static_cast<unsigned long long>(st.periods), st.simulated_s, st.real_time_factor(),
                 static_cast<unsigned long long>(sim.robot().frames_streamed()), static_cast<unsigned long long>(st.late_periods),
                 static_cast<unsigned long long>(st.silent_periods), sim.target_held() ? "held" : "not held");
+    if (st.silent_periods > 0) {
+      std::string states;
+      for (const std::string& d : sim.drive_states()) states += (states.empty() ? "" : ", ") + d;
+      std::printf("sim-hil: the controller fell silent; the world ran on %.2f s in real time; the tool moved %.1f mm since; "
+                  "drives: %s\n", st.silent_s, 1e3 * st.tool_moved_while_silent_m, states.c_str());
+    }
     if (!config.lockstep && st.late_periods > 0) {
       std::printf("sim-hil: physics could not keep pace with the wall clock in %llu period(s)\n",
                   static_cast<unsigned long long>(st.late_periods));
@@ -131,6 +142,9 @@ void RegisterSimHil(CLI::App& app) {
   sub->add_flag("--wall-clock", opt->wall_clock, "Pace to real time instead of lockstep");
   sub->add_flag("--keep-running", opt->keep_running, "Lockstep: serve the next controller session after one ends (until a signal)");
   sub->add_option("--max-s", opt->max_s, "Wall clock: stop after this many simulated seconds (0: at a signal)")->capture_default_str();
+  sub->add_option("--exit-after-silence-s", opt->exit_after_silence_s,
+                  "Lockstep: end once the controller has been silent this long (simulated s) and report the drives")
+      ->check(CLI::Range(0.0, 3600.0));
   sub->add_option("--json", opt->json, "Write a JSON summary here");
   sub->callback([opt]() { RunSimHil(*opt); });
 }

@@ -102,3 +102,7 @@ set_tests_properties(hil_udp_simple_scene hil_udp_hard_scene PROPERTIES LABELS h
 # The HIL simulator's configuration, links and the lockstep clock segment (a simulator thread).
 foresight_add_test(NAME bench_hil_simulator_test SOURCES bench/hil_simulator_test.cpp LIBS foresight::bench LABELS threaded)
 target_compile_definitions(bench_hil_simulator_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+add_test(NAME hil_controller_killed
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/controller_killed.sh $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/config/sim.yaml
+                 ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/hard/test10.txt 21104 ${CMAKE_CURRENT_BINARY_DIR}/hil-killed)
+set_tests_properties(hil_controller_killed PROPERTIES LABELS hil TIMEOUT 300)

@@ -158,9 +158,22 @@ HilSimulator::HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& conf
       bridge_(bus_.AddPort()),
       camera_(config.camera_segment, sim_hil::CameraConfig{}.model, /*with_rgb=*/true, config.camera_slots),
       robot_(world, bus_, devices, WithStart(StreamingRobotOptions(config, &camera_, trial), config.lockstep ? 0 : SteadyNs()),
-             nullptr) {
+             nullptr),
+      devices_(devices) {
   // The clock segment last: a controller that opens it finds the camera ring there already.
   if (config.lockstep) clock_.emplace(rt::SimClockSegment::Create(config.clock_segment, period_ns_));
+}
+
+Eigen::Vector3d HilSimulator::tool_B_m() {
+  drivers::JointVector q;
+  for (int j = 0; j < drivers::kArmJoints; ++j) q[j] = robot_.drives().drive(devices_.AxisNode(j)).position();
+  return drivers::Ur5eKinematics(devices_.arm.tool_length_m).Forward(q).translation();
+}
+
+std::vector<std::string> HilSimulator::drive_states() {
+  std::vector<std::string> states;
+  for (int i = 0; i < robot_.drives().size(); ++i) states.emplace_back(drivers::Cia402StateName(robot_.drives().drive(i).state()));
+  return states;
 }
 
 bool HilSimulator::target_held() const {
@@ -235,18 +248,26 @@ void HilSimulator::RunLockstep(const std::atomic<bool>& stop, bool keep_running)
       if (!keep_running) break;
     }
     if (session_ == 0 || request == done_) {
+      // Once silent, one period of real time per wait: the world runs on at the wall clock's pace.
+      const std::int64_t timeout = silent_ ? period_ns_ : config_.controller_silence_ns;
       const std::int64_t before = SteadyNs();
-      rt::FutexWait(w.request, request, config_.controller_silence_ns);
-      const bool silent = w.request.load(std::memory_order_acquire) == request && w.session.load() == session_ &&
-                          SteadyNs() - before >= config_.controller_silence_ns;
-      // A controller gone quiet mid-session: the world runs on in real time, one period at a time.
-      if (silent && session_started_ && w.controller_finished.load() != session_) {
+      rt::FutexWait(w.request, request, timeout);
+      const bool quiet = w.request.load(std::memory_order_acquire) == request && w.session.load() == session_ &&
+                         SteadyNs() - before >= timeout;
+      if (quiet && session_started_ && w.controller_finished.load() != session_) {
+        // A controller gone quiet mid-session (killed, hung): the drives see its silence as they would.
+        if (!silent_) silence_tool_B_m_ = tool_B_m();
+        silent_ = true;
         last_end_ns_ += period_ns_;
         Step(last_end_ns_ + offset_ns_, 0, 0);
         ++stats_.silent_periods;
+        stats_.silent_s += 1e-9 * static_cast<double>(period_ns_);
+        stats_.tool_moved_while_silent_m = (tool_B_m() - silence_tool_B_m_).norm();
+        if (exit_after_silence_s_ > 0.0 && stats_.silent_s >= exit_after_silence_s_) break;
       }
       continue;
     }
+    silent_ = false;
     const std::int64_t end_ns = w.request_end_ns.load(std::memory_order_relaxed);
     const std::uint64_t frames = w.controller_frames.load(std::memory_order_relaxed);
     if (!session_started_) {

@@ -73,6 +73,8 @@ struct HilStats {
   double simulated_s = 0.0;
   double stepping_wall_s = 0.0;           // wall time spent stepping (waits for the controller excluded)
   double wall_s = 0.0;                    // from the first period to the end
+  double silent_s = 0.0;                  // simulated time run on while the controller was silent
+  double tool_moved_while_silent_m = 0.0; // how far the tool point went after the controller fell silent
   double real_time_factor() const { return stepping_wall_s > 0.0 ? simulated_s / stepping_wall_s : 0.0; }
 };
 
@@ -86,6 +88,12 @@ class HilSimulator {
   // Lockstep: serves controller sessions until one finishes (or, keep_running, until *stop).
   // Wall clock: steps in real time until *stop or max_s of simulated time.
   void Run(const std::atomic<bool>& stop, bool keep_running, double max_s);
+  // Lockstep: end once the controller has been silent this long (simulated s; 0: never), e.g.
+  // after it was killed, so the drives' reaction can be reported.
+  void SetExitAfterSilence(double s) { exit_after_silence_s_ = s; }
+  // The tool point from the emulated joints (the arm's base frame) and each drive's CiA 402 state.
+  Eigen::Vector3d tool_B_m();
+  std::vector<std::string> drive_states();
   const HilStats& stats() const { return stats_; }
   SimRobot& robot() { return robot_; }
   // What the controller's last session saw: the target lifted and between both pads.
@@ -106,9 +114,13 @@ class HilSimulator {
   perception::ShmCameraWriter camera_;
   SimRobot robot_;
   std::optional<rt::SimClockSegment> clock_;
+  drivers::DeviceConfig devices_;
+  double exit_after_silence_s_ = 0.0;
+  Eigen::Vector3d silence_tool_B_m_ = Eigen::Vector3d::Zero();
   HilStats stats_;
   std::uint32_t session_ = 0, done_ = 0;
   bool session_started_ = false;
+  bool silent_ = false;  // the controller fell silent mid-session
   std::int64_t offset_ns_ = 0, last_end_ns_ = 0;
   std::uint64_t rx_base_ = 0, tx_base_ = 0;
 };
