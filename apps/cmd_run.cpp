@@ -274,18 +274,10 @@ std::unique_ptr<perception::CameraSource> OpenCamera(const rt::CameraSourceConfi
 
 // The controller's CAN link: SocketCAN on the configured (or --can) interface, or CAN over UDP
 // (a simulator process, or cannelloni to a bus elsewhere).
-std::unique_ptr<drivers::CanTransport> OpenCan(const rt::RobotConfig& config, const RunOptions& opt, std::string* where) {
-  const std::string can = opt.can.empty() ? config.can_interface : opt.can;
+bench::CanLink OpenCan(const rt::RobotConfig& config, const RunOptions& opt) {
+  const std::string can = opt.can.empty() ? (opt.lockstep ? std::string("udp") : config.can_interface) : opt.can;
   try {
-    if (can == "udp" || can.rfind("udp:", 0) == 0) {
-      const drivers::UdpCanOptions o = bench::ParseUdpLink(can, 20001, "127.0.0.1", 20000);
-      *where = "CAN over UDP :" + std::to_string(o.local_port) + " -> " + o.remote_address + ":" + std::to_string(o.remote_port);
-      return std::make_unique<drivers::UdpCanTransport>(o);
-    }
-    drivers::SocketCanOptions o;
-    o.interface = can;
-    *where = can;
-    return std::make_unique<drivers::SocketCanTransport>(o);
+    return bench::OpenCanLink(can, 20001, "127.0.0.1", 20000);
   } catch (const std::invalid_argument& e) {
     throw CommandError(std::string("run --can: ") + e.what());
   } catch (const std::runtime_error& e) {
@@ -300,14 +292,13 @@ void RunOnRobot(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::Pus
   if (!opt.camera_segment.empty()) config.camera.segment = opt.camera_segment;
   const std::unique_ptr<perception::CameraSource> camera = OpenCamera(config.camera);
   rt::CameraObserver observer(*camera, rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.0)));
-  std::string where;
-  const std::unique_ptr<drivers::CanTransport> bus = OpenCan(config, opt, &where);
+  const bench::CanLink bus = OpenCan(config, opt);
   rt::WallClock clock;
   rt::ControllerConfig cc = config.controller;
   cc.trace = !opt.profile.empty();
-  rt::Controller controller(cc, *bus, clock, observer, planner);
+  rt::Controller controller(cc, *bus.transport, clock, observer, planner);
   observer.SetProfile(&controller.profile(), /*capture_on_monotonic_clock=*/true);
-  std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", where.c_str(),
+  std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", bus.where.c_str(),
               camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
               config.threads);
   Execute(controller, planner, config.controller.realtime.cpu, opt, camera->name(), config, &observer);
@@ -317,31 +308,23 @@ void RunOnRobot(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::Pus
 // simulator's camera ring (rt/sim_link.hpp). Real-time scheduling is off: lockstep buys nothing.
 void RunLockstepHil(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
                     anytime_mcts::PlannerKind kind) {
-  const std::string can = opt.can.empty() ? "udp" : opt.can;
-  drivers::UdpCanOptions udp;
-  try {
-    udp = bench::ParseUdpLink(can, 20001, "127.0.0.1", 20000);
-  } catch (const std::invalid_argument& e) {
-    throw CommandError(std::string("run --lockstep: ") + e.what());
-  }
   rt::ControllerConfig cc = config.controller;
   cc.realtime.fifo_priority = 0;
   cc.realtime.lock_memory = false;
   cc.trace = !opt.profile.empty();
   const std::string segment = opt.camera_segment.empty() ? config.camera.segment : opt.camera_segment;
   try {
-    drivers::UdpCanTransport link_can(udp);
+    const bench::CanLink bus = OpenCan(config, opt);
     rt::VirtualClock clock{rt::TimePoint(rt::Nanoseconds(0))};
     std::printf("run: waiting up to %g s for the simulator on %s\n", opt.wait_s, opt.clock_segment.c_str());
     std::fflush(stdout);
-    rt::SimLink link(opt.clock_segment, link_can, cc.devices.bus.CyclePeriodNs(), static_cast<std::int64_t>(opt.wait_s * 1e9));
+    rt::SimLink link(opt.clock_segment, *bus.counted, cc.devices.bus.CyclePeriodNs(), static_cast<std::int64_t>(opt.wait_s * 1e9));
     perception::ShmCameraSource source(segment);
     rt::LockstepCamera camera(source, link, clock);
     rt::CameraObserver observer(camera, rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.001)));
-    rt::Controller controller(cc, link_can, clock, observer, planner, &camera, &clock);
+    rt::Controller controller(cc, *bus.counted, clock, observer, planner, &camera, &clock);
     observer.SetProfile(&controller.profile(), /*capture_on_monotonic_clock=*/false);
-    std::printf("run: simulator process in lockstep, CAN over UDP :%u -> %s:%u, camera %s, %s, %s per decision, %d thread(s)\n",
-                static_cast<unsigned>(udp.local_port), udp.remote_address.c_str(), static_cast<unsigned>(udp.remote_port),
+    std::printf("run: simulator process in lockstep, %s, camera %s, %s, %s per decision, %d thread(s)\n", bus.where.c_str(),
                 source.name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
                 config.threads);
     Execute(controller, planner, config.controller.realtime.cpu, opt, source.name(), config, &observer);

@@ -75,10 +75,9 @@ void RunSimHil(const SimHilOptions& opt) {
   const bench::HilConfig config = Configure(opt);
   const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
   drivers::DeviceConfig devices;
-  drivers::UdpCanOptions udp;
   try {
     devices = drivers::LoadDeviceConfig(config.devices_path);
-    udp = bench::ParseUdpLink(opt.can, config.udp_local_port, config.udp_remote_address, config.udp_remote_port);
+    if (opt.can.rfind("udp", 0) == 0) bench::ParseUdpLink(opt.can, config.udp_local_port, config.udp_remote_address, config.udp_remote_port);
   } catch (const drivers::DeviceConfigError& e) {
     throw CommandError(std::string("sim-hil: devices: ") + e.what());
   } catch (const std::invalid_argument& e) {
@@ -88,11 +87,11 @@ void RunSimHil(const SimHilOptions& opt) {
   wc.collision_margin_m = config.collision_margin_m;
   sim_hil::ReferenceWorld world(scenario, wc, sim_hil::Perturbation{static_cast<std::uint64_t>(opt.trial)});
   try {
-    drivers::UdpCanTransport link(udp);
-    bench::HilSimulator sim(world, config, devices, link, static_cast<std::uint64_t>(opt.trial));
-    std::printf("sim-hil: %s trial %d, %s, CAN over UDP :%u -> %s:%u, camera %s (%g Hz, %g ms latency, %d slots)%s\n",
-                opt.scenario.c_str(), opt.trial, config.lockstep ? ("lockstep on " + config.clock_segment).c_str() : "wall clock",
-                static_cast<unsigned>(udp.local_port), udp.remote_address.c_str(), static_cast<unsigned>(udp.remote_port),
+    const bench::CanLink link =
+        bench::OpenCanLink(opt.can, config.udp_local_port, config.udp_remote_address, config.udp_remote_port);
+    bench::HilSimulator sim(world, config, devices, *link.counted, static_cast<std::uint64_t>(opt.trial));
+    std::printf("sim-hil: %s trial %d, %s, %s, camera %s (%g Hz, %g ms latency, %d slots)%s\n", opt.scenario.c_str(), opt.trial,
+                config.lockstep ? ("lockstep on " + config.clock_segment).c_str() : "wall clock", link.where.c_str(),
                 config.camera_segment.c_str(), config.camera_rate_hz, 1e3 * config.camera_latency_s, config.camera_slots,
                 config.lockstep ? ", waiting for the controller" : "");
     std::fflush(stdout);
@@ -135,7 +134,7 @@ void RegisterSimHil(CLI::App& app) {
   sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->capture_default_str();
   sub->add_option("--scenario", opt->scenario, "The scene file")->required()->check(CLI::ExistingFile);
   sub->add_option("--trial", opt->trial, "The trial seed (start-pose perturbation, depth noise)")->capture_default_str();
-  sub->add_option("--can", opt->can, "udp (the configuration's ports) or udp:LOCAL_PORT:HOST:REMOTE_PORT")->capture_default_str();
+  sub->add_option("--can", opt->can, "udp (the configuration's ports), udp:LOCAL_PORT:HOST:REMOTE_PORT or a SocketCAN interface (vcan0)")->capture_default_str();
   sub->add_option("--camera-segment", opt->camera_segment, "The camera ring instead of camera.segment");
   sub->add_option("--clock-segment", opt->clock_segment, "The lockstep clock segment instead of time.clock_segment");
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);

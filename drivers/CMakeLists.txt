@@ -6,6 +6,7 @@ add_library(foresight_drivers
   src/cannelloni.cpp
   src/canopen_codec.cpp
   src/canopen_master.cpp
+  src/counted_transport.cpp
   src/cia402.cpp
   src/device_config.cpp
   src/fault_transport.cpp

@@ -15,7 +15,7 @@ foresight_add_test(NAME sim_hil_dense_generator_test SOURCES sim_hil/dense_gener
 
 # drivers: codecs, transports, CANopen master, CiA 402, kinematics, motion (virtual time).
 foreach(_t can_frame can_transport virtual_can_bus cannelloni canopen_codec cia402 device_config bus_load sdo_client
-           fault_transport
+           fault_transport counted_transport
            ur5e_kinematics motion gripper_drive)
   foresight_add_test(NAME drivers_${_t}_test SOURCES drivers/${_t}_test.cpp LIBS foresight::drivers)
 endforeach()

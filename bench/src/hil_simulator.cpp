@@ -1,5 +1,6 @@
 #include "foresight/bench/hil_simulator.hpp"
 
+#include "foresight/drivers/socketcan_transport.hpp"
 #include "foresight/drivers/yaml_reader.hpp"
 
 #include <unistd.h>
@@ -7,7 +8,6 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
-#include <poll.h>
 
 namespace foresight::bench {
 namespace {
@@ -127,6 +127,31 @@ drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local
   return o;
 }
 
+CanLink OpenCanLink(const std::string& text, std::uint16_t local_port, const std::string& remote_address,
+                    std::uint16_t remote_port) {
+  CanLink link;
+  int fd = -1;
+  if (text == "udp" || text.rfind("udp:", 0) == 0) {
+    const drivers::UdpCanOptions o = ParseUdpLink(text, local_port, remote_address, remote_port);
+    auto udp = std::make_unique<drivers::UdpCanTransport>(o);
+    fd = udp->fd();
+    link.where = "CAN over UDP :" + std::to_string(o.local_port) + " -> " + o.remote_address + ":" + std::to_string(o.remote_port);
+    link.transport = std::move(udp);
+  } else {
+    if (text.empty() || text.size() > 15 || text.find(':') != std::string::npos) {
+      throw std::invalid_argument("CAN link \"" + text + "\": not an interface name (expected udp, udp:LOCAL_PORT:HOST:REMOTE_PORT or an interface such as vcan0)");
+    }
+    drivers::SocketCanOptions o;
+    o.interface = text;
+    auto can = std::make_unique<drivers::SocketCanTransport>(o);
+    fd = can->fd();
+    link.where = "SocketCAN " + text;
+    link.transport = std::move(can);
+  }
+  link.counted = std::make_unique<drivers::CountedTransport>(*link.transport, fd);
+  return link;
+}
+
 SimRobotOptions StreamingRobotOptions(const HilConfig& config, perception::ShmCameraWriter* ring, std::uint64_t trial) {
   SimRobotOptions o;
   o.home_B_m = config.home_B_m;
@@ -149,7 +174,7 @@ SimRobotOptions WithStart(SimRobotOptions o, std::int64_t start_ns) {
 }  // namespace
 
 HilSimulator::HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& config, const drivers::DeviceConfig& devices,
-                           drivers::UdpCanTransport& link, std::uint64_t trial)
+                           drivers::CountedTransport& link, std::uint64_t trial)
     : world_(world),
       config_(config),
       link_(link),
@@ -196,7 +221,7 @@ void HilSimulator::Acknowledge(std::uint32_t session) {
   done_ = 0;
   link_.Pump();
   rx_base_ = link_.frames_arrived();
-  tx_base_ = link_.stats().tx_frames;
+  tx_base_ = link_.frames_sent();
   ++stats_.sessions;
   w.sim_frames.store(0, std::memory_order_relaxed);
   w.done.store(0, std::memory_order_relaxed);
@@ -207,18 +232,10 @@ void HilSimulator::Acknowledge(std::uint32_t session) {
 void HilSimulator::Step(std::int64_t end_ns, std::uint64_t controller_frames, std::int64_t wait_ns) {
   // Every frame the controller sent for this period, then onto the virtual bus at the period's
   // start, as the controller's own port would have put them there.
-  const std::int64_t give_up = SteadyNs() + wait_ns;
-  for (;;) {
-    link_.Pump();
-    if (link_.frames_arrived() - rx_base_ >= controller_frames) break;
-    const std::int64_t left = give_up - SteadyNs();
-    if (left <= 0) {
-      stats_.missing_frames += controller_frames - (link_.frames_arrived() - rx_base_);
-      rx_base_ = link_.frames_arrived() - controller_frames;
-      break;
-    }
-    pollfd p{link_.fd(), POLLIN, 0};
-    ::poll(&p, 1, static_cast<int>(left / 1'000'000) + 1);
+  const std::uint64_t total = rx_base_ + controller_frames;
+  if (!link_.AwaitArrived(total, drivers::MonotonicNowNs() + wait_ns)) {
+    stats_.missing_frames += total - link_.frames_arrived();
+    rx_base_ = link_.frames_arrived() - controller_frames;
   }
   drivers::CanFrame f;
   while (link_.Receive(f) == drivers::ReceiveStatus::kFrame) {
@@ -286,7 +303,7 @@ void HilSimulator::RunLockstep(const std::atomic<bool>& stop, bool keep_running)
     stats_.simulated_s += 1e-9 * static_cast<double>(std::max<std::int64_t>(simulated, 0));
     stats_.wall_s = 1e-9 * static_cast<double>(t1 - first_ns);
     done_ = request;
-    w.sim_frames.store(link_.stats().tx_frames - tx_base_, std::memory_order_relaxed);
+    w.sim_frames.store(link_.frames_sent() - tx_base_, std::memory_order_relaxed);
     w.done.store(done_, std::memory_order_release);
     rt::FutexWake(w.done);
   }

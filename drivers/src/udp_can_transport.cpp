@@ -83,13 +83,14 @@ SendStatus UdpCanTransport::Send(const CanFrame& frame) {
 
 void UdpCanTransport::Flush() { SendBatch(); }
 
-int UdpCanTransport::ReadDatagram() {
-  for (;;) {
+ReceiveStatus UdpCanTransport::Receive(CanFrame& frame) {
+  // Refill from the next datagram only when the ring is empty.
+  while (rx_.empty()) {
     const ssize_t n = ::recv(fd_, rx_buffer_.data(), rx_buffer_.size(), MSG_DONTWAIT);
     if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) return 0;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return ReceiveStatus::kEmpty;
       stats_.last_errno = errno;
-      return -1;
+      return ReceiveStatus::kError;
     }
     const std::int64_t now_ns = MonotonicNowNs();
     const CannelloniPacket p = DecodeCannelloni(std::span(rx_buffer_.data(), static_cast<std::size_t>(n)), decoded_);
@@ -109,24 +110,6 @@ int UdpCanTransport::ReadDatagram() {
       decoded_[i].timestamp_ns = now_ns;
       if (!rx_.Push(decoded_[i])) ++stats_.rx_dropped;
     }
-    frames_arrived_ += p.frame_count;
-    return 1;
-  }
-}
-
-int UdpCanTransport::Pump() {
-  int status = 0;
-  while ((status = ReadDatagram()) > 0) {
-  }
-  return status;
-}
-
-ReceiveStatus UdpCanTransport::Receive(CanFrame& frame) {
-  // Refill from the next datagram only when the ring is empty.
-  while (rx_.empty()) {
-    const int status = ReadDatagram();
-    if (status == 0) return ReceiveStatus::kEmpty;
-    if (status < 0) return ReceiveStatus::kError;
   }
   rx_.Pop(frame);
   CountReceived(frame, stats_);

@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <linux/futex.h>
-#include <poll.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <sys/syscall.h>
@@ -119,7 +118,7 @@ SimClockSegment OpenWaiting(const std::string& name, std::int64_t wait_ns) {
 
 }  // namespace
 
-SimLink::SimLink(const std::string& segment, drivers::UdpCanTransport& transport, std::int64_t period_ns, std::int64_t wait_ns,
+SimLink::SimLink(const std::string& segment, drivers::CountedTransport& transport, std::int64_t period_ns, std::int64_t wait_ns,
                  std::int64_t answer_timeout_ns)
     : segment_(OpenWaiting(segment, wait_ns)), transport_(transport), answer_timeout_ns_(answer_timeout_ns) {
   SimClockWords& w = segment_.words();
@@ -144,7 +143,7 @@ SimLink::SimLink(const std::string& segment, drivers::UdpCanTransport& transport
     }
     FutexWait(w.done, w.done.load(std::memory_order_acquire), 20'000'000);
   }
-  tx_base_ = transport_.stats().tx_frames;
+  tx_base_ = transport_.frames_sent();
   transport_.Pump();
   rx_base_ = transport_.frames_arrived();
 }
@@ -160,7 +159,7 @@ void SimLink::AdvanceTo(std::int64_t now_ns) {
   ++stats_.periods;
   ++request_;
   w.request_end_ns.store(now_ns, std::memory_order_relaxed);
-  w.controller_frames.store(transport_.stats().tx_frames - tx_base_, std::memory_order_relaxed);
+  w.controller_frames.store(transport_.frames_sent() - tx_base_, std::memory_order_relaxed);
   w.request.store(request_, std::memory_order_release);
   FutexWake(w.request);
 
@@ -176,16 +175,10 @@ void SimLink::AdvanceTo(std::int64_t now_ns) {
     return;
   }
   const std::uint64_t expected = w.sim_frames.load(std::memory_order_acquire);
-  for (;;) {
-    transport_.Pump();
-    if (transport_.frames_arrived() - rx_base_ >= expected) return;
-    const std::int64_t left = give_up - SteadyNs();
-    if (left <= 0) break;
-    pollfd p{transport_.fd(), POLLIN, 0};
-    ::poll(&p, 1, static_cast<int>(left / 1'000'000) + 1);
-  }
-  stats_.missing_frames += expected - (transport_.frames_arrived() - rx_base_);
-  rx_base_ = transport_.frames_arrived() - expected;  // what is lost is not waited for again
+  if (transport_.AwaitArrived(rx_base_ + expected, give_up)) return;
+  // What is lost is not waited for again.
+  stats_.missing_frames += rx_base_ + expected - transport_.frames_arrived();
+  rx_base_ = transport_.frames_arrived() - expected;
 }
 
 void LockstepCamera::AdvanceTo(std::int64_t now_ns) {

@@ -162,7 +162,8 @@ struct FakeSimulator {
 TEST(SimLink, EachPeriodWaitsForTheSimulatorsFramesAndALostSimulatorIsCounted) {
   const std::string name = Unique("link");
   FakeSimulator sim(name, 21990, 21991, 3);
-  drivers::UdpCanTransport controller(drivers::UdpCanOptions{.local_port = 21991, .remote_port = 21990});
+  drivers::UdpCanTransport udp(drivers::UdpCanOptions{.local_port = 21991, .remote_port = 21990});
+  drivers::CountedTransport controller(udp, udp.fd());
   rt::SimLink link(name, controller, 4'000'000, 2'000'000'000, 200'000'000);
   for (int k = 1; k <= 20; ++k) {
     link.AdvanceTo(4'000'000LL * k);
@@ -185,7 +186,8 @@ TEST(SimLink, EachPeriodWaitsForTheSimulatorsFramesAndALostSimulatorIsCounted) {
 }
 
 TEST(SimLink, NoSimulatorIsAClearErrorAfterTheWait) {
-  drivers::UdpCanTransport controller(drivers::UdpCanOptions{.local_port = 0, .remote_port = 21993});
+  drivers::UdpCanTransport udp(drivers::UdpCanOptions{.local_port = 0, .remote_port = 21993});
+  drivers::CountedTransport controller(udp, udp.fd());
   const std::string name = Unique("absent");
   try {
     rt::SimLink link(name, controller, 4'000'000, 50'000'000);
@@ -198,7 +200,8 @@ TEST(SimLink, NoSimulatorIsAClearErrorAfterTheWait) {
 TEST(SimLink, AMismatchedControlPeriodIsRefused) {
   const std::string name = Unique("period");
   FakeSimulator sim(name, 21994, 21995, 1);
-  drivers::UdpCanTransport controller(drivers::UdpCanOptions{.local_port = 21995, .remote_port = 21994});
+  drivers::UdpCanTransport udp(drivers::UdpCanOptions{.local_port = 21995, .remote_port = 21994});
+  drivers::CountedTransport controller(udp, udp.fd());
   try {
     rt::SimLink link(name, controller, 2'000'000, 1'000'000'000);
     FAIL() << "linked with another period";

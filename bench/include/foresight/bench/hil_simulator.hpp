@@ -16,6 +16,7 @@
 
 #include "foresight/anytime_mcts/planner.hpp"
 #include "foresight/bench/sim_robot.hpp"
+#include "foresight/drivers/counted_transport.hpp"
 #include "foresight/drivers/udp_can_transport.hpp"
 #include "foresight/perception/shm_camera.hpp"
 #include "foresight/rt/camera_observer.hpp"
@@ -23,6 +24,7 @@
 #include "foresight/rt/sim_link.hpp"
 
 #include <atomic>
+#include <memory>
 #include <cstdint>
 #include <filesystem>
 #include <stdexcept>
@@ -64,6 +66,17 @@ HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_nam
 drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local_port, const std::string& remote_address,
                                     std::uint16_t remote_port);
 
+// One side's CAN link, counted for lockstep: "udp", "udp:LOCAL_PORT:HOST:REMOTE_PORT" (defaults
+// as given) or a SocketCAN interface (vcan0, can0). Throws std::invalid_argument for a bad text,
+// std::runtime_error when the socket cannot be opened.
+struct CanLink {
+  std::unique_ptr<drivers::CanTransport> transport;
+  std::unique_ptr<drivers::CountedTransport> counted;  // over `transport`
+  std::string where;                                   // for messages
+};
+CanLink OpenCanLink(const std::string& text, std::uint16_t local_port, const std::string& remote_address,
+                    std::uint16_t remote_port);
+
 struct HilStats {
   std::uint64_t periods = 0;
   std::uint64_t sessions = 0;
@@ -83,7 +96,7 @@ class HilSimulator {
   // The world and the link must outlive the simulator. Creates the camera ring (and, in
   // lockstep, the clock segment); throws std::runtime_error when either cannot be made.
   HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& config, const drivers::DeviceConfig& devices,
-               drivers::UdpCanTransport& link, std::uint64_t trial);
+               drivers::CountedTransport& link, std::uint64_t trial);
 
   // Lockstep: serves controller sessions until one finishes (or, keep_running, until *stop).
   // Wall clock: steps in real time until *stop or max_s of simulated time.
@@ -107,7 +120,7 @@ class HilSimulator {
 
   sim_hil::ReferenceWorld& world_;
   HilConfig config_;
-  drivers::UdpCanTransport& link_;
+  drivers::CountedTransport& link_;
   std::int64_t period_ns_;
   drivers::VirtualCanBus bus_;
   drivers::VirtualCanPort& bridge_;

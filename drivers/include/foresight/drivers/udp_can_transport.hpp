@@ -44,16 +44,9 @@ class UdpCanTransport final : public CanTransport {
 
   std::uint16_t local_port() const { return local_port_; }
   int fd() const { return fd_; }
-  // Reads every datagram waiting on the socket into the receive ring without handing any frame
-  // out (a lockstep link makes sure a period's frames are all in before the cycle reads them).
-  // Returns 0, or -1 when a read failed (errno in stats().last_errno).
-  int Pump();
-  // Frames decoded from the socket so far, whether or not the ring had room for them.
-  std::uint64_t frames_arrived() const { return frames_arrived_; }
 
  private:
   bool SendBatch();
-  int ReadDatagram();  // 1: one datagram decoded, 0: none waiting, -1: read failed
 
   int fd_ = -1;
   std::uint16_t local_port_ = 0;
@@ -68,7 +61,6 @@ class UdpCanTransport final : public CanTransport {
   std::uint8_t tx_sequence_ = 0;
   std::uint8_t rx_expected_sequence_ = 0;
   bool rx_sequence_known_ = false;
-  std::uint64_t frames_arrived_ = 0;
 };
 
 }  // namespace foresight::drivers

@@ -1,6 +1,6 @@
 // Lockstep with a simulator in another process (foresight sim-hil): the two processes share a
 // small clock segment in POSIX shared memory, and the CAN frames go over a real transport (CAN
-// over UDP). Each control period the controller writes how far its clock has gone and how many
+// over UDP, or SocketCAN). Each control period the controller writes how far its clock has gone and how many
 // frames it sent, then waits (futex) until the simulator has stepped to that time and says how
 // many frames it sent back; the link then waits until all of them have arrived, so the cycle's
 // next Read sees exactly what an in-process plant would have delivered. The layout of the
@@ -17,7 +17,7 @@
 // frame the mission sees, and the moment it decides at, are fixed by the episode.
 #pragma once
 
-#include "foresight/drivers/udp_can_transport.hpp"
+#include "foresight/drivers/counted_transport.hpp"
 #include "foresight/perception/shm_camera.hpp"
 #include "foresight/rt/clock.hpp"
 #include "foresight/rt/control_cycle.hpp"
@@ -82,13 +82,14 @@ struct SimLinkStats {
   std::uint64_t missing_frames = 0;  // frames it said it sent that did not arrive in time
 };
 
-// The controller's plant when the simulator is another process.
+// The controller's plant when the simulator is another process. The controller's bus must be
+// `transport` (CAN over UDP or SocketCAN, counted), so that what it sends is what is announced.
 class SimLink final : public LockstepPlant {
  public:
   // Opens the segment (waiting up to wait_ns of wall time for the simulator to create it) and a
   // new session on it; throws std::runtime_error when no simulator answers in that time. The
   // transport must outlive the link.
-  SimLink(const std::string& segment, drivers::UdpCanTransport& transport, std::int64_t period_ns, std::int64_t wait_ns,
+  SimLink(const std::string& segment, drivers::CountedTransport& transport, std::int64_t period_ns, std::int64_t wait_ns,
           std::int64_t answer_timeout_ns = 1'000'000'000);
   ~SimLink() override;  // tells the simulator the session is over
 
@@ -98,7 +99,7 @@ class SimLink final : public LockstepPlant {
 
  private:
   SimClockSegment segment_;
-  drivers::UdpCanTransport& transport_;
+  drivers::CountedTransport& transport_;
   std::int64_t answer_timeout_ns_;
   std::uint32_t session_ = 0, request_ = 0;
   std::uint64_t tx_base_ = 0, rx_base_ = 0;
