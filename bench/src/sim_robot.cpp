@@ -4,6 +4,7 @@
 #include "foresight/sim_hil/ground_truth.hpp"
 #include "foresight/sim_hil/scene_view.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -38,6 +39,84 @@ void HashFrame(const drivers::CanFrame& f, std::uint64_t* h) {
 
 }  // namespace
 
+// The streamed frames' renderer: the cycle thread posts a captured scene, a persistent worker
+// thread renders it in row bands while physics runs on, and when the frame is due the cycle
+// thread renders the bands still unclaimed and waits for those in flight. The frame is the same
+// whichever thread draws which band (SceneRenderer::RasterBand, NoiseBand).
+//
+// Each frame is 2 x bands tasks, raster bands then noise bands, numbered on from the previous
+// frame's: the posted frame's tasks are [end_ - tasks_, end_). A claim takes next_ only below the
+// end its claimant read, so a worker late from one frame never takes the next one's tasks, and
+// nothing is reset between frames. A noise band starts once done_ shows every raster band done.
+// Post and Finish: cycle thread only, alternately.
+class SimRobot::StreamRender {
+ public:
+  explicit StreamRender(const sim_hil::CameraConfig& camera)
+      : renderer_(camera), tasks_(2 * renderer_.bands()), worker_([this] { Run(); }) {}
+  ~StreamRender() {
+    stop_.store(true, std::memory_order_relaxed);
+    wake_.fetch_add(1, std::memory_order_release);
+    wake_.notify_one();
+    worker_.join();
+  }
+  StreamRender(const StreamRender&) = delete;
+  StreamRender& operator=(const StreamRender&) = delete;
+
+  // Starts rendering `bodies` with this noise seed; the previous frame must be finished.
+  void Post(std::span<const sim_hil::RenderBody> bodies, std::uint64_t noise_seed) {
+    renderer_.SetNoiseSeed(noise_seed);
+    renderer_.BeginRgbd(bodies, &frame_);
+    end_.store(end_.load(std::memory_order_relaxed) + tasks_, std::memory_order_release);
+    wake_.fetch_add(1, std::memory_order_release);
+    wake_.notify_one();
+  }
+
+  // The posted frame, complete; valid until the next Post.
+  const sim_hil::RgbdFrame& Finish() {
+    const std::int64_t end = end_.load(std::memory_order_relaxed);
+    Work(end);
+    while (done_.load(std::memory_order_acquire) < end) std::this_thread::yield();
+    return frame_;
+  }
+
+ private:
+  void Run() {
+    std::uint32_t seen = 0;
+    for (;;) {
+      wake_.wait(seen, std::memory_order_acquire);
+      seen = wake_.load(std::memory_order_acquire);
+      if (stop_.load(std::memory_order_relaxed)) return;
+      Work(end_.load(std::memory_order_acquire));
+    }
+  }
+
+  // Claims and runs the frame's tasks below `end` until none is left.
+  void Work(std::int64_t end) {
+    const std::int64_t begin = end - tasks_, bands = tasks_ / 2;
+    std::int64_t task = next_.load(std::memory_order_relaxed);
+    while (task < end) {
+      if (!next_.compare_exchange_weak(task, task + 1, std::memory_order_relaxed)) continue;
+      const auto band = static_cast<int>(task - begin);
+      if (band < bands) {
+        renderer_.RasterBand(band, &frame_);
+      } else {
+        while (done_.load(std::memory_order_acquire) < begin + bands) std::this_thread::yield();
+        renderer_.NoiseBand(band - static_cast<int>(bands), &frame_);
+      }
+      done_.fetch_add(1, std::memory_order_release);
+      task = next_.load(std::memory_order_relaxed);
+    }
+  }
+
+  sim_hil::SceneRenderer renderer_;
+  sim_hil::RgbdFrame frame_;
+  const std::int64_t tasks_;  // per frame
+  std::atomic<std::int64_t> end_{0}, next_{0}, done_{0};
+  std::atomic<std::uint32_t> wake_{0};
+  std::atomic<bool> stop_{false};
+  std::thread worker_;  // last: starts once the rest is built
+};
+
 SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, const drivers::DeviceConfig& config,
                    const SimRobotOptions& options, rt::VirtualClock* lockstep)
     : world_(world),
@@ -59,7 +138,10 @@ SimRobot::SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, 
   world_.AttachArmGripper({X_WT, sim_hil::kGripperMaxOpening_m, options_.gripper_force_n});
   last_tool_W_ = X_WT.translation();
   target_start_z_m_ = world_.Pose(world_.target_index()).p_W.z();
+  if (options_.stream != nullptr) stream_render_ = std::make_unique<StreamRender>(options_.camera);
 }
+
+SimRobot::~SimRobot() = default;
 
 void SimRobot::AdvanceTo(std::int64_t now_ns) {
   const double dt_s = world_.config().time_step_s;
@@ -117,20 +199,19 @@ std::int64_t SimRobot::physics_now_ns() const {
 }
 
 void SimRobot::Stream(std::int64_t t_ns) {
-  // Capture at the first physics step at or after each frame time; the image is written once its
-  // latency has passed (a frame is due before the next capture: latency below the frame period).
+  // Capture at the first physics step at or after each frame time; the image is rendered
+  // meanwhile and written once its latency has passed (a frame is due before the next capture:
+  // latency below the frame period). A fresh noise draw per frame, deterministic in (seed, frame).
   if (t_ns >= next_capture_ns_) {
     if (captured_ns_ < 0) {
-      captured_ = sim_hil::RenderBodies(world_);
+      stream_render_->Post(sim_hil::RenderBodies(world_), models::HashKeys(options_.camera.noise.seed, frames_streamed_));
       captured_ns_ = t_ns;
     }
     ++captures_;
     next_capture_ns_ = options_.start_ns + std::llround(static_cast<double>(captures_) * 1e9 / options_.stream_rate_hz);
   }
   if (captured_ns_ < 0 || static_cast<double>(t_ns - captured_ns_) < options_.stream_latency_s * 1e9) return;
-  // A fresh noise draw per frame, deterministic in (seed, frame).
-  renderer_.SetNoiseSeed(models::HashKeys(options_.camera.noise.seed, frames_streamed_));
-  const sim_hil::RgbdFrame f = renderer_.RenderRgbd(captured_);
+  const sim_hil::RgbdFrame& f = stream_render_->Finish();
   options_.stream->Write(f.depth, f.rgb, captured_ns_ - stamp_offset_ns_);
   ++frames_streamed_;
   captured_ns_ = -1;

@@ -54,7 +54,8 @@ struct SimRobotOptions {
   // A streaming camera instead (foresight sim-hil and its in-process twin): a frame captured
   // every 1 / stream_rate_hz of simulated time and written into `stream` stream_latency_s later;
   // no observation handshake (the controller's rt::LockstepCamera waits for its frame). Must
-  // outlive the robot.
+  // outlive the robot. The robot then owns a render thread that draws each captured frame while
+  // physics runs on (the frames are the same as drawn in line).
   perception::ShmCameraWriter* stream = nullptr;
   double stream_rate_hz = 30.0;
   double stream_latency_s = 0.020;
@@ -67,6 +68,9 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   // Throws std::runtime_error when the home pose is out of reach.
   SimRobot(sim_hil::ReferenceWorld& world, drivers::VirtualCanBus& bus, const drivers::DeviceConfig& config,
            const SimRobotOptions& options, rt::VirtualClock* lockstep);
+  ~SimRobot() override;  // joins the render thread
+  SimRobot(const SimRobot&) = delete;
+  SimRobot& operator=(const SimRobot&) = delete;
 
   // Cycle thread.
   void AdvanceTo(std::int64_t now_ns) override;
@@ -98,6 +102,7 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   void Capture(std::int64_t t_ns);
   void AskFor(std::int64_t not_before_ns);
   void Stream(std::int64_t t_ns);
+  class StreamRender;
 
   sim_hil::ReferenceWorld& world_;
   drivers::VirtualCanBus& bus_;
@@ -128,11 +133,12 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   std::int64_t bodies_ns_ = 0;
   std::int64_t wanted_ns_ = -1;  // perception thread
   std::uint64_t frames_rendered_ = 0;
-  // The streaming camera (cycle thread): the next capture, the captured scene awaiting its latency.
+  // The streaming camera (cycle thread): the next capture, the captured scene awaiting its latency
+  // (being rendered meanwhile).
   std::int64_t next_capture_ns_ = 0;
   std::uint64_t captures_ = 0, frames_streamed_ = 0;
   std::int64_t captured_ns_ = -1;  // -1: none waiting
-  std::vector<sim_hil::RenderBody> captured_;
+  std::unique_ptr<StreamRender> stream_render_;  // with options.stream
   std::int64_t stamp_offset_ns_ = 0;
 };
 

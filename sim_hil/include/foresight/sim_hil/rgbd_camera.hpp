@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -55,7 +56,15 @@ struct RenderBody {
 // The box of a finger pad or other tool, as a RenderBody.
 RenderBody BoxBody(const Eigen::Vector3d& half_extents_m, const Eigen::Isometry3d& X_WB, const Eigen::Vector3d& rgb);
 
-// Renders frames; holds its buffers, so reuse one renderer per camera.
+// A triangle with its shaded colour (the renderer's scratch): vertices in the world, or on the
+// screen as (x px, y px, z-buffer key).
+struct RenderTriangle {
+  std::array<Eigen::Vector3d, 3> p;
+  cv::Vec3b colour;
+};
+
+// Renders frames; holds its buffers, so reuse one renderer per camera. Not thread-safe: one
+// thread per renderer. Output is a pure function of (camera, noise seed, bodies).
 class SceneRenderer {
  public:
   explicit SceneRenderer(const CameraConfig& camera = {}, const models::HeightmapGrid& grid = {});
@@ -67,6 +76,19 @@ class SceneRenderer {
 
   // Colour and depth as the camera sees the table (grey, z = 0) and the bodies.
   RgbdFrame RenderRgbd(std::span<const RenderBody> bodies);
+  // The same frame into `frame`, reusing its images' buffers when they have the frame's size and
+  // type (no allocation then, after the first call on this renderer): anyone still holding the
+  // previous images sees them overwritten.
+  void RenderRgbd(std::span<const RenderBody> bodies, RgbdFrame* frame);
+  // The same frame in parts, for several threads: BeginRgbd (alone on this renderer) projects the
+  // scene and sizes `frame`; then RasterBand for every band and, once all of those are done,
+  // NoiseBand for every band, each band once, in any order, on any threads (distinct bands touch
+  // distinct rows). `bodies` need not outlive BeginRgbd. Throws nothing after BeginRgbd.
+  static constexpr int kBandRows = 16;
+  int bands() const;  // row bands of kBandRows rows (the last one may be shorter)
+  void BeginRgbd(std::span<const RenderBody> bodies, RgbdFrame* frame);
+  void RasterBand(int band, RgbdFrame* frame);
+  void NoiseBand(int band, RgbdFrame* frame);
   // Oracle top-down maps over the grid: height above the table (CV_32FC1, m) and colour
   // (CV_8UC3, RGB) of the highest surface in each cell.
   void RenderHeightmap(std::span<const RenderBody> bodies, cv::Mat* height_m, cv::Mat* rgb);
@@ -74,8 +96,11 @@ class SceneRenderer {
  private:
   CameraConfig camera_;
   models::HeightmapGrid grid_;
-  cv::Mat key_;     // CV_64FC1 z-buffer key (smaller is nearer)
-  cv::Mat colour_;  // CV_8UC3
+  cv::Mat key_;                         // CV_64FC1 z-buffer key (smaller is nearer)
+  cv::Mat clean_;                       // CV_16UC1 depth before noise
+  cv::Mat scratch_;                     // CV_64FC1, two image rows' worth per band
+  std::vector<RenderTriangle> tris_;    // the scene in the world, rebuilt per frame
+  std::vector<RenderTriangle> screen_;  // its triangles in front of the camera, on the screen
 };
 
 // Images for people: false-colour depth (invalid pixels black) and heightmap (0 .. max_m).
