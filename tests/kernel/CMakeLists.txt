@@ -12,10 +12,13 @@ add_test(NAME kernel_candump_export
          COMMAND sh -c "\"$1\" run --sim --scenario \"$2\" --ground-truth --iterations 40 --threads 1 --record \"$3/run.mcap\" > \"$3/run.log\" && \"$1\" log export --candump \"$3/run.mcap\" --out \"$3/export-all.log\" && head -n 600 \"$3/export-all.log\" > \"$3/export.log\""
                  sh $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/simple/testo01.txt ${_work})
 set_tests_properties(kernel_candump_export PROPERTIES LABELS kernel FIXTURES_SETUP kernel_export TIMEOUT 300)
+# One boot runs everything, the HIL run over vcan0 included (foresight from the host's filesystem).
+set(_hil_scene ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/simple/testo01.txt)
 add_test(NAME kernel_boot
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_kernel_tests.sh boot ${_work}
                  $<TARGET_FILE:drivers_socketcan_transport_test> $<TARGET_FILE:foresight_can_probe>
-                 ${PROJECT_SOURCE_DIR}/config/drives.yaml ${_work}/export.log)
+                 ${PROJECT_SOURCE_DIR}/config/drives.yaml ${_work}/export.log
+                 $<TARGET_FILE:foresight> ${CMAKE_CURRENT_SOURCE_DIR}/sim_tcg.yaml ${_hil_scene})
 set_tests_properties(kernel_boot PROPERTIES LABELS kernel FIXTURES_SETUP kernel_run FIXTURES_REQUIRED kernel_export
                      TIMEOUT 600 RUN_SERIAL TRUE)
 foreach(_name socketcan_backend canopen_two_process can_utils_see_our_frame our_receiver_sees_cansend
@@ -23,3 +26,14 @@ foreach(_name socketcan_backend canopen_two_process can_utils_see_our_frame our_
   add_test(NAME kernel_${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_kernel_tests.sh check ${_work} ${_name})
   set_tests_properties(kernel_${_name} PROPERTIES LABELS kernel FIXTURES_REQUIRED kernel_run)
 endforeach()
+# Hardware in the loop over vcan0 inside the emulated kernel (docs/hil.md): the run's outcome, the
+# recorded drive side played back by canplayer, the in-process twin, Wireshark's CANopen judge.
+add_test(NAME kernel_hil_vcan COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil_checks.sh result ${_work})
+add_test(NAME kernel_hil_vcan_canplayer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_kernel_tests.sh check ${_work} hil_vcan_canplayer)
+add_test(NAME kernel_hil_vcan_twin
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil_checks.sh twin ${_work} $<TARGET_FILE:foresight>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/sim_tcg.yaml ${_hil_scene})
+add_test(NAME kernel_hil_vcan_wireshark COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil_checks.sh wireshark ${_work})
+set_tests_properties(kernel_hil_vcan kernel_hil_vcan_canplayer kernel_hil_vcan_twin kernel_hil_vcan_wireshark
+                     PROPERTIES LABELS "kernel;hil" FIXTURES_REQUIRED kernel_run)
+set_tests_properties(kernel_hil_vcan_wireshark PROPERTIES SKIP_RETURN_CODE 77)

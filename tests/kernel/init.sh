@@ -1,5 +1,5 @@
 #!/bin/busybox sh
-# /init of the real-kernel test's initramfs: load CAN support, create vcan0 and the emulated
+# /init of the real-kernel test's initramfs: load CAN and 9p support, create vcan0 and the emulated
 # can0/can1 pair, run the tests, print one KERNEL-RESULT line per test, power off.
 /bin/busybox --install -s /bin
 export PATH=/usr/bin:/usr/sbin:/sbin:/bin
@@ -9,6 +9,7 @@ mount -t devtmpfs dev /dev
 mkdir -p /tmp
 export GTEST_COLOR=no
 result() { echo "KERNEL-RESULT $1 $2"; }
+uptime_s() { cut -d' ' -f1 /proc/uptime; }
 # Starts a probe in the background and waits (up to 60 s) until its socket is open.
 start_ready() {
   ready=/tmp/ready.$1; shift
@@ -20,7 +21,8 @@ start_ready() {
 }
 
 # Kernel modules in dependency order (the package ships no modules.dep).
-for m in can-dev sja1000 kvaser_pci can can-raw vcan sch_tbf; do
+for m in can-dev sja1000 kvaser_pci can can-raw vcan sch_tbf virtio_ring virtio virtio_pci_modern_dev \
+         virtio_pci_legacy_dev virtio_pci netfs fscache 9pnet 9pnet_virtio 9p; do
   insmod /modules/$m.ko || echo "insmod $m failed"
 done
 ip link add dev vcan0 type vcan && ip link set vcan0 up
@@ -30,7 +32,7 @@ ip link add dev vcan1 type vcan && ip link set vcan1 up
 for i in can0 can1; do
   /usr/sbin/ip link set $i type can bitrate 1000000 && /usr/sbin/ip link set $i up
 done
-echo "KERNEL-BOOTED $(uname -r)"
+echo "KERNEL-BOOTED $(uname -r) at $(uptime_s) s"
 
 # 1. The SocketCAN backend's own tests.
 echo "---- socketcan_backend"
@@ -105,5 +107,92 @@ for attempt in 1 2 3; do
 done
 result canplayer_plays_our_export $r
 
-echo "KERNEL-DONE"
+# 5. Hardware in the loop over vcan0 (docs/hil.md, over vcan in the emulated kernel): foresight
+# sim-hil and foresight run --lockstep as two processes, both run from the host's filesystem (9p,
+# read-only) in a chroot, the bus recorded by candump. The writable share is mounted at the host's
+# path of the output folder, so both sides name it alike. hil.env: foresight, sim_yaml, scene, out.
+echo "---- hil_vcan"
+. /config/hil.env
+export foresight sim_yaml scene out HOME=/tmp
+o=/host$out  # the output folder outside the chroot
+mkdir -p /host /dev/shm
+mount -t 9p -o ro,trans=virtio,version=9p2000.L,msize=512000,cache=loose host /host &&
+  mount -t proc proc /host/proc && mount -o bind /dev /host/dev && mount -t tmpfs shm /host/dev/shm &&
+  mount -t tmpfs tmp /host/tmp && mount -t sysfs sys /host/sys && { mkdir -p "$o" 2>/dev/null; true; } &&
+  mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000 out "$o" || echo "cannot mount the 9p shares"
+r=FAIL
+if [ -x "/host$foresight" ] && [ -w "$o" ]; then
+  # candump says nothing when it is listening: marker frames (7FF, unused here) until it has one.
+  candump -L -r 4194304 vcan0 > /tmp/hil-raw.log &
+  dump=$!
+  n=0
+  while ! grep -qs " vcan0 7FF#00$" /tmp/hil-raw.log && [ $n -lt 40 ]; do cansend vcan0 7FF#00; sleep 0.5; n=$((n + 1)); done
+  t0=$(uptime_s)
+  timeout 420 chroot /host /bin/sh -c 'cd "$out" && exec "$foresight" sim-hil --config "$sim_yaml" --scenario "$scene" \
+    --can vcan0 --clock-segment /c --camera-segment /cam --json sim.json > sim.log 2>&1' &
+  sim=$!
+  ctl_rc=0
+  timeout 420 chroot /host /bin/sh -c 'cd "$out" && exec "$foresight" run --lockstep --can vcan0 --clock-segment /c \
+    --camera-segment /cam --iterations 150 --threads 1 --wait-s 120 --json hil.json > hil.log 2>&1' || ctl_rc=$?
+  sim_rc=0
+  wait $sim || sim_rc=$?
+  t1=$(uptime_s)
+  # Let candump drain its socket: until the log has stopped growing for a second (at most 30 s).
+  n=0 size=-1
+  while [ "$(wc -c < /tmp/hil-raw.log)" != "$size" ] && [ $n -lt 30 ]; do size=$(wc -c < /tmp/hil-raw.log); sleep 1; n=$((n + 1)); done
+  kill $dump 2>/dev/null
+  wait $dump
+  grep -v " vcan0 7FF#00$" /tmp/hil-raw.log > "$o/hil.candump.log"
+  tail -n 3 "$o/hil.log"
+  tail -n 1 "$o/sim.log"
+  frames=$(wc -l < "$o/hil.candump.log")
+  bus_frames=$(sed -n 's/.*"can_frames": *\([0-9]*\).*/\1/p' "$o/sim.json" 2>/dev/null)
+  echo "episode: $(awk "BEGIN { print $t1 - $t0 }") s wall in the guest; controller exit $ctl_rc, sim-hil exit $sim_rc"
+  echo "candump recorded $frames frames on vcan0; the simulator's bus carried ${bus_frames:-?}"
+  if [ $ctl_rc -eq 0 ] && [ $sim_rc -eq 0 ] && grep -q '"success": true' "$o/hil.json" &&
+     grep -q '"target_held": true' "$o/sim.json" && [ "$frames" -gt 0 ]; then r=PASS; fi
+else
+  echo "the host's $foresight or the writable $o is not visible in the guest"
+fi
+result hil_vcan $r
+
+# 6. The recorded drive side (TPDOs, EMCY, SDO responses, heartbeats and boot-ups: every frame a
+# drive sends) played by canplayer onto vcan0: candump sees them in order, and a CANopen master
+# listening takes every one as a known id of the right length.
+echo "---- hil_vcan_canplayer"
+r=FAIL
+if [ -s "$o/hil.candump.log" ]; then
+  grep -E ' vcan0 (08[1-7]|[1-4]8[1-7]|58[1-7]|70[1-7])#' "$o/hil.candump.log" > /tmp/drives.log
+  frames=$(wc -l < /tmp/drives.log)
+  # canplayer -t outruns a socket's default receive buffer.
+  echo 8388608 > /proc/sys/net/core/rmem_max
+  echo 8388608 > /proc/sys/net/core/rmem_default
+  sed 's/^([^)]*) [^ ]* //' /tmp/drives.log > /tmp/drives-want.txt
+  for attempt in 1 2 3; do
+    candump -L -r 4194304 vcan0 > /tmp/drives-played.txt &
+    dump=$!
+    n=0
+    while ! grep -qs "7FF#00" /tmp/drives-played.txt && [ $n -lt 40 ]; do cansend vcan0 7FF#00; sleep 0.5; n=$((n + 1)); done
+    start_ready master sh -c "exec /tests/foresight_can_probe ignore vcan0 /config/drives.yaml $((frames + 10000)) > /tmp/master.txt"
+    master=$started
+    t0=$(uptime_s)
+    canplayer -t -g 1 -I /tmp/drives.log vcan0=vcan0
+    t1=$(uptime_s)
+    n=0
+    while [ "$(grep -vc 7FF#00 /tmp/drives-played.txt)" -lt "$frames" ] && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
+    kill $dump 2>/dev/null
+    wait $dump
+    wait $master
+    grep -v "7FF#00" /tmp/drives-played.txt | sed 's/^([^)]*) [^ ]* //' > /tmp/drives-got.txt
+    echo "attempt $attempt: $frames drive frames played in $(awk "BEGIN { print $t1 - $t0 }") s, $(wc -l < /tmp/drives-got.txt) seen by candump"
+    cat /tmp/master.txt
+    if cmp -s /tmp/drives-want.txt /tmp/drives-got.txt && grep -q "frames=$frames unknown_id=0 bad_length=0$" /tmp/master.txt; then
+      r=PASS
+      break
+    fi
+  done
+fi
+result hil_vcan_canplayer $r
+
+echo "KERNEL-DONE at $(uptime_s) s"
 poweroff -f
