@@ -101,6 +101,7 @@ void RegisterBench(CLI::App& app) {
   RegisterBenchReplay(*bench);
   RegisterBenchRt(*bench);
   RegisterBenchHil(*bench);
+  RegisterBenchFaults(*bench);
 }
 
 }  // namespace foresight::apps

@@ -15,6 +15,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
+#include <iterator>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -229,7 +232,230 @@ void RunBenchHil(const BenchHilOptions& opt) {
   }
 }
 
+
+// ---- foresight bench faults: the fault matrix on one hard scene -------------------------------
+
+struct FaultBenchOptions {
+  std::string scene = (ConfigDir().parent_path() / "sim_hil/scenarios/vft/hard/test10.txt").string();
+  std::string config = (ConfigDir() / "sim.yaml").string();
+  std::int64_t iterations = 150;
+  int port_base = 25000;
+  std::string out = "out/bench-faults";
+  std::string json;
+};
+
+// One row of the matrix: what is injected where, and the reaction written down beforehand.
+struct FaultRow {
+  std::string fault, expected;
+  std::vector<std::string> sim_faults, controller_faults, run_args;
+  bool kill = false;  // the controller killed with SIGKILL mid-push
+};
+
+struct Moments {
+  double push_s = 0, look_s = 0, grasp_s = 0, lift_s = 0;
+};
+
+std::string At(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", s);
+  return b;
+}
+
+// The rows, with each fault's moment from the fault-free run: mid-way through the first push,
+// just before the second look, just before and during the grasp.
+std::vector<FaultRow> FaultMatrix(const Moments& m) {
+  const std::string push = At(m.push_s), look = At(m.look_s), grasp = At(m.grasp_s), lift = At(m.lift_s);
+  const std::string tolerated = "tolerated", hold = "hold and recover", stop = "stop";
+  return {
+      {"can_loss 1% (from the first push on)", tolerated, {"can_loss@" + push + ":0.01"}, {}, {}},
+      {"can_delay 6 ms for 1 s", tolerated, {"can_delay@" + push + "+1:6ms"}, {}, {}},
+      {"can_reorder 5% for 1 s", tolerated, {"can_reorder@" + push + "+1:0.05"}, {}, {}},
+      {"can_corrupt 1% for 1 s", tolerated, {"can_corrupt@" + push + "+1:0.01"}, {}, {}},
+      {"drive EMCY (elbow)", hold, {"drive_emcy@" + push + ":2"}, {}, {}},
+      {"drive heartbeat lost 1 s (elbow)", hold, {"heartbeat_loss@" + push + "+1:2"}, {}, {}},
+      {"encoder jump 0.2 rad (shoulder lift)", stop, {"encoder_jump@" + push + ":1"}, {}, {}},
+      {"gripper stall 3 s (before the grasp)", hold, {"gripper_stall@" + grasp + "+3"}, {}, {}},
+      {"gripper slip (during the lift)", hold, {"gripper_slip@" + lift + "+2"}, {}, {}},
+      {"camera dropout 3 s", hold, {"camera_dropout@" + look + "+3"}, {}, {}},
+      {"camera frozen 3 s", hold, {"camera_frozen@" + look + "+3"}, {}, {}},
+      {"camera latency spike +200 ms for 3 s", tolerated, {"camera_latency@" + look + "+3:200"}, {}, {}},
+      {"bus-off 0.5 s (controller side)", hold, {}, {"bus_off@" + push + "+0.5"}, {}},
+      {"TX queue full 0.2 s (controller side)", hold, {}, {"tx_full@" + push + "+0.2"}, {}},
+      {"controller killed (kill -9) mid-push", stop, {}, {}, {}, true},
+      {"planner starvation (1 ms budget)", tolerated, {}, {}, {"--budget-ms", "1"}},
+  };
+}
+
+bool Contains(const nlohmann::json& list, const char* text) {
+  for (const auto& s : list) {
+    if (s.get<std::string>().find(text) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// What the controller did, read from its summary (the episode's outcome is a column of its own):
+// a safe stop waiting for an operator, a hold it came back from (a device recovery, a camera
+// watchdog, a grasp found empty and tried again), or it carried on.
+std::string Reaction(const nlohmann::json& r) {
+  const std::string reason = r["reason"];
+  if (!r["success"].get<bool>() && reason.rfind("fault:", 0) == 0) return "stop";
+  const bool held = r["recoveries"].get<int>() > 0 || r["camera"]["stale_answers"].get<std::uint64_t>() > 0 ||
+                    r["grasp_attempts"].get<int>() > r["grasp_successes"].get<int>();
+  return held ? "hold and recover" : "tolerated";
+}
+
+// How the controller noticed, from its counters against the fault-free run's.
+std::string DetectedBy(const nlohmann::json& r, const nlohmann::json& base) {
+  std::vector<std::string> by;
+  const nlohmann::json& b = r["bus"];
+  const nlohmann::json& b0 = base["bus"];
+  for (const auto& f : r["faults"]) by.push_back(f.get<std::string>());
+  if (r["reason"].get<std::string>().rfind("fault:", 0) == 0) by.push_back(r["reason"]);
+  if (b["tpdo_missed"].get<std::uint64_t>() > b0["tpdo_missed"].get<std::uint64_t>()) {
+    by.push_back("TPDOs missed: " + std::to_string(b["tpdo_missed"].get<std::uint64_t>() - b0["tpdo_missed"].get<std::uint64_t>()));
+  }
+  if (b["sdo_retries"].get<std::uint64_t>() > 0) by.push_back("SDO retries: " + std::to_string(b["sdo_retries"].get<std::uint64_t>()));
+  if (b["encoder_samples_set_aside"].get<std::uint64_t>() > 0) {
+    by.push_back("position samples set aside: " + std::to_string(b["encoder_samples_set_aside"].get<std::uint64_t>()));
+  }
+  if (b["bad_length"].get<std::uint64_t>() > 0) by.push_back("frames of a wrong length: " + std::to_string(b["bad_length"].get<std::uint64_t>()));
+  if (b["send_failures"].get<std::uint64_t>() > 0) by.push_back("sends refused: " + std::to_string(b["send_failures"].get<std::uint64_t>()));
+  if (r["camera"]["stale_answers"].get<std::uint64_t>() > 0) by.push_back("camera watchdog: no fresh frame");
+  if (r["camera"]["old_frames"].get<std::uint64_t>() > 0) {
+    by.push_back("frames older than 150 ms: " + std::to_string(r["camera"]["old_frames"].get<std::uint64_t>()));
+  }
+  if (r["grasp_attempts"].get<int>() > r["grasp_successes"].get<int>()) by.push_back("held check: the target not between the fingers");
+  if (r["starved_plans"].get<int>() > 0) by.push_back("starved plans: " + std::to_string(r["starved_plans"].get<int>()));
+  if (r["discarded_plans"].get<int>() > 0) by.push_back("late plans: " + std::to_string(r["discarded_plans"].get<int>()));
+  std::string text;
+  for (const std::string& s : by) text += (text.empty() ? "" : "; ") + s;
+  return text;
+}
+
+struct FaultRun {
+  nlohmann::json run, sim;
+};
+
+FaultRun RunFaultTrial(const FaultBenchOptions& opt, const FaultRow& row, int slot, const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(opt.out) / name;
+  MakeDirectory(dir);
+  const int sim_port = opt.port_base + 2 * slot, ctl_port = sim_port + 1;
+  const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(slot);
+  const std::string clock = "/foresight-bench-faults-clock-" + tag, camera = "/foresight-bench-faults-camera-" + tag;
+  std::vector<std::string> run = {"run", "--lockstep", "--can", "udp:" + std::to_string(ctl_port) + ":127.0.0.1:" + std::to_string(sim_port),
+                                  "--clock-segment", clock, "--camera-segment", camera, "--wait-s", "30", "--threads", "1",
+                                  "--json", (dir / "run.json").string(), "--record", (dir / "run.mcap").string()};
+  if (row.run_args.empty()) run.insert(run.end(), {"--iterations", std::to_string(opt.iterations)});
+  run.insert(run.end(), row.run_args.begin(), row.run_args.end());
+  for (const std::string& f : row.controller_faults) run.insert(run.end(), {"--fault", f});
+  std::vector<std::string> sim = {"sim-hil", "--config", opt.config, "--scenario", opt.scene,
+                                  "--can", "udp:" + std::to_string(sim_port) + ":127.0.0.1:" + std::to_string(ctl_port),
+                                  "--clock-segment", clock, "--camera-segment", camera, "--json", (dir / "sim.json").string()};
+  for (const std::string& f : row.sim_faults) sim.insert(sim.end(), {"--fault", f});
+  if (row.kill) sim.insert(sim.end(), {"--exit-after-silence-s", "1.5"});
+  const pid_t controller = Spawn(run, dir / "run.log");
+  const pid_t simulator = Spawn(sim, dir / "sim.log");
+  if (row.kill) {
+    // SIGKILL once the first push is decided and its motion has begun.
+    for (int i = 0; i < 600; ++i) {
+      std::ifstream log(dir / "run.log");
+      const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+      if (text.find("\naction 1: push") != std::string::npos) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    ::kill(controller, SIGKILL);
+  }
+  Wait(controller);
+  if (Wait(simulator) != 0) throw CommandError("bench faults: sim-hil failed (see " + (dir / "sim.log").string() + ")");
+  FaultRun r;
+  if (!row.kill) r.run = ReadJson(dir / "run.json", dir / "run.log");
+  r.sim = ReadJson(dir / "sim.json", dir / "sim.log");
+  return r;
+}
+
+nlohmann::json JudgeKill(const FaultRow& row, const nlohmann::json& sim) {
+  bool stopped = true;
+  const nlohmann::json& states = sim["drive_states"];
+  for (std::size_t j = 0; j < 6 && j < states.size(); ++j) {
+    const std::string d = states[j];
+    stopped = stopped && d != "operation enabled";
+  }
+  char outcome[160];
+  std::snprintf(outcome, sizeof outcome, "controller gone; arm %s, tool moved %.1f mm in %.1f s after", stopped ? "quick-stopped" : "STILL ENABLED",
+                sim["tool_moved_while_silent_mm"].get<double>(), sim["silent_s"].get<double>());
+  return {{"fault", row.fault}, {"expected_reaction", row.expected}, {"reaction", stopped ? "stop" : "none"},
+          {"detected", stopped}, {"detected_by", stopped ? "the drives' heartbeat consumers (CiA 402 quick stop)" : ""},
+          {"cycles_to_safe_hold", nullptr}, {"setpoint_jump", false}, {"target_dropped", sim["target_dropped"]},
+          {"recovered", nullptr}, {"outcome", outcome}};
+}
+
+void RunBenchFaults(const FaultBenchOptions& opt) {
+  std::printf("bench faults: %s, %lld iterations per decision, 1 thread; two processes over CAN over UDP in lockstep\n",
+              opt.scene.c_str(), static_cast<long long>(opt.iterations));
+  // The fault-free run: its timeline places the faults, its counters are the baseline.
+  const FaultRun base = RunFaultTrial(opt, FaultRow{"none", "tolerated", {}, {}, {}}, 0, "baseline");
+  const nlohmann::json& log = base.run["log"];
+  if (!base.run["success"].get<bool>() || log.size() < 2) throw CommandError("bench faults: the fault-free run did not retrieve the target");
+  Moments m;
+  m.push_s = 1e-9 * (log[0]["observed_ns"].get<double>() + log[0]["done_ns"].get<double>()) / 2;
+  m.look_s = 1e-9 * log[1]["observed_ns"].get<double>() - 0.5;
+  const nlohmann::json& last = log[log.size() - 1];
+  m.grasp_s = 1e-9 * last["observed_ns"].get<double>() - 0.2;
+  m.lift_s = 1e-9 * (last["observed_ns"].get<double>() + 0.7 * (last["done_ns"].get<double>() - last["observed_ns"].get<double>()));
+  std::printf("fault-free: retrieved in %d action(s); faults at %.2f s (mid-push), %.2f s (before a look), %.2f / %.2f s (grasp, lift)\n\n",
+              base.run["actions"].get<int>(), m.push_s, m.look_s, m.grasp_s, m.lift_s);
+  std::printf("| fault | expected | reaction | detected (by what) | set-point jump | target dropped | recovered | outcome |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  nlohmann::json rows = nlohmann::json::array();
+  int slot = 1, met = 0;
+  for (const FaultRow& row : FaultMatrix(m)) {
+    const FaultRun r = RunFaultTrial(opt, row, slot, "fault-" + std::to_string(slot));
+    ++slot;
+    nlohmann::json j;
+    if (row.kill) {
+      j = JudgeKill(row, r.sim);
+    } else {
+      const std::string reaction = Reaction(r.run);
+      const std::string by = DetectedBy(r.run, base.run);
+      const bool jump = Contains(r.run["faults"], "set point jump") || r.run["reason"].get<std::string>().find("set point jump") != std::string::npos;
+      nlohmann::json recovered = nullptr;
+      if (row.expected != "stop") recovered = r.run["success"].get<bool>();
+      j = {{"fault", row.fault}, {"expected_reaction", row.expected}, {"reaction", reaction}, {"detected", !by.empty()},
+           {"detected_by", by}, {"cycles_to_safe_hold", nullptr}, {"setpoint_jump", jump}, {"target_dropped", r.sim["target_dropped"]},
+           {"recovered", recovered},
+           {"outcome", r.run["success"].get<bool>() ? "retrieved in " + std::to_string(r.run["actions"].get<int>()) + " action(s)"
+                                                    : r.run["reason"].get<std::string>()}};
+    }
+    const bool as_expected = j["detected"].get<bool>() && j["reaction"] == j["expected_reaction"] && !j["setpoint_jump"].get<bool>();
+    met += as_expected ? 1 : 0;
+    auto yes = [](const nlohmann::json& v) { return v.is_null() ? std::string("-") : v.get<bool>() ? std::string("yes") : std::string("no"); };
+    std::printf("| %s | %s | %s | %s | %s | %s | %s | %s |\n", j["fault"].get<std::string>().c_str(), row.expected.c_str(),
+                j["reaction"].get<std::string>().c_str(),
+                (j["detected"].get<bool>() ? "yes: " + j["detected_by"].get<std::string>() : std::string("no")).c_str(),
+                yes(j["setpoint_jump"]).c_str(), yes(j["target_dropped"]).c_str(), yes(j["recovered"]).c_str(),
+                j["outcome"].get<std::string>().c_str());
+    std::fflush(stdout);
+    rows.push_back(j);
+  }
+  std::printf("\n%d of %zu faults met with their expected reaction (detected, no set-point jump)\n", met, rows.size());
+  if (!opt.json.empty()) WriteJson(opt.json, {{"scene", opt.scene}, {"faults", rows}});
+}
+
 }  // namespace
+
+void RegisterBenchFaults(CLI::App& bench) {
+  auto opt = std::make_shared<FaultBenchOptions>();
+  CLI::App* sub = bench.add_subcommand("faults", "The fault matrix: each fault injected into a two-process HIL run of one hard "
+                                                 "scene, met against the reaction written down for it");
+  sub->add_option("--scenario", opt->scene, "The scene")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget")->check(CLI::Range(1, 100000000))->capture_default_str();
+  sub->add_option("--port-base", opt->port_base, "First UDP port of the links")->check(CLI::Range(1024, 64000))->capture_default_str();
+  sub->add_option("--out", opt->out, "A folder for each run's logs, JSON and MCAP recording")->capture_default_str();
+  sub->add_option("--json", opt->json, "Write the matrix here");
+  sub->callback([opt]() { RunBenchFaults(*opt); });
+}
 
 void RegisterBenchHil(CLI::App& bench) {
   auto opt = std::make_shared<BenchHilOptions>();

@@ -10,6 +10,7 @@
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/hil_simulator.hpp"
 #include "foresight/bench/sim_robot.hpp"
+#include "foresight/drivers/fault_transport.hpp"
 #include "foresight/drivers/udp_can_transport.hpp"
 #include "foresight/drivers/socketcan_transport.hpp"
 #include "foresight/perception/shm_camera.hpp"
@@ -53,7 +54,38 @@ struct RunOptions {
   std::string camera_segment;  // overrides robot.yaml's camera.segment
   double wait_s = 10.0;        // how long to wait for the simulator
   std::string sim_config;      // with --sim: the streaming simulator of sim-hil, in this process
+  std::vector<std::string> faults;  // with --lockstep: bus_off / tx_full on the controller's side
 };
+
+// With --lockstep --fault: the controller's side of the bus misbehaves (what a peer cannot cause),
+// on the controller's clock: the cycle's plant tells the fault wrapper the time each period.
+class FaultTicker final : public rt::LockstepPlant {
+ public:
+  FaultTicker(drivers::FaultTransport& faults, rt::LockstepPlant& inner) : faults_(faults), inner_(inner) {}
+  void AdvanceTo(std::int64_t now_ns) override {
+    faults_.SetNow(now_ns);
+    inner_.AdvanceTo(now_ns);
+  }
+
+ private:
+  drivers::FaultTransport& faults_;
+  rt::LockstepPlant& inner_;
+};
+
+std::vector<drivers::CanFault> ControllerFaults(const RunOptions& opt) {
+  std::vector<drivers::CanFault> faults;
+  for (const std::string& text : opt.faults) {
+    try {
+      faults.push_back(drivers::ParseCanFault(text, 0));
+    } catch (const std::invalid_argument& e) {
+      throw CommandError(std::string("run --fault: ") + e.what());
+    }
+    if (faults.back().kind != drivers::CanFaultKind::kBusOff && faults.back().kind != drivers::CanFaultKind::kTxFull) {
+      throw CommandError("run --fault " + text + ": the controller injects bus_off and tx_full; the wire's faults are sim-hil --fault");
+    }
+  }
+  return faults;
+}
 
 // --profile: the controller's trace rings drained into one trace while it runs (a ring that
 // fills between drains drops records, counted in the trace), then the three files.
@@ -150,7 +182,8 @@ std::string PlannerPlacement(const anytime_mcts::WorkerAffinity& a, int cycle_cp
 nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario, const anytime_mcts::WorkerAffinity& planner) {
   nlohmann::json actions = nlohmann::json::array();
   for (const rt::MissionAction& a : r.mission.log) {
-    nlohmann::json j = {{"kind", a.grasp ? "grasp" : "push"}, {"decision_ms", a.decision_ms}, {"iterations", a.iterations}};
+    nlohmann::json j = {{"kind", a.grasp ? "grasp" : "push"}, {"decision_ms", a.decision_ms}, {"iterations", a.iterations},
+                        {"observed_ns", a.observed_ns}, {"done_ns", a.done_ns}};
     if (a.grasp) {
       j["pose_W"] = PoseJson(a.planned.pose_W);
       j["opening_m"] = a.planned.opening_m;
@@ -169,7 +202,20 @@ nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenari
           {"actions", r.mission.actions},
           {"pushes", r.mission.pushes},
           {"grasp_attempts", r.mission.grasp_attempts},
+          {"grasp_successes", r.mission.grasp_successes},
           {"log", actions},
+          {"stale_observations", r.mission.stale_observations},
+          {"recoveries", r.mission.recoveries},
+          {"faults", r.mission.faults},
+          {"discarded_plans", r.mission.discarded_plans},
+          {"fallbacks_used", r.mission.fallbacks_used},
+          {"starved_plans", r.mission.starved_plans},
+          {"safety_refusals", r.mission.safety_refusals},
+          {"bus", {{"tpdo_received", r.bus.tpdo_received}, {"heartbeats", r.bus.heartbeats}, {"emergencies", r.bus.emergencies},
+                   {"unknown_id", r.bus.unknown_id}, {"bad_length", r.bus.bad_length}, {"error_frames", r.bus.error_frames},
+                   {"send_failures", r.bus.send_failures}, {"sdo_retries", r.bus.sdo_retries}, {"tpdo_missed", r.bus.tpdo_missed}, {"tx_rejected", r.transport.tx_rejected},
+                   {"rx_dropped", r.transport.rx_dropped}, {"bus_off_events", r.transport.bus_off_events},
+                   {"encoder_samples_set_aside", r.encoder_samples_set_aside}}},
           {"cycles", r.cycle.cycles},
           {"overruns", r.cycle.overruns},
           {"skipped_periods", r.cycle.skipped_periods},
@@ -235,6 +281,12 @@ void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planne
               1e-9 * static_cast<double>(report.end_ns - report.start_ns));
   profiling.Write();
   nlohmann::json summary = Summary(report, what, placement);
+  if (camera != nullptr) {
+    const rt::CameraObserverStats c = camera->stats();
+    summary["camera"] = {{"frames", c.frames}, {"invalid_frames", c.invalid_frames}, {"source_errors", c.source_errors},
+                         {"stale_answers", c.stale_answers}, {"old_frames", c.old_frames},
+                         {"oldest_frame_ms", 1e-6 * static_cast<double>(c.oldest_frame_ns)}};
+  }
   if (amend) amend(&summary);
   if (!opt.json.empty()) WriteJson(opt.json, summary);
   if (recorder) {
@@ -319,10 +371,14 @@ void RunLockstepHil(rt::RobotConfig config, const RunOptions& opt, anytime_mcts:
     std::printf("run: waiting up to %g s for the simulator on %s\n", opt.wait_s, opt.clock_segment.c_str());
     std::fflush(stdout);
     rt::SimLink link(opt.clock_segment, *bus.counted, cc.devices.bus.CyclePeriodNs(), static_cast<std::int64_t>(opt.wait_s * 1e9));
+    drivers::FaultTransport faulty(*bus.counted, ControllerFaults(opt), 0x5EEDu);
+    FaultTicker ticker(faulty, link);
     perception::ShmCameraSource source(segment);
-    rt::LockstepCamera camera(source, link, clock);
-    rt::CameraObserver observer(camera, rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.001)));
-    rt::Controller controller(cc, *bus.counted, clock, observer, planner, &camera, &clock);
+    rt::LockstepCamera camera(source, ticker, clock);
+    rt::CameraObserverConfig seeing = rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.001));
+    seeing.clock = &clock;  // frames and the watchdog on the virtual clock
+    rt::CameraObserver observer(camera, seeing);
+    rt::Controller controller(cc, faulty, clock, observer, planner, &camera, &clock);
     observer.SetProfile(&controller.profile(), /*capture_on_monotonic_clock=*/false);
     std::printf("run: simulator process in lockstep, %s, camera %s, %s, %s per decision, %d thread(s)\n", bus.where.c_str(),
                 source.name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
@@ -416,6 +472,7 @@ void Run(const RunOptions& opt) {
   if (!opt.sim && !opt.scenario.empty()) throw CommandError("run: --scenario needs --sim (on the robot the camera shows the scene)");
   // The episode's planner, as bench retrieval makes it (threads, grasp threshold, seed = trial).
   const RunPlanner run = PrepareRun(&config, {opt.budget_ms, opt.threads, opt.iterations, opt.trial});
+  if (!opt.faults.empty() && !opt.lockstep) throw CommandError("run: --fault needs --lockstep (a simulator in another process)");
   if (opt.lockstep && opt.sim) throw CommandError("run: --lockstep is for a simulator in another process; --sim runs it in this one");
   if (opt.sim) {
     RunSimulated(config, opt, *run.planner, run.kind);
@@ -455,6 +512,8 @@ void RegisterRun(CLI::App& app) {
   sub->add_flag("--lockstep", opt->lockstep, "In lockstep with foresight sim-hil in another process (CAN over UDP, virtual clock)");
   sub->add_option("--clock-segment", opt->clock_segment, "With --lockstep: the simulator's clock segment")->capture_default_str();
   sub->add_option("--camera-segment", opt->camera_segment, "The camera ring instead of robot.yaml's camera.segment");
+  sub->add_option("--fault", opt->faults, "With --lockstep: bus_off@START_S[+DURATION_S] or tx_full@START_S[+DURATION_S] "
+                                          "on the controller's side of the bus (its clock); repeatable");
   sub->add_option("--sim-config", opt->sim_config, "With --sim: run foresight sim-hil's simulated robot (streaming camera) "
                                                    "from this configuration in this process")
       ->check(CLI::ExistingFile);

@@ -28,6 +28,7 @@ struct SimHilOptions {
   bool wall_clock = false;
   double max_s = 0.0;
   double exit_after_silence_s = 0.0;
+  std::vector<std::string> faults;
   std::string json;
 };
 
@@ -49,6 +50,14 @@ bench::HilConfig Configure(const SimHilOptions& opt) {
   return c;
 }
 
+nlohmann::json FaultsJson(const bench::HilSimulator& sim) {
+  nlohmann::json faults = nlohmann::json::array();
+  for (const bench::FaultEvent& e : sim.fault_events()) {
+    faults.push_back({{"fault", e.fault}, {"began_ns", e.began_ns}, {"ended_ns", e.ended_ns}, {"acted", e.acted}});
+  }
+  return faults;
+}
+
 nlohmann::json Summary(const bench::HilSimulator& sim, const SimHilOptions& opt, bench::HilSimulator& mutable_sim) {
   const bench::HilStats& s = sim.stats();
   return {{"scenario", opt.scenario},
@@ -66,9 +75,11 @@ nlohmann::json Summary(const bench::HilSimulator& sim, const SimHilOptions& opt,
           {"can_frames", mutable_sim.robot().frames_seen()},
           {"can_hash", std::to_string(mutable_sim.robot().frames_hash())},
           {"target_held", sim.target_held()},
+          {"target_dropped", sim.target_dropped()},
           {"silent_s", s.silent_s},
           {"tool_moved_while_silent_mm", 1e3 * s.tool_moved_while_silent_m},
-          {"drive_states", mutable_sim.drive_states()}};
+          {"drive_states", mutable_sim.drive_states()},
+          {"faults", FaultsJson(sim)}};
 }
 
 void RunSimHil(const SimHilOptions& opt) {
@@ -97,6 +108,13 @@ void RunSimHil(const SimHilOptions& opt) {
     std::fflush(stdout);
     for (int s : {SIGINT, SIGTERM}) std::signal(s, OnSimHilSignal);
     sim.SetExitAfterSilence(opt.exit_after_silence_s);
+    try {
+      std::vector<bench::SimFault> faults;
+      for (const std::string& f : opt.faults) faults.push_back(bench::ParseSimFault(f));
+      sim.SetFaults(faults);
+    } catch (const std::invalid_argument& e) {
+      throw CommandError(std::string("sim-hil --fault: ") + e.what());
+    }
     sim.Run(g_stop, opt.keep_running, opt.max_s);
     for (int s : {SIGINT, SIGTERM}) std::signal(s, SIG_DFL);
     const nlohmann::json summary = Summary(sim, opt, sim);
@@ -144,6 +162,9 @@ void RegisterSimHil(CLI::App& app) {
   sub->add_option("--exit-after-silence-s", opt->exit_after_silence_s,
                   "Lockstep: end once the controller has been silent this long (simulated s) and report the drives")
       ->check(CLI::Range(0.0, 3600.0));
+  sub->add_option("--fault", opt->faults, "A fault to inject, KIND@START_S[+DURATION_S][:PARAM] on the controller's clock "
+                                          "(can_loss, can_delay, can_reorder, can_corrupt, drive_emcy, heartbeat_loss, "
+                                          "encoder_jump, gripper_stall, gripper_slip, camera_dropout, camera_frozen, camera_latency; docs/hil.md); repeatable");
   sub->add_option("--json", opt->json, "Write a JSON summary here");
   sub->callback([opt]() { RunSimHil(*opt); });
 }

@@ -106,3 +106,6 @@ add_test(NAME hil_controller_killed
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/controller_killed.sh $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/config/sim.yaml
                  ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/hard/test10.txt 21104 ${CMAKE_CURRENT_BINARY_DIR}/hil-killed)
 set_tests_properties(hil_controller_killed PROPERTIES LABELS hil TIMEOUT 300)
+add_test(NAME hil_fault_matrix
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/fault_matrix.sh $<TARGET_FILE:foresight> 21200 ${CMAKE_CURRENT_BINARY_DIR}/hil-faults)
+set_tests_properties(hil_fault_matrix PROPERTIES LABELS hil TIMEOUT 1200)

@@ -13,6 +13,7 @@ namespace foresight::bench {
 namespace {
 
 using Reader = drivers::YamlReader<HilConfigError>;
+using sim_hil::DriveEmulator;
 
 std::int64_t SteadyNs() { return std::chrono::steady_clock::now().time_since_epoch().count(); }
 
@@ -152,6 +153,59 @@ CanLink OpenCanLink(const std::string& text, std::uint16_t local_port, const std
   return link;
 }
 
+SimFault ParseSimFault(const std::string& text) {
+  const std::string form = " (expected KIND@START_S[+DURATION_S][:PARAM], KIND one of can_loss, can_delay, can_reorder, "
+                           "can_corrupt, drive_emcy, heartbeat_loss, encoder_jump, gripper_stall, gripper_slip, camera_dropout, camera_frozen, "
+                           "camera_latency)";
+  SimFault f;
+  const std::size_t at = text.find('@');
+  f.kind = text.substr(0, at);
+  if (at == std::string::npos) throw std::invalid_argument("fault \"" + text + "\": no @START_S" + form);
+  if (f.kind.rfind("can_", 0) == 0) {
+    f.can = drivers::ParseCanFault(text, 0);
+    f.window = f.can->window;
+    if (f.can->kind == drivers::CanFaultKind::kBusOff || f.can->kind == drivers::CanFaultKind::kTxFull) {
+      throw std::invalid_argument("fault \"" + text + "\": bus-off and a full TX queue are the controller's (foresight run --fault)");
+    }
+    return f;
+  }
+  // The time window through the CAN parser's syntax (a stand-in kind), then the parameter.
+  std::string rest = text.substr(at);
+  std::string param;
+  if (const std::size_t colon = rest.find(':'); colon != std::string::npos) {
+    param = rest.substr(colon + 1);
+    rest = rest.substr(0, colon);
+  }
+  try {
+    f.window = drivers::ParseCanFault("bus_off" + rest, 0).window;
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("fault \"" + text + "\": bad time window" + form);
+  }
+  auto number = [&](const char* what) {
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(param, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (param.empty() || used != param.size() || !std::isfinite(v) || v < 0.0) {
+      throw std::invalid_argument("fault \"" + text + "\": " + what + " \"" + param + "\" is not a number" + form);
+    }
+    return v;
+  };
+  if (f.kind == "drive_emcy" || f.kind == "heartbeat_loss" || f.kind == "encoder_jump") {
+    f.node = static_cast<int>(number("drive index"));
+  } else if (f.kind == "camera_latency") {
+    f.value = number("latency in ms");
+  } else if (f.kind != "camera_dropout" && f.kind != "camera_frozen" && f.kind != "gripper_stall" && f.kind != "gripper_slip") {
+    throw std::invalid_argument("fault \"" + text + "\": unknown kind \"" + f.kind + "\"" + form);
+  } else if (!param.empty()) {
+    throw std::invalid_argument("fault \"" + text + "\": " + f.kind + " takes no parameter" + form);
+  }
+  return f;
+}
+
 SimRobotOptions StreamingRobotOptions(const HilConfig& config, perception::ShmCameraWriter* ring, std::uint64_t trial) {
   SimRobotOptions o;
   o.home_B_m = config.home_B_m;
@@ -184,7 +238,8 @@ HilSimulator::HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& conf
       camera_(config.camera_segment, sim_hil::CameraConfig{}.model, /*with_rgb=*/true, config.camera_slots),
       robot_(world, bus_, devices, WithStart(StreamingRobotOptions(config, &camera_, trial), config.lockstep ? 0 : SteadyNs()),
              nullptr),
-      devices_(devices) {
+      devices_(devices),
+      out_(&link) {
   // The clock segment last: a controller that opens it finds the camera ring there already.
   if (config.lockstep) clock_.emplace(rt::SimClockSegment::Create(config.clock_segment, period_ns_));
 }
@@ -199,6 +254,90 @@ std::vector<std::string> HilSimulator::drive_states() {
   std::vector<std::string> states;
   for (int i = 0; i < robot_.drives().size(); ++i) states.emplace_back(drivers::Cia402StateName(robot_.drives().drive(i).state()));
   return states;
+}
+
+void HilSimulator::SetFaults(const std::vector<SimFault>& faults) {
+  std::vector<drivers::CanFault> wire;
+  for (const SimFault& f : faults) {
+    if (f.node >= robot_.drives().size()) {
+      throw std::invalid_argument("fault " + f.kind + ": drive index " + std::to_string(f.node) + " is not in drives.yaml (0.." +
+                                  std::to_string(robot_.drives().size() - 1) + ")");
+    }
+    if (f.can) wire.push_back(*f.can);
+    events_.push_back(FaultEvent{f.kind});
+  }
+  faults_ = faults;
+  if (!wire.empty()) {
+    wire_faults_ = std::make_unique<drivers::FaultTransport>(link_, wire, 0x5EEDu);
+    out_ = wire_faults_.get();
+  }
+}
+
+void HilSimulator::ApplyFaults(std::int64_t controller_ns) {
+  if (wire_faults_) wire_faults_->SetNow(controller_ns);
+  for (std::size_t i = 0; i < faults_.size(); ++i) {
+    const SimFault& f = faults_[i];
+    FaultEvent& e = events_[i];
+    const bool active = f.window.Contains(controller_ns);
+    const bool begins = active && e.began_ns < 0, ends = !active && e.began_ns >= 0 && e.ended_ns < 0;
+    if (begins) e.began_ns = controller_ns;
+    if (ends) e.ended_ns = controller_ns;
+    if (!begins && !ends) continue;
+    // Each fault acts where its window begins and, where it lasts, undoes itself where it ends.
+    DriveEmulator* drive = f.node >= 0 ? &robot_.drives().drive(f.node) : nullptr;
+    if (f.kind == "drive_emcy" && begins) {
+      drive->InjectFault(0x2310);  // CiA 402: continuous over-current
+      ++e.acted;
+    } else if (f.kind == "heartbeat_loss") {
+      drive->SetHeartbeatMuted(begins);
+      e.acted += begins ? 1 : 0;
+    } else if (f.kind == "encoder_jump" && begins) {
+      drive->JumpEncoder(0.2);
+      ++e.acted;
+    } else if (f.kind == "gripper_stall") {
+      robot_.drives().drive(devices_.GripperNode()).SetStalled(begins);
+      e.acted += begins ? 1 : 0;
+    } else if (f.kind == "gripper_slip") {
+      robot_.SetGripScale(begins ? 0.0 : 1.0);
+      e.acted += begins ? 1 : 0;
+    }
+  }
+  TrackTarget();
+  // The camera's faults, all of them at once: what is active now.
+  SimRobot::CameraFault camera;
+  for (std::size_t i = 0; i < faults_.size(); ++i) {
+    const SimFault& f = faults_[i];
+    if (!f.window.Contains(controller_ns)) continue;
+    camera.dropout = camera.dropout || f.kind == "camera_dropout";
+    camera.frozen = camera.frozen || f.kind == "camera_frozen";
+    if (f.kind == "camera_latency") camera.extra_latency_ns = static_cast<std::int64_t>(f.value * 1e6);
+  }
+  const std::uint64_t withheld = robot_.frames_withheld();
+  robot_.SetCameraFault(camera);
+  for (std::size_t i = 0; i < faults_.size(); ++i) {
+    if (faults_[i].kind.rfind("camera_", 0) == 0 && faults_[i].window.Contains(controller_ns)) {
+      events_[i].acted = faults_[i].kind == "camera_latency"
+                             ? std::max<std::uint64_t>(events_[i].acted, 1)
+                             : std::max<std::uint64_t>(events_[i].acted, withheld - camera_withheld_base_);
+    }
+  }
+  if (wire_faults_) {
+    const drivers::FaultCounters& c = wire_faults_->counters();
+    for (std::size_t i = 0; i < faults_.size(); ++i) {
+      if (!faults_[i].can) continue;
+      const std::string& k = faults_[i].kind;
+      events_[i].acted = k == "can_loss" ? c.lost : k == "can_delay" ? c.delayed : k == "can_reorder" ? c.reordered : c.corrupted;
+    }
+  }
+}
+
+void HilSimulator::TrackTarget() {
+  // Held: lifted 1 cm and between both pads; dropped: held once, then on the table again.
+  const sim_hil::ArmGripperState& arm = robot_.arm();
+  const bool held = arm.target_left && arm.target_right && world_.Pose(world_.target_index()).p_W.z() > 0.01 + 0.0225;
+  if (held && !held_once_) held_once_ = true;
+  const bool down = world_.Pose(world_.target_index()).p_W.z() < 0.03;
+  if (held_once_ && down && !dropped_) dropped_ = true;
 }
 
 bool HilSimulator::target_held() const {
@@ -242,12 +381,13 @@ void HilSimulator::Step(std::int64_t end_ns, std::uint64_t controller_frames, st
     if (!f.error) bridge_.Send(f);
   }
   bridge_.Flush();
+  ApplyFaults(end_ns - fault_origin_ns_);
   robot_.AdvanceTo(end_ns);
-  // What the drives answered, back over the link.
+  // What the drives answered, back over the link (through the wire's faults, if any).
   while (bridge_.Receive(f) == drivers::ReceiveStatus::kFrame) {
-    if (!f.error) link_.Send(f);
+    if (!f.error) out_->Send(f);
   }
-  link_.Flush();
+  out_->Flush();
   ++stats_.periods;
 }
 
@@ -292,6 +432,7 @@ void HilSimulator::RunLockstep(const std::atomic<bool>& stop, bool keep_running)
       session_started_ = true;
       offset_ns_ = std::max<std::int64_t>(0, robot_.physics_now_ns() - (end_ns - period_ns_));
       robot_.SetStampOffset(offset_ns_);
+      fault_origin_ns_ = offset_ns_;
     }
     const std::int64_t t0 = SteadyNs();
     if (first_ns < 0) first_ns = t0;
@@ -312,6 +453,7 @@ void HilSimulator::RunLockstep(const std::atomic<bool>& stop, bool keep_running)
 void HilSimulator::RunWallClock(const std::atomic<bool>& stop, double max_s) {
   // Absolute deadlines on CLOCK_MONOTONIC; a late period is stepped at once and counted.
   const std::int64_t start = SteadyNs();
+  fault_origin_ns_ = start;
   for (std::int64_t k = 1; !stop.load(std::memory_order_relaxed); ++k) {
     const std::int64_t deadline = start + k * period_ns_;
     if (max_s > 0.0 && 1e-9 * static_cast<double>(deadline - start) > max_s) break;
@@ -342,7 +484,12 @@ StreamingCell::StreamingCell(sim_hil::ReferenceWorld& world, rt::ControllerConfi
       robot_(world, bus_, config_.devices, StreamingRobotOptions(hil, &ring_, trial), nullptr),
       source_(segment),
       lockstep_camera_(source_, robot_, clock_),
-      observer_(lockstep_camera_, seeing),
+      observer_(lockstep_camera_,
+                [&] {
+                  rt::CameraObserverConfig c = seeing;
+                  c.clock = &clock_;  // frames and the watchdog on the virtual clock
+                  return c;
+                }()),
       controller_(config_, master_, clock_, observer_, planner, &lockstep_camera_, &clock_) {}
 
 }  // namespace foresight::bench

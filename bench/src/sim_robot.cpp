@@ -173,7 +173,7 @@ void SimRobot::PhysicsStep(std::int64_t t_ns) {
   // A gripper held open by an object keeps pushing towards its target at the force limit.
   const sim_hil::DriveEmulator& gripper = drives_.drive(gripper_node_);
   const double opening_mm = object_width_mm_ >= 0.0 ? gripper.target() : gripper.position();
-  arm_ = world_.StepArm({X_WT, 1e-3 * opening_mm, options_.gripper_force_n});
+  arm_ = world_.StepArm({X_WT, 1e-3 * opening_mm, grip_scale_ * options_.gripper_force_n});
   ++step_;
   CoupleGripper(arm_.opening_m);
   const double dt_s = world_.config().time_step_s;
@@ -210,11 +210,22 @@ void SimRobot::Stream(std::int64_t t_ns) {
     ++captures_;
     next_capture_ns_ = options_.start_ns + std::llround(static_cast<double>(captures_) * 1e9 / options_.stream_rate_hz);
   }
-  if (captured_ns_ < 0 || static_cast<double>(t_ns - captured_ns_) < options_.stream_latency_s * 1e9) return;
+  const double latency_ns = options_.stream_latency_s * 1e9 + static_cast<double>(camera_fault_.extra_latency_ns);
+  if (captured_ns_ < 0 || static_cast<double>(t_ns - captured_ns_) < latency_ns) return;
   const sim_hil::RgbdFrame& f = stream_render_->Finish();
-  options_.stream->Write(f.depth, f.rgb, captured_ns_ - stamp_offset_ns_);
   ++frames_streamed_;
+  const std::int64_t capture_ns = captured_ns_ - stamp_offset_ns_;
   captured_ns_ = -1;
+  // A camera fault withholds the new frame: nothing (dropout), or the last one again (frozen).
+  if (camera_fault_.dropout || (camera_fault_.frozen && sequence_ > 0)) {
+    ++frames_withheld_;
+    if (!camera_fault_.dropout) options_.stream->Write(last_depth_, last_rgb_, last_capture_ns_, sequence_);
+    return;
+  }
+  options_.stream->Write(f.depth, f.rgb, capture_ns, ++sequence_);
+  f.depth.copyTo(last_depth_);
+  f.rgb.copyTo(last_rgb_);
+  last_capture_ns_ = capture_ns;
 }
 
 void SimRobot::Capture(std::int64_t t_ns) {

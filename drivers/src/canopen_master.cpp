@@ -152,6 +152,16 @@ void CanopenMaster::AdvanceScript(int node, std::int64_t now_ns) {
   if (s.script_step >= 0) {
     s.sdo_status = n.sdo.status();
     if (s.sdo_status == SdoStatus::kPending) return;
+    if (s.sdo_status == SdoStatus::kTimeout && n.sdo_tries < kSdoTries) {
+      // No answer: the same step again.
+      const SdoStep& again = n.script[static_cast<std::size_t>(s.script_step)];
+      ++n.sdo_tries;
+      ++counters_.sdo_retries;
+      Send(again.upload ? n.sdo.StartUpload(again.index, again.subindex, now_ns)
+                        : n.sdo.StartDownload(again.index, again.subindex, again.value, again.size_bytes, now_ns));
+      s.sdo_status = SdoStatus::kPending;
+      return;
+    }
     if (s.sdo_status != SdoStatus::kDone) {
       s.script = ScriptState::kFailed;
       s.sdo_abort_code = n.sdo.abort_code();
@@ -176,6 +186,7 @@ void CanopenMaster::AdvanceScript(int node, std::int64_t now_ns) {
     return;
   }
   const SdoStep& step = n.script[static_cast<std::size_t>(s.script_step)];
+  n.sdo_tries = 1;
   Send(step.upload ? n.sdo.StartUpload(step.index, step.subindex, now_ns)
                    : n.sdo.StartDownload(step.index, step.subindex, step.value, step.size_bytes, now_ns));
   s.sdo_status = SdoStatus::kPending;
@@ -194,6 +205,7 @@ void CanopenMaster::ProcessInputs(std::int64_t now_ns) {
     }
     if (n.pdos_enabled) {
       n.status.cycles_since_tpdo = n.tpdo_this_cycle ? 0 : n.status.cycles_since_tpdo + 1;
+      if (!n.tpdo_this_cycle) ++counters_.tpdo_missed;
       if (n.status.cycles_since_tpdo > kPdoTimeoutCycles) n.status.faults |= node_fault::kPdoTimeout;
     }
     CanFrame abort;

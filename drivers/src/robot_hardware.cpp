@@ -16,6 +16,11 @@ constexpr std::uint16_t kProfileVelocity = 0x6081;
 constexpr std::uint32_t kCia402Profile = 402;  // device type, low 16 bits
 
 constexpr double kJumpFactor = 1.5;
+// A position sample further from the last plausible one than this many times the axis's maximum
+// velocity over the time between them is out of reach; this many in a row are an encoder fault.
+constexpr double kEncoderReachFactor = 2.0;
+constexpr double kEncoderSlackRad = 1e-3;
+constexpr int kEncoderRun = 3;
 
 bool IsRunning(LifecycleState s) {
   return s == LifecycleState::kInactive || s == LifecycleState::kActivating || s == LifecycleState::kActive ||
@@ -50,6 +55,7 @@ const char* FaultReasonName(FaultReason reason) {
     case FaultReason::kBusOff: return "bus-off";
     case FaultReason::kSetPointJump: return "set point jump";
     case FaultReason::kDependency: return "stopped by a dependency";
+    case FaultReason::kEncoderFault: return "encoder fault";
   }
   return "unknown";
 }
@@ -92,6 +98,8 @@ void RobotHardware::StartConfigure(int node, std::int64_t now_ns) {
   d.fault = FaultRecord{};
   d.drive.SetGoal(Cia402Drive::Goal::kDisabled);
   d.drive.RequestFaultReset();
+  d.encoder_known = false;
+  d.implausible_run = 0;
   master_.ClearFaults(node);
   master_.EnablePdos(node, false);
   // A node that never speaks is a fault: the heartbeat consumer runs from here on.
@@ -163,6 +171,28 @@ void RobotHardware::StopArm(int cause_node, std::int64_t now_ns) {
   }
 }
 
+void RobotHardware::CheckEncoder(int node, std::int64_t now_ns) {
+  Device& d = devices_[static_cast<std::size_t>(node)];
+  const NodeStatus& s = master_.status(node);
+  if (s.tpdo_count == d.encoder_tpdo) return;
+  d.encoder_tpdo = s.tpdo_count;
+  const NodeConfig& n = config_.nodes[static_cast<std::size_t>(node)];
+  const double sample = master_.data(node).position_actual / n.axis.counts_per_rad;
+  // The reach counts from the last plausible sample's cycle: lost TPDOs widen it.
+  const double since_s = static_cast<double>(now_ns - d.encoder_since_ns) * 1e-9 + cycle_period_s_;
+  const double reach = kEncoderReachFactor * n.axis.max_velocity_rad_s * since_s + kEncoderSlackRad;
+  if (!d.encoder_known || std::abs(sample - d.actual_rad) <= reach) {
+    d.encoder_known = true;
+    d.actual_rad = sample;
+    d.encoder_since_ns = now_ns;
+    d.implausible_run = 0;
+    return;
+  }
+  // Out of reach: set aside (the last plausible sample stands); a run of them is the encoder.
+  ++samples_set_aside_;
+  if (++d.implausible_run >= kEncoderRun) Fail(node, FaultReason::kEncoderFault, static_cast<std::uint32_t>(d.implausible_run), now_ns);
+}
+
 void RobotHardware::CheckNode(int node, std::int64_t now_ns) {
   Device& d = devices_[static_cast<std::size_t>(node)];
   const NodeStatus& s = master_.status(node);
@@ -196,6 +226,7 @@ HardwareStatus RobotHardware::Read(std::int64_t now_ns) {
     if (d.state == LifecycleState::kUnconfigured || d.state == LifecycleState::kError) continue;
     d.drive.Observe(master_.data(i).statusword);
     CheckNode(i, now_ns);
+    if (config_.nodes[static_cast<std::size_t>(i)].role == NodeRole::kArmAxis && d.state != LifecycleState::kError) CheckEncoder(i, now_ns);
     const NodeStatus& s = master_.status(i);
     switch (d.state) {
       case LifecycleState::kConfiguring:
@@ -316,6 +347,8 @@ LifecycleState RobotHardware::gripper_state() const {
 }
 
 double RobotHardware::ActualRad(int node) const {
+  const Device& d = devices_[static_cast<std::size_t>(node)];
+  if (d.encoder_known) return d.actual_rad;
   return master_.data(node).position_actual / config_.nodes[static_cast<std::size_t>(node)].axis.counts_per_rad;
 }
 
@@ -370,6 +403,9 @@ std::string RobotHardware::DescribeFault(const FaultRecord& fault) const {
       break;
     case FaultReason::kSetPointJump:
       std::snprintf(buffer, sizeof buffer, "set point jump on joint %u (rejected, arm holding)", fault.code);
+      break;
+    case FaultReason::kEncoderFault:
+      std::snprintf(buffer, sizeof buffer, "encoder fault: %u position samples in a row out of the axis's reach", fault.code);
       break;
     case FaultReason::kDependency: {
       if (fault.code == kArmCause) {

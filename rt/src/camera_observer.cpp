@@ -46,6 +46,12 @@ bool CameraObserver::PerceiveOne(perception::CameraFrame* frame, perception::Per
   pipeline_.Perceive(frame->input, perception::TargetRequest::ByColour(), context, &e.observation);
   e.capture_ns = frame->capture_ns;
   e.sequence = frame->sequence;
+  // How old the frame was when taken, where its stamp is on a clock this observer reads.
+  if (config_.clock != nullptr || capture_on_monotonic_clock_.load(std::memory_order_relaxed)) {
+    const std::int64_t age_ns = NowNs() - frame->capture_ns;
+    if (age_ns > config_.max_age_ns) old_.fetch_add(1, std::memory_order_relaxed);
+    if (age_ns > oldest_ns_.load(std::memory_order_relaxed)) oldest_ns_.store(age_ns, std::memory_order_relaxed);
+  }
   if (e.observation.status == perception::FrameStatus::kInvalidInput) invalid_.fetch_add(1, std::memory_order_relaxed);
   frames_.fetch_add(1, std::memory_order_relaxed);
   latest_.Publish();
@@ -101,19 +107,23 @@ Observation CameraObserver::ToObservation(const Estimate& e, bool stale, std::in
   return o;
 }
 
+std::int64_t CameraObserver::NowNs() const {
+  return config_.clock != nullptr ? config_.clock->Now().time_since_epoch().count()
+                                  : std::chrono::steady_clock::now().time_since_epoch().count();
+}
+
 Observation CameraObserver::Observe(std::int64_t not_before_ns) {
   wanted_ns_.store(not_before_ns, std::memory_order_release);
-  using Wall = std::chrono::steady_clock;
-  const Wall::time_point start = Wall::now(), deadline = start + std::chrono::nanoseconds(config_.max_wait_ns);
+  const std::int64_t start = NowNs(), deadline = start + config_.max_wait_ns;
   for (;;) {
     latest_.Update();
     const Estimate& e = latest_.Front();
     if (e.capture_ns >= not_before_ns) return ToObservation(e, false, 0);
-    const Wall::time_point now = Wall::now();
+    const std::int64_t now = NowNs();
     // A broken source is reported at once; silence only when the watchdog runs out.
     if (now >= deadline || !e.source_error.empty()) {
       ++stale_;
-      return ToObservation(e, true, std::chrono::duration_cast<std::chrono::nanoseconds>(now - start).count());
+      return ToObservation(e, true, now - start);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
@@ -121,7 +131,8 @@ Observation CameraObserver::Observe(std::int64_t not_before_ns) {
 
 CameraObserverStats CameraObserver::stats() const {
   return {frames_.load(std::memory_order_relaxed), invalid_.load(std::memory_order_relaxed),
-          errors_.load(std::memory_order_relaxed), stale_};
+          errors_.load(std::memory_order_relaxed), stale_, old_.load(std::memory_order_relaxed),
+          oldest_ns_.load(std::memory_order_relaxed)};
 }
 
 }  // namespace foresight::rt

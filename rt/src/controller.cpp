@@ -75,6 +75,9 @@ ControllerReport Controller::Run() {
   if (lockstep_ != nullptr) lockstep_->Hold(false);
   thread_.Stop();
   report.cycle = thread_.stats();
+  report.bus = hardware_.master().counters();
+  report.transport = transport_.stats();
+  report.encoder_samples_set_aside = hardware_.encoder_samples_set_aside();
   const LatencySummary compute = profile_.cycle_compute.Snapshot();
   report.cycle_compute_us_p50 = 1e-3 * static_cast<double>(compute.p50_ns);
   report.cycle_compute_us_p99 = 1e-3 * static_cast<double>(compute.p99_ns);

@@ -23,6 +23,14 @@ Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& w
     d.discarded = true;
     d.fallback_used = UseFallback(&d.plan);
   }
+  // A search its budget starved (it began, but ran only a few iterations on the clock) knows too
+  // little to beat the heuristic push: that runs instead, and the decision says so. A grasp
+  // stands; a plan made without a search (no iterations) is not judged.
+  if (budget.time_ms && !d.discarded && d.plan.kind == anytime_mcts::Plan::Kind::kPush && d.plan.stats.iterations > 0 &&
+      d.plan.stats.iterations < kStarvedIterations) {
+    d.starved = true;
+    d.fallback_used = UseFallback(&d.plan);
+  }
   return d;
 }
 

@@ -284,6 +284,11 @@ anytime_mcts::Plan Mission::Decide(const models::PlanarWorld& world, MissionActi
   action->discarded = d.discarded;
   result->discarded_plans += d.discarded ? 1 : 0;
   result->fallbacks_used += d.fallback_used ? 1 : 0;
+  result->starved_plans += d.starved ? 1 : 0;
+  if (d.starved && log_) {
+    log_("  planner starved (" + std::to_string(d.plan.stats.iterations) + " iterations in " + std::to_string(d.decision_ms) +
+         " ms): " + (d.fallback_used ? "the heuristic push instead" : "no heuristic push to fall back on"));
+  }
   return d.plan;
 }
 
@@ -382,18 +387,26 @@ Mission::Step Mission::Act(const ControlCommand& command, MissionResult* result,
   if (done == Wait::kDone) return Step::kDone;
   // A device fault (not an e-stop, which waits for the operator): recover, go home, look again.
   const RobotState& s = state_.Read();
-  if (done != Wait::kFault || s.estop_latched || result->recoveries >= config_.max_recoveries) return Step::kEnd;
+  // An encoder that cannot be trusted is not recovered from: the arm holds for an operator.
+  const bool encoder = s.fault.reason == drivers::FaultReason::kEncoderFault;
+  if (done != Wait::kFault || s.estop_latched || encoder || result->recoveries >= config_.max_recoveries) return Step::kEnd;
   result->faults.push_back(result->reason);
   if (profile_ != nullptr && profile_->mission_ring) profile_->mission_ring->Instant("fault");
   if (log_) log_("  " + result->reason + "; recovering");
   ++result->recoveries;
-  Send(Lifecycle(ControlCommand::Kind::kRecover));
-  const bool back = Await(
-      [](const RobotState& st) {
-        return st.arm == LifecycleState::kActive && st.gripper_state == LifecycleState::kActive && !st.arm_stopped &&
-               st.fault.reason == drivers::FaultReason::kNone;
-      },
-      config_.step_timeout_ns);
+  // The fault may still be there (a bus still off, a drive still silent): ask again every
+  // recovery_retry_ns until the devices are back or the step's time is up.
+  const TimePoint give_up = clock_.Now() + Nanoseconds(config_.step_timeout_ns);
+  bool back = false;
+  while (!back && clock_.Now() < give_up) {
+    Send(Lifecycle(ControlCommand::Kind::kRecover));
+    back = Await(
+        [](const RobotState& st) {
+          return st.arm == LifecycleState::kActive && st.gripper_state == LifecycleState::kActive && !st.arm_stopped &&
+                 st.fault.reason == drivers::FaultReason::kNone;
+        },
+        config_.recovery_retry_ns);
+  }
   if (!back) {
     result->reason += "; recovery failed";
     return Step::kEnd;

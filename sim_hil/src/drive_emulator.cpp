@@ -152,7 +152,7 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
       case 0x6041: value = Statusword(); break;
       case 0x6060:
       case 0x6061: value = static_cast<std::uint8_t>(mode_); break;
-      case 0x6064: value = static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(position_counts_))); break;
+      case 0x6064: value = static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(position_counts_ + encoder_offset_counts_))); break;
       case 0x6065: value = following_window_counts_; break;
       case 0x6072: value = max_torque_permille_; break;
       case 0x607A: value = static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(target_counts_))); break;
@@ -227,7 +227,7 @@ void DriveEmulator::OnSync(FrameQueue& out) {
   drivers::DriveProcessData tx;
   tx.statusword = Statusword();
   tx.modes_of_operation_display = mode_;
-  tx.position_actual = static_cast<std::int32_t>(std::lround(position_counts_));
+  tx.position_actual = static_cast<std::int32_t>(std::lround(position_counts_ + encoder_offset_counts_));
   tx.velocity_actual = static_cast<std::int32_t>(std::lround(velocity_counts_s_));
   tx.torque_actual = node_.role == drivers::NodeRole::kGripper
                          ? (blocked_ ? static_cast<std::int16_t>(max_torque_permille_)
@@ -276,6 +276,10 @@ void DriveEmulator::Advance(std::int64_t now_ns, FrameQueue& out) {
     if (object_width_mm_ >= 0.0 && next < object_counts && target_counts_ < object_counts && max_torque_permille_ > 0) {
       next = std::max(next, object_counts);
       blocked_ = next <= object_counts;
+    }
+    if (stalled_) {
+      next = position_counts_;
+      blocked_ = std::abs(target_counts_ - position_counts_) > 0.5 * CountsPerUnit();
     }
     position_counts_ = next;
   } else if (enabled) {

@@ -214,3 +214,40 @@ TEST(SimLink, AMismatchedControlPeriodIsRefused) {
 
 }  // namespace
 }  // namespace foresight::bench
+
+namespace foresight::bench {
+namespace {
+
+TEST(SimFault, ParsesEachKindAndNamesWhatIsWrong) {
+  const SimFault loss = ParseSimFault("can_loss@2+3:0.01");
+  ASSERT_TRUE(loss.can.has_value());
+  EXPECT_EQ(loss.window.start_ns, 2'000'000'000);
+  EXPECT_EQ(loss.window.duration_ns, 3'000'000'000);
+  EXPECT_DOUBLE_EQ(loss.can->rate, 0.01);
+  const SimFault emcy = ParseSimFault("drive_emcy@3.5:2");
+  EXPECT_EQ(emcy.kind, "drive_emcy");
+  EXPECT_EQ(emcy.node, 2);
+  EXPECT_EQ(emcy.window.start_ns, 3'500'000'000);
+  EXPECT_EQ(ParseSimFault("camera_latency@9+3:200").value, 200.0);
+  EXPECT_EQ(ParseSimFault("camera_frozen@1+2").window.duration_ns, 2'000'000'000);
+  auto error = [](const std::string& text) {
+    try {
+      ParseSimFault(text);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string form =
+      " (expected KIND@START_S[+DURATION_S][:PARAM], KIND one of can_loss, can_delay, can_reorder, can_corrupt, drive_emcy, "
+      "heartbeat_loss, encoder_jump, gripper_stall, gripper_slip, camera_dropout, camera_frozen, camera_latency)";
+  EXPECT_EQ(error("drive_emcy"), "fault \"drive_emcy\": no @START_S" + form);
+  EXPECT_EQ(error("smoke@1"), "fault \"smoke@1\": unknown kind \"smoke\"" + form);
+  EXPECT_EQ(error("drive_emcy@1:x"), "fault \"drive_emcy@1:x\": drive index \"x\" is not a number" + form);
+  EXPECT_EQ(error("camera_dropout@1+2:5"), "fault \"camera_dropout@1+2:5\": camera_dropout takes no parameter" + form);
+  EXPECT_EQ(error("can_bus_off@1"), error("can_bus_off@1"));  // the CAN parser's own message
+  EXPECT_NE(error("camera_frozen@x"), "no error");
+}
+
+}  // namespace
+}  // namespace foresight::bench

@@ -116,7 +116,8 @@ TEST(CanopenMaster, SdoTimeoutAbortsTheServer) {
   r.master.AddSdoStep(3, SdoStep{0x1017, 0, 100, 2, false, 0});
   r.master.StartScript(3, r.now_ns);
   bool abort_seen = false;
-  for (int i = 0; i < 40; ++i) {
+  // Three tries of 100 ms each (the timeout), then the step fails.
+  for (int i = 0; i < 100; ++i) {
     r.Cycle();
     CanFrame f;
     while (r.spy.Receive(f) == ReceiveStatus::kFrame) {
@@ -126,7 +127,24 @@ TEST(CanopenMaster, SdoTimeoutAbortsTheServer) {
   }
   EXPECT_EQ(r.master.status(3).sdo_status, SdoStatus::kTimeout);
   EXPECT_EQ(r.master.status(3).sdo_abort_code, kSdoAbortTimeout);
+  EXPECT_EQ(r.master.status(3).script, ScriptState::kFailed);
+  EXPECT_EQ(r.master.counters().sdo_retries, static_cast<std::uint64_t>(CanopenMaster::kSdoTries - 1));
   EXPECT_TRUE(abort_seen);
+}
+
+TEST(CanopenMaster, AnSdoStepThatGotNoAnswerIsSentAgain) {
+  MasterRig r;
+  r.Run(2);
+  r.drives.drive(3).SetSdoMuted(true);
+  r.master.AddSdoStep(3, SdoStep{0x1017, 0, 100, 2, false, 0});
+  r.master.StartScript(3, r.now_ns);
+  // The first request is lost (the server is back before its 100 ms timeout, too late for it);
+  // the server answers the second.
+  r.Run(24);
+  r.drives.drive(3).SetSdoMuted(false);
+  r.Run(40);
+  EXPECT_EQ(r.master.status(3).script, ScriptState::kDone);
+  EXPECT_EQ(r.master.counters().sdo_retries, 1u);
 }
 
 TEST(CanopenMaster, NmtCommandsReachTheNodes) {

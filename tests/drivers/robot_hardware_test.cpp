@@ -271,7 +271,8 @@ TEST(RobotHardware, SdoFailuresDuringConfigureAreReported) {
     VirtualRig rig(StartPose());
     rig.drives.drive(3).SetSdoMuted(true);
     rig.hardware.Configure(rig.now_ns);
-    rig.Run(60);
+    // Three tries of the first step (the SDO timeout each), then the fault.
+    rig.Run(60 + 2 * 25);
     EXPECT_EQ(rig.hardware.node_state(3), LifecycleState::kError);
     EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.node_fault(3)),
               "node 4 'wrist_1': SDO step 0 failed: timeout 0x05040000 (SDO protocol timed out)");
@@ -384,6 +385,34 @@ TEST(RobotHardware, RunsUnchangedOverCanOverUdp) {
   for (int i = 0; i < 300 && hardware.arm_state() != LifecycleState::kActive; ++i) cycle();
   ASSERT_EQ(hardware.arm_state(), LifecycleState::kActive) << hardware.DescribeFault(hardware.first_fault());
   EXPECT_LT((hardware.arm_positions_rad() - StartJoints()).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+}  // namespace
+}  // namespace foresight::drivers
+
+namespace foresight::drivers {
+namespace {
+
+// A position sample the axis could not have reached is set aside (the last plausible one
+// stands); three in a row are an encoder fault that stops the arm.
+TEST(RobotHardware, AnOutOfReachPositionSampleIsSetAsideAndARunOfThemFaultsTheAxis) {
+  VirtualRig rig(StartPose());
+  ASSERT_TRUE(rig.BringUp());
+  const double before = rig.hardware.arm_positions_rad()[1];
+  rig.drives.drive(1).JumpEncoder(0.2);
+  rig.Run(1);
+  rig.drives.drive(1).JumpEncoder(-0.2);
+  rig.Run(3);
+  EXPECT_EQ(rig.hardware.encoder_samples_set_aside(), 1u);
+  EXPECT_FALSE(rig.hardware.arm_stopped());
+  EXPECT_NEAR(rig.hardware.arm_positions_rad()[1], before, 1e-3);
+
+  rig.drives.drive(1).JumpEncoder(0.2);
+  rig.Run(5);
+  EXPECT_TRUE(rig.hardware.arm_stopped());
+  EXPECT_EQ(rig.hardware.node_fault(1).reason, FaultReason::kEncoderFault);
+  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.node_fault(1)),
+            "node 2 'shoulder_lift': encoder fault: 3 position samples in a row out of the axis's reach");
 }
 
 }  // namespace

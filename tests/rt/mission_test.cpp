@@ -1,3 +1,4 @@
+#include "foresight/rt/decision.hpp"
 #include "foresight/rt/mission.hpp"
 
 #include "lockstep_rig.hpp"
@@ -182,6 +183,34 @@ TEST(Mission, APlanLaterThanBudgetPlusFiveMillisecondsIsDiscardedForTheFallbackP
     double closest = 1.0;
     for (const Eigen::Vector3d& p : rig.plant.tool_path) closest = std::min(closest, (p - end).norm());
     EXPECT_LT(closest, 0.003) << late_ms;
+  }
+}
+
+TEST(Mission, AStarvedSearchGivesWayToTheHeuristicPush) {
+  // A push from 3 iterations in time (a starved budget): the fallback runs; from 8, the plan.
+  for (const std::int64_t iterations : {3, 8}) {
+    Plan planned = PushPlan(0.40, -0.05, 1.5708, 0.08);
+    planned.fallback_push = PushPlan(0.40, 0.05, 0.0, 0.08).pushes[0];
+    planned.has_fallback = true;
+    planned.stats.iterations = iterations;
+    Rig rig;
+    rig.plant.kinematics = &rig.kinematics;
+    StepClock clock;
+    LatePlanner planner(clock, 1.0, planned);
+    ScriptedObserver observer({Seen(true)});
+    MissionConfig mc;
+    mc.budget.time_ms = 10.0;
+    mc.budget.clock = &clock;
+    mc.max_actions = 1;
+    const MissionResult r = RunMission(rig, observer, planner, mc);
+    const bool starved = iterations < rt::kStarvedIterations;
+    EXPECT_EQ(r.starved_plans, starved ? 1 : 0) << iterations;
+    EXPECT_EQ(r.fallbacks_used, starved ? 1 : 0) << iterations;
+    EXPECT_EQ(r.discarded_plans, 0) << iterations;
+    const Eigen::Vector3d end = starved ? Eigen::Vector3d(0.48, 0.05, 0.01) : Eigen::Vector3d(0.40, 0.03, 0.01);
+    double closest = 1.0;
+    for (const Eigen::Vector3d& p : rig.plant.tool_path) closest = std::min(closest, (p - end).norm());
+    EXPECT_LT(closest, 0.003) << iterations;
   }
 }
 

@@ -17,6 +17,7 @@
 #include "foresight/anytime_mcts/planner.hpp"
 #include "foresight/bench/sim_robot.hpp"
 #include "foresight/drivers/counted_transport.hpp"
+#include "foresight/drivers/fault_transport.hpp"
 #include "foresight/drivers/udp_can_transport.hpp"
 #include "foresight/perception/shm_camera.hpp"
 #include "foresight/rt/camera_observer.hpp"
@@ -25,6 +26,8 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
+#include <vector>
 #include <cstdint>
 #include <filesystem>
 #include <stdexcept>
@@ -77,6 +80,31 @@ struct CanLink {
 CanLink OpenCanLink(const std::string& text, std::uint16_t local_port, const std::string& remote_address,
                     std::uint16_t remote_port);
 
+// A fault the simulator injects (sim-hil --fault KIND@START_S[+DURATION_S][:PARAM]); times on the
+// controller's clock from its session's start. Kinds: can_loss:RATE, can_delay:DELAY (6ms),
+// can_reorder:RATE, can_corrupt:RATE on the drives' frames to the controller; drive_emcy:NODE (a
+// drive fault with EMCY), heartbeat_loss:NODE (its heartbeat muted for the duration),
+// encoder_jump:NODE (the reported position jumps 0.2 rad); gripper_stall (the gripper stops
+// where it is), gripper_slip (the pads lose their force); camera_dropout (no frames),
+// camera_frozen (the last frame re-sent, same number), camera_latency:MS (frames that much later).
+struct SimFault {
+  std::string kind;
+  drivers::FaultWindow window;  // start and duration (the whole session when none is given)
+  int node = -1;                // drive faults: the device's index in drives.yaml
+  double value = 0.0;           // camera_latency: ms
+  std::optional<drivers::CanFault> can;
+};
+// Throws std::invalid_argument naming the text and what was expected.
+SimFault ParseSimFault(const std::string& text);
+
+// What an injected fault did: when it began and ended (controller clock, -1: not yet) and whether
+// it acted on anything (a frame lost, a drive faulted, a frame withheld).
+struct FaultEvent {
+  std::string fault;
+  std::int64_t began_ns = -1, ended_ns = -1;
+  std::uint64_t acted = 0;
+};
+
 struct HilStats {
   std::uint64_t periods = 0;
   std::uint64_t sessions = 0;
@@ -104,6 +132,9 @@ class HilSimulator {
   // Lockstep: end once the controller has been silent this long (simulated s; 0: never), e.g.
   // after it was killed, so the drives' reaction can be reported.
   void SetExitAfterSilence(double s) { exit_after_silence_s_ = s; }
+  // Before Run. Throws std::invalid_argument for a drive index outside drives.yaml.
+  void SetFaults(const std::vector<SimFault>& faults);
+  const std::vector<FaultEvent>& fault_events() const { return events_; }
   // The tool point from the emulated joints (the arm's base frame) and each drive's CiA 402 state.
   Eigen::Vector3d tool_B_m();
   std::vector<std::string> drive_states();
@@ -111,12 +142,16 @@ class HilSimulator {
   SimRobot& robot() { return robot_; }
   // What the controller's last session saw: the target lifted and between both pads.
   bool target_held() const;
+  // The target was held (lifted between the pads) and later fell back to the table.
+  bool target_dropped() const { return dropped_; }
 
  private:
   void RunLockstep(const std::atomic<bool>& stop, bool keep_running);
   void RunWallClock(const std::atomic<bool>& stop, double max_s);
   void Acknowledge(std::uint32_t session);
   void Step(std::int64_t end_ns, std::uint64_t controller_frames, std::int64_t wait_ns);
+  void ApplyFaults(std::int64_t controller_ns);
+  void TrackTarget();
 
   sim_hil::ReferenceWorld& world_;
   HilConfig config_;
@@ -130,11 +165,18 @@ class HilSimulator {
   drivers::DeviceConfig devices_;
   double exit_after_silence_s_ = 0.0;
   Eigen::Vector3d silence_tool_B_m_ = Eigen::Vector3d::Zero();
+  std::vector<SimFault> faults_;
+  std::vector<FaultEvent> events_;
+  std::unique_ptr<drivers::FaultTransport> wire_faults_;  // the drives' frames to the controller
+  drivers::CanTransport* out_ = nullptr;                  // wire_faults_ or link_
+  std::uint64_t camera_withheld_base_ = 0;
+  bool held_once_ = false, dropped_ = false;
   HilStats stats_;
   std::uint32_t session_ = 0, done_ = 0;
   bool session_started_ = false;
   bool silent_ = false;  // the controller fell silent mid-session
   std::int64_t offset_ns_ = 0, last_end_ns_ = 0;
+  std::int64_t fault_origin_ns_ = 0;  // fault windows count from here (simulated time)
   std::uint64_t rx_base_ = 0, tx_base_ = 0;
 };
 

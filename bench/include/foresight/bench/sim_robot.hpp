@@ -89,6 +89,18 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   sim_hil::DriveEmulatorSet& drives() { return drives_; }
   const sim_hil::ArmGripperState& arm() const { return arm_; }
   std::uint64_t frames_streamed() const { return frames_streamed_; }
+  // Camera faults of the streaming camera (cycle thread, between periods): frames not written
+  // (dropout), the last frame re-sent with its number and capture time (frozen), frames written
+  // later than the configured latency (a latency spike).
+  struct CameraFault {
+    bool dropout = false;
+    bool frozen = false;
+    std::int64_t extra_latency_ns = 0;
+  };
+  void SetCameraFault(const CameraFault& fault) { camera_fault_ = fault; }
+  // A gripper losing its grip (slip): the pads squeeze with this fraction of their force.
+  void SetGripScale(double scale) { grip_scale_ = scale; }
+  std::uint64_t frames_withheld() const { return frames_withheld_; }  // dropped or re-sent instead
   // The streamed frames' capture stamps are simulated time minus this (the controller's clock,
   // when its session started later than the simulator). Cycle thread, between periods.
   void SetStampOffset(std::int64_t offset_ns) { stamp_offset_ns_ = offset_ns; }
@@ -139,6 +151,11 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   std::uint64_t captures_ = 0, frames_streamed_ = 0;
   std::int64_t captured_ns_ = -1;  // -1: none waiting
   std::unique_ptr<StreamRender> stream_render_;  // with options.stream
+  CameraFault camera_fault_{};
+  double grip_scale_ = 1.0;
+  std::uint64_t frames_withheld_ = 0, sequence_ = 0;  // sequence_: the last frame number written
+  cv::Mat last_depth_, last_rgb_;                     // the last frame written (a frozen camera's)
+  std::int64_t last_capture_ns_ = 0;
   std::int64_t stamp_offset_ns_ = 0;
 };
 

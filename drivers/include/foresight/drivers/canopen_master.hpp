@@ -66,6 +66,8 @@ struct MasterCounters {
   std::uint64_t sync_sent = 0;
   std::uint64_t rpdo_sent = 0;
   std::uint64_t send_failures = 0;  // Send returned kQueueFull, kBusOff or kError
+  std::uint64_t sdo_retries = 0;    // script steps sent again after a timeout
+  std::uint64_t tpdo_missed = 0;    // cycles in which a node with PDOs running sent no TPDO (lost, late)
 };
 
 class CanopenMaster {
@@ -120,6 +122,9 @@ class CanopenMaster {
   bool bus_off() const { return transport_.stats().state == BusState::kBusOff; }
   // TPDO watchdog: this many cycles without a TPDO from a PDO-enabled node is a fault.
   static constexpr int kPdoTimeoutCycles = 25;
+  // A script step whose SDO got no answer is sent again, up to this many times in all (a request
+  // or its answer lost on the bus); an abort is final.
+  static constexpr int kSdoTries = 3;
 
  private:
   enum class Route : std::uint8_t { kNone, kTpdo, kHeartbeat, kEmcy, kSdo, kEStop };
@@ -138,6 +143,7 @@ class CanopenMaster {
     std::int64_t heartbeat_timeout_ns = 0;
     bool pdos_enabled = false;
     bool tpdo_this_cycle = false;
+    int sdo_tries = 0;  // of the script step in flight
   };
 
   void Dispatch(const CanFrame& frame, std::int64_t now_ns);

@@ -38,6 +38,7 @@ enum class FaultReason : std::uint8_t {
   kBusOff,
   kSetPointJump,    // code: joint index
   kDependency,      // holding because another device failed (code: its node index, kArmCause for the arm)
+  kEncoderFault,    // position samples out of the axis's reach, several in a row (code: how many); no automatic recovery
 };
 const char* FaultReasonName(FaultReason reason);
 
@@ -89,6 +90,8 @@ class RobotHardware {
   const FaultRecord& first_fault() const { return first_fault_; }
   const FaultRecord& node_fault(int node) const { return devices_[static_cast<std::size_t>(node)].fault; }
   const CanopenMaster& master() const { return master_; }
+  // Position samples set aside as out of their axis's reach (a corrupted frame, a jumping encoder).
+  std::uint64_t encoder_samples_set_aside() const { return samples_set_aside_; }
   // Configure time: frames with this id latch an e-stop request (CanopenMaster::WatchEStopId).
   void WatchEStopId(std::uint32_t id) { master_.WatchEStopId(id); }
   // Per cycle: whether an e-stop frame arrived in the last Read.
@@ -109,6 +112,13 @@ class RobotHardware {
     FaultRecord fault;
     std::uint64_t tpdo_count_at_start = 0;
     double commanded = 0.0;  // rad for axes (the gripper keeps its own)
+    // The last plausible position sample (axes): a sample the axis could not have reached since
+    // is set aside; kEncoderRun of them in a row fault the axis.
+    bool encoder_known = false;
+    double actual_rad = 0.0;
+    std::uint64_t encoder_tpdo = 0;
+    std::int64_t encoder_since_ns = 0;  // when the last plausible sample came
+    int implausible_run = 0;
   };
 
   void StartConfigure(int node, std::int64_t now_ns);
@@ -116,6 +126,7 @@ class RobotHardware {
   void CheckNode(int node, std::int64_t now_ns);
   void StopArm(int cause_node, std::int64_t now_ns);
   double ActualRad(int node) const;
+  void CheckEncoder(int node, std::int64_t now_ns);
 
   const DeviceConfig& config_;
   CanopenMaster master_;
@@ -127,6 +138,7 @@ class RobotHardware {
   bool arm_stopped_ = false;
   bool recover_requested_ = false;
   double cycle_period_s_;
+  std::uint64_t samples_set_aside_ = 0;
   std::int64_t now_ns_ = 0;
 };
 

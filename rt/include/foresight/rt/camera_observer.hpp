@@ -18,6 +18,7 @@
 
 #include "foresight/perception/camera_source.hpp"
 #include "foresight/perception/pipeline.hpp"
+#include "foresight/rt/clock.hpp"
 #include "foresight/rt/controller_profile.hpp"
 #include "foresight/rt/observer.hpp"
 #include "foresight/rt/triple_buffer.hpp"
@@ -36,6 +37,11 @@ struct CameraObserverConfig {
   // Each perceived object is planned as this much larger on every side (models::WithCollisionMargin):
   // a clearance for the planner, e.g. the reference world's collision margin in simulation.
   double object_margin_m = 0.0;
+  // The clock frames are stamped on and the watchdog counts on: null for this machine's
+  // CLOCK_MONOTONIC (a camera bridge); in lockstep the controller's virtual clock, so that a
+  // simulated camera's silence is judged in simulated time. Must outlive the observer.
+  const Clock* clock = nullptr;
+  std::int64_t max_age_ns = 150'000'000;  // a frame older than this when taken is counted (old_frames)
 };
 
 struct CameraObserverStats {
@@ -43,6 +49,8 @@ struct CameraObserverStats {
   std::uint64_t invalid_frames = 0;  // perceived as invalid input (the message says why)
   std::uint64_t source_errors = 0;   // Grab threw (the message is the next observation's problem)
   std::uint64_t stale_answers = 0;   // Observe calls answered without a fresh frame (silence or a broken source)
+  std::uint64_t old_frames = 0;      // taken more than max_age_ns after their capture (a late camera)
+  std::int64_t oldest_frame_ns = 0;  // the largest such age seen, any frame
 };
 
 // Sees each perceived frame on the perception thread (a run recorder keeps the newest one for
@@ -92,7 +100,9 @@ class CameraObserver final : public Observer {
   CameraObserverConfig config_;
   perception::PerceptionPipeline pipeline_;
   TripleBuffer<Estimate> latest_;
-  std::atomic<std::uint64_t> frames_{0}, invalid_{0}, errors_{0};
+  std::atomic<std::uint64_t> frames_{0}, invalid_{0}, errors_{0}, old_{0};
+  std::atomic<std::int64_t> oldest_ns_{0};
+  std::int64_t NowNs() const;
   std::uint64_t stale_ = 0;  // mission thread
   std::atomic<std::int64_t> wanted_ns_{-1};  // the mission's moment, passed on to the source
   std::atomic<bool> stop_{false};

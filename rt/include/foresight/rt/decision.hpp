@@ -10,12 +10,15 @@
 namespace foresight::rt {
 
 inline constexpr double kLatePlanMargin_ms = 5.0;
+// A time-budgeted push search that ran fewer iterations than this is starved (see Decide).
+inline constexpr std::int64_t kStarvedIterations = 8;
 
 struct Decision {
   anytime_mcts::Plan plan;
   double decision_ms = 0.0;            // from the request to the plan, on the budget's clock
   bool discarded = false;              // later than budget + kLatePlanMargin_ms
   bool fallback_used = false;          // ... and the fallback push runs instead
+  bool starved = false;                // a push from fewer than kStarvedIterations iterations (time budget)
 };
 
 // Makes `plan` the planner's fallback push (when it has one); false when it has none.

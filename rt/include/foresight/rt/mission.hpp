@@ -56,6 +56,7 @@ struct MissionConfig {
   int max_actions = 15;
   int observe_attempts = 3;          // frames to wait for a fresh one showing the target
   int max_recoveries = 1;            // device faults recovered from (then: the mission ends)
+  std::int64_t recovery_retry_ns = 500'000'000;  // a recovery asked again this often while the fault persists
   // Per decision (time_ms counts from the request, on budget.clock); a plan later than
   // time_ms + 5 ms is discarded for the planner's fallback push.
   anytime_mcts::Budget budget;
@@ -95,6 +96,7 @@ struct MissionResult {
   std::string reason;
   int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
   int discarded_plans = 0, fallbacks_used = 0;  // late plans, and those replaced by the fallback push
+  int starved_plans = 0;  // pushes from a starved search (rt::kStarvedIterations), the fallback run instead
   int safety_refusals = 0;  // decisions whose motion the safety check refused (SafetyChecker)
   int stale_observations = 0;  // frames older than the motion's end, or without the target (held)
   int recoveries = 0;

@@ -47,6 +47,11 @@ class DriveEmulator {
   void SetHeartbeatMuted(bool muted) { heartbeat_muted_ = muted; }
   void SetSdoMuted(bool muted) { sdo_muted_ = muted; }
   void SetObjectWidth(double width_mm) { object_width_mm_ = width_mm; }
+  // An encoder that jumps: the reported position moves by `delta` (rad or mm) at once, the
+  // mechanics do not.
+  void JumpEncoder(double delta) { encoder_offset_counts_ += delta * CountsPerUnit(); }
+  // A gripper that stalls: it stops where it is, at its force limit, whatever its target.
+  void SetStalled(bool stalled) { stalled_ = stalled; }
 
   drivers::Cia402State state() const { return state_; }
   drivers::NmtState nmt_state() const { return nmt_; }
@@ -78,6 +83,8 @@ class DriveEmulator {
   double velocity_counts_s_ = 0.0;
   double target_counts_ = 0.0;
   double object_width_mm_ = -1.0;
+  double encoder_offset_counts_ = 0.0;  // added to what the TPDOs report
+  bool stalled_ = false;
   bool set_point_ack_ = false;
   bool blocked_ = false;
   bool booted_ = false;
