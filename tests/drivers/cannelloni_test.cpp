@@ -98,6 +98,40 @@ TEST(UdpCanTransport, BatchesFramesIntoOnePacketOverLoopback) {
   EXPECT_EQ(rx.Receive(got), ReceiveStatus::kEmpty);
 }
 
+// The peer goes away and comes back on the same port (a simulator restarted): sends in between
+// are not errors, and the new peer's frames arrive, its restarted sequence counted as a gap.
+TEST(UdpCanTransport, SurvivesThePeerRestarting) {
+  UdpCanOptions a_options;
+  a_options.remote_port = 21980;
+  UdpCanTransport a(a_options);
+  UdpCanOptions b_options;
+  b_options.local_port = 21980;
+  b_options.remote_port = a.local_port();
+  CanFrame got;
+  for (int life = 0; life < 2; ++life) {
+    UdpCanTransport b(b_options);
+    for (int i = 0; i < 3; ++i) {
+      b.Send(MakeFrame(0x181, {static_cast<std::uint8_t>(i)}));
+      b.Flush();
+    }
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_TRUE(WaitReadable(a.fd())) << "life " << life;
+      ASSERT_EQ(a.Receive(got), ReceiveStatus::kFrame);
+      EXPECT_EQ(got, MakeFrame(0x181, {static_cast<std::uint8_t>(i)}));
+    }
+    a.Send(MakeFrame(0x201, {1}));
+    a.Flush();
+    ASSERT_TRUE(WaitReadable(b.fd()));
+    ASSERT_EQ(b.Receive(got), ReceiveStatus::kFrame);
+  }
+  // With the peer gone, sending still works (nobody listens: UDP drops it).
+  a.Send(MakeFrame(0x201, {2}));
+  a.Flush();
+  EXPECT_EQ(a.stats().tx_rejected, 0u);
+  EXPECT_EQ(a.stats().rx_frames, 6u);
+  EXPECT_GE(a.stats().rx_dropped, 1u);  // the second peer's sequence started again
+}
+
 TEST(UdpCanTransport, CountsMalformedPacketsAndSequenceGaps) {
   UdpCanOptions options;
   options.remote_port = 9;
