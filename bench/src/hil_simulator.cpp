@@ -408,9 +408,12 @@ void HilSimulator::RunLockstep(const std::atomic<bool>& stop, bool keep_running)
       // Once silent, one period of real time per wait: the world runs on at the wall clock's pace.
       const std::int64_t timeout = silent_ ? period_ns_ : config_.controller_silence_ns;
       const std::int64_t before = SteadyNs();
+      const std::uint32_t alive = w.controller_alive.load(std::memory_order_relaxed);
       rt::FutexWait(w.request, request, timeout);
+      // Quiet: no request, and (until the silence is established) no keep-alive either: a
+      // controller deciding on a held clock still bumps it, a killed one does not.
       const bool quiet = w.request.load(std::memory_order_acquire) == request && w.session.load() == session_ &&
-                         SteadyNs() - before >= timeout;
+                         SteadyNs() - before >= timeout && (silent_ || w.controller_alive.load(std::memory_order_relaxed) == alive);
       if (quiet && session_started_ && w.controller_finished.load() != session_) {
         // A controller gone quiet mid-session (killed, hung): the drives see its silence as they would.
         if (!silent_) silence_tool_B_m_ = tool_B_m();

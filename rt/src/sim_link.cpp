@@ -146,9 +146,17 @@ SimLink::SimLink(const std::string& segment, drivers::CountedTransport& transpor
   tx_base_ = transport_.frames_sent();
   transport_.Pump();
   rx_base_ = transport_.frames_arrived();
+  alive_ = std::thread([this] {
+    while (!stop_alive_.load(std::memory_order_relaxed)) {
+      segment_.words().controller_alive.fetch_add(1, std::memory_order_relaxed);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
 }
 
 SimLink::~SimLink() {
+  stop_alive_.store(true, std::memory_order_relaxed);
+  alive_.join();
   SimClockWords& w = segment_.words();
   w.controller_finished.store(session_, std::memory_order_release);
   FutexWake(w.request);

@@ -7,7 +7,9 @@
 // segment is docs/hil.md.
 //
 // Either side may start first: the simulator creates the segment, the controller waits for it
-// (up to its wait time) and opens a new session, which the simulator acknowledges. A simulator
+// (up to its wait time) and opens a new session, which the simulator acknowledges; while the
+// controller's process lives it bumps a keep-alive word, so a decision taken on a held clock is
+// not mistaken for a dead controller. A simulator
 // that stops answering is waited for `answer_timeout_ns` (wall time) per period, then counted
 // lost (the cycle goes on: the drives' silence then faults the arm); a lost peer never hangs.
 //
@@ -25,6 +27,7 @@
 #include <atomic>
 #include <cstdint>
 #include <string>
+#include <thread>
 
 namespace foresight::rt {
 
@@ -44,6 +47,7 @@ struct SimClockWords {
   std::atomic<std::uint32_t> controller_finished;  // controller: its mission ended (the session's last word)
   std::atomic<std::int32_t> simulator_pid;
   std::atomic<std::int32_t> controller_pid;
+  std::atomic<std::uint32_t> controller_alive;  // controller: bumped every 50 ms while it runs (a long decision is not silence)
 };
 
 inline constexpr std::uint64_t kSimClockMagic = 0x4B4C434C4D495346ull;  // "FSIMLCLK"
@@ -100,6 +104,8 @@ class SimLink final : public LockstepPlant {
  private:
   SimClockSegment segment_;
   drivers::CountedTransport& transport_;
+  std::atomic<bool> stop_alive_{false};
+  std::thread alive_;  // bumps controller_alive while this process lives
   std::int64_t answer_timeout_ns_;
   std::uint32_t session_ = 0, request_ = 0;
   std::uint64_t tx_base_ = 0, rx_base_ = 0;
