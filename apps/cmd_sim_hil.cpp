@@ -58,7 +58,7 @@ nlohmann::json FaultsJson(const bench::HilSimulator& sim) {
   return faults;
 }
 
-nlohmann::json Summary(const bench::HilSimulator& sim, const SimHilOptions& opt, bench::HilSimulator& mutable_sim) {
+nlohmann::json Summary(bench::HilSimulator& sim, const SimHilOptions& opt) {
   const bench::HilStats& s = sim.stats();
   return {{"scenario", opt.scenario},
           {"trial", opt.trial},
@@ -71,14 +71,14 @@ nlohmann::json Summary(const bench::HilSimulator& sim, const SimHilOptions& opt,
           {"late_periods", s.late_periods},
           {"silent_periods", s.silent_periods},
           {"missing_frames", s.missing_frames},
-          {"camera_frames", mutable_sim.robot().frames_streamed()},
-          {"can_frames", mutable_sim.robot().frames_seen()},
-          {"can_hash", std::to_string(mutable_sim.robot().frames_hash())},
+          {"camera_frames", sim.robot().frames_streamed()},
+          {"can_frames", sim.robot().frames_seen()},
+          {"can_hash", std::to_string(sim.robot().frames_hash())},
           {"target_held", sim.target_held()},
           {"target_dropped", sim.target_dropped()},
           {"silent_s", s.silent_s},
           {"tool_moved_while_silent_mm", 1e3 * s.tool_moved_while_silent_m},
-          {"drive_states", mutable_sim.drive_states()},
+          {"drive_states", sim.drive_states()},
           {"faults", FaultsJson(sim)}};
 }
 
@@ -88,11 +88,8 @@ void RunSimHil(const SimHilOptions& opt) {
   drivers::DeviceConfig devices;
   try {
     devices = drivers::LoadDeviceConfig(config.devices_path);
-    if (opt.can.rfind("udp", 0) == 0) bench::ParseUdpLink(opt.can, config.udp_local_port, config.udp_remote_address, config.udp_remote_port);
   } catch (const drivers::DeviceConfigError& e) {
     throw CommandError(std::string("sim-hil: devices: ") + e.what());
-  } catch (const std::invalid_argument& e) {
-    throw CommandError(std::string("sim-hil --can: ") + e.what());
   }
   sim_hil::WorldConfig wc;
   wc.collision_margin_m = config.collision_margin_m;
@@ -117,7 +114,7 @@ void RunSimHil(const SimHilOptions& opt) {
     }
     sim.Run(g_stop, opt.keep_running, opt.max_s);
     for (int s : {SIGINT, SIGTERM}) std::signal(s, SIG_DFL);
-    const nlohmann::json summary = Summary(sim, opt, sim);
+    const nlohmann::json summary = Summary(sim, opt);
     const bench::HilStats& st = sim.stats();
     std::printf("sim-hil: %llu period(s), %.2f simulated s, real-time factor %.2f (simulated s per wall s of stepping), "
                 "%llu camera frame(s), %llu late period(s), %llu silent-controller period(s); target %s\n",
@@ -137,6 +134,8 @@ void RunSimHil(const SimHilOptions& opt) {
     if (!opt.json.empty()) WriteJson(opt.json, summary);
   } catch (const CommandError&) {
     throw;
+  } catch (const std::invalid_argument& e) {  // the --can text (OpenCanLink)
+    throw CommandError(std::string("sim-hil --can: ") + e.what());
   } catch (const std::runtime_error& e) {
     throw CommandError(std::string("sim-hil: ") + e.what());
   }

@@ -178,7 +178,7 @@ SimFault ParseSimFault(const std::string& text) {
   }
   try {
     f.window = drivers::ParseCanFault("bus_off" + rest, 0).window;
-  } catch (const std::invalid_argument& e) {
+  } catch (const std::invalid_argument&) {
     throw std::invalid_argument("fault \"" + text + "\": bad time window" + form);
   }
   auto number = [&](const char* what) {
@@ -341,7 +341,7 @@ void HilSimulator::TrackTarget() {
 }
 
 bool HilSimulator::target_held() const {
-  const sim_hil::ArmGripperState& arm = const_cast<SimRobot&>(robot_).arm();
+  const sim_hil::ArmGripperState& arm = robot_.arm();
   return arm.target_left && arm.target_right && world_.Pose(world_.target_index()).p_W.z() > 0.05;
 }
 
