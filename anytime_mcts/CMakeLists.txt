@@ -4,5 +4,5 @@ add_library(foresight_anytime_mcts
   src/planner_factory.cpp
   src/thread_pool.cpp)
 add_library(foresight::anytime_mcts ALIAS foresight_anytime_mcts)
-target_include_directories(foresight_anytime_mcts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(foresight_anytime_mcts PUBLIC foresight::models Threads::Threads PRIVATE foresight::compile_options)
+target_include_directories(foresight_anytime_mcts PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(foresight_anytime_mcts PUBLIC foresight::models Threads::Threads PRIVATE $<BUILD_INTERFACE:foresight::compile_options>)

@@ -10,6 +10,7 @@ add_executable(foresight
   cmd_bench_perception.cpp
   cmd_bench_rt.cpp
   cmd_bench_hil.cpp
+  cmd_bench_soak.cpp
   cmd_calibrate.cpp
   cmd_camera_bridge.cpp
   cmd_demo.cpp
@@ -27,6 +28,6 @@ add_executable(foresight
 target_link_libraries(foresight PRIVATE
   foresight::anytime_mcts foresight::bench foresight::sim_hil foresight::models
   CLI11::CLI11 nlohmann_json::nlohmann_json opencv_imgcodecs foresight::compile_options)
-target_compile_definitions(foresight PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+target_compile_definitions(foresight PRIVATE FORESIGHT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(foresight PRIVATE foresight::drivers foresight::rt)
 target_link_libraries(foresight PRIVATE foresight::perception opencv_imgproc)

@@ -2,7 +2,9 @@
 
 #include "commands.hpp"
 
+#include "foresight/models/data_files.hpp"
 #include "foresight/sim_hil/reference_world.hpp"
+#include "foresight/sim_hil/suites.hpp"
 
 #include <charconv>
 #include <cstdio>
@@ -58,7 +60,27 @@ void PrintReport(const nlohmann::json& report, const std::string& json_path) {
   }
 }
 
-std::filesystem::path ConfigDir() { return FORESIGHT_CONFIG_DIR; }
+std::string ConfigFileOr(const std::string& given, std::string_view name) {
+  if (!given.empty()) return given;
+  try {
+    const models::DataRoot root = models::FindDataRoot();
+    const std::filesystem::path file = models::DataConfigFile(name);
+    std::fprintf(stderr, "foresight: %s (%s)\n", file.c_str(), root.origin.c_str());
+    return file.string();
+  } catch (const std::runtime_error& e) {
+    throw CommandError(e.what());
+  }
+}
+
+std::filesystem::path DefaultScene() {
+  try {
+    return sim_hil::ScenarioRoot() / "vft" / "hard" / "test10.txt";
+  } catch (const std::runtime_error& e) {
+    throw CommandError(e.what());
+  }
+}
+
+std::string DataDefault(std::string_view name) { return std::string(name) + " in the data folder"; }
 
 void AddCollisionMarginOption(CLI::App* sub, std::optional<double>* margin_mm) {
   sub->add_option("--collision-margin-mm", *margin_mm,

@@ -30,8 +30,13 @@ void WriteText(const std::filesystem::path& path, const std::string& text);
 // json_path is not empty.
 void PrintReport(const nlohmann::json& report, const std::string& json_path);
 
-// The project's parameter and configuration folder (config/ in the source tree).
-std::filesystem::path ConfigDir();
+// `given` when not empty, else NAME in the data folder's config/ (models/data_files.hpp), which it
+// names on stderr so that a run says which file it loaded. Throws CommandError when there is none.
+std::string ConfigFileOr(const std::string& given, std::string_view name);
+// The shipped scene vft/hard/test10.txt on the data search path (the default of demo and benches).
+std::filesystem::path DefaultScene();
+// What --help shows as the default of a configuration option.
+std::string DataDefault(std::string_view name);
 
 // --collision-margin-mm on a subcommand that builds a reference world (left unset: the scene's
 // or suite's default), and the margin in metres it asks for.

@@ -37,17 +37,17 @@ void RegisterBenchSim(CLI::App& bench) {
 
 void RegisterBenchPlanner(CLI::App& bench) {
   struct Options {
-    std::string params = (ConfigDir() / "push_params.yaml").string();
+    std::string params;  // empty: push_params.yaml in the data folder
     std::string json;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = bench.add_subcommand("planner", "Planner throughput by threads, deadline overshoot, plan value against "
                                                   "budget (MCTS, greedy, the published 150-iteration configuration)");
-  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->default_str(DataDefault("push_params.yaml"));
   sub->add_option("--json", opt->json, "Write the report here");
   sub->callback([opt]() {
     bench::PlannerBenchOptions o;
-    o.params = models::LoadPushParams(opt->params);
+    o.params = models::LoadPushParams(ConfigFileOr(opt->params, "push_params.yaml"));
     std::printf("bench planner: the 32 published start states\n");
     PrintReport(bench::RunPlannerBench(o), opt->json);
   });
@@ -102,6 +102,7 @@ void RegisterBench(CLI::App& app) {
   RegisterBenchRt(*bench);
   RegisterBenchHil(*bench);
   RegisterBenchFaults(*bench);
+  RegisterBenchSoak(*bench);
 }
 
 }  // namespace foresight::apps

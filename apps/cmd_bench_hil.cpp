@@ -31,7 +31,7 @@ namespace {
 struct BenchHilOptions {
   std::string suite = "vft-hard";
   int trials = 10;
-  std::string config = (ConfigDir() / "sim.yaml").string();
+  std::string config;  // empty: sim.yaml in the data folder
   std::optional<std::int64_t> iterations;
   std::optional<double> budget_ms;
   std::optional<int> threads;
@@ -236,8 +236,8 @@ void RunBenchHil(const BenchHilOptions& opt) {
 // ---- foresight bench faults: the fault matrix on one hard scene -------------------------------
 
 struct FaultBenchOptions {
-  std::string scene = (ConfigDir().parent_path() / "sim_hil/scenarios/vft/hard/test10.txt").string();
-  std::string config = (ConfigDir() / "sim.yaml").string();
+  std::string scene;  // empty: vft/hard/test10.txt of the shipped scenes
+  std::string config;  // empty: sim.yaml in the data folder
   std::int64_t iterations = 150;
   int port_base = 25000;
   std::string out = "out/bench-faults";
@@ -448,13 +448,17 @@ void RegisterBenchFaults(CLI::App& bench) {
   auto opt = std::make_shared<FaultBenchOptions>();
   CLI::App* sub = bench.add_subcommand("faults", "The fault matrix: each fault injected into a two-process HIL run of one hard "
                                                  "scene, met against the reaction written down for it");
-  sub->add_option("--scenario", opt->scene, "The scene")->check(CLI::ExistingFile)->capture_default_str();
-  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--scenario", opt->scene, "The scene")->check(CLI::ExistingFile)->default_str(DataDefault("scenarios/vft/hard/test10.txt"));
+  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->default_str(DataDefault("sim.yaml"));
   sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget")->check(CLI::Range(1, 100000000))->capture_default_str();
   sub->add_option("--port-base", opt->port_base, "First UDP port of the links")->check(CLI::Range(1024, 64000))->capture_default_str();
   sub->add_option("--out", opt->out, "A folder for each run's logs, JSON and MCAP recording")->capture_default_str();
   sub->add_option("--json", opt->json, "Write the matrix here");
-  sub->callback([opt]() { RunBenchFaults(*opt); });
+  sub->callback([opt]() {
+    opt->config = ConfigFileOr(opt->config, "sim.yaml");
+    if (opt->scene.empty()) opt->scene = DefaultScene().string();
+    RunBenchFaults(*opt);
+  });
 }
 
 void RegisterBenchHil(CLI::App& bench) {
@@ -463,7 +467,7 @@ void RegisterBenchHil(CLI::App& bench) {
                                               "lockstep) against the in-process twin on the same trials");
   sub->add_option("--suite", opt->suite, "Suite or folder of scene files")->capture_default_str();
   sub->add_option("--trials", opt->trials, "Trials per scene")->check(CLI::Range(1, 100))->capture_default_str();
-  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->default_str(DataDefault("sim.yaml"));
   sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget (bit-identical runs) instead of the clock")
       ->check(CLI::Range(1, 100000000));
   sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget (overrides robot.yaml)")->check(CLI::Range(1.0, 600000.0));
@@ -471,7 +475,10 @@ void RegisterBenchHil(CLI::App& bench) {
   sub->add_option("--port-base", opt->port_base, "First UDP port of the links")->check(CLI::Range(1024, 64000))->capture_default_str();
   sub->add_option("--out", opt->out, "A folder for each trial's logs and JSON")->capture_default_str();
   sub->add_option("--json", opt->json, "Write the report here");
-  sub->callback([opt]() { RunBenchHil(*opt); });
+  sub->callback([opt]() {
+    opt->config = ConfigFileOr(opt->config, "sim.yaml");
+    RunBenchHil(*opt);
+  });
 }
 
 }  // namespace foresight::apps

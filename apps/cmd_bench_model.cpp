@@ -12,14 +12,14 @@ namespace foresight::apps {
 void RegisterBenchModel(CLI::App& bench) {
   struct Options {
     bench::ModelBenchOptions bench;
-    std::string params = (ConfigDir() / "push_params.yaml").string();
+    std::string params;  // empty: push_params.yaml in the data folder
     std::string json;
     bool quick = false;
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = bench.add_subcommand("model", "Push model and grasp evaluator against Bullet ensembles: accuracy, "
                                                 "moved-set F1, candidate ranking, grasp precision/recall, speed");
-  sub->add_option("--params", opt->params, "Push model parameter file")->capture_default_str()->check(CLI::ExistingFile);
+  sub->add_option("--params", opt->params, "Push model parameter file")->default_str(DataDefault("push_params.yaml"))->check(CLI::ExistingFile);
   sub->add_option("--json", opt->json, "Write the report here");
   sub->add_option("--seed", opt->bench.seed, "Seed of the generated scenes and sampled pushes")->capture_default_str();
   sub->add_option("--threads", opt->bench.threads,
@@ -29,6 +29,7 @@ void RegisterBenchModel(CLI::App& bench) {
   sub->add_flag("--quick", opt->quick, "A small run (a few minutes) for development; not the reported figures");
   sub->callback([opt]() {
     bench::ModelBenchOptions b = opt->bench;
+    opt->params = ConfigFileOr(opt->params, "push_params.yaml");
     b.params = models::LoadPushParams(opt->params);
     b.params_source = opt->params;
     if (opt->quick) {

@@ -13,7 +13,7 @@ void RegisterBenchPerception(CLI::App& bench) {
   struct Options {
     bench::PerceptionBenchOptions bench;
     std::string json;
-    std::string params = (ConfigDir() / "push_params.yaml").string();
+    std::string params;  // empty: push_params.yaml in the data folder
     bool quiet = false;
   };
   auto opt = std::make_shared<Options>();
@@ -43,12 +43,12 @@ void RegisterBenchPerception(CLI::App& bench) {
       ->capture_default_str();
   sub->add_option("--params", opt->params, "Push model parameters of the planner")
       ->check(CLI::ExistingFile)
-      ->capture_default_str();
+      ->default_str(DataDefault("push_params.yaml"));
   sub->add_flag("--quiet", opt->quiet, "No line per scene");
   sub->add_option("--json", opt->json, "Write the report here");
   sub->callback([opt]() {
     opt->bench.verbose = !opt->quiet;
-    opt->bench.params = models::LoadPushParams(opt->params);
+    opt->bench.params = models::LoadPushParams(ConfigFileOr(opt->params, "push_params.yaml"));
     std::printf(
         "bench perception: %d published-suite(s), %d random packed scenes (seed %llu), clean and with depth noise\n",
         static_cast<int>(opt->bench.suites.size()), opt->bench.random_scenes,

@@ -41,7 +41,7 @@ void RegisterRetrieval(CLI::App& bench) {
     int seed = 0;
     std::string shard = "0/1";
     std::string out;
-    std::string params = (ConfigDir() / "push_params.yaml").string();
+    std::string params;  // empty: push_params.yaml in the data folder
     double friction = 0.0, mass = 0.0, pose_noise_mm = 0.0, yaw_noise_deg = 0.0;
     std::optional<std::int64_t> iterations, model_calls;
     std::vector<std::string> settings;
@@ -71,7 +71,7 @@ void RegisterRetrieval(CLI::App& bench) {
   sub->add_option("--seed", opt->seed, "First trial's seed (trial k uses seed + k)")->capture_default_str();
   sub->add_option("--shard", opt->shard, "Run only episodes i with i % N == I (array jobs)")->capture_default_str();
   sub->add_option("--out", opt->out, "JSON-lines output file")->required();
-  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->default_str(DataDefault("push_params.yaml"));
   sub->add_option("--friction-perturbation", opt->friction, "Block friction x U(1-f, 1+f) per trial (e.g. 0.3)");
   sub->add_option("--mass-perturbation", opt->mass, "Block mass x U(1-m, 1+m) per trial (e.g. 0.5)");
   sub->add_option("--pose-noise-mm", opt->pose_noise_mm, "Observation position noise sigma");
@@ -105,7 +105,7 @@ void RegisterRetrieval(CLI::App& bench) {
       }
     }
     cfg.threads = opt->threads;
-    cfg.params = models::LoadPushParams(opt->params);
+    cfg.params = models::LoadPushParams(ConfigFileOr(opt->params, "push_params.yaml"));
     cfg.friction_perturbation = opt->friction;
     cfg.mass_perturbation = opt->mass;
     cfg.observation_position_sigma_m = opt->pose_noise_mm / 1000.0;

@@ -15,7 +15,7 @@ namespace foresight::apps {
 namespace {
 
 struct RtOptions {
-  std::string config = (ConfigDir() / "robot.yaml").string();
+  std::string config;  // empty: robot.yaml in the data folder
   int seconds = 300;
   int block_seconds = 3;
   std::optional<int> cpu;
@@ -28,7 +28,7 @@ struct RtOptions {
 bench::RtBenchOptions FromConfig(const RtOptions& opt) {
   rt::RobotConfig config = [&] {
     try {
-      return rt::LoadRobotConfig(opt.config);
+      return rt::LoadRobotConfig(ConfigFileOr(opt.config, "robot.yaml"));
     } catch (const rt::RobotConfigError& e) {
       throw CommandError(e.what());
     }
@@ -42,7 +42,7 @@ bench::RtBenchOptions FromConfig(const RtOptions& opt) {
   o.seconds = opt.seconds;
   o.block_seconds = opt.block_seconds;
   o.scene =
-      opt.scene.empty() ? sim_hil::ScenarioRoot() / "vft" / "hard" / "test10.txt" : std::filesystem::path(opt.scene);
+      opt.scene.empty() ? DefaultScene() : std::filesystem::path(opt.scene);
   o.budget_ms = config.budget_ms;
   o.planner_threads = config.threads;
   o.grasp_threshold = config.grasp_threshold;
@@ -83,7 +83,7 @@ void RegisterBenchRt(CLI::App& bench) {
                            "in alternating blocks under stress-ng and the planner");
   sub->add_option("--config", opt->config, "The robot configuration (devices, cycle thread, planner)")
       ->check(CLI::ExistingFile)
-      ->capture_default_str();
+      ->default_str(DataDefault("robot.yaml"));
   sub->add_option("--seconds", opt->seconds, "Measured seconds, both kinds of block together")
       ->check(CLI::Range(2, 86400))
       ->capture_default_str();

@@ -13,12 +13,12 @@ namespace foresight::apps {
 void RegisterCalibrate(CLI::App& app) {
   struct Options {
     bench::CalibrationOptions calibration;
-    std::string out = (ConfigDir() / "push_params.yaml").string();
+    std::string out;  // empty: push_params.yaml in the data folder
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand("calibrate", "Fit the push model's parameters to pushes run in the reference world "
                                                   "and write them as YAML");
-  sub->add_option("--out", opt->out, "Parameter file to write")->capture_default_str();
+  sub->add_option("--out", opt->out, "Parameter file to write")->default_str(DataDefault("push_params.yaml"));
   sub->add_option("--singles", opt->calibration.singles_per_shape, "Single-object pushes per shape")
       ->check(CLI::Range(5, 1000))
       ->capture_default_str();
@@ -27,6 +27,7 @@ void RegisterCalibrate(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--rounds", opt->calibration.rounds, "Rounds of block-coordinate fitting")->check(CLI::Range(1, 10))->capture_default_str();
   sub->callback([opt]() {
+    opt->out = ConfigFileOr(opt->out, "push_params.yaml");
     const bench::CalibrationOptions& c = opt->calibration;
     std::printf("calibrate: %d single pushes per shape, %d packed scenes x %d pushes, seed %llu\n", c.singles_per_shape,
                 c.multi_scenes, c.pushes_per_multi_scene, static_cast<unsigned long long>(c.seed));

@@ -26,7 +26,7 @@ struct DemoOptions {
   double budget_ms = 200.0;
   int threads = 2;
   int trial = 0;
-  std::string params = (ConfigDir() / "push_params.yaml").string();
+  std::string params;  // empty: push_params.yaml in the data folder
   std::optional<double> collision_margin_mm;
 };
 
@@ -55,14 +55,14 @@ std::string Describe(const anytime_mcts::Plan& plan, int action, std::string* ca
 
 void RunDemo(const DemoOptions& opt) {
   const std::filesystem::path file =
-      opt.scenario.empty() ? sim_hil::ScenarioRoot() / "vft" / "hard" / "test10.txt" : std::filesystem::path(opt.scenario);
+      opt.scenario.empty() ? DefaultScene() : std::filesystem::path(opt.scenario);
   const sim_hil::Scenario scenario = sim_hil::LoadScenario(file);
   const std::filesystem::path out(opt.out);
   MakeDirectory(out);
   // The controller as `foresight run --sim` configures it, with the demo's planner settings.
   rt::RobotConfig config = [] {
     try {
-      return rt::LoadRobotConfig(ConfigDir() / "robot.yaml");
+      return rt::LoadRobotConfig(ConfigFileOr("", "robot.yaml"));
     } catch (const rt::RobotConfigError& e) {
       throw CommandError(e.what());
     }
@@ -70,7 +70,7 @@ void RunDemo(const DemoOptions& opt) {
   bench::EpisodeConfig episode;
   episode.threads = opt.threads;
   episode.grasp_threshold = config.grasp_threshold;
-  episode.params = models::LoadPushParams(opt.params);
+  episode.params = models::LoadPushParams(ConfigFileOr(opt.params, "push_params.yaml"));
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
   config.controller.mission.budget = anytime_mcts::DecisionBudget(episode.planner, opt.budget_ms, std::nullopt, std::nullopt);
   config.controller.mission.push_params = episode.params;
@@ -120,7 +120,7 @@ void RegisterDemo(CLI::App& app) {
   sub->add_option("--budget-ms", opt->budget_ms, "Per-decision planning budget")->check(CLI::Range(1.0, 60000.0))->capture_default_str();
   sub->add_option("--threads", opt->threads, "Planner threads")->check(CLI::Range(1, 64))->capture_default_str();
   sub->add_option("--trial", opt->trial, "Trial seed (start-pose perturbation and planner seed)")->capture_default_str();
-  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->default_str(DataDefault("push_params.yaml"));
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->callback([opt]() { RunDemo(*opt); });
 }

@@ -46,7 +46,7 @@ void RegisterPlan(CLI::App& app) {
     std::uint64_t seed = 0;
     bool json = false;
     std::string picture;
-    std::string params = (ConfigDir() / "push_params.yaml").string();
+    std::string params;  // empty: push_params.yaml in the data folder
     std::optional<double> collision_margin_mm;
   };
   auto opt = std::make_shared<Options>();
@@ -58,7 +58,7 @@ void RegisterPlan(CLI::App& app) {
   sub->add_option("--seed", opt->seed, "Planner seed")->capture_default_str();
   sub->add_flag("--json", opt->json, "Print the plan as JSON (nothing else on stdout)");
   sub->add_option("--picture", opt->picture, "Write the scene with the planned pushes drawn (PNG)");
-  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->default_str(DataDefault("push_params.yaml"));
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->callback([opt]() {
     bench::EpisodeConfig cfg;
@@ -68,7 +68,7 @@ void RegisterPlan(CLI::App& app) {
       throw CommandError(std::string("--planner: ") + e.what());
     }
     cfg.threads = opt->threads;
-    cfg.params = models::LoadPushParams(opt->params);
+    cfg.params = models::LoadPushParams(ConfigFileOr(opt->params, "push_params.yaml"));
     const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt->scenario);
     sim_hil::WorldConfig world_config;
     world_config.collision_margin_m =

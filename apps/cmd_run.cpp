@@ -18,10 +18,13 @@
 #include "foresight/rt/robot_config.hpp"
 #include "foresight/rt/run_recorder.hpp"
 #include "foresight/rt/sim_link.hpp"
+#include "foresight/rt/service_supervisor.hpp"
+#include "foresight/rt/system_check.hpp"
 #include "foresight/sim_hil/scenario.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <functional>
 #include <chrono>
@@ -34,11 +37,13 @@ namespace foresight::apps {
 namespace {
 
 struct RunOptions {
-  std::string config = (ConfigDir() / "robot.yaml").string();
+  std::string config;  // empty: robot.yaml in the data folder
   std::optional<double> budget_ms;
   std::optional<int> threads;
   std::optional<std::int64_t> iterations;
   bool sim = false;
+  bool check_system = false;
+  bool go = false;  // on the robot: go on after bring-up without waiting for the operator
   std::string scenario;
   int trial = 0;
   std::optional<double> collision_margin_mm;
@@ -55,21 +60,6 @@ struct RunOptions {
   double wait_s = 10.0;        // how long to wait for the simulator
   std::string sim_config;      // with --sim: the streaming simulator of sim-hil, in this process
   std::vector<std::string> faults;  // with --lockstep: bus_off / tx_full on the controller's side
-};
-
-// With --lockstep --fault: the controller's side of the bus misbehaves (what a peer cannot cause),
-// on the controller's clock: the cycle's plant tells the fault wrapper the time each period.
-class FaultTicker final : public rt::LockstepPlant {
- public:
-  FaultTicker(drivers::FaultTransport& faults, rt::LockstepPlant& inner) : faults_(faults), inner_(inner) {}
-  void AdvanceTo(std::int64_t now_ns) override {
-    faults_.SetNow(now_ns);
-    inner_.AdvanceTo(now_ns);
-  }
-
- private:
-  drivers::FaultTransport& faults_;
-  rt::LockstepPlant& inner_;
 };
 
 std::vector<drivers::CanFault> ControllerFaults(const RunOptions& opt) {
@@ -146,6 +136,10 @@ std::atomic<rt::Controller*> g_controller{nullptr};
 extern "C" void OnStopSignal(int) {
   if (rt::Controller* c = g_controller.load()) c->RequestEStop();
 }
+
+// The operator's go (SIGUSR2) for a controller holding after bring-up.
+std::atomic<bool> g_operator_go{false};
+extern "C" void OnGoSignal(int) { g_operator_go.store(true); }
 
 nlohmann::json PoseJson(const models::Pose2& p) { return {p.x_m, p.y_m, p.yaw_rad}; }
 
@@ -238,7 +232,7 @@ std::unique_ptr<rt::RunRecorder> StartRecording(rt::Controller& controller, cons
     throw CommandError(std::string("run --record: ") + e.what());
   }
   auto optional_text = [](const auto& v) { return v ? std::to_string(*v) : std::string(); };
-  recorder->WriteMetadata("foresight", {{"version", "foresight 0.1.0"},
+  recorder->WriteMetadata("foresight", {{"version", "foresight " FORESIGHT_VERSION},
                                         {"sim", opt.sim ? "1" : "0"},
                                         {"scenario", opt.scenario},
                                         {"trial", std::to_string(opt.trial)},
@@ -350,6 +344,17 @@ void RunOnRobot(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::Pus
   cc.trace = !opt.profile.empty();
   rt::Controller controller(cc, *bus.transport, clock, observer, planner);
   observer.SetProfile(&controller.profile(), /*capture_on_monotonic_clock=*/true);
+  // Any start holds for the operator's go (a restarted service never resumes motion by itself).
+  if (!opt.go) {
+    controller.SetOperatorGo(&g_operator_go);
+    std::signal(SIGUSR2, OnGoSignal);
+    std::printf("run: after bring-up the arm holds until the operator's go: kill -USR2 %d (as a service: systemctl kill "
+                "-s USR2 foresight)\n", static_cast<int>(getpid()));
+  }
+  // Under systemd (Type=notify): READY=1 once the cycle runs, the watchdog petted while it progresses.
+  const rt::ServiceNotifier notifier;
+  rt::ServiceSupervisor supervisor(notifier, [&controller] { return controller.cycle_stats().cycles; });
+  supervisor.Start();
   std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", bus.where.c_str(),
               camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
               config.threads);
@@ -372,7 +377,7 @@ void RunLockstepHil(rt::RobotConfig config, const RunOptions& opt, anytime_mcts:
     std::fflush(stdout);
     rt::SimLink link(opt.clock_segment, *bus.counted, cc.devices.bus.CyclePeriodNs(), static_cast<std::int64_t>(opt.wait_s * 1e9));
     drivers::FaultTransport faulty(*bus.counted, ControllerFaults(opt), 0x5EEDu);
-    FaultTicker ticker(faulty, link);
+    bench::FaultTicker ticker(faulty, link);
     perception::ShmCameraSource source(segment);
     rt::LockstepCamera camera(source, ticker, clock);
     rt::CameraObserverConfig seeing = rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.001));
@@ -459,6 +464,16 @@ void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_
   Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario, config, cell.camera());
 }
 
+// --check-system: what this machine gives the configured controller, one row a fact.
+void CheckSystem(const rt::RobotConfig& config, const std::string& config_path) {
+  const rt::RealtimeOptions& realtime = config.controller.realtime;
+  const std::vector<rt::CheckRow> rows =
+      rt::JudgeSystem(rt::GatherSystemFacts(realtime.fifo_priority), realtime, config.can_interface);
+  std::printf("foresight run --check-system, for %s\n%s", config_path.c_str(), rt::FormatCheckTable(rows).c_str());
+  const auto failed = std::count_if(rows.begin(), rows.end(), [](const rt::CheckRow& r) { return r.verdict == rt::CheckRow::Verdict::kFail; });
+  if (failed > 0) throw CommandError("check-system: " + std::to_string(failed) + " check(s) failed (FAIL rows above)");
+}
+
 void Run(const RunOptions& opt) {
   rt::RobotConfig config = [&] {
     try {
@@ -467,6 +482,7 @@ void Run(const RunOptions& opt) {
       throw CommandError(e.what());
     }
   }();
+  if (opt.check_system) return CheckSystem(config, opt.config);
   if (opt.sim && opt.scenario.empty()) throw CommandError("run --sim: --scenario FILE is required");
   if (opt.record_every_frame && opt.record.empty()) throw CommandError("run: --record-every-frame needs --record FILE.mcap");
   if (!opt.sim && !opt.scenario.empty()) throw CommandError("run: --scenario needs --sim (on the robot the camera shows the scene)");
@@ -490,12 +506,17 @@ void RegisterRun(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("run", "The controller: retrieve the target (on a robot: SocketCAN and the "
                                             "camera source of the configuration; or --sim with the simulated robot "
                                             "over a virtual CAN bus)");
-  sub->add_option("--config", opt->config, "The robot configuration")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--config", opt->config, "The robot configuration")->check(CLI::ExistingFile)->default_str(DataDefault("robot.yaml"));
   sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget (overrides planner.budget_ms)")->check(CLI::Range(1.0, 600000.0));
   sub->add_option("--threads", opt->threads, "Planner threads (overrides planner.threads)")->check(CLI::Range(1, 64));
   sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget instead of the clock (bit-identical runs)")
       ->check(CLI::Range(1, 100000000));
   sub->add_flag("--sim", opt->sim, "Run the simulated robot in this process, in lockstep");
+  sub->add_flag("--go", opt->go, "On the robot: move on after bring-up at once instead of holding for the operator's "
+                                 "go (SIGUSR2)");
+  sub->add_flag("--check-system", opt->check_system,
+                "Report what the controller would get on this machine (SCHED_FIFO, RT throttling, preemption, memlock, "
+                "CPUs, isolation, clock source, CAN) and exit: 1 when a check fails");
   sub->add_option("--scenario", opt->scenario, "With --sim: the scene file")->check(CLI::ExistingFile);
   sub->add_option("--trial", opt->trial, "With --sim: the trial seed (start-pose perturbation, planner seed)")->capture_default_str();
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);
@@ -519,7 +540,10 @@ void RegisterRun(CLI::App& app) {
       ->check(CLI::ExistingFile);
   sub->add_option("--wait-s", opt->wait_s, "With --lockstep: how long to wait for the simulator")
       ->check(CLI::Range(0.0, 3600.0))->capture_default_str();
-  sub->callback([opt]() { Run(*opt); });
+  sub->callback([opt]() {
+    opt->config = ConfigFileOr(opt->config, "robot.yaml");
+    Run(*opt);
+  });
 }
 
 }  // namespace foresight::apps

@@ -18,7 +18,7 @@ namespace foresight::apps {
 namespace {
 
 struct SimHilOptions {
-  std::string config = (ConfigDir() / "sim.yaml").string();
+  std::string config;  // empty: sim.yaml in the data folder
   std::string scenario;
   int trial = 0;
   std::string can = "udp";
@@ -148,7 +148,7 @@ void RegisterSimHil(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("sim-hil", "The simulated robot as its own process: reference world, drive emulators "
                                                 "on CAN over UDP, streaming camera into shared memory (the controller: "
                                                 "foresight run --lockstep)");
-  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->capture_default_str();
+  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->default_str(DataDefault("sim.yaml"));
   sub->add_option("--scenario", opt->scenario, "The scene file")->required()->check(CLI::ExistingFile);
   sub->add_option("--trial", opt->trial, "The trial seed (start-pose perturbation, depth noise)")->capture_default_str();
   sub->add_option("--can", opt->can, "udp (the configuration's ports), udp:LOCAL_PORT:HOST:REMOTE_PORT or a SocketCAN interface (vcan0)")->capture_default_str();
@@ -165,7 +165,10 @@ void RegisterSimHil(CLI::App& app) {
                                           "(can_loss, can_delay, can_reorder, can_corrupt, drive_emcy, heartbeat_loss, "
                                           "encoder_jump, gripper_stall, gripper_slip, camera_dropout, camera_frozen, camera_latency; docs/hil.md); repeatable");
   sub->add_option("--json", opt->json, "Write a JSON summary here");
-  sub->callback([opt]() { RunSimHil(*opt); });
+  sub->callback([opt]() {
+    opt->config = ConfigFileOr(opt->config, "sim.yaml");
+    RunSimHil(*opt);
+  });
 }
 
 }  // namespace foresight::apps

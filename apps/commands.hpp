@@ -24,6 +24,7 @@ void RegisterRun(CLI::App& app);
 void RegisterSimHil(CLI::App& app);
 void RegisterBenchHil(CLI::App& bench);
 void RegisterBenchFaults(CLI::App& bench);
+void RegisterBenchSoak(CLI::App& bench);
 void RegisterReplay(CLI::App& app);
 void RegisterLog(CLI::App& app);
 void RegisterBench(CLI::App& app);

@@ -19,6 +19,5 @@ add_library(foresight_drivers
   src/ur5e_kinematics.cpp
   src/virtual_can_bus.cpp)
 add_library(foresight::drivers ALIAS foresight_drivers)
-target_include_directories(foresight_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_definitions(foresight_drivers PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-target_link_libraries(foresight_drivers PUBLIC Eigen3::Eigen PRIVATE yaml-cpp foresight::compile_options)
+target_include_directories(foresight_drivers PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(foresight_drivers PUBLIC Eigen3::Eigen PRIVATE yaml-cpp $<BUILD_INTERFACE:foresight::compile_options>)

@@ -12,7 +12,7 @@ add_library(foresight_perception
   src/target.cpp
   src/tracking.cpp)
 add_library(foresight::perception ALIAS foresight_perception)
-target_include_directories(foresight_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(foresight_perception PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(foresight_perception
   PUBLIC foresight::models Eigen3::Eigen opencv_core
-  PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json rt foresight::compile_options)
+  PRIVATE opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json rt $<BUILD_INTERFACE:foresight::compile_options>)

@@ -6,9 +6,9 @@
 # tool that only reads or writes run logs needs nothing else of the controller.
 add_library(foresight_mcap src/mcap_reader.cpp src/mcap_writer.cpp)
 add_library(foresight::mcap ALIAS foresight_mcap)
-target_include_directories(foresight_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(foresight_mcap PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_compile_definitions(foresight_mcap PRIVATE FORESIGHT_VERSION="${PROJECT_VERSION}")
-target_link_libraries(foresight_mcap PRIVATE foresight::compile_options ZLIB::ZLIB)
+target_link_libraries(foresight_mcap PRIVATE $<BUILD_INTERFACE:foresight::compile_options> ZLIB::ZLIB)
 
 find_path(FORESIGHT_READERWRITERQUEUE_INCLUDE readerwriterqueue/readerwriterqueue.h REQUIRED)
 add_library(foresight_rt
@@ -30,14 +30,19 @@ add_library(foresight_rt
   src/run_replay.cpp
   src/run_tap.cpp
   src/safety.cpp
+  src/service_notify.cpp
+  src/service_supervisor.cpp
   src/sim_link.cpp
+  src/system_check.cpp
+  src/system_judge.cpp
   src/trace.cpp)
 add_library(foresight::rt ALIAS foresight_rt)
-target_include_directories(foresight_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${FORESIGHT_READERWRITERQUEUE_INCLUDE})
+target_include_directories(foresight_rt PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<BUILD_INTERFACE:${FORESIGHT_READERWRITERQUEUE_INCLUDE}>)
 find_package(Threads REQUIRED)
 # FCL: the 3-D collision checks of each segment before it runs (rt/safety.hpp).
 find_package(fcl REQUIRED)
 target_link_libraries(foresight_rt
   PUBLIC foresight::drivers foresight::perception foresight::anytime_mcts foresight::mcap Threads::Threads
          nlohmann_json::nlohmann_json
-  PRIVATE foresight::compile_options fcl opencv_imgcodecs opencv_imgproc)
+  PRIVATE $<BUILD_INTERFACE:foresight::compile_options> fcl opencv_imgcodecs opencv_imgproc ZLIB::ZLIB)

@@ -3,9 +3,12 @@ add_library(foresight_test_support STATIC support/alloc_counter.cpp)
 add_library(foresight::test_support ALIAS foresight_test_support)
 target_include_directories(foresight_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(foresight_test_support PRIVATE foresight::compile_options)
+# The source tree's config/ (test_files.hpp SourceConfigFile): tests never read an installed copy.
+target_compile_definitions(foresight_test_support PUBLIC FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
 foresight_add_test(NAME models_geometry_test SOURCES models/geometry_test.cpp LIBS foresight::models)
 foresight_add_test(NAME models_shapes_test SOURCES models/shapes_test.cpp LIBS foresight::models)
+foresight_add_test(NAME models_data_files_test SOURCES models/data_files_test.cpp LIBS foresight::models)
 foresight_add_test(NAME sim_hil_scenario_test SOURCES sim_hil/scenario_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME sim_hil_reference_world_test SOURCES sim_hil/reference_world_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME sim_hil_rgbd_camera_test SOURCES sim_hil/rgbd_camera_test.cpp LIBS foresight::sim_hil)
@@ -24,12 +27,12 @@ foreach(_t canopen_master robot_hardware)
 endforeach()
 foresight_add_test(NAME sim_hil_drive_emulator_test SOURCES sim_hil/drive_emulator_test.cpp LIBS foresight::sim_hil)
 add_subdirectory(kernel)
+add_subdirectory(install)
 foresight_add_test(NAME models_push_model_test SOURCES models/push_model_test.cpp LIBS foresight::models)
 foresight_add_test(NAME models_push_params_test SOURCES models/push_params_test.cpp LIBS foresight::models)
 foresight_add_test(NAME models_grasp_evaluator_test SOURCES models/grasp_evaluator_test.cpp LIBS foresight::models)
 foresight_add_test(NAME anytime_mcts_candidates_test SOURCES anytime_mcts/candidates_test.cpp LIBS foresight::anytime_mcts)
 foresight_add_test(NAME anytime_mcts_planner_factory_test SOURCES anytime_mcts/planner_factory_test.cpp LIBS foresight::anytime_mcts)
-target_compile_definitions(models_push_params_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 # perception: one test per public header; frames.hpp renders frames with the reference camera.
 foreach(_header rgbd_input point_cloud heightmap foreground segmentation instance_fit target tracking pipeline overlay)
   foresight_add_test(NAME perception_${_header}_test SOURCES perception/${_header}_test.cpp
@@ -73,8 +76,9 @@ add_test(NAME rt_mcap_typescript_reader
                  ${CMAKE_CURRENT_BINARY_DIR}/mcap_sample.mcap)
 set_tests_properties(rt_mcap_typescript_reader PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 foresight_add_test(NAME rt_robot_config_test SOURCES rt/robot_config_test.cpp LIBS foresight::rt)
+foresight_add_test(NAME rt_system_check_test SOURCES rt/system_check_test.cpp LIBS foresight::rt)
+foresight_add_test(NAME rt_service_supervisor_test SOURCES rt/service_supervisor_test.cpp LIBS foresight::rt LABELS threaded)
 foresight_add_test(NAME rt_record_codec_test SOURCES rt/record_codec_test.cpp LIBS foresight::rt)
-target_compile_definitions(rt_robot_config_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 # The control cycle against emulated drives (tests may use sim_hil; rt itself does not).
 foreach(_t control_cycle mission)
   foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt foresight::sim_hil LABELS threaded)
@@ -101,7 +105,6 @@ add_test(NAME hil_udp_hard_scene
 set_tests_properties(hil_udp_simple_scene hil_udp_hard_scene PROPERTIES LABELS hil TIMEOUT 600)
 # The HIL simulator's configuration, links and the lockstep clock segment (a simulator thread).
 foresight_add_test(NAME bench_hil_simulator_test SOURCES bench/hil_simulator_test.cpp LIBS foresight::bench LABELS threaded)
-target_compile_definitions(bench_hil_simulator_test PRIVATE FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 add_test(NAME hil_controller_killed
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/controller_killed.sh $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/config/sim.yaml
                  ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/hard/test10.txt 21104 ${CMAKE_CURRENT_BINARY_DIR}/hil-killed)
@@ -109,3 +112,9 @@ set_tests_properties(hil_controller_killed PROPERTIES LABELS hil TIMEOUT 300)
 add_test(NAME hil_fault_matrix
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/fault_matrix.sh $<TARGET_FILE:foresight> 21200 ${CMAKE_CURRENT_BINARY_DIR}/hil-faults)
 set_tests_properties(hil_fault_matrix PROPERTIES LABELS hil TIMEOUT 1200)
+# foresight run as a Type=notify service: READY, the watchdog, the hold for the operator's go.
+add_test(NAME hil_service_notify
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/service_notify.py $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/config/sim.yaml
+                 ${PROJECT_SOURCE_DIR}/config/robot.yaml ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/simple/testo01.txt 21300
+                 ${CMAKE_CURRENT_BINARY_DIR}/hil-service)
+set_tests_properties(hil_service_notify PROPERTIES LABELS hil TIMEOUT 300)

@@ -6,6 +6,7 @@
 #include "foresight/drivers/robot_hardware.hpp"
 #include "foresight/drivers/virtual_can_bus.hpp"
 #include "foresight/sim_hil/drive_emulator.hpp"
+#include "foresight/models/data_files.hpp"
 
 #include <time.h>
 
@@ -35,7 +36,7 @@ void EnqueueAction(drivers::MotionGenerator& motion, int k) {
 }  // namespace
 
 nlohmann::json RunCanBench(const CanBenchOptions& options) {
-  const std::string path = options.config_path.empty() ? drivers::DefaultDeviceConfigPath().string() : options.config_path;
+  const std::string path = options.config_path.empty() ? models::DataConfigFile("drives.yaml").string() : options.config_path;
   const drivers::DeviceConfig config = drivers::LoadDeviceConfig(path);
   drivers::VirtualCanBus bus({.bitrate_bps = config.bus.bitrate_bps});
   drivers::VirtualCanPort& master_port = bus.AddPort();

@@ -2,6 +2,7 @@
 #include "foresight/bench/sim_robot.hpp"
 #include "foresight/rt/controller.hpp"
 #include "foresight/rt/robot_config.hpp"
+#include "foresight/models/data_files.hpp"
 
 #include <filesystem>
 
@@ -22,7 +23,7 @@ void AddPredictionErrors(const rt::PushPrediction& prediction, EpisodeResult* r)
 
 rt::ControllerConfig EpisodeControllerConfig(const EpisodeConfig& config) {
   rt::ControllerConfig cc;
-  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
+  cc.devices = drivers::LoadDeviceConfig(models::DataConfigFile("drives.yaml"));
   cc.mission.max_actions = config.max_actions;
   cc.mission.budget =
       anytime_mcts::DecisionBudget(config.planner, config.budget_ms, config.iteration_budget, config.model_call_budget);

@@ -5,6 +5,7 @@
 #include "foresight/rt/robot_config.hpp"
 #include "foresight/rt/run_recorder.hpp"
 #include "foresight/sim_hil/suites.hpp"
+#include "foresight/models/data_files.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -39,7 +40,7 @@ RecordedRun RecordControllerEpisode(const sim_hil::Scenario& scenario, int trial
                                        {"lockstep", "1"},
                                        {"scenario", scenario.source},
                                        {"trial", std::to_string(trial)}});
-  recorder.WriteMetadata("config", {{"drives.yaml", FileText(drivers::DefaultDeviceConfigPath())}});
+  recorder.WriteMetadata("config", {{"drives.yaml", FileText(models::DataConfigFile("drives.yaml"))}});
   cell.controller().SetRunSink(&recorder);
   r.mission = cell.controller().Run().mission;
   cell.controller().SetRunSink(nullptr);

@@ -10,10 +10,6 @@
 #include <map>
 #include <sstream>
 
-#ifndef FORESIGHT_CONFIG_DIR
-#error "FORESIGHT_CONFIG_DIR must point at the config/ folder"
-#endif
-
 namespace foresight::drivers {
 namespace {
 
@@ -235,6 +231,5 @@ DeviceConfig LoadDeviceConfig(const std::filesystem::path& path) {
   return ParseDeviceConfig(Reader::ReadFile(path, "device configuration"), path.string());
 }
 
-std::filesystem::path DefaultDeviceConfigPath() { return std::filesystem::path(FORESIGHT_CONFIG_DIR) / "drives.yaml"; }
 
 }  // namespace foresight::drivers

@@ -240,7 +240,23 @@ bool Mission::BringUp(MissionResult* result) {
   if (!wait_for(LifecycleState::kInactive, "configure")) return false;
   Send(Lifecycle(ControlCommand::Kind::kActivate));
   if (!wait_for(LifecycleState::kActive, "activate")) return false;
+  if (!HoldForGo(result)) return false;
   return Execute(HomeCommand(next_id_++), result) == Wait::kDone;
+}
+
+bool Mission::HoldForGo(MissionResult* result) {
+  if (go_ == nullptr) return true;
+  if (log_) log_("holding: drives enabled, waiting for the operator's go");
+  while (!go_->load(std::memory_order_acquire)) {
+    const RobotState s = state_.Read();
+    if (s.arm_stopped || s.fault.reason != drivers::FaultReason::kNone || s.estop_latched) {
+      result->reason = DescribeFault(s, config_.node_names);
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (log_) log_("operator's go: moving home");
+  return true;
 }
 
 bool Mission::ObserveFresh(std::int64_t after_ns, Observation* seen, MissionResult* result) {

@@ -1,6 +1,7 @@
 #include "foresight/sim_hil/suites.hpp"
 
 #include "foresight/sim_hil/dense_generator.hpp"
+#include "foresight/models/data_files.hpp"
 
 #include <algorithm>
 #include <cstdlib>
@@ -18,10 +19,7 @@ bool IsVft(std::string_view suite) { return suite == "vft-simple" || suite == "v
 
 }  // namespace
 
-std::filesystem::path ScenarioRoot() {
-  if (const char* env = std::getenv("FORESIGHT_SCENARIOS"); env != nullptr && *env != '\0') return env;
-  return FORESIGHT_SCENARIO_DIR;
-}
+std::filesystem::path ScenarioRoot() { return models::FindDataRoot().scenario_dir; }
 
 std::vector<std::filesystem::path> SuiteFiles(std::string_view suite) {
   std::filesystem::path dir;

@@ -5,6 +5,7 @@
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/drivers/device_config.hpp"
 #include "foresight/sim_hil/suites.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -92,7 +93,7 @@ TEST(SimRobot, TheDecisionHookSeesEachDecisionBeforeItsMotion) {
   sim_hil::ReferenceWorld world(scene, wc, sim_hil::Perturbation{0});
   const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(episode, 0);
   rt::ControllerConfig cc;
-  cc.devices = drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath());
+  cc.devices = drivers::LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"));
   cc.mission.budget = anytime_mcts::DecisionBudget(episode.planner, 200.0, episode.iteration_budget, std::nullopt);
   SimulatedCell cell(world, cc, *planner, 1);
   std::vector<int> seen_actions;

@@ -1,4 +1,5 @@
 #include "foresight/drivers/bus_load.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,7 +17,7 @@ TEST(BusLoad, FrameBits) {
 }
 
 TEST(BusLoad, DefaultConfigurationFitsAt250HzNotAt1kHz) {
-  const DeviceConfig c = LoadDeviceConfig(DefaultDeviceConfigPath());
+  const DeviceConfig c = LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"));
   const BusLoad load = ComputeBusLoad(c);
   // SYNC 55 + 12 x 115 (axis PDOs) + 2 x 135 (gripper PDOs) + 7 heartbeats x 65 bits every 25 cycles.
   EXPECT_NEAR(load.bits_per_cycle_worst, 55 + 12 * 115 + 2 * 135 + 7 * 65 * 0.04, 1e-9);

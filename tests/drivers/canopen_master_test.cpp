@@ -2,6 +2,7 @@
 
 #include "foresight/drivers/virtual_can_bus.hpp"
 #include "foresight/sim_hil/drive_emulator.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +12,7 @@ namespace {
 // The master and the emulators on a virtual bus, plus a spare port to inject frames.
 struct MasterRig {
   MasterRig()
-      : config(LoadDeviceConfig(DefaultDeviceConfigPath())),
+      : config(LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"))),
         master_port(bus.AddPort()),
         drive_port(bus.AddPort()),
         spy(bus.AddPort()),

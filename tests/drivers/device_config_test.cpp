@@ -1,4 +1,5 @@
 #include "foresight/drivers/device_config.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -31,7 +32,7 @@ std::string ErrorOf(const std::string& yaml) {
 }
 
 TEST(DeviceConfig, DefaultFileHasSixAxesAndAGripper) {
-  const DeviceConfig c = LoadDeviceConfig(DefaultDeviceConfigPath());
+  const DeviceConfig c = LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"));
   ASSERT_EQ(c.nodes.size(), 7u);
   EXPECT_EQ(c.bus.bitrate_bps, 1e6);
   EXPECT_EQ(c.bus.cycle_rate_hz, 250.0);

@@ -4,6 +4,7 @@
 #include "foresight/drivers/motion.hpp"
 #include "foresight/drivers/udp_can_transport.hpp"
 #include "virtual_rig.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -279,7 +280,7 @@ TEST(RobotHardware, SdoFailuresDuringConfigureAreReported) {
   }
   {
     // A drive that is not what the configuration says (a gripper where an axis should be).
-    DeviceConfig wrong = LoadDeviceConfig(DefaultDeviceConfigPath());
+    DeviceConfig wrong = LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"));
     VirtualRig rig(StartPose());
     wrong.nodes[0].role = NodeRole::kGripper;
     sim_hil::DriveEmulator impostor(wrong.nodes[0], StartPose());
@@ -350,7 +351,7 @@ TEST(RobotHardware, NoAllocationInTheCycleAfterWarmUp) {
 
 TEST(RobotHardware, RunsUnchangedOverCanOverUdp) {
   // The same hardware and emulators, each on its own UDP socket over loopback.
-  const DeviceConfig config = LoadDeviceConfig(DefaultDeviceConfigPath());
+  const DeviceConfig config = LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"));
   UdpCanOptions a;
   a.remote_port = 9;
   UdpCanTransport drive_side(a);

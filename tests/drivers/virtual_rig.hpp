@@ -7,12 +7,13 @@
 #include "foresight/drivers/robot_hardware.hpp"
 #include "foresight/drivers/virtual_can_bus.hpp"
 #include "foresight/sim_hil/drive_emulator.hpp"
+#include "test_files.hpp"
 
 namespace foresight::testing {
 
 struct VirtualRig {
   explicit VirtualRig(const sim_hil::DriveEmulatorOptions& options = {}, std::uint64_t bus_seed = 1)
-      : config(drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath())),
+      : config(drivers::LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"))),
         bus(drivers::VirtualBusOptions{.seed = bus_seed}),
         master_port(bus.AddPort()),
         drive_port(bus.AddPort()),

@@ -7,6 +7,7 @@
 #include "foresight/drivers/virtual_can_bus.hpp"
 #include "foresight/rt/control_cycle.hpp"
 #include "foresight/sim_hil/drive_emulator.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -85,7 +86,7 @@ inline drivers::JointVector Home(const drivers::Ur5eKinematics& k) {
 // The controller's cycle in lockstep with emulated drives, stepped by the test (virtual time).
 struct Rig {
   explicit Rig(const ControlConfig& control = {})
-      : config(drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath())),
+      : config(drivers::LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"))),
         kinematics(config.arm.tool_length_m),
         bus(drivers::VirtualBusOptions{.seed = 1}),
         master_port(bus.AddPort()),

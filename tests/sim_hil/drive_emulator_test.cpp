@@ -1,4 +1,5 @@
 #include "foresight/sim_hil/drive_emulator.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +14,7 @@ using drivers::FrameQueue;
 using drivers::NmtState;
 
 struct One {
-  One() : config(drivers::LoadDeviceConfig(drivers::DefaultDeviceConfigPath())), drive(config.nodes[0], Options()), out(64) {}
+  One() : config(drivers::LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"))), drive(config.nodes[0], Options()), out(64) {}
   static DriveEmulatorOptions Options() {
     DriveEmulatorOptions o;
     o.initial_joint_rad[0] = 0.5;

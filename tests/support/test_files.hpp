@@ -9,6 +9,11 @@
 
 namespace foresight::testing {
 
+// A shipped configuration file of the source tree (config/NAME), whatever the data search path says.
+inline std::filesystem::path SourceConfigFile(const std::string& name) {
+  return std::filesystem::path(FORESIGHT_CONFIG_DIR) / name;
+}
+
 // A fresh folder under the system's temporary folder, named after the test and the process.
 inline std::filesystem::path TempDir(const std::string& name) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("foresight-" + name + "-" + std::to_string(getpid()));

@@ -180,6 +180,21 @@ class HilSimulator {
   std::uint64_t rx_base_ = 0, tx_base_ = 0;
 };
 
+// The controller side's lockstep plant with its own CAN faults (bus_off, tx_full): each period
+// tells the fault transport the controller's time, then steps `inner` (the simulator link).
+class FaultTicker final : public rt::LockstepPlant {
+ public:
+  FaultTicker(drivers::FaultTransport& faults, rt::LockstepPlant& inner) : faults_(faults), inner_(inner) {}
+  void AdvanceTo(std::int64_t now_ns) override {
+    faults_.SetNow(now_ns);
+    inner_.AdvanceTo(now_ns);
+  }
+
+ private:
+  drivers::FaultTransport& faults_;
+  rt::LockstepPlant& inner_;
+};
+
 // The streaming camera of a HIL configuration, as SimRobotOptions take it.
 SimRobotOptions StreamingRobotOptions(const HilConfig& config, perception::ShmCameraWriter* ring, std::uint64_t trial);
 

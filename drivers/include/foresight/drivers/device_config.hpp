@@ -90,7 +90,5 @@ struct DeviceConfig {
 DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view source_name);
 // Reads and parses a file; an unreadable file is a DeviceConfigError naming the path.
 DeviceConfig LoadDeviceConfig(const std::filesystem::path& path);
-// config/drives.yaml in the source tree: 6 axes + gripper, 1 Mbit/s, 250 Hz.
-std::filesystem::path DefaultDeviceConfigPath();
 
 }  // namespace foresight::drivers

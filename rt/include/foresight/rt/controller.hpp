@@ -56,6 +56,10 @@ class Controller {
     mission_.SetLog(std::move(log));
   }
   void SetDecisionHook(DecisionHook hook) { mission_.SetDecisionHook(std::move(hook)); }
+  // After bring-up the arm holds, enabled, until `*go` reads true (Mission::SetOperatorGo).
+  void SetOperatorGo(const std::atomic<bool>* go) { mission_.SetOperatorGo(go); }
+  // The cycle thread's counters, from any thread (the service supervisor reads cycles).
+  CycleStats cycle_stats() const { return thread_.stats(); }
   // What goes through the transport, the observer and the planner is told to `sink` (a run
   // recorder); set before Run, null to stop. The sink must outlive Run.
   void SetRunSink(RunSink* sink);

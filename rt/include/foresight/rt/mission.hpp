@@ -34,6 +34,7 @@
 #include "foresight/rt/prediction.hpp"
 #include "foresight/rt/safety.hpp"
 
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -121,6 +122,10 @@ class Mission {
   // when Run starts, and Run returns with it held; release it before stopping the cycle thread.
   void SetLockstepClock(VirtualClock* clock) { lockstep_ = clock; }
   void SetLog(MissionLog log) { log_ = std::move(log); }
+  // Set: after bring-up the arm holds, enabled, until `*go` reads true (an operator's go), so a
+  // start or a restart never resumes motion by itself. Polled every 20 ms on the wall clock; an
+  // e-stop or a device fault while holding ends the mission. Null: go on at once.
+  void SetOperatorGo(const std::atomic<bool>* go) { go_ = go; }
   void SetDecisionHook(DecisionHook hook) { decision_hook_ = std::move(hook); }
   // Data age at each decision, and with a trace the mission's phases (rt/controller_profile.hpp);
   // must outlive Run.
@@ -150,6 +155,7 @@ class Mission {
   // Execute, and after a device fault recover (kRecover, re-enable, home) while recoveries last.
   Step Act(const ControlCommand& command, MissionResult* result, const char* phase_name = "motion");
   bool BringUp(MissionResult* result);
+  bool HoldForGo(MissionResult* result);
   // The first frame taken at or after `after_ns` that shows the target (false: none came).
   bool ObserveFresh(std::int64_t after_ns, Observation* seen, MissionResult* result);
   void Predict(const Observation& seen, MissionAction* action);
@@ -201,6 +207,7 @@ class Mission {
   double period_s_ = 0.004;
   ToolBox tool_box_{};
   MissionLog log_;
+  const std::atomic<bool>* go_ = nullptr;
   DecisionHook decision_hook_;
   ControllerProfile* profile_ = nullptr;
   std::uint64_t next_id_ = 1;

@@ -11,8 +11,8 @@
 
 namespace foresight::sim_hil {
 
-// The folder holding the shipped scenarios: $FORESIGHT_SCENARIOS if set, else the source tree's
-// sim_hil/scenarios (compiled in).
+// The folder holding the shipped scenarios, found on the data search path (models/data_files.hpp);
+// throws std::runtime_error naming the places tried when there is none.
 std::filesystem::path ScenarioRoot();
 
 // Scene files of a file suite, sorted by name: "vft-simple" (10), "vft-hard" (22),

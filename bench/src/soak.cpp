@@ -1,0 +1,168 @@
+#include "foresight/bench/soak.hpp"
+
+#include "foresight/anytime_mcts/planner_factory.hpp"
+#include "foresight/bench/hil_simulator.hpp"
+#include "foresight/bench/retrieval.hpp"
+#include "foresight/models/push_params.hpp"
+#include "foresight/models/random.hpp"
+#include "foresight/rt/robot_config.hpp"
+#include "foresight/sim_hil/reference_world.hpp"
+#include "foresight/sim_hil/scene_generator.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+namespace foresight::bench {
+namespace {
+
+using Seconds = std::chrono::duration<double>;
+
+// The fault campaign's kinds (docs/hil.md), as sim-hil --fault / run --fault texts.
+std::string FaultText(models::RandomStream& r, bool* controller_side) {
+  char at[48], window[64];
+  std::snprintf(at, sizeof at, "%.3f", r.Uniform(0.5, 10.0));
+  std::snprintf(window, sizeof window, "%s+%.3f", at, r.Uniform(0.2, 3.0));
+  const std::string t = at, w = window, axis = std::to_string(r.Below(6));
+  const std::vector<std::pair<std::string, bool>> kinds = {
+      {"can_loss@" + w + ":0.01", false},     {"can_delay@" + w + ":6ms", false},   {"can_reorder@" + w + ":0.05", false},
+      {"can_corrupt@" + w + ":0.01", false},  {"drive_emcy@" + t + ":" + axis, false}, {"heartbeat_loss@" + w + ":" + axis, false},
+      {"encoder_jump@" + t + ":" + axis, false}, {"gripper_stall@" + w, false},     {"gripper_slip@" + w, false},
+      {"camera_dropout@" + w, false},         {"camera_frozen@" + w, false},        {"camera_latency@" + w + ":200", false},
+      {"bus_off@" + w, true},                 {"tx_full@" + w, true}};
+  const auto& kind = kinds[r.Below(kinds.size())];
+  *controller_side = kind.second;
+  return kind.first;
+}
+
+// One episode's pieces that do not change between episodes.
+struct SoakSetup {
+  HilConfig hil;
+  drivers::DeviceConfig devices;
+  rt::RobotConfig robot;
+  models::PushParams params;
+};
+
+SoakSetup LoadSetup(const SoakOptions& o) {
+  SoakSetup s;
+  s.hil = LoadHilConfig(o.sim_config);
+  const std::string tag = std::to_string(getpid()) + "-" + std::to_string(o.port_base);
+  s.hil.camera_segment = "/foresight-soak-camera-" + tag;
+  s.hil.clock_segment = "/foresight-soak-clock-" + tag;
+  s.hil.lockstep = true;
+  s.hil.collision_margin_m = 0.0;  // generated scenes are placed at true dimensions
+  s.devices = drivers::LoadDeviceConfig(s.hil.devices_path);
+  s.robot = rt::LoadRobotConfig(o.robot_config);
+  s.robot.controller.realtime.fifo_priority = 0;  // lockstep buys nothing from real time
+  s.robot.controller.realtime.lock_memory = false;
+  s.params = models::LoadPushParams(s.robot.push_params_path);
+  s.robot.controller.mission.push_params = s.params;
+  s.robot.controller.mission.budget = anytime_mcts::DecisionBudget(anytime_mcts::PlannerKind::kMcts, s.robot.budget_ms, o.iterations, std::nullopt);
+  return s;
+}
+
+// The controller's side, as `foresight run --lockstep` builds it, until its mission ends.
+rt::MissionResult RunController(const SoakSetup& s, const SoakOptions& o, const std::vector<drivers::CanFault>& faults,
+                                std::uint64_t seed) {
+  const CanLink bus = OpenCanLink("udp:" + std::to_string(o.port_base + 1) + ":127.0.0.1:" + std::to_string(o.port_base),
+                                  0, "", 0);
+  rt::VirtualClock clock{rt::TimePoint(rt::Nanoseconds(0))};
+  rt::SimLink link(s.hil.clock_segment, *bus.counted, s.devices.bus.CyclePeriodNs(), 30'000'000'000);
+  drivers::FaultTransport faulty(*bus.counted, faults, seed);
+  FaultTicker ticker(faulty, link);
+  perception::ShmCameraSource source(s.hil.camera_segment);
+  rt::LockstepCamera camera(source, ticker, clock);
+  rt::CameraObserverConfig seeing = rt::CameraObserverSettings(s.robot.camera, 0.0);
+  seeing.clock = &clock;
+  rt::CameraObserver observer(camera, seeing);
+  EpisodeConfig episode;
+  episode.threads = 1;
+  episode.grasp_threshold = s.robot.grasp_threshold;
+  episode.params = s.params;
+  const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(episode, seed);
+  rt::Controller controller(s.robot.controller, faulty, clock, observer, *planner, &camera, &clock);
+  return controller.Run().mission;
+}
+
+// One episode: the simulator on a thread, the controller here.
+SoakEpisode RunEpisode(const SoakSetup& s, const SoakOptions& o, int index) {
+  const auto started = std::chrono::steady_clock::now();
+  SoakEpisode e;
+  e.index = index;
+  e.scene_seed = models::HashKeys(o.seed, static_cast<std::uint64_t>(index), 0x50A4);
+  const sim_hil::Scenario scene = sim_hil::GeneratePackedScene(e.scene_seed);
+  e.objects = static_cast<int>(scene.objects.size());
+  bool controller_side = false;
+  e.fault = DrawSoakFault(o.seed, index, o.fault_probability, &controller_side);
+  std::vector<SimFault> sim_faults;
+  std::vector<drivers::CanFault> controller_faults;
+  if (!e.fault.empty() && controller_side) controller_faults.push_back(drivers::ParseCanFault(e.fault, 0));
+  if (!e.fault.empty() && !controller_side) sim_faults.push_back(ParseSimFault(e.fault));
+
+  sim_hil::WorldConfig wc;
+  wc.collision_margin_m = s.hil.collision_margin_m;
+  sim_hil::ReferenceWorld world(scene, wc, sim_hil::Perturbation{e.scene_seed});
+  const CanLink sim_link = OpenCanLink("udp:" + std::to_string(o.port_base) + ":127.0.0.1:" + std::to_string(o.port_base + 1),
+                                       0, "", 0);
+  HilSimulator sim(world, s.hil, s.devices, *sim_link.counted, e.scene_seed);
+  sim.SetFaults(sim_faults);
+  const std::atomic<bool> never{false};
+  std::thread simulator([&] { sim.Run(never, false, 0.0); });
+  rt::MissionResult result;
+  try {
+    result = RunController(s, o, controller_faults, e.scene_seed);
+  } catch (...) {
+    simulator.join();  // the simulator ends on the controller's silence
+    throw;
+  }
+  simulator.join();
+  e.retrieved = result.success;
+  e.reason = result.reason;
+  e.actions = result.actions;
+  e.wall_s = Seconds(std::chrono::steady_clock::now() - started).count();
+  return e;
+}
+
+}  // namespace
+
+std::string DrawSoakFault(std::uint64_t seed, int episode, double probability, bool* controller_side) {
+  models::RandomStream r(models::HashKeys(seed, static_cast<std::uint64_t>(episode), 0xFA17));
+  *controller_side = false;
+  if (r.Uniform() >= probability) return "";
+  return FaultText(r, controller_side);
+}
+
+std::int64_t ResidentKib() {
+  std::ifstream in("/proc/self/statm");
+  std::int64_t size_pages = 0, resident_pages = 0;
+  in >> size_pages >> resident_pages;
+  return resident_pages * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+SoakReport RunSoak(const SoakOptions& o, const std::function<void(const SoakEpisode&)>& on_episode) {
+  const SoakSetup setup = LoadSetup(o);
+  const auto started = std::chrono::steady_clock::now();
+  SoakReport report;
+  for (int i = 0; i < o.episodes; ++i) {
+    const SoakEpisode e = RunEpisode(setup, o, i);
+    ++report.episodes;
+    report.retrieved += e.retrieved ? 1 : 0;
+    report.with_fault += e.fault.empty() ? 0 : 1;
+    ++report.reasons[e.reason.substr(0, e.reason.find(':'))];
+    if (on_episode) on_episode(e);
+    // RSS after the first episode, every sample_every, and after the last.
+    if (i == 0 || (i + 1) % o.sample_every == 0 || i + 1 == o.episodes) report.rss.push_back({i + 1, ResidentKib()});
+  }
+  std::int64_t warm_kib = -1;
+  for (const RssSample& r : report.rss) {
+    if (warm_kib < 0 && r.episodes_done >= o.warmup_episodes) warm_kib = r.rss_kib;
+  }
+  if (warm_kib >= 0) report.rss_growth_after_warmup_kib = report.rss.back().rss_kib - warm_kib;
+  report.wall_s = Seconds(std::chrono::steady_clock::now() - started).count();
+  return report;
+}
+
+}  // namespace foresight::bench
