@@ -13,3 +13,11 @@ if(FORESIGHT_SANITIZE)
   add_compile_options(-fsanitize=${FORESIGHT_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${FORESIGHT_SANITIZE})
 endif()
+# libFuzzer targets (tests/fuzz): clang only; every target gets coverage instrumentation for the
+# fuzzer, the fuzz executables link libFuzzer itself (-fsanitize=fuzzer, tests/fuzz/CMakeLists.txt).
+if(FORESIGHT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FORESIGHT_FUZZ needs clang (libFuzzer), got ${CMAKE_CXX_COMPILER_ID}: use `cmake --preset fuzz`")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()

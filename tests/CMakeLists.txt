@@ -118,3 +118,11 @@ add_test(NAME hil_service_notify
                  ${PROJECT_SOURCE_DIR}/config/robot.yaml ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/simple/testo01.txt 21300
                  ${CMAKE_CURRENT_BINARY_DIR}/hil-service)
 set_tests_properties(hil_service_notify PROPERTIES LABELS hil TIMEOUT 300)
+# Fuzz inputs as regression tests: every committed seed (tests/fuzz/corpus/<target>/) and crash
+# input (tests/fuzz/regressions/<target>/) replayed through its target's body, with gcc and
+# without libFuzzer (the libFuzzer build is the fuzz preset, scripts/fuzz).
+include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz/targets.cmake)
+foresight_add_test(NAME fuzz_corpus_test SOURCES fuzz/fuzz_corpus_test.cpp ${FORESIGHT_FUZZ_BODY_SOURCES}
+                   LIBS ${FORESIGHT_FUZZ_ALL_LIBS})
+target_compile_definitions(fuzz_corpus_test PRIVATE FORESIGHT_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz"
+                           ${FORESIGHT_FUZZ_DEFINITIONS})

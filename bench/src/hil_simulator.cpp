@@ -97,7 +97,8 @@ HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_nam
   const YAML::Node devices = r.Required(root, top, "devices");
   if (!devices.IsScalar() || devices.Scalar().empty()) r.Fail(devices, "devices", "expected a file name");
   c.devices_path = base_dir / devices.Scalar();
-  if (!std::filesystem::is_regular_file(c.devices_path)) r.Fail(devices, "devices", "no such file: " + c.devices_path.string());
+  std::error_code ec;  // a name the file system cannot hold is "no such file", not an exception
+  if (!std::filesystem::is_regular_file(c.devices_path, ec)) r.Fail(devices, "devices", "no such file: " + c.devices_path.string());
   ReadWorld(r, r.Required(root, top, "world"), &c);
   ReadCamera(r, r.Required(root, top, "camera"), &c);
   ReadTime(r, r.Required(root, top, "time"), &c);

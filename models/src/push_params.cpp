@@ -54,7 +54,8 @@ PushParams ParsePushParams(const std::string& yaml_text, const std::string& sour
   const YAML::Node shapes = root["shapes"];
   if (!shapes || !shapes.IsMap()) throw ParamsError(source + ": shapes: missing (a mapping from shape name to parameters)");
   for (const auto& entry : shapes) {
-    const std::string name = entry.first.as<std::string>();
+    if (!entry.first.IsScalar()) throw ParamsError(source + ": shapes: expected shape names as keys");
+    const std::string name = entry.first.Scalar();
     const ShapeDef* def = nullptr;
     for (const ShapeDef& s : BuiltinShapes()) {
       if (s.name == name) def = &s;
@@ -69,6 +70,7 @@ PushParams ParsePushParams(const std::string& yaml_text, const std::string& sour
     const std::string where = "shapes." + std::string(s.name);
     const YAML::Node node = shapes[std::string(s.name)];
     if (!node) throw ParamsError(source + ": " + where + ": missing");
+    if (!node.IsMap()) throw ParamsError(source + ": " + where + ": expected a mapping of the shape's parameters");
     ShapeFriction& f = p.For(s.shape_class);
     f.torsion_radius_m = Number(node, "torsion_radius_m", where, source, true);
     f.cop_offset_m = {Number(node, "cop_offset_x_m", where, source, false), Number(node, "cop_offset_y_m", where, source, false)};

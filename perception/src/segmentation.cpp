@@ -363,7 +363,12 @@ int WatershedSplitter::Split(std::span<const std::int32_t> cells, double level, 
   // Pieces, contiguous; a piece below min_piece_cells rejects the split.
   std::int32_t* offsets = piece_offsets.data();
   std::fill_n(offsets, markers + 1, 0);
-  for (std::int32_t k : cells) ++offsets[lab[local(k)] + 1];
+  for (std::int32_t k : cells) {
+    // A part of the instance that no marker's flood reaches (joined to the rest only diagonally,
+    // or not at all) has no piece: no split.
+    if (lab[local(k)] < 0) return 1;
+    ++offsets[lab[local(k)] + 1];
+  }
   for (int i = 0; i < markers; ++i) {
     if (offsets[i + 1] < min_piece_cells) return 1;
     offsets[i + 1] += offsets[i];

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
+#include <vector>
 
 namespace foresight::rt {
 namespace {
@@ -37,13 +39,33 @@ double ToNum(const json& v, const char* key) {
 
 double NumAt(const json& j, const char* key) { return ToNum(At(j, key), key); }
 
+// An integer of type T, checked against T's range.
+template <class T>
+T IntegerOf(const json& v, const char* key) {
+  return static_cast<T>(IntegerFromJson(v, key, std::numeric_limits<T>::min(), std::numeric_limits<T>::max()));
+}
+
 template <class T>
 T Get(const json& j, const char* key) {
-  try {
-    return At(j, key).get<T>();
-  } catch (const json::exception&) {
-    throw std::runtime_error(std::string("run log: key '") + key + "' has the wrong type");
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    return IntegerOf<T>(At(j, key), key);
+  } else {
+    try {
+      return At(j, key).get<T>();
+    } catch (const json::exception&) {
+      throw std::runtime_error(std::string("run log: key '") + key + "' has the wrong type");
+    }
   }
+}
+
+// A list of integers of type T, each checked against T's range.
+template <class T>
+std::vector<T> GetIntegers(const json& j, const char* key) {
+  const json& list = At(j, key);
+  if (!list.is_array()) throw std::runtime_error(std::string("run log: key '") + key + "' is not a list of integers");
+  std::vector<T> out;
+  for (const json& v : list) out.push_back(IntegerOf<T>(v, key));
+  return out;
 }
 
 json PoseJson(const models::Pose2& p) { return json::array({Num(p.x_m), Num(p.y_m), Num(p.yaw_rad)}); }
@@ -150,6 +172,25 @@ int PushesFrom(const json& j, const char* key, std::array<models::Push, N>* out)
 
 }  // namespace
 
+std::int64_t IntegerFromJson(const json& j, const char* key, std::int64_t min, std::int64_t max) {
+  // Only JSON integers, read as the type nlohmann stored them in (no conversion can overflow).
+  bool exact = false;
+  std::int64_t value = 0;
+  if (j.is_number_unsigned()) {
+    const std::uint64_t u = j.get<std::uint64_t>();
+    exact = u <= static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    value = exact ? static_cast<std::int64_t>(u) : 0;
+  } else if (j.is_number_integer()) {
+    exact = true;
+    value = j.get<std::int64_t>();
+  }
+  if (!exact || value < min || value > max) {
+    throw std::runtime_error(std::string("run log: key '") + key + "' is not an integer in " + std::to_string(min) + ".." +
+                             std::to_string(max));
+  }
+  return value;
+}
+
 json ObservationJson(const Observation& o) {
   json objects = json::array(), poses = json::array(), flags = json::array();
   for (const models::ObjectModel& m : o.world.scene.objects) objects.push_back(ObjectJson(m));
@@ -170,7 +211,7 @@ Observation ObservationFromJson(const json& j) {
   o.target_found = Get<bool>(j, "target_found");
   o.target_held = Get<bool>(j, "target_held");
   o.problem = Get<std::string>(j, "problem");
-  o.object_ids = Get<std::vector<int>>(j, "object_ids");
+  o.object_ids = GetIntegers<int>(j, "object_ids");
   o.world.scene.target = Get<int>(j, "target");
   const json& w = At(j, "workspace");
   if (!w.is_array() || w.size() != 4) throw std::runtime_error("run log: key 'workspace' is not [x_min, x_max, y_min, y_max]");
@@ -185,7 +226,7 @@ Observation ObservationFromJson(const json& j) {
   o.world.state.num_objects = static_cast<int>(poses.size());
   for (std::size_t i = 0; i < poses.size(); ++i) {
     o.world.state.poses[i] = PoseFrom(poses[i], "poses_W");
-    o.world.state.flags[i] = flags[i].get<std::uint8_t>();
+    o.world.state.flags[i] = IntegerOf<std::uint8_t>(flags[i], "flags");
   }
   return o;
 }
@@ -227,7 +268,7 @@ anytime_mcts::Plan PlanFromJson(const json& j) {
   p.stats.nodes = Get<std::int64_t>(s, "nodes");
   p.stats.depth_reached = Get<int>(s, "depth_reached");
   p.stats.threads = Get<int>(s, "threads");
-  const auto per_thread = Get<std::vector<std::int64_t>>(s, "per_thread_iterations");
+  const auto per_thread = GetIntegers<std::int64_t>(s, "per_thread_iterations");
   if (per_thread.size() > p.stats.per_thread_iterations.size()) throw std::runtime_error("run log: key 'per_thread_iterations' is too long");
   std::copy(per_thread.begin(), per_thread.end(), p.stats.per_thread_iterations.begin());
   p.stats.node_cap_reached = Get<bool>(s, "node_cap_reached");

@@ -4,6 +4,7 @@
 
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 namespace foresight::rt {
 namespace {
@@ -97,7 +98,8 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
     const YAML::Node v = r.Required(root, top, key);
     if (!v.IsScalar() || v.Scalar().empty()) r.Fail(v, key, "expected a file name");
     const std::filesystem::path file = base_dir / v.Scalar();
-    if (!std::filesystem::is_regular_file(file)) r.Fail(v, key, "no such file: " + file.string());
+    std::error_code error;  // a name the file system refuses (too long) is no such file either
+    if (!std::filesystem::is_regular_file(file, error)) r.Fail(v, key, "no such file: " + file.string());
     return file;
   };
   c.devices_path = path_of("devices");

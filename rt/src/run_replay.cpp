@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <limits>
 #include <stdexcept>
 #include <thread>
 
@@ -20,6 +21,11 @@ CanLogEntry::Kind ReceivedKind(const std::string& kind, std::size_t index) {
   throw std::runtime_error(std::string(kTopicCanRx) + " message " + std::to_string(index) + ": kind '" + kind + "'");
 }
 
+// A 64-bit integer member of a message (a fraction or a number out of range is refused).
+std::int64_t Int64At(const json& m, const char* key) {
+  return IntegerFromJson(m.at(key), key, std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::max());
+}
+
 // One message of the log into the run, by its topic.
 void TakeMessage(const std::string& topic, const json& m, std::int64_t t_ns, RunLog* log) {
   if (topic == kTopicCanRx) {
@@ -31,15 +37,15 @@ void TakeMessage(const std::string& topic, const json& m, std::int64_t t_ns, Run
   } else if (topic == kTopicCanTx) {
     CanLogEntry e;
     e.kind = CanLogEntry::Kind::kSent;
-    e.send_status = m.at("status").get<std::uint8_t>();
+    e.send_status = static_cast<std::uint8_t>(IntegerFromJson(m.at("status"), "status", 0, 255));
     e.t_ns = t_ns;
     e.frame = CanFrameFromJson(m.at("frame"));
     log->sent.push_back(e);
   } else if (topic == kTopicObservations) {
-    log->observations.push_back({m.at("asked_ns").get<std::int64_t>(), m.at("returned_ns").get<std::int64_t>(),
+    log->observations.push_back({Int64At(m, "asked_ns"), Int64At(m, "returned_ns"),
                                  ObservationFromJson(m.at("observation"))});
   } else if (topic == kTopicDecisions) {
-    log->decisions.push_back({m.at("t_ns").get<std::int64_t>(), m.at("decision_ms").get<double>(), PlanFromJson(m.at("plan"))});
+    log->decisions.push_back({Int64At(m, "t_ns"), m.at("decision_ms").get<double>(), PlanFromJson(m.at("plan"))});
   } else if (topic == kTopicSummary) {
     log->summary = m.dump();
   }

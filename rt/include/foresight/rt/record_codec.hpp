@@ -11,7 +11,13 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <cstdint>
+
 namespace foresight::rt {
+
+// An integer of a message: a JSON integer in [min, max], else std::runtime_error naming the key (a
+// fraction or an out-of-range number has no exact value of the field's type).
+std::int64_t IntegerFromJson(const nlohmann::json& j, const char* key, std::int64_t min, std::int64_t max);
 
 nlohmann::json ObservationJson(const Observation& o);
 Observation ObservationFromJson(const nlohmann::json& j);

@@ -1,0 +1,2 @@
+shapes:
+  [cube]: 1
