@@ -66,7 +66,7 @@ std::vector<int> PlannerCpus(int cycle_cpu, const std::vector<int>& allowed, int
 
 int OnlineCpus() { return static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)); }
 
-std::vector<int> PlannerCpus(int cycle_cpu) {
+std::vector<int> AllowedCpus() {
   cpu_set_t set;
   CPU_ZERO(&set);
   std::vector<int> allowed;
@@ -74,8 +74,10 @@ std::vector<int> PlannerCpus(int cycle_cpu) {
   for (int c = 0; c < CPU_SETSIZE; ++c) {
     if (CPU_ISSET(static_cast<std::size_t>(c), &set)) allowed.push_back(c);
   }
-  return PlannerCpus(cycle_cpu, allowed, OnlineCpus());
+  return allowed;
 }
+
+std::vector<int> PlannerCpus(int cycle_cpu) { return PlannerCpus(cycle_cpu, AllowedCpus(), OnlineCpus()); }
 
 RealtimeReport ApplyToThisThread(const RealtimeOptions& o) {
   ValidateRealtimeOptions(o);

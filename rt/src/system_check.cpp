@@ -90,17 +90,6 @@ std::optional<bool> RtGroupSched(const std::string& release) {
   return text.find("\nCONFIG_RT_GROUP_SCHED=y") != std::string::npos;
 }
 
-std::vector<int> AllowedCpus() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  std::vector<int> cpus;
-  if (sched_getaffinity(0, sizeof set, &set) != 0) return cpus;
-  for (int c = 0; c < CPU_SETSIZE; ++c) {
-    if (CPU_ISSET(static_cast<std::size_t>(c), &set)) cpus.push_back(c);
-  }
-  return cpus;
-}
-
 constexpr std::size_t Align4(std::size_t n) { return (n + 3) & ~std::size_t{3}; }
 
 // Walks the rtattrs in [data, data + length), calling f(type, payload, payload_length).

@@ -52,7 +52,8 @@ TEST(SystemCheck, RefusedFifoFailsAndSaysWhatToGrant) {
   SystemFacts f = GoodMachine();
   f.fifo_probe_errno = EPERM;
   f.rtprio_soft = 0;
-  const CheckRow& r = Row(JudgeSystem(f, Cycle(), "can0"), "SCHED_FIFO");
+  const std::vector<CheckRow> rows = JudgeSystem(f, Cycle(), "can0");
+  const CheckRow& r = Row(rows, "SCHED_FIFO");
   EXPECT_EQ(r.verdict, CheckRow::Verdict::kFail);
   EXPECT_NE(r.found.find("RLIMIT_RTPRIO 0"), std::string::npos) << r.found;
   EXPECT_NE(r.advice.find("CAP_SYS_NICE"), std::string::npos) << r.advice;

@@ -43,5 +43,7 @@ std::vector<int> PlannerCpus(int cycle_cpu, const std::vector<int>& allowed, int
 // The same on this machine: the CPUs this process may run on, and those online.
 std::vector<int> PlannerCpus(int cycle_cpu);
 int OnlineCpus();
+// The CPUs this process may run on (its affinity); empty when it cannot be read.
+std::vector<int> AllowedCpus();
 
 }  // namespace foresight::rt
