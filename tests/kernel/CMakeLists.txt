@@ -1,5 +1,8 @@
 # Real-kernel SocketCAN test (docs/drivers.md, testing SocketCAN): the host kernel has no CAN, so
 # these binaries run inside Debian's kernel booted under QEMU by run_kernel_tests.sh. Label: kernel.
+if(CMAKE_CROSSCOMPILING)  # cross builds (scripts/cross-arm64): an x86-64 guest kernel cannot run arm64 binaries
+  return()
+endif()
 add_executable(drivers_socketcan_transport_test ../drivers/socketcan_transport_test.cpp)
 target_link_libraries(drivers_socketcan_transport_test PRIVATE foresight::drivers GTest::gtest GTest::gtest_main
                       foresight::compile_options)
