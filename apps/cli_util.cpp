@@ -7,8 +7,8 @@
 #include "foresight/sim_hil/suites.hpp"
 
 #include <charconv>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 namespace foresight::apps {
@@ -32,7 +32,8 @@ std::vector<double> ParseNumberList(std::string_view text, std::size_t count, st
   }
   if (values.size() != count) {
     throw CommandError(std::string(option) + ": expected " + std::to_string(count) + " comma-separated numbers " +
-                       std::string(form) + ", got " + std::to_string(values.size()) + " in '" + std::string(text) + "'");
+                       std::string(form) + ", got " + std::to_string(values.size()) + " in '" + std::string(text) +
+                       "'");
   }
   return values;
 }

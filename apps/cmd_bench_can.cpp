@@ -15,10 +15,13 @@ void RegisterBenchCan(CLI::App& bench) {
     std::string json;
   };
   auto opt = std::make_shared<Options>();
-  CLI::App* sub = bench.add_subcommand("can", "CAN drivers: cost per control cycle (encode, decode, state machines, "
-                                              "motion) for 7 drives, and the default configuration's bus load");
+  CLI::App* sub = bench.add_subcommand("can",
+                                       "CAN drivers: cost per control cycle (encode, decode, state machines, "
+                                       "motion) for 7 drives, and the default configuration's bus load");
   sub->add_option("--config", opt->bench.config_path, "Device configuration (YAML); default config/drives.yaml");
-  sub->add_option("--cycles", opt->bench.cycles, "Control cycles to time")->check(CLI::Range(100, 10'000'000))->capture_default_str();
+  sub->add_option("--cycles", opt->bench.cycles, "Control cycles to time")
+      ->check(CLI::Range(100, 10'000'000))
+      ->capture_default_str();
   sub->add_option("--json", opt->json, "Write the report here");
   sub->callback([opt]() {
     std::printf("bench can: %d control cycles against the drive emulators on a virtual bus\n", opt->bench.cycles);

@@ -15,12 +15,12 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <csignal>
-#include <iterator>
-#include <thread>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
+#include <thread>
 #include <vector>
 
 extern char** environ;
@@ -94,19 +94,41 @@ double Seconds(std::chrono::steady_clock::time_point a) {
 
 // One trial: the two processes (controller first: it waits for the simulator), then the twin.
 Episode RunTrial(const BenchHilOptions& opt, const std::filesystem::path& scene, int trial, int slot) {
-  const std::filesystem::path dir = std::filesystem::path(opt.out) / (scene.stem().string() + "-" + std::to_string(trial));
+  const std::filesystem::path dir =
+      std::filesystem::path(opt.out) / (scene.stem().string() + "-" + std::to_string(trial));
   MakeDirectory(dir);
   const int sim_port = opt.port_base + 2 * slot, ctl_port = sim_port + 1;
   const std::string clock = "/foresight-bench-hil-clock-" + std::to_string(::getpid());
   const std::string camera = "/foresight-bench-hil-camera-" + std::to_string(::getpid());
   const std::vector<std::string> planner = PlannerArgs(opt, trial);
-  std::vector<std::string> run = {"run", "--lockstep", "--can", "udp:" + std::to_string(ctl_port) + ":127.0.0.1:" + std::to_string(sim_port),
-                                  "--clock-segment", clock, "--camera-segment", camera, "--wait-s", "30",
-                                  "--json", (dir / "hil.json").string()};
+  std::vector<std::string> run = {"run",
+                                  "--lockstep",
+                                  "--can",
+                                  "udp:" + std::to_string(ctl_port) + ":127.0.0.1:" + std::to_string(sim_port),
+                                  "--clock-segment",
+                                  clock,
+                                  "--camera-segment",
+                                  camera,
+                                  "--wait-s",
+                                  "30",
+                                  "--json",
+                                  (dir / "hil.json").string()};
   run.insert(run.end(), planner.begin(), planner.end());
-  const std::vector<std::string> sim = {"sim-hil", "--config", opt.config, "--scenario", scene.string(), "--trial", std::to_string(trial),
-                                        "--can", "udp:" + std::to_string(sim_port) + ":127.0.0.1:" + std::to_string(ctl_port),
-                                        "--clock-segment", clock, "--camera-segment", camera, "--json", (dir / "sim.json").string()};
+  const std::vector<std::string> sim = {"sim-hil",
+                                        "--config",
+                                        opt.config,
+                                        "--scenario",
+                                        scene.string(),
+                                        "--trial",
+                                        std::to_string(trial),
+                                        "--can",
+                                        "udp:" + std::to_string(sim_port) + ":127.0.0.1:" + std::to_string(ctl_port),
+                                        "--clock-segment",
+                                        clock,
+                                        "--camera-segment",
+                                        camera,
+                                        "--json",
+                                        (dir / "sim.json").string()};
   Episode e;
   e.scene = scene.stem().string();
   e.trial = trial;
@@ -117,13 +139,14 @@ Episode RunTrial(const BenchHilOptions& opt, const std::filesystem::path& scene,
   const int sim_status = Wait(simulator);
   e.wall_s = Seconds(t0);
   if (sim_status != 0) throw CommandError("bench hil: sim-hil failed (see " + (dir / "sim.log").string() + ")");
-  const nlohmann::json hil = ReadJson(dir / "hil.json", dir / "hil.log"), s = ReadJson(dir / "sim.json", dir / "sim.log");
+  const nlohmann::json hil = ReadJson(dir / "hil.json", dir / "hil.log"),
+                       s = ReadJson(dir / "sim.json", dir / "sim.log");
   e.success = hil["success"];
   e.actions = hil["actions"];
   e.rtf = s["real_time_factor"];
 
-  std::vector<std::string> twin = {"run", "--sim", "--sim-config", opt.config, "--scenario", scene.string(),
-                                   "--json", (dir / "twin.json").string()};
+  std::vector<std::string> twin = {"run",        "--sim",        "--sim-config", opt.config,
+                                   "--scenario", scene.string(), "--json",       (dir / "twin.json").string()};
   twin.insert(twin.end(), planner.begin(), planner.end());
   const auto t1 = std::chrono::steady_clock::now();
   Wait(Spawn(twin, dir / "twin.log"));
@@ -169,19 +192,22 @@ void RunBenchHil(const BenchHilOptions& opt) {
   } catch (const std::exception& e) {
     throw CommandError(std::string("bench hil: ") + e.what());
   }
-  std::printf("bench hil: %s (%s suite), %zu scenes x %d trial(s), two processes over CAN over UDP in lockstep "
-              "against the in-process twin, %s\n",
-              opt.suite.c_str(), std::string(sim_hil::SuiteRoleName(sim_hil::RoleOf(opt.suite))).c_str(), scenes.size(),
-              opt.trials, opt.iterations ? (std::to_string(*opt.iterations) + " iterations per decision").c_str()
-                                         : "the planner of robot.yaml (or --budget-ms/--threads)");
+  std::printf(
+      "bench hil: %s (%s suite), %zu scenes x %d trial(s), two processes over CAN over UDP in lockstep "
+      "against the in-process twin, %s\n",
+      opt.suite.c_str(), std::string(sim_hil::SuiteRoleName(sim_hil::RoleOf(opt.suite))).c_str(), scenes.size(),
+      opt.trials,
+      opt.iterations ? (std::to_string(*opt.iterations) + " iterations per decision").c_str()
+                     : "the planner of robot.yaml (or --budget-ms/--threads)");
   std::vector<Episode> episodes;
   int slot = 0;
   for (const std::filesystem::path& scene : scenes) {
     for (int trial = 0; trial < opt.trials; ++trial) {
       const Episode e = RunTrial(opt, scene, trial, slot++ % 500);
-      std::printf("  %s trial %d: two processes %s in %d action(s) (%.1f s, rtf %.2f); in-process %s in %d%s\n", e.scene.c_str(),
-                  e.trial, e.success ? "retrieved" : "FAILED", e.actions, e.wall_s, e.rtf,
-                  e.success_in_process ? "retrieved" : "FAILED", e.actions_in_process, e.same_can ? ", CAN traffic identical" : "");
+      std::printf("  %s trial %d: two processes %s in %d action(s) (%.1f s, rtf %.2f); in-process %s in %d%s\n",
+                  e.scene.c_str(), e.trial, e.success ? "retrieved" : "FAILED", e.actions, e.wall_s, e.rtf,
+                  e.success_in_process ? "retrieved" : "FAILED", e.actions_in_process,
+                  e.same_can ? ", CAN traffic identical" : "");
       std::fflush(stdout);
       episodes.push_back(e);
     }
@@ -198,21 +224,29 @@ void RunBenchHil(const BenchHilOptions& opt) {
     same += e.same_can ? 1 : 0;
   }
   const double n = static_cast<double>(episodes.size());
-  const double d_mean = diff / n, d_se = n > 1 ? std::sqrt(std::max(0.0, (diff2 - n * d_mean * d_mean) / (n - 1)) / n) : 0.0;
+  const double d_mean = diff / n,
+               d_se = n > 1 ? std::sqrt(std::max(0.0, (diff2 - n * d_mean * d_mean) / (n - 1)) / n) : 0.0;
   std::printf("\n  %-40s %-11s %-20s %s\n", "through", "completion", "actions (VFT)", "wall per episode");
-  std::printf("  %-40s %5.0f%%      %.2f ± %.2f          %.1f s\n", "two processes (UDP, lockstep)", 100 * two.completion, two.actions,
-              two.actions_se, two.wall_s);
-  std::printf("  %-40s %5.0f%%      %.2f ± %.2f          %.1f s\n", "in-process controller (twin)", 100 * one.completion, one.actions,
-              one.actions_se, one.wall_s);
-  std::printf("  paired actions difference %+.3f ± %.3f over %zu trials; CAN traffic bit-identical in %d of %zu\n", d_mean, d_se,
-              episodes.size(), same, episodes.size());
-  std::printf("  simulator real-time factor (lockstep, simulated s per wall s of stepping): mean %.2f, min %.2f\n", rtf_sum / n, rtf_min);
+  std::printf("  %-40s %5.0f%%      %.2f ± %.2f          %.1f s\n", "two processes (UDP, lockstep)",
+              100 * two.completion, two.actions, two.actions_se, two.wall_s);
+  std::printf("  %-40s %5.0f%%      %.2f ± %.2f          %.1f s\n", "in-process controller (twin)",
+              100 * one.completion, one.actions, one.actions_se, one.wall_s);
+  std::printf("  paired actions difference %+.3f ± %.3f over %zu trials; CAN traffic bit-identical in %d of %zu\n",
+              d_mean, d_se, episodes.size(), same, episodes.size());
+  std::printf("  simulator real-time factor (lockstep, simulated s per wall s of stepping): mean %.2f, min %.2f\n",
+              rtf_sum / n, rtf_min);
   if (!opt.json.empty()) {
     nlohmann::json trials = nlohmann::json::array();
     for (const Episode& e : episodes) {
-      trials.push_back({{"scene", e.scene}, {"trial", e.trial}, {"success", e.success}, {"actions", e.actions},
-                        {"success_in_process", e.success_in_process}, {"actions_in_process", e.actions_in_process},
-                        {"can_identical", e.same_can}, {"wall_s", e.wall_s}, {"real_time_factor", e.rtf}});
+      trials.push_back({{"scene", e.scene},
+                        {"trial", e.trial},
+                        {"success", e.success},
+                        {"actions", e.actions},
+                        {"success_in_process", e.success_in_process},
+                        {"actions_in_process", e.actions_in_process},
+                        {"can_identical", e.same_can},
+                        {"wall_s", e.wall_s},
+                        {"real_time_factor", e.rtf}});
     }
     WriteJson(opt.json, {{"suite", opt.suite},
                          {"trials_per_scene", opt.trials},
@@ -232,11 +266,10 @@ void RunBenchHil(const BenchHilOptions& opt) {
   }
 }
 
-
 // ---- foresight bench faults: the fault matrix on one hard scene -------------------------------
 
 struct FaultBenchOptions {
-  std::string scene;  // empty: vft/hard/test10.txt of the shipped scenes
+  std::string scene;   // empty: vft/hard/test10.txt of the shipped scenes
   std::string config;  // empty: sim.yaml in the data folder
   std::int64_t iterations = 150;
   int port_base = 25000;
@@ -312,21 +345,28 @@ std::string DetectedBy(const nlohmann::json& r, const nlohmann::json& base) {
   for (const auto& f : r["faults"]) by.push_back(f.get<std::string>());
   if (r["reason"].get<std::string>().rfind("fault:", 0) == 0) by.push_back(r["reason"]);
   if (b["tpdo_missed"].get<std::uint64_t>() > b0["tpdo_missed"].get<std::uint64_t>()) {
-    by.push_back("TPDOs missed: " + std::to_string(b["tpdo_missed"].get<std::uint64_t>() - b0["tpdo_missed"].get<std::uint64_t>()));
+    by.push_back("TPDOs missed: " +
+                 std::to_string(b["tpdo_missed"].get<std::uint64_t>() - b0["tpdo_missed"].get<std::uint64_t>()));
   }
-  if (b["sdo_retries"].get<std::uint64_t>() > 0) by.push_back("SDO retries: " + std::to_string(b["sdo_retries"].get<std::uint64_t>()));
+  if (b["sdo_retries"].get<std::uint64_t>() > 0)
+    by.push_back("SDO retries: " + std::to_string(b["sdo_retries"].get<std::uint64_t>()));
   if (b["encoder_samples_set_aside"].get<std::uint64_t>() > 0) {
     by.push_back("position samples set aside: " + std::to_string(b["encoder_samples_set_aside"].get<std::uint64_t>()));
   }
-  if (b["bad_length"].get<std::uint64_t>() > 0) by.push_back("frames of a wrong length: " + std::to_string(b["bad_length"].get<std::uint64_t>()));
-  if (b["send_failures"].get<std::uint64_t>() > 0) by.push_back("sends refused: " + std::to_string(b["send_failures"].get<std::uint64_t>()));
+  if (b["bad_length"].get<std::uint64_t>() > 0)
+    by.push_back("frames of a wrong length: " + std::to_string(b["bad_length"].get<std::uint64_t>()));
+  if (b["send_failures"].get<std::uint64_t>() > 0)
+    by.push_back("sends refused: " + std::to_string(b["send_failures"].get<std::uint64_t>()));
   if (r["camera"]["stale_answers"].get<std::uint64_t>() > 0) by.push_back("camera watchdog: no fresh frame");
   if (r["camera"]["old_frames"].get<std::uint64_t>() > 0) {
     by.push_back("frames older than 150 ms: " + std::to_string(r["camera"]["old_frames"].get<std::uint64_t>()));
   }
-  if (r["grasp_attempts"].get<int>() > r["grasp_successes"].get<int>()) by.push_back("held check: the target not between the fingers");
-  if (r["starved_plans"].get<int>() > 0) by.push_back("starved plans: " + std::to_string(r["starved_plans"].get<int>()));
-  if (r["discarded_plans"].get<int>() > 0) by.push_back("late plans: " + std::to_string(r["discarded_plans"].get<int>()));
+  if (r["grasp_attempts"].get<int>() > r["grasp_successes"].get<int>())
+    by.push_back("held check: the target not between the fingers");
+  if (r["starved_plans"].get<int>() > 0)
+    by.push_back("starved plans: " + std::to_string(r["starved_plans"].get<int>()));
+  if (r["discarded_plans"].get<int>() > 0)
+    by.push_back("late plans: " + std::to_string(r["discarded_plans"].get<int>()));
   std::string text;
   for (const std::string& s : by) text += (text.empty() ? "" : "; ") + s;
   return text;
@@ -342,15 +382,38 @@ FaultRun RunFaultTrial(const FaultBenchOptions& opt, const FaultRow& row, int sl
   const int sim_port = opt.port_base + 2 * slot, ctl_port = sim_port + 1;
   const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(slot);
   const std::string clock = "/foresight-bench-faults-clock-" + tag, camera = "/foresight-bench-faults-camera-" + tag;
-  std::vector<std::string> run = {"run", "--lockstep", "--can", "udp:" + std::to_string(ctl_port) + ":127.0.0.1:" + std::to_string(sim_port),
-                                  "--clock-segment", clock, "--camera-segment", camera, "--wait-s", "30", "--threads", "1",
-                                  "--json", (dir / "run.json").string(), "--record", (dir / "run.mcap").string()};
+  std::vector<std::string> run = {"run",
+                                  "--lockstep",
+                                  "--can",
+                                  "udp:" + std::to_string(ctl_port) + ":127.0.0.1:" + std::to_string(sim_port),
+                                  "--clock-segment",
+                                  clock,
+                                  "--camera-segment",
+                                  camera,
+                                  "--wait-s",
+                                  "30",
+                                  "--threads",
+                                  "1",
+                                  "--json",
+                                  (dir / "run.json").string(),
+                                  "--record",
+                                  (dir / "run.mcap").string()};
   if (row.run_args.empty()) run.insert(run.end(), {"--iterations", std::to_string(opt.iterations)});
   run.insert(run.end(), row.run_args.begin(), row.run_args.end());
   for (const std::string& f : row.controller_faults) run.insert(run.end(), {"--fault", f});
-  std::vector<std::string> sim = {"sim-hil", "--config", opt.config, "--scenario", opt.scene,
-                                  "--can", "udp:" + std::to_string(sim_port) + ":127.0.0.1:" + std::to_string(ctl_port),
-                                  "--clock-segment", clock, "--camera-segment", camera, "--json", (dir / "sim.json").string()};
+  std::vector<std::string> sim = {"sim-hil",
+                                  "--config",
+                                  opt.config,
+                                  "--scenario",
+                                  opt.scene,
+                                  "--can",
+                                  "udp:" + std::to_string(sim_port) + ":127.0.0.1:" + std::to_string(ctl_port),
+                                  "--clock-segment",
+                                  clock,
+                                  "--camera-segment",
+                                  camera,
+                                  "--json",
+                                  (dir / "sim.json").string()};
   for (const std::string& f : row.sim_faults) sim.insert(sim.end(), {"--fault", f});
   if (row.kill) sim.insert(sim.end(), {"--exit-after-silence-s", "1.5"});
   const pid_t controller = Spawn(run, dir / "run.log");
@@ -382,12 +445,19 @@ nlohmann::json JudgeKill(const FaultRow& row, const nlohmann::json& sim) {
     stopped = stopped && d != "operation enabled";
   }
   char outcome[160];
-  std::snprintf(outcome, sizeof outcome, "controller gone; arm %s, tool moved %.1f mm in %.1f s after", stopped ? "quick-stopped" : "STILL ENABLED",
-                sim["tool_moved_while_silent_mm"].get<double>(), sim["silent_s"].get<double>());
-  return {{"fault", row.fault}, {"expected_reaction", row.expected}, {"reaction", stopped ? "stop" : "none"},
-          {"detected", stopped}, {"detected_by", stopped ? "the drives' heartbeat consumers (CiA 402 quick stop)" : ""},
-          {"cycles_to_safe_hold", nullptr}, {"setpoint_jump", false}, {"target_dropped", sim["target_dropped"]},
-          {"recovered", nullptr}, {"outcome", outcome}};
+  std::snprintf(outcome, sizeof outcome, "controller gone; arm %s, tool moved %.1f mm in %.1f s after",
+                stopped ? "quick-stopped" : "STILL ENABLED", sim["tool_moved_while_silent_mm"].get<double>(),
+                sim["silent_s"].get<double>());
+  return {{"fault", row.fault},
+          {"expected_reaction", row.expected},
+          {"reaction", stopped ? "stop" : "none"},
+          {"detected", stopped},
+          {"detected_by", stopped ? "the drives' heartbeat consumers (CiA 402 quick stop)" : ""},
+          {"cycles_to_safe_hold", nullptr},
+          {"setpoint_jump", false},
+          {"target_dropped", sim["target_dropped"]},
+          {"recovered", nullptr},
+          {"outcome", outcome}};
 }
 
 void RunBenchFaults(const FaultBenchOptions& opt) {
@@ -396,16 +466,21 @@ void RunBenchFaults(const FaultBenchOptions& opt) {
   // The fault-free run: its timeline places the faults, its counters are the baseline.
   const FaultRun base = RunFaultTrial(opt, FaultRow{"none", "tolerated", {}, {}, {}}, 0, "baseline");
   const nlohmann::json& log = base.run["log"];
-  if (!base.run["success"].get<bool>() || log.size() < 2) throw CommandError("bench faults: the fault-free run did not retrieve the target");
+  if (!base.run["success"].get<bool>() || log.size() < 2)
+    throw CommandError("bench faults: the fault-free run did not retrieve the target");
   Moments m;
   m.push_s = 1e-9 * (log[0]["observed_ns"].get<double>() + log[0]["done_ns"].get<double>()) / 2;
   m.look_s = 1e-9 * log[1]["observed_ns"].get<double>() - 0.5;
   const nlohmann::json& last = log[log.size() - 1];
   m.grasp_s = 1e-9 * last["observed_ns"].get<double>() - 0.2;
-  m.lift_s = 1e-9 * (last["observed_ns"].get<double>() + 0.7 * (last["done_ns"].get<double>() - last["observed_ns"].get<double>()));
-  std::printf("fault-free: retrieved in %d action(s); faults at %.2f s (mid-push), %.2f s (before a look), %.2f / %.2f s (grasp, lift)\n\n",
-              base.run["actions"].get<int>(), m.push_s, m.look_s, m.grasp_s, m.lift_s);
-  std::printf("| fault | expected | reaction | detected (by what) | set-point jump | target dropped | recovered | outcome |\n");
+  m.lift_s = 1e-9 * (last["observed_ns"].get<double>() +
+                     0.7 * (last["done_ns"].get<double>() - last["observed_ns"].get<double>()));
+  std::printf(
+      "fault-free: retrieved in %d action(s); faults at %.2f s (mid-push), %.2f s (before a look), %.2f / %.2f s "
+      "(grasp, lift)\n\n",
+      base.run["actions"].get<int>(), m.push_s, m.look_s, m.grasp_s, m.lift_s);
+  std::printf(
+      "| fault | expected | reaction | detected (by what) | set-point jump | target dropped | recovered | outcome |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   nlohmann::json rows = nlohmann::json::array();
   int slot = 1, met = 0;
@@ -418,20 +493,31 @@ void RunBenchFaults(const FaultBenchOptions& opt) {
     } else {
       const std::string reaction = Reaction(r.run);
       const std::string by = DetectedBy(r.run, base.run);
-      const bool jump = Contains(r.run["faults"], "set point jump") || r.run["reason"].get<std::string>().find("set point jump") != std::string::npos;
+      const bool jump = Contains(r.run["faults"], "set point jump") ||
+                        r.run["reason"].get<std::string>().find("set point jump") != std::string::npos;
       nlohmann::json recovered = nullptr;
       if (row.expected != "stop") recovered = r.run["success"].get<bool>();
-      j = {{"fault", row.fault}, {"expected_reaction", row.expected}, {"reaction", reaction}, {"detected", !by.empty()},
-           {"detected_by", by}, {"cycles_to_safe_hold", nullptr}, {"setpoint_jump", jump}, {"target_dropped", r.sim["target_dropped"]},
+      j = {{"fault", row.fault},
+           {"expected_reaction", row.expected},
+           {"reaction", reaction},
+           {"detected", !by.empty()},
+           {"detected_by", by},
+           {"cycles_to_safe_hold", nullptr},
+           {"setpoint_jump", jump},
+           {"target_dropped", r.sim["target_dropped"]},
            {"recovered", recovered},
-           {"outcome", r.run["success"].get<bool>() ? "retrieved in " + std::to_string(r.run["actions"].get<int>()) + " action(s)"
-                                                    : r.run["reason"].get<std::string>()}};
+           {"outcome", r.run["success"].get<bool>()
+                           ? "retrieved in " + std::to_string(r.run["actions"].get<int>()) + " action(s)"
+                           : r.run["reason"].get<std::string>()}};
     }
-    const bool as_expected = j["detected"].get<bool>() && j["reaction"] == j["expected_reaction"] && !j["setpoint_jump"].get<bool>();
+    const bool as_expected =
+        j["detected"].get<bool>() && j["reaction"] == j["expected_reaction"] && !j["setpoint_jump"].get<bool>();
     met += as_expected ? 1 : 0;
-    auto yes = [](const nlohmann::json& v) { return v.is_null() ? std::string("-") : v.get<bool>() ? std::string("yes") : std::string("no"); };
-    std::printf("| %s | %s | %s | %s | %s | %s | %s | %s |\n", j["fault"].get<std::string>().c_str(), row.expected.c_str(),
-                j["reaction"].get<std::string>().c_str(),
+    auto yes = [](const nlohmann::json& v) {
+      return v.is_null() ? std::string("-") : v.get<bool>() ? std::string("yes") : std::string("no");
+    };
+    std::printf("| %s | %s | %s | %s | %s | %s | %s | %s |\n", j["fault"].get<std::string>().c_str(),
+                row.expected.c_str(), j["reaction"].get<std::string>().c_str(),
                 (j["detected"].get<bool>() ? "yes: " + j["detected_by"].get<std::string>() : std::string("no")).c_str(),
                 yes(j["setpoint_jump"]).c_str(), yes(j["target_dropped"]).c_str(), yes(j["recovered"]).c_str(),
                 j["outcome"].get<std::string>().c_str());
@@ -446,12 +532,21 @@ void RunBenchFaults(const FaultBenchOptions& opt) {
 
 void RegisterBenchFaults(CLI::App& bench) {
   auto opt = std::make_shared<FaultBenchOptions>();
-  CLI::App* sub = bench.add_subcommand("faults", "The fault matrix: each fault injected into a two-process HIL run of one hard "
-                                                 "scene, met against the reaction written down for it");
-  sub->add_option("--scenario", opt->scene, "The scene")->check(CLI::ExistingFile)->default_str(DataDefault("scenarios/vft/hard/test10.txt"));
-  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->default_str(DataDefault("sim.yaml"));
-  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget")->check(CLI::Range(1, 100000000))->capture_default_str();
-  sub->add_option("--port-base", opt->port_base, "First UDP port of the links")->check(CLI::Range(1024, 64000))->capture_default_str();
+  CLI::App* sub = bench.add_subcommand("faults",
+                                       "The fault matrix: each fault injected into a two-process HIL run of one hard "
+                                       "scene, met against the reaction written down for it");
+  sub->add_option("--scenario", opt->scene, "The scene")
+      ->check(CLI::ExistingFile)
+      ->default_str(DataDefault("scenarios/vft/hard/test10.txt"));
+  sub->add_option("--config", opt->config, "The simulator configuration")
+      ->check(CLI::ExistingFile)
+      ->default_str(DataDefault("sim.yaml"));
+  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
+  sub->add_option("--port-base", opt->port_base, "First UDP port of the links")
+      ->check(CLI::Range(1024, 64000))
+      ->capture_default_str();
   sub->add_option("--out", opt->out, "A folder for each run's logs, JSON and MCAP recording")->capture_default_str();
   sub->add_option("--json", opt->json, "Write the matrix here");
   sub->callback([opt]() {
@@ -463,16 +558,24 @@ void RegisterBenchFaults(CLI::App& bench) {
 
 void RegisterBenchHil(CLI::App& bench) {
   auto opt = std::make_shared<BenchHilOptions>();
-  CLI::App* sub = bench.add_subcommand("hil", "A suite through foresight sim-hil and foresight run as two processes (CAN over UDP, "
-                                              "lockstep) against the in-process twin on the same trials");
+  CLI::App* sub =
+      bench.add_subcommand("hil",
+                           "A suite through foresight sim-hil and foresight run as two processes (CAN over UDP, "
+                           "lockstep) against the in-process twin on the same trials");
   sub->add_option("--suite", opt->suite, "Suite or folder of scene files")->capture_default_str();
   sub->add_option("--trials", opt->trials, "Trials per scene")->check(CLI::Range(1, 100))->capture_default_str();
-  sub->add_option("--config", opt->config, "The simulator configuration")->check(CLI::ExistingFile)->default_str(DataDefault("sim.yaml"));
-  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget (bit-identical runs) instead of the clock")
+  sub->add_option("--config", opt->config, "The simulator configuration")
+      ->check(CLI::ExistingFile)
+      ->default_str(DataDefault("sim.yaml"));
+  sub->add_option("--iterations", opt->iterations,
+                  "Per-decision iteration budget (bit-identical runs) instead of the clock")
       ->check(CLI::Range(1, 100000000));
-  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget (overrides robot.yaml)")->check(CLI::Range(1.0, 600000.0));
+  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget (overrides robot.yaml)")
+      ->check(CLI::Range(1.0, 600000.0));
   sub->add_option("--threads", opt->threads, "Planner threads (overrides robot.yaml)")->check(CLI::Range(1, 64));
-  sub->add_option("--port-base", opt->port_base, "First UDP port of the links")->check(CLI::Range(1024, 64000))->capture_default_str();
+  sub->add_option("--port-base", opt->port_base, "First UDP port of the links")
+      ->check(CLI::Range(1024, 64000))
+      ->capture_default_str();
   sub->add_option("--out", opt->out, "A folder for each trial's logs and JSON")->capture_default_str();
   sub->add_option("--json", opt->json, "Write the report here");
   sub->callback([opt]() {

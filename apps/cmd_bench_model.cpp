@@ -17,9 +17,12 @@ void RegisterBenchModel(CLI::App& bench) {
     bool quick = false;
   };
   auto opt = std::make_shared<Options>();
-  CLI::App* sub = bench.add_subcommand("model", "Push model and grasp evaluator against Bullet ensembles: accuracy, "
-                                                "moved-set F1, candidate ranking, grasp precision/recall, speed");
-  sub->add_option("--params", opt->params, "Push model parameter file")->default_str(DataDefault("push_params.yaml"))->check(CLI::ExistingFile);
+  CLI::App* sub = bench.add_subcommand("model",
+                                       "Push model and grasp evaluator against Bullet ensembles: accuracy, "
+                                       "moved-set F1, candidate ranking, grasp precision/recall, speed");
+  sub->add_option("--params", opt->params, "Push model parameter file")
+      ->default_str(DataDefault("push_params.yaml"))
+      ->check(CLI::ExistingFile);
   sub->add_option("--json", opt->json, "Write the report here");
   sub->add_option("--seed", opt->bench.seed, "Seed of the generated scenes and sampled pushes")->capture_default_str();
   sub->add_option("--threads", opt->bench.threads,

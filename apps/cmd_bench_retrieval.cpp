@@ -51,16 +51,22 @@ void RegisterRetrieval(CLI::App& bench) {
     std::optional<double> collision_margin_mm;
   };
   auto opt = std::make_shared<Options>();
-  CLI::App* sub = bench.add_subcommand("retrieval", "Run whole retrieval episodes in the reference world; one JSON line per "
-                                                    "trial");
-  sub->add_option("--suite", opt->suite,
-                  "vft-simple, vft-hard (report), pmbs-random-hard (development), dense-dev (development), dense-report "
-                  "(report) or a folder of scenes")
+  CLI::App* sub = bench.add_subcommand("retrieval",
+                                       "Run whole retrieval episodes in the reference world; one JSON line per "
+                                       "trial");
+  sub->add_option(
+         "--suite", opt->suite,
+         "vft-simple, vft-hard (report), pmbs-random-hard (development), dense-dev (development), dense-report "
+         "(report) or a folder of scenes")
       ->capture_default_str();
   sub->add_option("--planner", opt->planner, "mcts, greedy, grasp-only or vft150")->capture_default_str();
-  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget")->check(CLI::Range(1.0, 600000.0))->capture_default_str();
-  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget instead of the wall clock (deterministic)");
-  sub->add_option("--model-calls", opt->model_calls, "Per-decision model-call budget instead of the wall clock (deterministic)")
+  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget")
+      ->check(CLI::Range(1.0, 600000.0))
+      ->capture_default_str();
+  sub->add_option("--iterations", opt->iterations,
+                  "Per-decision iteration budget instead of the wall clock (deterministic)");
+  sub->add_option("--model-calls", opt->model_calls,
+                  "Per-decision model-call budget instead of the wall clock (deterministic)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{100000000}));
   sub->add_option("--set", opt->settings,
                   "NAME=VALUE: a planner or grasp setting changed for a development sweep (repeatable; named in the "
@@ -71,7 +77,9 @@ void RegisterRetrieval(CLI::App& bench) {
   sub->add_option("--seed", opt->seed, "First trial's seed (trial k uses seed + k)")->capture_default_str();
   sub->add_option("--shard", opt->shard, "Run only episodes i with i % N == I (array jobs)")->capture_default_str();
   sub->add_option("--out", opt->out, "JSON-lines output file")->required();
-  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->default_str(DataDefault("push_params.yaml"));
+  sub->add_option("--params", opt->params, "Push model parameters")
+      ->check(CLI::ExistingFile)
+      ->default_str(DataDefault("push_params.yaml"));
   sub->add_option("--friction-perturbation", opt->friction, "Block friction x U(1-f, 1+f) per trial (e.g. 0.3)");
   sub->add_option("--mass-perturbation", opt->mass, "Block mass x U(1-m, 1+m) per trial (e.g. 0.5)");
   sub->add_option("--pose-noise-mm", opt->pose_noise_mm, "Observation position noise sigma");
@@ -114,9 +122,9 @@ void RegisterRetrieval(CLI::App& bench) {
     const std::vector<sim_hil::Scenario> scenes = sim_hil::LoadSuite(opt->suite);
     std::ofstream out(opt->out);
     if (!out) throw CommandError(opt->out + ": cannot open for writing");
-    std::printf("bench retrieval: %s (%s suite), %zu scenes x %d trials, %s, collision margin %g mm\n", opt->suite.c_str(),
-                std::string(sim_hil::SuiteRoleName(sim_hil::RoleOf(opt->suite))).c_str(), scenes.size(), opt->trials,
-                bench::PlannerLabel(cfg).c_str(), 1000.0 * cfg.collision_margin_m);
+    std::printf("bench retrieval: %s (%s suite), %zu scenes x %d trials, %s, collision margin %g mm\n",
+                opt->suite.c_str(), std::string(sim_hil::SuiteRoleName(sim_hil::RoleOf(opt->suite))).c_str(),
+                scenes.size(), opt->trials, bench::PlannerLabel(cfg).c_str(), 1000.0 * cfg.collision_margin_m);
     int index = 0, ran = 0, ok = 0;
     for (const sim_hil::Scenario& scenario : scenes) {
       const std::string name = std::filesystem::path(scenario.source).filename().string();
@@ -124,11 +132,12 @@ void RegisterRetrieval(CLI::App& bench) {
         if (index % shard.count != shard.index) continue;
         std::unique_ptr<bench::PerceptionObservation> camera;
         if (opt->observe == "perception") {
-          camera = std::make_unique<bench::PerceptionObservation>(!opt->clean_depth, static_cast<std::uint64_t>(opt->seed + k),
-                                                                  cfg.collision_margin_m);
+          camera = std::make_unique<bench::PerceptionObservation>(
+              !opt->clean_depth, static_cast<std::uint64_t>(opt->seed + k), cfg.collision_margin_m);
         }
         std::vector<bench::EpisodeResult> results;
-        if (opt->through != "controller") results.push_back(bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg, camera.get()));
+        if (opt->through != "controller")
+          results.push_back(bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg, camera.get()));
         // Through the controller: the same frames rendered by the simulated robot for its perception thread.
         std::optional<sim_hil::CameraConfig> frames;
         if (opt->observe == "perception") {
@@ -136,7 +145,8 @@ void RegisterRetrieval(CLI::App& bench) {
           frames->noise.enabled = !opt->clean_depth;
           frames->noise.seed = static_cast<std::uint64_t>(opt->seed + k);
         }
-        if (opt->through != "harness") results.push_back(bench::RunControllerEpisode(scenario, opt->suite, opt->seed + k, cfg, frames));
+        if (opt->through != "harness")
+          results.push_back(bench::RunControllerEpisode(scenario, opt->suite, opt->seed + k, cfg, frames));
         for (const bench::EpisodeResult& r : results) {
           out << bench::ToJson(r).dump() << "\n" << std::flush;
           ++ran;
@@ -158,8 +168,9 @@ void RegisterSummarize(CLI::App& bench) {
     std::string json;
   };
   auto opt = std::make_shared<Options>();
-  CLI::App* sub = bench.add_subcommand("summarize", "Merge retrieval JSON-lines files (shards) into the table beside the "
-                                                    "published numbers");
+  CLI::App* sub = bench.add_subcommand("summarize",
+                                       "Merge retrieval JSON-lines files (shards) into the table beside the "
+                                       "published numbers");
   sub->add_option("files", opt->files, "JSON-lines files from bench retrieval")->required()->check(CLI::ExistingFile);
   sub->add_option("--json", opt->json, "Write the summary here");
   sub->callback([opt]() {

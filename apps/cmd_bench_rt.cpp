@@ -41,8 +41,7 @@ bench::RtBenchOptions FromConfig(const RtOptions& opt) {
   o.lock_memory = config.controller.realtime.lock_memory;
   o.seconds = opt.seconds;
   o.block_seconds = opt.block_seconds;
-  o.scene =
-      opt.scene.empty() ? DefaultScene() : std::filesystem::path(opt.scene);
+  o.scene = opt.scene.empty() ? DefaultScene() : std::filesystem::path(opt.scene);
   o.budget_ms = config.budget_ms;
   o.planner_threads = config.threads;
   o.grasp_threshold = config.grasp_threshold;
@@ -66,7 +65,8 @@ void PrintTable(const nlohmann::json& r) {
               r["cycle_compute_us_p50"].get<double>(), r["cycle_compute_us_p99"].get<double>(),
               r["overruns"].get<long long>(), r["cycles"].get<long long>());
   std::printf("  cycle compute p99 with the trace written (profiling on) / without: %.0f / %.0f us\n",
-              r["cycle_compute_us_p99_profiling_on"].get<double>(), r["cycle_compute_us_p99_profiling_off"].get<double>());
+              r["cycle_compute_us_p99_profiling_on"].get<double>(),
+              r["cycle_compute_us_p99_profiling_off"].get<double>());
   std::printf("  planner decision p99: %.1f ms (%lld decisions, %.0f ms budget)\n",
               r["decision_ms_p99"].is_null() ? 0.0 : r["decision_ms_p99"].get<double>(),
               r["decisions"].get<long long>(), r["decision_budget_ms"].get<double>());

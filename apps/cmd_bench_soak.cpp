@@ -21,9 +21,15 @@ struct SoakCommand {
 nlohmann::json ReportJson(const bench::SoakReport& r, const SoakCommand& c) {
   nlohmann::json rss = nlohmann::json::array();
   for (const bench::RssSample& s : r.rss) rss.push_back({{"episodes", s.episodes_done}, {"rss_kib", s.rss_kib}});
-  return {{"episodes", r.episodes},       {"retrieved", r.retrieved},   {"with_fault", r.with_fault},
-          {"reasons", r.reasons},         {"rss", rss},                 {"rss_growth_after_warmup_kib", r.rss_growth_after_warmup_kib},
-          {"warmup_episodes", c.soak.warmup_episodes}, {"iterations", c.soak.iterations}, {"seed", c.soak.seed},
+  return {{"episodes", r.episodes},
+          {"retrieved", r.retrieved},
+          {"with_fault", r.with_fault},
+          {"reasons", r.reasons},
+          {"rss", rss},
+          {"rss_growth_after_warmup_kib", r.rss_growth_after_warmup_kib},
+          {"warmup_episodes", c.soak.warmup_episodes},
+          {"iterations", c.soak.iterations},
+          {"seed", c.soak.seed},
           {"wall_s", r.wall_s}};
 }
 
@@ -37,20 +43,23 @@ void RunBenchSoak(SoakCommand& c) {
   const bench::SoakReport r = bench::RunSoak(c.soak, [&c](const bench::SoakEpisode& e) {
     if (c.quiet && (e.index + 1) % c.soak.sample_every != 0) return;
     std::printf("episode %d: scene seed %llu (%d objects), %s: %s after %d action(s), %.1f s, RSS %lld KiB\n", e.index,
-                static_cast<unsigned long long>(e.scene_seed), e.objects, e.fault.empty() ? "no fault" : e.fault.c_str(),
-                e.retrieved ? "retrieved" : e.reason.c_str(), e.actions, e.wall_s, static_cast<long long>(bench::ResidentKib()));
+                static_cast<unsigned long long>(e.scene_seed), e.objects,
+                e.fault.empty() ? "no fault" : e.fault.c_str(), e.retrieved ? "retrieved" : e.reason.c_str(), e.actions,
+                e.wall_s, static_cast<long long>(bench::ResidentKib()));
     std::fflush(stdout);
   });
   std::printf("soak: %d of %d episodes ran to their end (%d retrieved, %d with a fault) in %.0f s\n", r.episodes,
               c.soak.episodes, r.retrieved, r.with_fault, r.wall_s);
   for (const auto& [reason, n] : r.reasons) std::printf("  ended %-28s %d\n", reason.c_str(), n);
-  for (const bench::RssSample& s : r.rss) std::printf("  RSS after %5d episodes: %lld KiB\n", s.episodes_done, static_cast<long long>(s.rss_kib));
+  for (const bench::RssSample& s : r.rss)
+    std::printf("  RSS after %5d episodes: %lld KiB\n", s.episodes_done, static_cast<long long>(s.rss_kib));
   std::printf("soak: RSS growth after warm-up (%d episodes): %+lld KiB (limit %lld KiB)\n", c.soak.warmup_episodes,
               static_cast<long long>(r.rss_growth_after_warmup_kib), static_cast<long long>(c.max_growth_kib));
   std::fflush(stdout);
   if (!c.json.empty()) WriteJson(c.json, ReportJson(r, c));
   if (r.rss_growth_after_warmup_kib > c.max_growth_kib) {
-    throw CommandError("bench soak: resident memory grew " + std::to_string(r.rss_growth_after_warmup_kib) + " KiB after warm-up");
+    throw CommandError("bench soak: resident memory grew " + std::to_string(r.rss_growth_after_warmup_kib) +
+                       " KiB after warm-up");
   }
 }
 
@@ -58,19 +67,32 @@ void RunBenchSoak(SoakCommand& c) {
 
 void RegisterBenchSoak(CLI::App& bench) {
   auto c = std::make_shared<SoakCommand>();
-  CLI::App* sub = bench.add_subcommand("soak", "Episodes in lockstep through the controller (random scenes, random faults "
-                                               "of the fault campaign): crashes and resident-memory growth after warm-up");
+  CLI::App* sub = bench.add_subcommand("soak",
+                                       "Episodes in lockstep through the controller (random scenes, random faults "
+                                       "of the fault campaign): crashes and resident-memory growth after warm-up");
   sub->add_option("--episodes", c->soak.episodes, "Episodes")->check(CLI::Range(1, 1000000))->capture_default_str();
   sub->add_option("--seed", c->soak.seed, "Seed of the scenes, faults and planners")->capture_default_str();
-  sub->add_option("--iterations", c->soak.iterations, "Planner iterations per decision")->check(CLI::Range(1, 100000))->capture_default_str();
+  sub->add_option("--iterations", c->soak.iterations, "Planner iterations per decision")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   sub->add_option("--fault-probability", c->soak.fault_probability, "Share of episodes with a fault")
-      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  sub->add_option("--sample-every", c->soak.sample_every, "RSS sampled every this many episodes")->check(CLI::Range(1, 100000))->capture_default_str();
-  sub->add_option("--warmup", c->soak.warmup_episodes, "Episodes before growth is counted")->check(CLI::Range(0, 1000000))->capture_default_str();
-  sub->add_option("--max-growth-kib", c->max_growth_kib, "Fail when RSS grows more after warm-up")->capture_default_str();
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--sample-every", c->soak.sample_every, "RSS sampled every this many episodes")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  sub->add_option("--warmup", c->soak.warmup_episodes, "Episodes before growth is counted")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
+  sub->add_option("--max-growth-kib", c->max_growth_kib, "Fail when RSS grows more after warm-up")
+      ->capture_default_str();
   sub->add_option("--port-base", c->soak.port_base, "Two UDP ports from here (loopback)")->capture_default_str();
-  sub->add_option("--sim-config", c->sim_config, "The simulator configuration")->check(CLI::ExistingFile)->default_str(DataDefault("sim.yaml"));
-  sub->add_option("--config", c->robot_config, "The robot configuration")->check(CLI::ExistingFile)->default_str(DataDefault("robot.yaml"));
+  sub->add_option("--sim-config", c->sim_config, "The simulator configuration")
+      ->check(CLI::ExistingFile)
+      ->default_str(DataDefault("sim.yaml"));
+  sub->add_option("--config", c->robot_config, "The robot configuration")
+      ->check(CLI::ExistingFile)
+      ->default_str(DataDefault("robot.yaml"));
   sub->add_flag("--quiet", c->quiet, "One line per RSS sample instead of one per episode");
   sub->add_option("--json", c->json, "Write the report here");
   sub->callback([c]() { RunBenchSoak(*c); });

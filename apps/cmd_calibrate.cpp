@@ -16,16 +16,21 @@ void RegisterCalibrate(CLI::App& app) {
     std::string out;  // empty: push_params.yaml in the data folder
   };
   auto opt = std::make_shared<Options>();
-  CLI::App* sub = app.add_subcommand("calibrate", "Fit the push model's parameters to pushes run in the reference world "
-                                                  "and write them as YAML");
+  CLI::App* sub = app.add_subcommand("calibrate",
+                                     "Fit the push model's parameters to pushes run in the reference world "
+                                     "and write them as YAML");
   sub->add_option("--out", opt->out, "Parameter file to write")->default_str(DataDefault("push_params.yaml"));
   sub->add_option("--singles", opt->calibration.singles_per_shape, "Single-object pushes per shape")
       ->check(CLI::Range(5, 1000))
       ->capture_default_str();
-  sub->add_option("--scenes", opt->calibration.multi_scenes, "Generated packed scenes")->check(CLI::Range(1, 1000))->capture_default_str();
+  sub->add_option("--scenes", opt->calibration.multi_scenes, "Generated packed scenes")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   sub->add_option("--seed", opt->calibration.seed, "Seed of the calibration scenes (validation uses seeds below 1000)")
       ->capture_default_str();
-  sub->add_option("--rounds", opt->calibration.rounds, "Rounds of block-coordinate fitting")->check(CLI::Range(1, 10))->capture_default_str();
+  sub->add_option("--rounds", opt->calibration.rounds, "Rounds of block-coordinate fitting")
+      ->check(CLI::Range(1, 10))
+      ->capture_default_str();
   sub->callback([opt]() {
     opt->out = ConfigFileOr(opt->out, "push_params.yaml");
     const bench::CalibrationOptions& c = opt->calibration;

@@ -62,13 +62,15 @@ class FrameFeed {
 };
 
 void RunBridge(const BridgeOptions& opt) {
-  if (opt.replay.empty() == opt.scenario.empty()) throw CommandError("camera-bridge: give --replay DIR or --scenario FILE");
+  if (opt.replay.empty() == opt.scenario.empty())
+    throw CommandError("camera-bridge: give --replay DIR or --scenario FILE");
   try {
     FrameFeed feed(opt);
     perception::CameraFrame frame;
     if (!feed.Next(&frame)) throw CommandError("camera-bridge: no frame to publish");
     perception::ShmCameraWriter writer(opt.segment, feed.camera(), !frame.input.rgb.empty());
-    std::printf("camera-bridge: %s -> shm:%s at %g Hz (Ctrl-C stops)\n", feed.name(opt).c_str(), opt.segment.c_str(), opt.fps);
+    std::printf("camera-bridge: %s -> shm:%s at %g Hz (Ctrl-C stops)\n", feed.name(opt).c_str(), opt.segment.c_str(),
+                opt.fps);
     std::fflush(stdout);
     for (int s : {SIGINT, SIGTERM}) std::signal(s, OnBridgeSignal);
     const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / opt.fps));
@@ -91,8 +93,9 @@ void RunBridge(const BridgeOptions& opt) {
 
 void RegisterCameraBridge(CLI::App& app) {
   auto opt = std::make_shared<BridgeOptions>();
-  CLI::App* sub = app.add_subcommand("camera-bridge", "Publish frames into the controller's camera segment (shared "
-                                                      "memory): a replay directory, or a rendered scene");
+  CLI::App* sub = app.add_subcommand("camera-bridge",
+                                     "Publish frames into the controller's camera segment (shared "
+                                     "memory): a replay directory, or a rendered scene");
   sub->add_option("--replay", opt->replay, "A directory with camera.json and <stem>_depth.png / <stem>_rgb.png")
       ->check(CLI::ExistingDirectory);
   sub->add_option("--scenario", opt->scenario, "Render this scene (settled) and publish it")->check(CLI::ExistingFile);

@@ -35,27 +35,28 @@ std::string Describe(const anytime_mcts::Plan& plan, int action, std::string* ca
   char line[320], cap[160];
   if (plan.kind == anytime_mcts::Plan::Kind::kPush) {
     const models::Push& p = plan.pushes[0];
-    std::snprintf(cap, sizeof cap, "%d: push %.0f deg %.0f mm (value %.2f)", action, p.direction_rad * 180.0 / models::kPi,
-                  1000.0 * p.length_m, plan.expected_value);
-    std::snprintf(line, sizeof line, "action %d: push from (%.3f, %.3f) towards %.0f deg for %.0f mm; plan of %d push(es), "
-                  "expected value %.2f; %lld iterations, %lld model calls, %.1f ms", action, p.start_W.x(), p.start_W.y(),
-                  p.direction_rad * 180.0 / models::kPi, 1000.0 * p.length_m, plan.num_pushes, plan.expected_value,
-                  static_cast<long long>(plan.stats.iterations), static_cast<long long>(plan.stats.model_calls),
-                  plan.stats.time_used_ms);
+    std::snprintf(cap, sizeof cap, "%d: push %.0f deg %.0f mm (value %.2f)", action,
+                  p.direction_rad * 180.0 / models::kPi, 1000.0 * p.length_m, plan.expected_value);
+    std::snprintf(line, sizeof line,
+                  "action %d: push from (%.3f, %.3f) towards %.0f deg for %.0f mm; plan of %d push(es), "
+                  "expected value %.2f; %lld iterations, %lld model calls, %.1f ms",
+                  action, p.start_W.x(), p.start_W.y(), p.direction_rad * 180.0 / models::kPi, 1000.0 * p.length_m,
+                  plan.num_pushes, plan.expected_value, static_cast<long long>(plan.stats.iterations),
+                  static_cast<long long>(plan.stats.model_calls), plan.stats.time_used_ms);
   } else {
     std::snprintf(cap, sizeof cap, "%d: grasp (score %.2f)", action, plan.grasp.score);
-    std::snprintf(line, sizeof line, "action %d: grasp at (%.3f, %.3f), closing axis %.0f deg, fingers open %.0f mm, "
-                  "score %.2f; %.1f ms", action, plan.grasp.pose_W.x_m, plan.grasp.pose_W.y_m,
-                  plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi, 1000.0 * plan.grasp.opening_m, plan.grasp.score,
-                  plan.stats.time_used_ms);
+    std::snprintf(line, sizeof line,
+                  "action %d: grasp at (%.3f, %.3f), closing axis %.0f deg, fingers open %.0f mm, "
+                  "score %.2f; %.1f ms",
+                  action, plan.grasp.pose_W.x_m, plan.grasp.pose_W.y_m, plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi,
+                  1000.0 * plan.grasp.opening_m, plan.grasp.score, plan.stats.time_used_ms);
   }
   *caption = cap;
   return line;
 }
 
 void RunDemo(const DemoOptions& opt) {
-  const std::filesystem::path file =
-      opt.scenario.empty() ? DefaultScene() : std::filesystem::path(opt.scenario);
+  const std::filesystem::path file = opt.scenario.empty() ? DefaultScene() : std::filesystem::path(opt.scenario);
   const sim_hil::Scenario scenario = sim_hil::LoadScenario(file);
   const std::filesystem::path out(opt.out);
   MakeDirectory(out);
@@ -71,8 +72,10 @@ void RunDemo(const DemoOptions& opt) {
   episode.threads = opt.threads;
   episode.grasp_threshold = config.grasp_threshold;
   episode.params = models::LoadPushParams(ConfigFileOr(opt.params, "push_params.yaml"));
-  const std::unique_ptr<anytime_mcts::PushPlanner> planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
-  config.controller.mission.budget = anytime_mcts::DecisionBudget(episode.planner, opt.budget_ms, std::nullopt, std::nullopt);
+  const std::unique_ptr<anytime_mcts::PushPlanner> planner =
+      bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(opt.trial));
+  config.controller.mission.budget =
+      anytime_mcts::DecisionBudget(episode.planner, opt.budget_ms, std::nullopt, std::nullopt);
   config.controller.mission.push_params = episode.params;
 
   sim_hil::WorldConfig wc;
@@ -82,10 +85,12 @@ void RunDemo(const DemoOptions& opt) {
   sim_hil::CameraConfig frames;
   frames.noise.enabled = true;
   frames.noise.seed = static_cast<std::uint64_t>(opt.trial);
-  bench::SimulatedCell cell(world, config.controller, *planner, static_cast<std::uint64_t>(opt.trial) + 1, seeing, frames);
-  std::printf("scene %s (%zu objects, collision margin %g mm), MCTS with %.0f ms per decision on %d threads, through the "
-              "controller (simulated robot over CAN, camera frames through perception)\n",
-              file.c_str(), scenario.objects.size(), 1000.0 * wc.collision_margin_m, opt.budget_ms, opt.threads);
+  bench::SimulatedCell cell(world, config.controller, *planner, static_cast<std::uint64_t>(opt.trial) + 1, seeing,
+                            frames);
+  std::printf(
+      "scene %s (%zu objects, collision margin %g mm), MCTS with %.0f ms per decision on %d threads, through the "
+      "controller (simulated robot over CAN, camera frames through perception)\n",
+      file.c_str(), scenario.objects.size(), 1000.0 * wc.collision_margin_m, opt.budget_ms, opt.threads);
 
   // Each decision is drawn on the world as it stands then (lockstep: time is held while deciding).
   std::vector<cv::Mat> storyboard;
@@ -112,15 +117,21 @@ void RunDemo(const DemoOptions& opt) {
 
 void RegisterDemo(CLI::App& app) {
   auto opt = std::make_shared<DemoOptions>();
-  CLI::App* sub = app.add_subcommand("demo", "Retrieve the target of one hard scene end to end through the controller "
-                                             "(simulated robot) and write a storyboard");
+  CLI::App* sub = app.add_subcommand("demo",
+                                     "Retrieve the target of one hard scene end to end through the controller "
+                                     "(simulated robot) and write a storyboard");
   sub->add_option("--scenario", opt->scenario, "Scene file (default: the published hard scene test10)")
       ->check(CLI::ExistingFile);
   sub->add_option("--out", opt->out, "Output folder")->capture_default_str();
-  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision planning budget")->check(CLI::Range(1.0, 60000.0))->capture_default_str();
+  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision planning budget")
+      ->check(CLI::Range(1.0, 60000.0))
+      ->capture_default_str();
   sub->add_option("--threads", opt->threads, "Planner threads")->check(CLI::Range(1, 64))->capture_default_str();
-  sub->add_option("--trial", opt->trial, "Trial seed (start-pose perturbation and planner seed)")->capture_default_str();
-  sub->add_option("--params", opt->params, "Push model parameters")->check(CLI::ExistingFile)->default_str(DataDefault("push_params.yaml"));
+  sub->add_option("--trial", opt->trial, "Trial seed (start-pose perturbation and planner seed)")
+      ->capture_default_str();
+  sub->add_option("--params", opt->params, "Push model parameters")
+      ->check(CLI::ExistingFile)
+      ->default_str(DataDefault("push_params.yaml"));
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);
   sub->callback([opt]() { RunDemo(*opt); });
 }

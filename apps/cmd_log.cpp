@@ -27,7 +27,8 @@ struct ExportOptions {
 std::string CandumpLine(std::int64_t t_ns, const drivers::CanFrame& f, const std::string& interface) {
   char line[96];
   const auto t = static_cast<unsigned long long>(t_ns < 0 ? 0 : t_ns);
-  int n = std::snprintf(line, sizeof line, "(%llu.%06llu) %s ", t / 1'000'000'000ULL, (t % 1'000'000'000ULL) / 1000ULL, interface.c_str());
+  int n = std::snprintf(line, sizeof line, "(%llu.%06llu) %s ", t / 1'000'000'000ULL, (t % 1'000'000'000ULL) / 1000ULL,
+                        interface.c_str());
   if (f.error) {
     n += std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), "%08X#", f.id | 0x20000000u);
   } else {
@@ -36,7 +37,9 @@ std::string CandumpLine(std::int64_t t_ns, const drivers::CanFrame& f, const std
   if (f.remote) {
     std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), "R");
   } else {
-    for (int i = 0; i < f.dlc && i < 8; ++i) n += std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), "%02X", f.data[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < f.dlc && i < 8; ++i)
+      n += std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), "%02X",
+                         f.data[static_cast<std::size_t>(i)]);
   }
   return line;
 }
@@ -64,15 +67,19 @@ void Export(const ExportOptions& opt) {
     try {
       const nlohmann::json j = nlohmann::json::parse(m.data.begin(), m.data.end());
       if (!j.contains("frame")) continue;  // a Receive that found nothing
-      out << CandumpLine(static_cast<std::int64_t>(m.log_time_ns), rt::CanFrameFromJson(j.at("frame")), opt.interface) << '\n';
+      out << CandumpLine(static_cast<std::int64_t>(m.log_time_ns), rt::CanFrameFromJson(j.at("frame")), opt.interface)
+          << '\n';
       ++frames;
     } catch (const std::exception& e) {
-      throw CommandError("log export: " + opt.file + ": " + topic->second + " message " + std::to_string(i) + ": " + e.what());
+      throw CommandError("log export: " + opt.file + ": " + topic->second + " message " + std::to_string(i) + ": " +
+                         e.what());
     }
   }
   out.flush();
-  if (!out) throw CommandError("log export: writing " + (opt.out.empty() ? std::string("stdout") : opt.out) + " failed");
-  std::fprintf(stderr, "log export: %zu frame(s)%s\n", frames, log.damage ? (", up to the damage: " + log.damage->message).c_str() : "");
+  if (!out)
+    throw CommandError("log export: writing " + (opt.out.empty() ? std::string("stdout") : opt.out) + " failed");
+  std::fprintf(stderr, "log export: %zu frame(s)%s\n", frames,
+               log.damage ? (", up to the damage: " + log.damage->message).c_str() : "");
 }
 
 }  // namespace
@@ -81,7 +88,8 @@ void RegisterLog(CLI::App& app) {
   CLI::App* log = app.add_subcommand("log", "Run logs recorded with foresight run --record");
   log->require_subcommand(1);
   auto opt = std::make_shared<ExportOptions>();
-  CLI::App* sub = log->add_subcommand("export", "Write a run log's CAN traffic in candump -l format (canplayer reads it)");
+  CLI::App* sub =
+      log->add_subcommand("export", "Write a run log's CAN traffic in candump -l format (canplayer reads it)");
   bool candump = false;
   sub->add_flag("--candump", candump, "candump -l format (the only one)")->required();
   sub->add_option("file", opt->file, "The run log (MCAP)")->required()->check(CLI::ExistingFile);

@@ -11,9 +11,9 @@
 #include "foresight/perception/camera_source.hpp"
 #include "foresight/perception/overlay.hpp"
 #include "foresight/perception/pipeline.hpp"
-#include "foresight/sim_hil/suites.hpp"
 #include "foresight/sim_hil/ground_truth.hpp"
 #include "foresight/sim_hil/scene_view.hpp"
+#include "foresight/sim_hil/suites.hpp"
 #include "snapshot.hpp"
 
 namespace foresight::apps {

@@ -9,11 +9,11 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
-#include <optional>
-#include <vector>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace foresight::apps {
 namespace {
@@ -38,7 +38,8 @@ void RunProfile(const ProfileOptions& opt) {
   std::optional<double> from, to;
   if (opt.window_ms.size() == 2) from = opt.window_ms[0], to = opt.window_ms[1];
   const std::filesystem::path picture = dir / "trace.png";
-  if (!cv::imwrite(picture.string(), DrawTrace(dir / "trace.json", from, to))) throw CommandError("profile: cannot write " + picture.string());
+  if (!cv::imwrite(picture.string(), DrawTrace(dir / "trace.json", from, to)))
+    throw CommandError("profile: cannot write " + picture.string());
   std::printf("wrote %s\n", picture.string().c_str());
 }
 
@@ -52,7 +53,8 @@ void RegisterProfile(CLI::App& app) {
   sub->add_option("DIR", opt->dir, "Run folder holding latency.json")->required();
   sub->add_flag("--no-plot", opt->no_plot, "Print the table only; do not write latency.png");
   sub->add_flag("--timeline", opt->timeline, "Also draw DIR/trace.json as DIR/trace.png (one track per thread)");
-  sub->add_option("--window-ms", opt->window_ms, "With --timeline: FROM TO, ms from the trace's first event")->expected(2);
+  sub->add_option("--window-ms", opt->window_ms, "With --timeline: FROM TO, ms from the trace's first event")
+      ->expected(2);
   sub->callback([opt]() { RunProfile(*opt); });
 }
 

@@ -10,9 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
-#include <unistd.h>
 
 namespace foresight::apps {
 namespace {
@@ -28,7 +28,8 @@ struct Scratch {
   std::filesystem::path path;
   Scratch() {
     std::string pattern = (std::filesystem::temp_directory_path() / "foresight-replay-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) throw CommandError("replay: cannot make a scratch folder in " + std::filesystem::temp_directory_path().string());
+    if (mkdtemp(pattern.data()) == nullptr)
+      throw CommandError("replay: cannot make a scratch folder in " + std::filesystem::temp_directory_path().string());
     path = pattern;
   }
   ~Scratch() {
@@ -46,7 +47,8 @@ int Replay(const std::string& file) {
   }
   if (log.damage) std::printf("replay: %s; replaying what precedes it\n", log.damage->message.c_str());
   if (log.run.count("lockstep") && log.run.at("lockstep") != "1") {
-    std::printf("replay: recorded on the wall clock: replayed in order, exact only up to the first timing difference\n");
+    std::printf(
+        "replay: recorded on the wall clock: replayed in order, exact only up to the first timing difference\n");
   }
   const Scratch scratch;
   rt::RobotConfig config = ConfigFromFiles(log.config, scratch.path);
@@ -57,20 +59,24 @@ int Replay(const std::string& file) {
   o.trial = static_cast<int>(OptionalNumber(log.run, "trial").value_or(0));
   const RunPlanner run = PrepareRun(&config, o);
 
-  std::printf("replay: %s: %zu sent and %zu received CAN entries, %zu observations, %zu decisions\n", file.c_str(), log.sent.size(),
-              log.received.size(), log.observations.size(), log.decisions.size());
+  std::printf("replay: %s: %zu sent and %zu received CAN entries, %zu observations, %zu decisions\n", file.c_str(),
+              log.sent.size(), log.received.size(), log.observations.size(), log.decisions.size());
   const rt::ReplayResult r = rt::Replay(log, config.controller, run.planner.get());
   if (r.divergence) {
-    std::printf("replay: first difference at %.6f s on %s\n  recorded: %s\n  replayed: %s\n", 1e-9 * static_cast<double>(r.divergence->t_ns),
-                r.divergence->channel.c_str(), r.divergence->expected.c_str(), r.divergence->actual.c_str());
+    std::printf("replay: first difference at %.6f s on %s\n  recorded: %s\n  replayed: %s\n",
+                1e-9 * static_cast<double>(r.divergence->t_ns), r.divergence->channel.c_str(),
+                r.divergence->expected.c_str(), r.divergence->actual.c_str());
     return 1;
   }
   if (!r.identical()) {
-    std::printf("replay: %s\n", !r.stopped.empty() ? r.stopped.c_str() : ("the controller finished with recorded entries left over: " + r.unused).c_str());
+    std::printf("replay: %s\n", !r.stopped.empty()
+                                    ? r.stopped.c_str()
+                                    : ("the controller finished with recorded entries left over: " + r.unused).c_str());
     return 1;
   }
-  std::printf("replay: identical: %zu CAN frames sent, %zu plans made again (%zu taken from the log)%s\n", r.frames_checked,
-              r.plans_checked, r.decisions_used - r.plans_checked, r.damaged_log ? ", up to the damage" : "");
+  std::printf("replay: identical: %zu CAN frames sent, %zu plans made again (%zu taken from the log)%s\n",
+              r.frames_checked, r.plans_checked, r.decisions_used - r.plans_checked,
+              r.damaged_log ? ", up to the damage" : "");
   return 0;
 }
 
@@ -78,8 +84,9 @@ int Replay(const std::string& file) {
 
 void RegisterReplay(CLI::App& app) {
   auto file = std::make_shared<std::string>();
-  CLI::App* sub = app.add_subcommand("replay", "Re-run the controller on a run recorded with foresight run --record, in "
-                                               "lockstep, and check that every CAN frame sent and every plan is the same");
+  CLI::App* sub = app.add_subcommand("replay",
+                                     "Re-run the controller on a run recorded with foresight run --record, in "
+                                     "lockstep, and check that every CAN frame sent and every plan is the same");
   sub->add_option("file", *file, "The run log (MCAP)")->required()->check(CLI::ExistingFile);
   sub->callback([file]() {
     const int status = Replay(*file);

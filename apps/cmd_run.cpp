@@ -7,31 +7,31 @@
 #include "run_setup.hpp"
 
 #include "foresight/anytime_mcts/planner_factory.hpp"
-#include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/hil_simulator.hpp"
+#include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/sim_robot.hpp"
 #include "foresight/drivers/fault_transport.hpp"
-#include "foresight/drivers/udp_can_transport.hpp"
 #include "foresight/drivers/socketcan_transport.hpp"
+#include "foresight/drivers/udp_can_transport.hpp"
 #include "foresight/perception/shm_camera.hpp"
 #include "foresight/rt/camera_observer.hpp"
 #include "foresight/rt/robot_config.hpp"
 #include "foresight/rt/run_recorder.hpp"
-#include "foresight/rt/sim_link.hpp"
 #include "foresight/rt/service_supervisor.hpp"
+#include "foresight/rt/sim_link.hpp"
 #include "foresight/rt/system_check.hpp"
 #include "foresight/sim_hil/scenario.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <algorithm>
 #include <atomic>
-#include <functional>
 #include <chrono>
-#include <thread>
 #include <csignal>
-#include <unistd.h>
 #include <cstdio>
+#include <functional>
+#include <thread>
 
 namespace foresight::apps {
 namespace {
@@ -53,12 +53,12 @@ struct RunOptions {
   std::string record;   // an MCAP run log (rt/run_recorder.hpp)
   std::string profile;  // a folder for latency.json, trace.json, latency.png
   bool record_every_frame = false;
-  std::string can;             // overrides robot.yaml's can.interface: an interface, "udp" or "udp:L:HOST:R"
-  bool lockstep = false;       // with --can udp: in lockstep with foresight sim-hil
+  std::string can;        // overrides robot.yaml's can.interface: an interface, "udp" or "udp:L:HOST:R"
+  bool lockstep = false;  // with --can udp: in lockstep with foresight sim-hil
   std::string clock_segment = "/foresight-sim-clock";
-  std::string camera_segment;  // overrides robot.yaml's camera.segment
-  double wait_s = 10.0;        // how long to wait for the simulator
-  std::string sim_config;      // with --sim: the streaming simulator of sim-hil, in this process
+  std::string camera_segment;       // overrides robot.yaml's camera.segment
+  double wait_s = 10.0;             // how long to wait for the simulator
+  std::string sim_config;           // with --sim: the streaming simulator of sim-hil, in this process
   std::vector<std::string> faults;  // with --lockstep: bus_off / tx_full on the controller's side
 };
 
@@ -71,7 +71,8 @@ std::vector<drivers::CanFault> ControllerFaults(const RunOptions& opt) {
       throw CommandError(std::string("run --fault: ") + e.what());
     }
     if (faults.back().kind != drivers::CanFaultKind::kBusOff && faults.back().kind != drivers::CanFaultKind::kTxFull) {
-      throw CommandError("run --fault " + text + ": the controller injects bus_off and tx_full; the wire's faults are sim-hil --fault");
+      throw CommandError("run --fault " + text +
+                         ": the controller injects bus_off and tx_full; the wire's faults are sim-hil --fault");
     }
   }
   return faults;
@@ -115,8 +116,8 @@ class Profiling {
     }
     WriteLatencyPlot(report, dir_ / "latency.png");
     std::printf("%s", rt::LatencyMarkdown(report).c_str());
-    std::printf("profile: %s (latency.json, trace.json with %zu events, %llu dropped, latency.png)\n", dir_.string().c_str(),
-                trace_.event_count(), static_cast<unsigned long long>(trace_.dropped()));
+    std::printf("profile: %s (latency.json, trace.json with %zu events, %llu dropped, latency.png)\n",
+                dir_.string().c_str(), trace_.event_count(), static_cast<unsigned long long>(trace_.dropped()));
   }
 
  private:
@@ -147,8 +148,8 @@ nlohmann::json PoseJson(const models::Pose2& p) { return {p.x_m, p.y_m, p.yaw_ra
 nlohmann::json PredictionJson(const rt::PushPrediction& p) {
   nlohmann::json objects = nlohmann::json::array();
   for (const rt::ObjectPrediction& o : p.objects) {
-    nlohmann::json j = {{"id", o.object_id}, {"predicted_W", PoseJson(o.predicted_W)}, {"moved", o.Moved()},
-                        {"observed", o.observed}};
+    nlohmann::json j = {
+        {"id", o.object_id}, {"predicted_W", PoseJson(o.predicted_W)}, {"moved", o.Moved()}, {"observed", o.observed}};
     if (o.observed) {
       j["observed_W"] = PoseJson(o.observed_W);
       j["error_mm"] = 1000.0 * o.error_m;
@@ -164,20 +165,24 @@ std::string PlannerPlacement(const anytime_mcts::WorkerAffinity& a, int cycle_cp
   if (!a.warning.empty()) return "planner threads: not pinned (refused)";
   if (a.asked.empty()) {
     const int online = rt::OnlineCpus();
-    const std::string why = cycle_cpu < 0   ? std::string("the cycle is not pinned")
+    const std::string why = cycle_cpu < 0 ? std::string("the cycle is not pinned")
                             : online <= 2 ? std::to_string(online) + " CPUs online: the cycle preempts them"
                                           : std::string("no CPU this process may use beside the cycle's");
     return "planner threads: not pinned (" + why + ")";
   }
-  return "planner threads: " + std::to_string(a.pinned) + " worker(s) pinned to CPUs " + anytime_mcts::CpuList(a.asked) +
-         ", off the cycle's CPU " + std::to_string(cycle_cpu);
+  return "planner threads: " + std::to_string(a.pinned) + " worker(s) pinned to CPUs " +
+         anytime_mcts::CpuList(a.asked) + ", off the cycle's CPU " + std::to_string(cycle_cpu);
 }
 
-nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario, const anytime_mcts::WorkerAffinity& planner) {
+nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenario,
+                       const anytime_mcts::WorkerAffinity& planner) {
   nlohmann::json actions = nlohmann::json::array();
   for (const rt::MissionAction& a : r.mission.log) {
-    nlohmann::json j = {{"kind", a.grasp ? "grasp" : "push"}, {"decision_ms", a.decision_ms}, {"iterations", a.iterations},
-                        {"observed_ns", a.observed_ns}, {"done_ns", a.done_ns}};
+    nlohmann::json j = {{"kind", a.grasp ? "grasp" : "push"},
+                        {"decision_ms", a.decision_ms},
+                        {"iterations", a.iterations},
+                        {"observed_ns", a.observed_ns},
+                        {"done_ns", a.done_ns}};
     if (a.grasp) {
       j["pose_W"] = PoseJson(a.planned.pose_W);
       j["opening_m"] = a.planned.opening_m;
@@ -205,23 +210,34 @@ nlohmann::json Summary(const rt::ControllerReport& r, const std::string& scenari
           {"fallbacks_used", r.mission.fallbacks_used},
           {"starved_plans", r.mission.starved_plans},
           {"safety_refusals", r.mission.safety_refusals},
-          {"bus", {{"tpdo_received", r.bus.tpdo_received}, {"heartbeats", r.bus.heartbeats}, {"emergencies", r.bus.emergencies},
-                   {"unknown_id", r.bus.unknown_id}, {"bad_length", r.bus.bad_length}, {"error_frames", r.bus.error_frames},
-                   {"send_failures", r.bus.send_failures}, {"sdo_retries", r.bus.sdo_retries}, {"tpdo_missed", r.bus.tpdo_missed}, {"tx_rejected", r.transport.tx_rejected},
-                   {"rx_dropped", r.transport.rx_dropped}, {"bus_off_events", r.transport.bus_off_events},
-                   {"encoder_samples_set_aside", r.encoder_samples_set_aside}}},
+          {"bus",
+           {{"tpdo_received", r.bus.tpdo_received},
+            {"heartbeats", r.bus.heartbeats},
+            {"emergencies", r.bus.emergencies},
+            {"unknown_id", r.bus.unknown_id},
+            {"bad_length", r.bus.bad_length},
+            {"error_frames", r.bus.error_frames},
+            {"send_failures", r.bus.send_failures},
+            {"sdo_retries", r.bus.sdo_retries},
+            {"tpdo_missed", r.bus.tpdo_missed},
+            {"tx_rejected", r.transport.tx_rejected},
+            {"rx_dropped", r.transport.rx_dropped},
+            {"bus_off_events", r.transport.bus_off_events},
+            {"encoder_samples_set_aside", r.encoder_samples_set_aside}}},
           {"cycles", r.cycle.cycles},
           {"overruns", r.cycle.overruns},
           {"skipped_periods", r.cycle.skipped_periods},
           {"longest_overrun_run", r.cycle.longest_overrun_run},
           {"controller_time_s", 1e-9 * static_cast<double>(r.end_ns - r.start_ns)},
-          {"realtime", {{"fifo", r.realtime.fifo}, {"pinned", r.realtime.pinned}, {"memory_locked", r.realtime.memory_locked}}},
+          {"realtime",
+           {{"fifo", r.realtime.fifo}, {"pinned", r.realtime.pinned}, {"memory_locked", r.realtime.memory_locked}}},
           {"planner_threads", {{"cpus", planner.asked}, {"pinned", planner.pinned}, {"warning", planner.warning}}}};
 }
 
 // With --record: the run log, its metadata (what replay needs to build the same controller) and
 // the controller's taps pointed at it.
-std::unique_ptr<rt::RunRecorder> StartRecording(rt::Controller& controller, const RunOptions& opt, const rt::RobotConfig& config) {
+std::unique_ptr<rt::RunRecorder> StartRecording(rt::Controller& controller, const RunOptions& opt,
+                                                const rt::RobotConfig& config) {
   if (opt.record.empty()) return nullptr;
   std::unique_ptr<rt::RunRecorder> recorder;
   try {
@@ -232,16 +248,17 @@ std::unique_ptr<rt::RunRecorder> StartRecording(rt::Controller& controller, cons
     throw CommandError(std::string("run --record: ") + e.what());
   }
   auto optional_text = [](const auto& v) { return v ? std::to_string(*v) : std::string(); };
-  recorder->WriteMetadata("foresight", {{"version", "foresight " FORESIGHT_VERSION},
-                                        {"sim", opt.sim ? "1" : "0"},
-                                        {"scenario", opt.scenario},
-                                        {"trial", std::to_string(opt.trial)},
-                                        {"budget_ms", optional_text(opt.budget_ms)},
-                                        {"threads", optional_text(opt.threads)},
-                                        {"iterations", optional_text(opt.iterations)},
-                                        {"ground_truth", opt.ground_truth ? "1" : "0"},
-                                        {"clock_start_ns", std::to_string(controller.clock().Now().time_since_epoch().count())},
-                                        {"lockstep", controller.lockstep() ? "1" : "0"}});
+  recorder->WriteMetadata("foresight",
+                          {{"version", "foresight " FORESIGHT_VERSION},
+                           {"sim", opt.sim ? "1" : "0"},
+                           {"scenario", opt.scenario},
+                           {"trial", std::to_string(opt.trial)},
+                           {"budget_ms", optional_text(opt.budget_ms)},
+                           {"threads", optional_text(opt.threads)},
+                           {"iterations", optional_text(opt.iterations)},
+                           {"ground_truth", opt.ground_truth ? "1" : "0"},
+                           {"clock_start_ns", std::to_string(controller.clock().Now().time_since_epoch().count())},
+                           {"lockstep", controller.lockstep() ? "1" : "0"}});
   recorder->WriteMetadata("config", ConfigFiles(opt.config, config));
   controller.SetRunSink(recorder.get());
   return recorder;
@@ -277,8 +294,11 @@ void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planne
   nlohmann::json summary = Summary(report, what, placement);
   if (camera != nullptr) {
     const rt::CameraObserverStats c = camera->stats();
-    summary["camera"] = {{"frames", c.frames}, {"invalid_frames", c.invalid_frames}, {"source_errors", c.source_errors},
-                         {"stale_answers", c.stale_answers}, {"old_frames", c.old_frames},
+    summary["camera"] = {{"frames", c.frames},
+                         {"invalid_frames", c.invalid_frames},
+                         {"source_errors", c.source_errors},
+                         {"stale_answers", c.stale_answers},
+                         {"old_frames", c.old_frames},
                          {"oldest_frame_ms", 1e-6 * static_cast<double>(c.oldest_frame_ns)}};
   }
   if (amend) amend(&summary);
@@ -288,13 +308,15 @@ void Execute(rt::Controller& controller, const anytime_mcts::PushPlanner& planne
     if (camera != nullptr) camera->SetFrameTap(nullptr);
     recorder->Finish(summary);
     std::printf("recorded %s%s\n", opt.record.c_str(),
-                recorder->can_entries_dropped() > 0
-                    ? (" (" + std::to_string(recorder->can_entries_dropped()) + " CAN entries dropped: it cannot replay)").c_str()
-                    : "");
+                recorder->can_entries_dropped() > 0 ? (" (" + std::to_string(recorder->can_entries_dropped()) +
+                                                       " CAN entries dropped: it cannot replay)")
+                                                          .c_str()
+                                                    : "");
   }
   std::fflush(stdout);
   if (!report.mission.success) {
-    throw CommandError("not retrieved after " + std::to_string(report.mission.actions) + " action(s): " + report.mission.reason);
+    throw CommandError("not retrieved after " + std::to_string(report.mission.actions) +
+                       " action(s): " + report.mission.reason);
   }
   std::printf("retrieved after %d action(s)\n", report.mission.actions);
 }
@@ -337,7 +359,8 @@ void RunOnRobot(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::Pus
                 anytime_mcts::PlannerKind kind) {
   if (!opt.camera_segment.empty()) config.camera.segment = opt.camera_segment;
   const std::unique_ptr<perception::CameraSource> camera = OpenCamera(config.camera);
-  rt::CameraObserver observer(*camera, rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.0)));
+  rt::CameraObserver observer(
+      *camera, rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.0)));
   const bench::CanLink bus = OpenCan(config, opt);
   rt::WallClock clock;
   rt::ControllerConfig cc = config.controller;
@@ -348,16 +371,18 @@ void RunOnRobot(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::Pus
   if (!opt.go) {
     controller.SetOperatorGo(&g_operator_go);
     std::signal(SIGUSR2, OnGoSignal);
-    std::printf("run: after bring-up the arm holds until the operator's go: kill -USR2 %d (as a service: systemctl kill "
-                "-s USR2 foresight)\n", static_cast<int>(getpid()));
+    std::printf(
+        "run: after bring-up the arm holds until the operator's go: kill -USR2 %d (as a service: systemctl kill "
+        "-s USR2 foresight)\n",
+        static_cast<int>(getpid()));
   }
   // Under systemd (Type=notify): READY=1 once the cycle runs, the watchdog petted while it progresses.
   const rt::ServiceNotifier notifier;
   rt::ServiceSupervisor supervisor(notifier, [&controller] { return controller.cycle_stats().cycles; });
   supervisor.Start();
   std::printf("run: robot on %s, camera %s, %s, %s per decision, %d thread(s)\n", bus.where.c_str(),
-              camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
-              config.threads);
+              camera->name().c_str(), anytime_mcts::PlannerName(kind).c_str(),
+              BudgetText(opt, config.budget_ms).c_str(), config.threads);
   Execute(controller, planner, config.controller.realtime.cpu, opt, camera->name(), config, &observer);
 }
 
@@ -375,19 +400,21 @@ void RunLockstepHil(rt::RobotConfig config, const RunOptions& opt, anytime_mcts:
     rt::VirtualClock clock{rt::TimePoint(rt::Nanoseconds(0))};
     std::printf("run: waiting up to %g s for the simulator on %s\n", opt.wait_s, opt.clock_segment.c_str());
     std::fflush(stdout);
-    rt::SimLink link(opt.clock_segment, *bus.counted, cc.devices.bus.CyclePeriodNs(), static_cast<std::int64_t>(opt.wait_s * 1e9));
+    rt::SimLink link(opt.clock_segment, *bus.counted, cc.devices.bus.CyclePeriodNs(),
+                     static_cast<std::int64_t>(opt.wait_s * 1e9));
     drivers::FaultTransport faulty(*bus.counted, ControllerFaults(opt), 0x5EEDu);
     bench::FaultTicker ticker(faulty, link);
     perception::ShmCameraSource source(segment);
     rt::LockstepCamera camera(source, ticker, clock);
-    rt::CameraObserverConfig seeing = rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.001));
+    rt::CameraObserverConfig seeing =
+        rt::CameraObserverSettings(config.camera, CollisionMargin_m(opt.collision_margin_mm, 0.001));
     seeing.clock = &clock;  // frames and the watchdog on the virtual clock
     rt::CameraObserver observer(camera, seeing);
     rt::Controller controller(cc, faulty, clock, observer, planner, &camera, &clock);
     observer.SetProfile(&controller.profile(), /*capture_on_monotonic_clock=*/false);
-    std::printf("run: simulator process in lockstep, %s, camera %s, %s, %s per decision, %d thread(s)\n", bus.where.c_str(),
-                source.name().c_str(), anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(),
-                config.threads);
+    std::printf("run: simulator process in lockstep, %s, camera %s, %s, %s per decision, %d thread(s)\n",
+                bus.where.c_str(), source.name().c_str(), anytime_mcts::PlannerName(kind).c_str(),
+                BudgetText(opt, config.budget_ms).c_str(), config.threads);
     Execute(controller, planner, config.controller.realtime.cpu, opt, source.name(), config, &observer);
     const rt::SimLinkStats s = link.stats();
     std::printf("simulator link: %llu period(s), %llu unanswered, %llu frame(s) missing\n",
@@ -424,9 +451,11 @@ void RunStreamingTwin(const rt::RobotConfig& config, const RunOptions& opt, anyt
   bench::StreamingCell cell(world, cc, planner, hil, static_cast<std::uint64_t>(opt.trial),
                             rt::CameraObserverSettings(config.camera, wc.collision_margin_m), segment);
   cell.camera().SetProfile(&cell.controller().profile(), /*capture_on_monotonic_clock=*/false);
-  std::printf("run: %s, simulated robot of %s in this process (lockstep), streaming camera %g Hz, %s, %s per decision, %d thread(s)\n",
-              opt.scenario.c_str(), opt.sim_config.c_str(), hil.camera_rate_hz, anytime_mcts::PlannerName(kind).c_str(),
-              BudgetText(opt, config.budget_ms).c_str(), config.threads);
+  std::printf(
+      "run: %s, simulated robot of %s in this process (lockstep), streaming camera %g Hz, %s, %s per decision, %d "
+      "thread(s)\n",
+      opt.scenario.c_str(), opt.sim_config.c_str(), hil.camera_rate_hz, anytime_mcts::PlannerName(kind).c_str(),
+      BudgetText(opt, config.budget_ms).c_str(), config.threads);
   Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario, config, &cell.camera(),
           [&cell](nlohmann::json* j) {
             (*j)["can_hash"] = std::to_string(cell.robot().frames_hash());
@@ -456,11 +485,13 @@ void RunSimulated(const rt::RobotConfig& config, const RunOptions& opt, anytime_
   rt::ControllerConfig cc = config.controller;
   cc.trace = !opt.profile.empty();
   bench::SimulatedCell cell(world, cc, planner, static_cast<std::uint64_t>(opt.trial) + 1, seeing, frames);
-  if (cell.camera() != nullptr) cell.camera()->SetProfile(&cell.controller().profile(), /*capture_on_monotonic_clock=*/false);
+  if (cell.camera() != nullptr)
+    cell.camera()->SetProfile(&cell.controller().profile(), /*capture_on_monotonic_clock=*/false);
 
-  std::printf("run: %s, simulated robot (lockstep), %s, %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
-              opt.ground_truth ? "ground truth" : (opt.clean_depth ? "rendered frames" : "rendered frames with depth noise"),
-              anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(), config.threads);
+  std::printf(
+      "run: %s, simulated robot (lockstep), %s, %s, %s per decision, %d thread(s)\n", opt.scenario.c_str(),
+      opt.ground_truth ? "ground truth" : (opt.clean_depth ? "rendered frames" : "rendered frames with depth noise"),
+      anytime_mcts::PlannerName(kind).c_str(), BudgetText(opt, config.budget_ms).c_str(), config.threads);
   Execute(cell.controller(), planner, config.controller.realtime.cpu, opt, opt.scenario, config, cell.camera());
 }
 
@@ -470,7 +501,8 @@ void CheckSystem(const rt::RobotConfig& config, const std::string& config_path) 
   const std::vector<rt::CheckRow> rows =
       rt::JudgeSystem(rt::GatherSystemFacts(realtime.fifo_priority), realtime, config.can_interface);
   std::printf("foresight run --check-system, for %s\n%s", config_path.c_str(), rt::FormatCheckTable(rows).c_str());
-  const auto failed = std::count_if(rows.begin(), rows.end(), [](const rt::CheckRow& r) { return r.verdict == rt::CheckRow::Verdict::kFail; });
+  const auto failed = std::count_if(rows.begin(), rows.end(),
+                                    [](const rt::CheckRow& r) { return r.verdict == rt::CheckRow::Verdict::kFail; });
   if (failed > 0) throw CommandError("check-system: " + std::to_string(failed) + " check(s) failed (FAIL rows above)");
 }
 
@@ -484,12 +516,16 @@ void Run(const RunOptions& opt) {
   }();
   if (opt.check_system) return CheckSystem(config, opt.config);
   if (opt.sim && opt.scenario.empty()) throw CommandError("run --sim: --scenario FILE is required");
-  if (opt.record_every_frame && opt.record.empty()) throw CommandError("run: --record-every-frame needs --record FILE.mcap");
-  if (!opt.sim && !opt.scenario.empty()) throw CommandError("run: --scenario needs --sim (on the robot the camera shows the scene)");
+  if (opt.record_every_frame && opt.record.empty())
+    throw CommandError("run: --record-every-frame needs --record FILE.mcap");
+  if (!opt.sim && !opt.scenario.empty())
+    throw CommandError("run: --scenario needs --sim (on the robot the camera shows the scene)");
   // The episode's planner, as bench retrieval makes it (threads, grasp threshold, seed = trial).
   const RunPlanner run = PrepareRun(&config, {opt.budget_ms, opt.threads, opt.iterations, opt.trial});
-  if (!opt.faults.empty() && !opt.lockstep) throw CommandError("run: --fault needs --lockstep (a simulator in another process)");
-  if (opt.lockstep && opt.sim) throw CommandError("run: --lockstep is for a simulator in another process; --sim runs it in this one");
+  if (!opt.faults.empty() && !opt.lockstep)
+    throw CommandError("run: --fault needs --lockstep (a simulator in another process)");
+  if (opt.lockstep && opt.sim)
+    throw CommandError("run: --lockstep is for a simulator in another process; --sim runs it in this one");
   if (opt.sim) {
     RunSimulated(config, opt, *run.planner, run.kind);
   } else if (opt.lockstep) {
@@ -503,43 +539,59 @@ void Run(const RunOptions& opt) {
 
 void RegisterRun(CLI::App& app) {
   auto opt = std::make_shared<RunOptions>();
-  CLI::App* sub = app.add_subcommand("run", "The controller: retrieve the target (on a robot: SocketCAN and the "
-                                            "camera source of the configuration; or --sim with the simulated robot "
-                                            "over a virtual CAN bus)");
-  sub->add_option("--config", opt->config, "The robot configuration")->check(CLI::ExistingFile)->default_str(DataDefault("robot.yaml"));
-  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget (overrides planner.budget_ms)")->check(CLI::Range(1.0, 600000.0));
+  CLI::App* sub = app.add_subcommand("run",
+                                     "The controller: retrieve the target (on a robot: SocketCAN and the "
+                                     "camera source of the configuration; or --sim with the simulated robot "
+                                     "over a virtual CAN bus)");
+  sub->add_option("--config", opt->config, "The robot configuration")
+      ->check(CLI::ExistingFile)
+      ->default_str(DataDefault("robot.yaml"));
+  sub->add_option("--budget-ms", opt->budget_ms, "Per-decision budget (overrides planner.budget_ms)")
+      ->check(CLI::Range(1.0, 600000.0));
   sub->add_option("--threads", opt->threads, "Planner threads (overrides planner.threads)")->check(CLI::Range(1, 64));
-  sub->add_option("--iterations", opt->iterations, "Per-decision iteration budget instead of the clock (bit-identical runs)")
+  sub->add_option("--iterations", opt->iterations,
+                  "Per-decision iteration budget instead of the clock (bit-identical runs)")
       ->check(CLI::Range(1, 100000000));
   sub->add_flag("--sim", opt->sim, "Run the simulated robot in this process, in lockstep");
-  sub->add_flag("--go", opt->go, "On the robot: move on after bring-up at once instead of holding for the operator's "
-                                 "go (SIGUSR2)");
+  sub->add_flag("--go", opt->go,
+                "On the robot: move on after bring-up at once instead of holding for the operator's "
+                "go (SIGUSR2)");
   sub->add_flag("--check-system", opt->check_system,
                 "Report what the controller would get on this machine (SCHED_FIFO, RT throttling, preemption, memlock, "
                 "CPUs, isolation, clock source, CAN) and exit: 1 when a check fails");
   sub->add_option("--scenario", opt->scenario, "With --sim: the scene file")->check(CLI::ExistingFile);
-  sub->add_option("--trial", opt->trial, "With --sim: the trial seed (start-pose perturbation, planner seed)")->capture_default_str();
+  sub->add_option("--trial", opt->trial, "With --sim: the trial seed (start-pose perturbation, planner seed)")
+      ->capture_default_str();
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);
-  sub->add_flag("--ground-truth", opt->ground_truth, "With --sim: the controller sees the simulator's ground truth, not camera frames");
+  sub->add_flag("--ground-truth", opt->ground_truth,
+                "With --sim: the controller sees the simulator's ground truth, not camera frames");
   sub->add_flag("--clean-depth", opt->clean_depth, "With --sim: rendered frames without the depth noise model");
   sub->add_option("--json", opt->json, "Write a JSON summary here");
-  sub->add_option("--profile", opt->profile, "Write latency.json, trace.json (Perfetto) and latency.png to this folder");
-  sub->add_option("--record", opt->record, "Record the run (every input, decision and CAN frame) to this MCAP file; "
-                                           "foresight replay re-runs it");
+  sub->add_option("--profile", opt->profile,
+                  "Write latency.json, trace.json (Perfetto) and latency.png to this folder");
+  sub->add_option("--record", opt->record,
+                  "Record the run (every input, decision and CAN frame) to this MCAP file; "
+                  "foresight replay re-runs it");
   sub->add_flag("--record-every-frame", opt->record_every_frame,
                 "With --record: every perceived camera frame, not only those the mission decided on");
-  sub->add_option("--can", opt->can, "The CAN link instead of robot.yaml's can.interface: a SocketCAN interface, "
-                                     "udp (CAN over UDP, :20001 -> 127.0.0.1:20000) or udp:LOCAL_PORT:HOST:REMOTE_PORT");
-  sub->add_flag("--lockstep", opt->lockstep, "In lockstep with foresight sim-hil in another process (CAN over UDP, virtual clock)");
-  sub->add_option("--clock-segment", opt->clock_segment, "With --lockstep: the simulator's clock segment")->capture_default_str();
+  sub->add_option("--can", opt->can,
+                  "The CAN link instead of robot.yaml's can.interface: a SocketCAN interface, "
+                  "udp (CAN over UDP, :20001 -> 127.0.0.1:20000) or udp:LOCAL_PORT:HOST:REMOTE_PORT");
+  sub->add_flag("--lockstep", opt->lockstep,
+                "In lockstep with foresight sim-hil in another process (CAN over UDP, virtual clock)");
+  sub->add_option("--clock-segment", opt->clock_segment, "With --lockstep: the simulator's clock segment")
+      ->capture_default_str();
   sub->add_option("--camera-segment", opt->camera_segment, "The camera ring instead of robot.yaml's camera.segment");
-  sub->add_option("--fault", opt->faults, "With --lockstep: bus_off@START_S[+DURATION_S] or tx_full@START_S[+DURATION_S] "
-                                          "on the controller's side of the bus (its clock); repeatable");
-  sub->add_option("--sim-config", opt->sim_config, "With --sim: run foresight sim-hil's simulated robot (streaming camera) "
-                                                   "from this configuration in this process")
+  sub->add_option("--fault", opt->faults,
+                  "With --lockstep: bus_off@START_S[+DURATION_S] or tx_full@START_S[+DURATION_S] "
+                  "on the controller's side of the bus (its clock); repeatable");
+  sub->add_option("--sim-config", opt->sim_config,
+                  "With --sim: run foresight sim-hil's simulated robot (streaming camera) "
+                  "from this configuration in this process")
       ->check(CLI::ExistingFile);
   sub->add_option("--wait-s", opt->wait_s, "With --lockstep: how long to wait for the simulator")
-      ->check(CLI::Range(0.0, 3600.0))->capture_default_str();
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   sub->callback([opt]() {
     opt->config = ConfigFileOr(opt->config, "robot.yaml");
     Run(*opt);

@@ -36,8 +36,10 @@ void RunSim(const SimOptions& opt, const CLI::App& sub) {
     const auto pushes = sub.get_option("--push")->as<std::vector<std::string>>();
     const auto grasps = sub.get_option("--grasp")->as<std::vector<std::string>>();
     for (const CLI::Option* o : sub.parse_order()) {
-      if (o->get_name() == "--push" && push_i < pushes.size()) actions.emplace_back(true, ParseNumberList(pushes[push_i++], 4, "--push", "X,Y,DIR_DEG,LEN_M"));
-      if (o->get_name() == "--grasp" && grasp_i < grasps.size()) actions.emplace_back(false, ParseNumberList(grasps[grasp_i++], 3, "--grasp", "X,Y,YAW_DEG"));
+      if (o->get_name() == "--push" && push_i < pushes.size())
+        actions.emplace_back(true, ParseNumberList(pushes[push_i++], 4, "--push", "X,Y,DIR_DEG,LEN_M"));
+      if (o->get_name() == "--grasp" && grasp_i < grasps.size())
+        actions.emplace_back(false, ParseNumberList(grasps[grasp_i++], 3, "--grasp", "X,Y,YAW_DEG"));
     }
   }
   const sim_hil::Scenario scenario = sim_hil::LoadScenario(opt.scenario);
@@ -53,9 +55,10 @@ void RunSim(const SimOptions& opt, const CLI::App& sub) {
   sim_hil::SceneRenderer renderer(camera);
   const std::filesystem::path out(opt.out);
   WriteSnapshot(out / "00_initial", world, renderer, "initial");
-  std::printf("scene %s: %d objects settled (collision margin %g mm), target %s at (%.4f, %.4f)\n", scenario.source.c_str(),
-              world.num_objects(), 1000.0 * config.collision_margin_m, std::string(models::GetShape(scenario.objects[0].shape).name).c_str(),
-              world.Pose(0).p_W.x(), world.Pose(0).p_W.y());
+  std::printf("scene %s: %d objects settled (collision margin %g mm), target %s at (%.4f, %.4f)\n",
+              scenario.source.c_str(), world.num_objects(), 1000.0 * config.collision_margin_m,
+              std::string(models::GetShape(scenario.objects[0].shape).name).c_str(), world.Pose(0).p_W.x(),
+              world.Pose(0).p_W.y());
 
   int step = 0;
   for (const auto& [is_push, v] : actions) {
@@ -68,11 +71,13 @@ void RunSim(const SimOptions& opt, const CLI::App& sub) {
       const sim_hil::ActionReport r = world.Push(cmd);
       if (r.status == sim_hil::ActionStatus::kInvalid) throw CommandError(r.message);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      std::snprintf(buf, sizeof buf, "action %d push from (%.4f, %.4f) towards %.1f deg, %.3f m: %s moved %s%s%s, %.2f s simulated in %.0f ms",
-                    step, v[0], v[1], v[2], v[3],
-                    r.status == sim_hil::ActionStatus::kBlockedOnDescent ? "BLOCKED ON DESCENT," : "done,",
-                    Ids(r.moved).c_str(), r.left_workspace.empty() ? "" : (" left workspace " + Ids(r.left_workspace)).c_str(),
-                    r.tipped.empty() ? "" : (" tipped " + Ids(r.tipped)).c_str(), r.sim_time_s, ms);
+      std::snprintf(
+          buf, sizeof buf,
+          "action %d push from (%.4f, %.4f) towards %.1f deg, %.3f m: %s moved %s%s%s, %.2f s simulated in %.0f ms",
+          step, v[0], v[1], v[2], v[3],
+          r.status == sim_hil::ActionStatus::kBlockedOnDescent ? "BLOCKED ON DESCENT," : "done,", Ids(r.moved).c_str(),
+          r.left_workspace.empty() ? "" : (" left workspace " + Ids(r.left_workspace)).c_str(),
+          r.tipped.empty() ? "" : (" tipped " + Ids(r.tipped)).c_str(), r.sim_time_s, ms);
       line = buf;
       if (!r.blocking.empty()) line += " (blocked by " + Ids(r.blocking) + ")";
       WriteSnapshot(out / (std::to_string(step).insert(0, step < 10 ? "0" : "") + "_push"), world, renderer, "push");
@@ -80,7 +85,8 @@ void RunSim(const SimOptions& opt, const CLI::App& sub) {
       const sim_hil::GraspReport r = world.Grasp({{v[0], v[1]}, v[2] * models::kPi / 180.0});
       if (r.status == sim_hil::ActionStatus::kInvalid) throw CommandError(r.message);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      std::snprintf(buf, sizeof buf, "action %d grasp at (%.4f, %.4f) yaw %.1f deg: %s, opening %.1f mm, target lifted %s, "
+      std::snprintf(buf, sizeof buf,
+                    "action %d grasp at (%.4f, %.4f) yaw %.1f deg: %s, opening %.1f mm, target lifted %s, "
                     "pad contacts %d/2, moved %s, %.2f s simulated in %.0f ms",
                     step, v[0], v[1], v[2],
                     r.status == sim_hil::ActionStatus::kBlockedOnDescent ? "BLOCKED ON DESCENT"
@@ -100,8 +106,9 @@ void RunSim(const SimOptions& opt, const CLI::App& sub) {
 
 void RegisterSim(CLI::App& app) {
   auto opt = std::make_shared<SimOptions>();
-  CLI::App* sub = app.add_subcommand("sim", "Load a scene into the reference world (Bullet), run pushes and grasps, "
-                                            "and write rgb.png, depth.png, heightmap.png and poses.json per stage");
+  CLI::App* sub = app.add_subcommand("sim",
+                                     "Load a scene into the reference world (Bullet), run pushes and grasps, "
+                                     "and write rgb.png, depth.png, heightmap.png and poses.json per stage");
   sub->add_option("--scenario", opt->scenario, "Scene file (published format: shape r g b x y z roll pitch yaw)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -109,8 +116,9 @@ void RegisterSim(CLI::App& app) {
   sub->add_option("--seed", opt->seed, "Perturb start poses by N(0, 1 mm) / N(0, 1 deg) with this seed");
   sub->add_flag("--depth-noise", opt->depth_noise, "Add the D435-like depth noise and holes");
   AddCollisionMarginOption(sub, &opt->collision_margin_mm);
-  sub->add_option("--push", "Push X,Y,DIR_DEG,LEN_M: closed gripper from (X, Y) towards DIR_DEG for LEN_M metres "
-                            "(repeatable; actions run in the order given)")
+  sub->add_option("--push",
+                  "Push X,Y,DIR_DEG,LEN_M: closed gripper from (X, Y) towards DIR_DEG for LEN_M metres "
+                  "(repeatable; actions run in the order given)")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   sub->add_option("--grasp", "Grasp X,Y,YAW_DEG: pads centred at (X, Y), closing axis at YAW_DEG (repeatable)")

@@ -12,9 +12,10 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "foresight " FORESIGHT_VERSION);
   // The data search path's first place (models/data_files.hpp), accepted before or after the subcommand.
   app.fallthrough();
-  app.add_option_function<std::string>("--data-dir", [](const std::string& dir) { foresight::models::SetDataDirFlag(dir); },
-                                       "Folder holding config/ and scenarios/ (before $FORESIGHT_DATA_DIR, the install "
-                                       "prefix and the build tree)");
+  app.add_option_function<std::string>(
+      "--data-dir", [](const std::string& dir) { foresight::models::SetDataDirFlag(dir); },
+      "Folder holding config/ and scenarios/ (before $FORESIGHT_DATA_DIR, the install "
+      "prefix and the build tree)");
   foresight::apps::RegisterCalibrate(app);
   foresight::apps::RegisterCameraBridge(app);
   foresight::apps::RegisterDemo(app);

@@ -35,7 +35,8 @@ void DrawPads(cv::Mat& image, const models::HeightmapGrid& grid, const models::P
   for (double side : {1.0, -1.0}) {
     const models::Vec2 c = grasp.Translation() + side * (0.5 * opening_m + 0.003175) * a;
     std::vector<cv::Point> corners;
-    for (const auto& [u, v] : {std::pair{-1.0, -1.0}, std::pair{1.0, -1.0}, std::pair{1.0, 1.0}, std::pair{-1.0, 1.0}}) {
+    for (const auto& [u, v] :
+         {std::pair{-1.0, -1.0}, std::pair{1.0, -1.0}, std::pair{1.0, 1.0}, std::pair{-1.0, 1.0}}) {
       corners.push_back(ToPixel(grid, c + u * 0.003175 * a + v * 0.011 * b));
     }
     cv::fillConvexPoly(image, corners, cv::Scalar(40, 40, 200), cv::LINE_AA);
@@ -51,7 +52,8 @@ cv::Mat DrawPlan(const sim_hil::ReferenceWorld& world, const anytime_mcts::Plan*
     for (int i = plan->num_pushes - 1; i >= 0; --i) {
       const models::Push& p = plan->pushes[static_cast<std::size_t>(i)];
       const cv::Scalar colour = i == 0 ? cv::Scalar(220, 30, 30) : cv::Scalar(240, 150, 150);
-      cv::arrowedLine(image, ToPixel(grid, p.start_W), ToPixel(grid, p.End()), colour, i == 0 ? 3 : 1, cv::LINE_AA, 0, 0.2);
+      cv::arrowedLine(image, ToPixel(grid, p.start_W), ToPixel(grid, p.End()), colour, i == 0 ? 3 : 1, cv::LINE_AA, 0,
+                      0.2);
     }
   } else if (plan != nullptr) {
     DrawPads(image, grid, plan->grasp.pose_W, plan->grasp.opening_m);

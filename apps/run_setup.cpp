@@ -34,7 +34,8 @@ RunPlanner PrepareRun(rt::RobotConfig* config, const RunOverrides& o) {
   RunPlanner p;
   p.kind = episode.planner;
   p.planner = bench::MakeEpisodePlanner(episode, static_cast<std::uint64_t>(o.trial));
-  config->controller.mission.budget = anytime_mcts::DecisionBudget(p.kind, config->budget_ms, o.iterations, std::nullopt);
+  config->controller.mission.budget =
+      anytime_mcts::DecisionBudget(p.kind, config->budget_ms, o.iterations, std::nullopt);
   config->controller.mission.push_params = episode.params;  // the planner's model predicts each push
   return p;
 }
@@ -59,7 +60,8 @@ rt::RobotConfig ConfigFromFiles(const rt::McapMap& files, const std::filesystem:
     for (const std::filesystem::path& part : std::filesystem::path(name)) {
       if (part == "..") ++up;
     }
-    if (std::filesystem::path(name).is_absolute()) throw CommandError("the run log names a configuration file by an absolute path: " + name);
+    if (std::filesystem::path(name).is_absolute())
+      throw CommandError("the run log names a configuration file by an absolute path: " + name);
     depth = std::max(depth, up);
   }
   std::filesystem::path base = scratch;

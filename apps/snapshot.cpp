@@ -14,16 +14,17 @@ nlohmann::json PosesJson(const sim_hil::ReferenceWorld& world) {
   for (int i = 0; i < world.num_objects(); ++i) {
     const sim_hil::ObjectPose p = world.Pose(i);
     const Eigen::Vector3d rpy = p.q_WB.toRotationMatrix().eulerAngles(2, 1, 0);
-    objects.push_back({{"index", i},
-                       {"shape", std::string(models::GetShape(world.scenario().objects[static_cast<std::size_t>(i)].shape).name)},
-                       {"target", i == world.target_index()},
-                       {"removed", world.removed(i)},
-                       {"x", p.p_W.x()},
-                       {"y", p.p_W.y()},
-                       {"z", p.p_W.z()},
-                       {"yaw", p.yaw_rad},
-                       {"roll", rpy.z()},
-                       {"pitch", rpy.y()}});
+    objects.push_back(
+        {{"index", i},
+         {"shape", std::string(models::GetShape(world.scenario().objects[static_cast<std::size_t>(i)].shape).name)},
+         {"target", i == world.target_index()},
+         {"removed", world.removed(i)},
+         {"x", p.p_W.x()},
+         {"y", p.p_W.y()},
+         {"z", p.p_W.z()},
+         {"yaw", p.yaw_rad},
+         {"roll", rpy.z()},
+         {"pitch", rpy.y()}});
   }
   return {{"frame", "world: robot base, z up; metres, radians"}, {"objects", objects}};
 }

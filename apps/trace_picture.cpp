@@ -66,7 +66,8 @@ std::map<std::int64_t, Track> ReadTracks(const std::filesystem::path& path, doub
 
 }  // namespace
 
-cv::Mat DrawTrace(const std::filesystem::path& trace_json, std::optional<double> from_ms, std::optional<double> to_ms, int width_px) {
+cv::Mat DrawTrace(const std::filesystem::path& trace_json, std::optional<double> from_ms, std::optional<double> to_ms,
+                  int width_px) {
   double t0 = 0, t1 = 0;
   const std::map<std::int64_t, Track> tracks = ReadTracks(trace_json, &t0, &t1);
   const double a = t0 + 1000.0 * from_ms.value_or(0.0), b = to_ms ? t0 + 1000.0 * *to_ms : t1;
@@ -81,22 +82,25 @@ cv::Mat DrawTrace(const std::filesystem::path& trace_json, std::optional<double>
     cv::line(img, {x, top - 5}, {x, img.rows - bottom}, cv::Scalar(225, 225, 225), 1);
     char text[32];
     std::snprintf(text, sizeof text, "%.1f ms", (us - t0) / 1000.0);
-    cv::putText(img, text, {x - 25, img.rows - bottom + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+    cv::putText(img, text, {x - 25, img.rows - bottom + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(60, 60, 60), 1,
+                cv::LINE_AA);
   }
   // One track per thread; each span at least a pixel wide.
   int row = 0;
   const cv::Scalar colours[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44}, {40, 39, 214}, {189, 103, 148}};
   for (const auto& [tid, track] : tracks) {
     const int y = top + row * row_h;
-    cv::putText(img, track.name.empty() ? "thread " + std::to_string(tid) : track.name, {10, y + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
-                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(img, track.name.empty() ? "thread " + std::to_string(tid) : track.name, {10, y + 25},
+                cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     for (const Span& s : track.spans) {
       if (s.end_us < a || s.start_us > b) continue;
-      const int x0 = std::max(label_w, x_of(s.start_us)), x1 = std::min(label_w + plot_w, std::max(x_of(s.end_us), x0 + 1));
+      const int x0 = std::max(label_w, x_of(s.start_us)),
+                x1 = std::min(label_w + plot_w, std::max(x_of(s.end_us), x0 + 1));
       cv::rectangle(img, {x0, y + 8}, {x1, y + row_h - 8}, colours[row % 5], cv::FILLED);
       cv::rectangle(img, {x0, y + 8}, {x1, y + row_h - 8}, cv::Scalar(255, 255, 255), 1);
       if (x1 - x0 > 8 * static_cast<int>(s.name.size()) + 8) {
-        cv::putText(img, s.name, {x0 + 4, y + 26}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+        cv::putText(img, s.name, {x0 + 4, y + 26}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1,
+                    cv::LINE_AA);
       }
     }
     ++row;

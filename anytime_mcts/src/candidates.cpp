@@ -115,7 +115,8 @@ void GenerateCandidates(const models::PushModel& model, const models::PlanarStat
       const Vec2 d(std::cos(dir), std::sin(dir));
       // First start where the pusher's front face reaches the object's extent along -d.
       double extent = 0.0;
-      for (const ConvexPolygon& part : o.footprint_B.parts()) extent = std::max(extent, part.Transformed(X).Support(-d) + center.dot(d));
+      for (const ConvexPolygon& part : o.footprint_B.parts())
+        extent = std::max(extent, part.Transformed(X).Support(-d) + center.dot(d));
       Vec2 start;
       if (BackOff(model, world, cfg, center - (extent + lead) * d, d, dir, &start)) Emit(cfg, start, dir, i, 0, out);
     }

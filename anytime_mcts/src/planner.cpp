@@ -31,10 +31,10 @@ struct alignas(64) Node {
   std::uint8_t terminal = 0;
   float grasp = 0.0f;
   std::int32_t parent = -1;
-  std::int32_t first_child = -1;   // children occupy [first_child, first_child + num_children)
+  std::int32_t first_child = -1;  // children occupy [first_child, first_child + num_children)
   std::int32_t num_children = 0;
-  std::int32_t candidate = -1;     // this node's push in the candidate arena (-1: root)
-  std::int32_t state = -1;         // in the state arena
+  std::int32_t candidate = -1;  // this node's push in the candidate arena (-1: root)
+  std::int32_t state = -1;      // in the state arena
 
   void Init(std::int32_t parent_index, std::uint8_t node_depth, std::int32_t candidate_index) {
     visits.store(0, std::memory_order_relaxed);
@@ -79,9 +79,12 @@ struct VisitTables {
   static constexpr int kSize = 8192;
   std::array<double, kSize> inv{}, inv_sqrt{};
   VisitTables() {
-    for (int n = 1; n < kSize; ++n) inv[static_cast<std::size_t>(n)] = 1.0 / n, inv_sqrt[static_cast<std::size_t>(n)] = 1.0 / std::sqrt(n);
+    for (int n = 1; n < kSize; ++n)
+      inv[static_cast<std::size_t>(n)] = 1.0 / n, inv_sqrt[static_cast<std::size_t>(n)] = 1.0 / std::sqrt(n);
   }
-  double Inv(std::int64_t n) const { return n < kSize ? inv[static_cast<std::size_t>(n)] : 1.0 / static_cast<double>(n); }
+  double Inv(std::int64_t n) const {
+    return n < kSize ? inv[static_cast<std::size_t>(n)] : 1.0 / static_cast<double>(n);
+  }
   double InvSqrt(std::int64_t n) const {
     return n < kSize ? inv_sqrt[static_cast<std::size_t>(n)] : 1.0 / std::sqrt(static_cast<double>(n));
   }
@@ -90,8 +93,11 @@ const VisitTables kVisitTables;
 
 // Identity of a push for merging root-parallel trees by action.
 std::uint64_t ActionKey(const models::Push& p) {
-  auto q = [](double v, double unit) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::lround(v / unit))); };
-  return models::HashKeys(q(p.start_W.x(), 1e-5), q(p.start_W.y(), 1e-5), q(p.direction_rad, 1e-5), q(p.length_m, 1e-5));
+  auto q = [](double v, double unit) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::lround(v / unit)));
+  };
+  return models::HashKeys(q(p.start_W.x(), 1e-5), q(p.start_W.y(), 1e-5), q(p.direction_rad, 1e-5),
+                          q(p.length_m, 1e-5));
 }
 
 }  // namespace
@@ -173,7 +179,8 @@ double Heuristic(const models::PlanarScene& scene, const models::PlanarState& s,
 
 void Expand(MctsPlanner::Tree& tree, Node& node, const SearchContext& ctx, CandidateList* scratch) {
   const models::PlanarState& s = tree.states[static_cast<std::size_t>(node.state)];
-  const models::Push* previous = node.candidate >= 0 ? &tree.candidates[static_cast<std::size_t>(node.candidate)].push : nullptr;
+  const models::Push* previous =
+      node.candidate >= 0 ? &tree.candidates[static_cast<std::size_t>(node.candidate)].push : nullptr;
   GenerateCandidates(*ctx.models->front(), s, ctx.config->candidates, previous, scratch);
   // Heuristic order with a per-tree jitter (diversifies root-parallel trees); ties by index.
   const models::PlanarScene& scene = *ctx.scene;
@@ -186,7 +193,8 @@ void Expand(MctsPlanner::Tree& tree, Node& node, const SearchContext& ctx, Candi
   }
   center = around > 0 ? models::Vec2(center / around) : target;
   std::array<std::pair<double, int>, kMaxCandidates> order;
-  models::RandomStream rng(models::HashKeys(tree.seed, kPurposeOrder, static_cast<std::uint64_t>(&node - tree.nodes.get())));
+  models::RandomStream rng(
+      models::HashKeys(tree.seed, kPurposeOrder, static_cast<std::uint64_t>(&node - tree.nodes.get())));
   for (int c = 0; c < scratch->size; ++c) {
     const double h = Heuristic(scene, s, scratch->items[static_cast<std::size_t>(c)], center) +
                      ctx.config->order_jitter * rng.Uniform();
@@ -206,10 +214,11 @@ void Expand(MctsPlanner::Tree& tree, Node& node, const SearchContext& ctx, Candi
   if (keep > 0 && (first < 0 || cands < 0)) tree.full.store(true, std::memory_order_relaxed);
   if (first >= 0 && cands >= 0) {
     for (int k = 0; k < keep; ++k) {
-      tree.candidates[static_cast<std::size_t>(cands + k)] = scratch->items[static_cast<std::size_t>(order[static_cast<std::size_t>(k)].second)];
+      tree.candidates[static_cast<std::size_t>(cands + k)] =
+          scratch->items[static_cast<std::size_t>(order[static_cast<std::size_t>(k)].second)];
       tree.nodes[static_cast<std::size_t>(first + k)].Init(static_cast<std::int32_t>(&node - tree.nodes.get()),
-                                                          static_cast<std::uint8_t>(node.depth + 1),
-                                                          static_cast<std::int32_t>(cands + k));
+                                                           static_cast<std::uint8_t>(node.depth + 1),
+                                                           static_cast<std::int32_t>(cands + k));
     }
     node.first_child = static_cast<std::int32_t>(first);
     node.num_children = keep;
@@ -276,28 +285,33 @@ bool Materialise(MctsPlanner::Tree& tree, Node& parent, Node& child, const Searc
   if (ctx.particle_cdf->size() > 1) {
     models::RandomStream rng(models::HashKeys(tree.seed, kPurposeParticle, static_cast<std::uint64_t>(iteration)));
     const double u = rng.Uniform() * ctx.particle_cdf->back();
-    particle = static_cast<std::size_t>(std::upper_bound(ctx.particle_cdf->begin(), ctx.particle_cdf->end(), u) - ctx.particle_cdf->begin());
+    particle = static_cast<std::size_t>(std::upper_bound(ctx.particle_cdf->begin(), ctx.particle_cdf->end(), u) -
+                                        ctx.particle_cdf->begin());
     particle = std::min(particle, ctx.particle_cdf->size() - 1);
   }
   models::PlanarState& s = tree.states[static_cast<std::size_t>(slot)];
-  const models::PushOutcome out = (*ctx.models)[particle]->Predict(tree.states[static_cast<std::size_t>(parent.state)],
-                                                                  tree.candidates[static_cast<std::size_t>(child.candidate)].push, &s);
+  const models::PushOutcome out =
+      (*ctx.models)[particle]->Predict(tree.states[static_cast<std::size_t>(parent.state)],
+                                       tree.candidates[static_cast<std::size_t>(child.candidate)].push, &s);
   CountModelCall(tree, ctx);
   child.state = static_cast<std::int32_t>(slot);
   const bool target_lost = TargetLost(ctx, out, s);
   double grasp = target_lost ? 0.0 : ctx.grasps->Evaluate(*ctx.scene, s).score;
   // First pushes: the mean score over predictions from perturbed start poses.
   if (child.depth == 1 && grasp > 0.0) {
-    grasp = RobustScore(tree, ctx, *ctx.grasps, tree.states[static_cast<std::size_t>(parent.state)],
-                        tree.candidates[static_cast<std::size_t>(child.candidate)].push, child.candidate, particle, grasp);
+    grasp =
+        RobustScore(tree, ctx, *ctx.grasps, tree.states[static_cast<std::size_t>(parent.state)],
+                    tree.candidates[static_cast<std::size_t>(child.candidate)].push, child.candidate, particle, grasp);
   }
   child.grasp = static_cast<float>(grasp);
   child.terminal = target_lost || child.grasp >= ctx.config->grasp_threshold || child.depth >= ctx.config->max_depth;
   int depth = tree.depth_reached.load(std::memory_order_relaxed);
-  while (child.depth > depth && !tree.depth_reached.compare_exchange_weak(depth, child.depth, std::memory_order_relaxed)) {
+  while (child.depth > depth &&
+         !tree.depth_reached.compare_exchange_weak(depth, child.depth, std::memory_order_relaxed)) {
   }
   child.ready.store(1, std::memory_order_release);
-  if (ctx.config->stop_when_solved && child.depth == 1 && child.grasp >= 1.0f) ctx.solved->store(true, std::memory_order_relaxed);
+  if (ctx.config->stop_when_solved && child.depth == 1 && child.grasp >= 1.0f)
+    ctx.solved->store(true, std::memory_order_relaxed);
   return true;
 }
 
@@ -348,7 +362,8 @@ void Iterate(MctsPlanner::Tree& tree, const SearchContext& ctx, CandidateList* s
     }
     // UCT over ready children; virtual loss counts as visits with zero return. Ties: lowest index.
     const int count = std::min<std::int32_t>(node->admitted.load(std::memory_order_acquire), node->num_children);
-    const double parent_n = node->visits.load(std::memory_order_relaxed) + node->virtual_loss.load(std::memory_order_relaxed) + 1.0;
+    const double parent_n =
+        node->visits.load(std::memory_order_relaxed) + node->virtual_loss.load(std::memory_order_relaxed) + 1.0;
     const double explore = cfg.ucb_c * std::sqrt(std::log(parent_n));
     Node* best = nullptr;
     double best_u = -std::numeric_limits<double>::infinity();
@@ -356,7 +371,7 @@ void Iterate(MctsPlanner::Tree& tree, const SearchContext& ctx, CandidateList* s
       Node& child = tree.nodes[static_cast<std::size_t>(node->first_child + c)];
       if (!child.ready.load(std::memory_order_acquire)) continue;
       const std::int64_t visits = static_cast<std::int64_t>(child.visits.load(std::memory_order_relaxed)) +
-                             child.virtual_loss.load(std::memory_order_relaxed);
+                                  child.virtual_loss.load(std::memory_order_relaxed);
       const double w = static_cast<double>(child.value_fp.load(std::memory_order_relaxed)) * (1.0 / kFixedPoint);
       const double u = (visits > 0 ? w * kVisitTables.Inv(visits) : 0.0) + explore * kVisitTables.InvSqrt(visits + 1);
       if (u > best_u) best_u = u, best = &child;
@@ -436,8 +451,8 @@ PlannerConfig Vft150Config() {
   c.max_children = kMaxCandidates;
   c.root_widening_k = 1.0;
   c.root_widening_alpha = 1.0;
-  c.robust_samples = 1;                 // one prediction per push, as published
-  c.search_grasp = models::GraspConfig{};  // the decision's own grasp score as reward
+  c.robust_samples = 1;                     // one prediction per push, as published
+  c.search_grasp = models::GraspConfig{};   // the decision's own grasp score as reward
   c.candidates.target_only_pushes = false;  // candidates on every object
   c.stop_when_solved = false;
   c.polish_clearance_m = 0.0;
@@ -464,20 +479,24 @@ MctsPlanner::MctsPlanner(const PlannerConfig& config, std::vector<ParamParticle>
   for (const ParamParticle& p : particles_) {
     if (!(p.weight > 0.0)) throw std::invalid_argument("planner: particle weights must be positive");
     particle_cdf_.push_back(total += p.weight);
-    models_.push_back(std::make_unique<models::PushModel>(models::PlanarScene{}, p.params, models::PusherGeometry{}, config_.model));
+    models_.push_back(
+        std::make_unique<models::PushModel>(models::PlanarScene{}, p.params, models::PusherGeometry{}, config_.model));
     models_.back()->Reserve(models::kMaxObjects, 2048);
     if (config_.robust_pusher_friction > 0.0) {
       models::PushParams variant = p.params;
       variant.pusher_object_friction = config_.robust_pusher_friction;
-      robust_models_.push_back(std::make_unique<models::PushModel>(models::PlanarScene{}, variant, models::PusherGeometry{}, config_.model));
+      robust_models_.push_back(
+          std::make_unique<models::PushModel>(models::PlanarScene{}, variant, models::PusherGeometry{}, config_.model));
       robust_models_.back()->Reserve(models::kMaxObjects, 2048);
     }
   }
   const int trees = config_.mode == ParallelMode::kRootParallel ? config_.threads : 1;
   for (int t = 0; t < trees; ++t) {
-    trees_.push_back(std::make_unique<Tree>(node_capacity(), models::HashKeys(config_.seed, static_cast<std::uint64_t>(t))));
+    trees_.push_back(
+        std::make_unique<Tree>(node_capacity(), models::HashKeys(config_.seed, static_cast<std::uint64_t>(t))));
     // Touch the arenas now, so no page fault lands inside a timed search.
-    std::memset(static_cast<void*>(trees_.back()->states.get()), 0, sizeof(models::PlanarState) * static_cast<std::size_t>(node_capacity()));
+    std::memset(static_cast<void*>(trees_.back()->states.get()), 0,
+                sizeof(models::PlanarState) * static_cast<std::size_t>(node_capacity()));
   }
 }
 
@@ -486,13 +505,15 @@ MctsPlanner::~MctsPlanner() = default;
 std::int64_t MctsPlanner::node_capacity() const {
   const int trees = config_.mode == ParallelMode::kRootParallel ? config_.threads : 1;
   const std::size_t per_node = sizeof(Node) + sizeof(models::PlanarState) + sizeof(Candidate);
-  return std::max<std::int64_t>(16, static_cast<std::int64_t>(config_.memory_bytes / per_node / static_cast<std::size_t>(trees)));
+  return std::max<std::int64_t>(
+      16, static_cast<std::int64_t>(config_.memory_bytes / per_node / static_cast<std::size_t>(trees)));
 }
 
 Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   const Clock::time_point t0 = Now(budget.clock);
   if (!budget.time_ms && !budget.iterations && !budget.model_calls && !budget.thread_iterations) {
-    throw std::invalid_argument("planner: the budget sets no limit (time_ms, iterations, model_calls or thread_iterations)");
+    throw std::invalid_argument(
+        "planner: the budget sets no limit (time_ms, iterations, model_calls or thread_iterations)");
   }
   stop_.store(false, std::memory_order_relaxed);
   for (auto& m : models_) m->Reset(world.scene);
@@ -602,11 +623,14 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     const double floor = models::GraspScoreAtClearance(polish_grasps_.config(), config_.search_grasp.sure_clearance_m);
     std::array<PolishResult, kMaxThreads> found;
     found.fill({floor - 1e-9, -1});
-    auto polish = [&](int t) { PolishThread(first_tree, ctx, polish_grasps_, t, threads, &found[static_cast<std::size_t>(t)]); };
+    auto polish = [&](int t) {
+      PolishThread(first_tree, ctx, polish_grasps_, t, threads, &found[static_cast<std::size_t>(t)]);
+    };
     pool_.Run(threads, polish);
     for (int t = 0; t < threads; ++t) {
       const PolishResult& f = found[static_cast<std::size_t>(t)];
-      if (f.child >= 0 && (f.margin > polished.margin || (f.margin == polished.margin && f.child < polished.child))) polished = f;
+      if (f.child >= 0 && (f.margin > polished.margin || (f.margin == polished.margin && f.child < polished.child)))
+        polished = f;
     }
   }
 
@@ -673,7 +697,8 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     const Node* n = &tree.nodes[static_cast<std::size_t>(tree.nodes[0].first_child + e.child)];
     plan.num_pushes = 0;
     while (n != nullptr && plan.num_pushes < kMaxPlanDepth) {
-      plan.pushes[static_cast<std::size_t>(plan.num_pushes++)] = tree.candidates[static_cast<std::size_t>(n->candidate)].push;
+      plan.pushes[static_cast<std::size_t>(plan.num_pushes++)] =
+          tree.candidates[static_cast<std::size_t>(n->candidate)].push;
       if (n->terminal || n->expand.load() != 2) break;
       const Node* next = nullptr;
       for (int c = 0; c < n->admitted.load() && c < n->num_children; ++c) {
@@ -690,8 +715,11 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   if (polished.child >= 0) {
     plan.stats.used_fallback = false;
     plan.expected_value = config_.discount;
-    plan.pushes[0] = first_tree.candidates[static_cast<std::size_t>(
-        first_tree.nodes[static_cast<std::size_t>(first_tree.nodes[0].first_child + polished.child)].candidate)].push;
+    plan.pushes[0] =
+        first_tree
+            .candidates[static_cast<std::size_t>(
+                first_tree.nodes[static_cast<std::size_t>(first_tree.nodes[0].first_child + polished.child)].candidate)]
+            .push;
     plan.num_pushes = 1;
   }
   for (int r = 0; r < num_ranked && plan.num_alternatives < kMaxAlternatives; ++r) {
@@ -699,7 +727,8 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     if (e.key == ActionKey(plan.pushes[0])) continue;
     const Tree& tree = *trees_[static_cast<std::size_t>(e.tree)];
     const Node& child = tree.nodes[static_cast<std::size_t>(tree.nodes[0].first_child + e.child)];
-    plan.alternatives[static_cast<std::size_t>(plan.num_alternatives++)] = tree.candidates[static_cast<std::size_t>(child.candidate)].push;
+    plan.alternatives[static_cast<std::size_t>(plan.num_alternatives++)] =
+        tree.candidates[static_cast<std::size_t>(child.candidate)].push;
   }
   return finish();
 }
@@ -789,7 +818,8 @@ Plan GreedyPlanner::Plan(const models::PlanarWorld& world, const Budget& budget)
     for (int c = t; c < candidates_->size; c += threads) {
       if (stop_.load(std::memory_order_relaxed) || calls.fetch_add(1, std::memory_order_relaxed) >= max_calls) break;
       models::PlanarState after;
-      const models::PushOutcome out = model_.Predict(world.state, candidates_->items[static_cast<std::size_t>(c)].push, &after);
+      const models::PushOutcome out =
+          model_.Predict(world.state, candidates_->items[static_cast<std::size_t>(c)].push, &after);
       ++evaluated[static_cast<std::size_t>(t)];
       GreedyBest mine;
       mine.candidate = c;

@@ -14,15 +14,20 @@ PlannerKind ParsePlannerKind(const std::string& name) {
 
 std::string PlannerName(PlannerKind kind) {
   switch (kind) {
-    case PlannerKind::kMcts: return "mcts";
-    case PlannerKind::kGreedy: return "greedy";
-    case PlannerKind::kGraspOnly: return "grasp-only";
-    case PlannerKind::kVft150: return "vft150";
+    case PlannerKind::kMcts:
+      return "mcts";
+    case PlannerKind::kGreedy:
+      return "greedy";
+    case PlannerKind::kGraspOnly:
+      return "grasp-only";
+    case PlannerKind::kVft150:
+      return "vft150";
   }
   return "?";
 }
 
-std::unique_ptr<PushPlanner> MakePlanner(PlannerKind kind, const PlannerConfig& config, const models::PushParams& params) {
+std::unique_ptr<PushPlanner> MakePlanner(PlannerKind kind, const PlannerConfig& config,
+                                         const models::PushParams& params) {
   switch (kind) {
     case PlannerKind::kMcts:
       return std::make_unique<MctsPlanner>(config, std::vector<ParamParticle>{{params, 1.0}});

@@ -74,7 +74,8 @@ void ThreadPool::PlaceThisWorker() {
                         "): they run on any CPU; choose CPUs that exist and are allowed (nproc, taskset)";
   }
   std::vector<int> all;
-  std::set_union(affinity_.effective.begin(), affinity_.effective.end(), cpus.begin(), cpus.end(), std::back_inserter(all));
+  std::set_union(affinity_.effective.begin(), affinity_.effective.end(), cpus.begin(), cpus.end(),
+                 std::back_inserter(all));
   affinity_.effective = std::move(all);
   ++placed_;
   placed_cv_.notify_all();

@@ -64,7 +64,8 @@ void BM_Predict(benchmark::State& state) {
     }
   }
   // Seconds per push (printed with an SI prefix: "69.3u" is 69.3 us).
-  state.counters["per_push"] = benchmark::Counter(static_cast<double>(pushes), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["per_push"] =
+      benchmark::Counter(static_cast<double>(pushes), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Predict)->Arg(1)->Arg(5)->Arg(10)->Arg(15)->Unit(benchmark::kMillisecond);
 
@@ -78,7 +79,8 @@ void BM_GraspEvaluate(benchmark::State& state) {
       ++calls;
     }
   }
-  state.counters["per_call"] = benchmark::Counter(static_cast<double>(calls), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["per_call"] =
+      benchmark::Counter(static_cast<double>(calls), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_GraspEvaluate)->Arg(10)->Unit(benchmark::kMicrosecond);
 

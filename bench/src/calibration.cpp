@@ -48,9 +48,11 @@ CalibrationData CollectCalibrationData(const CalibrationOptions& opt) {
       const models::Vec2 d(std::cos(dir), std::sin(dir)), t(-d.y(), d.x());
       const models::Vec2 c = before->state.pose(0).Translation();
       const models::Push push{c - 0.07 * d + rng.Uniform(-0.03, 0.03) * t, dir, rng.Uniform(0.05, 0.12), 0.01};
-      data.single.push_back(RunPushEnsemble(world, start, before, push, single_ensemble, opt.seed + static_cast<std::uint64_t>(k)));
+      data.single.push_back(
+          RunPushEnsemble(world, start, before, push, single_ensemble, opt.seed + static_cast<std::uint64_t>(k)));
     }
-    if (opt.verbose) std::printf("  collected %d single pushes of %s\n", opt.singles_per_shape, std::string(shape.name).c_str());
+    if (opt.verbose)
+      std::printf("  collected %d single pushes of %s\n", opt.singles_per_shape, std::string(shape.name).c_str());
   }
 
   // Packed scenes: candidate pushes the planner would consider.
@@ -68,7 +70,8 @@ CalibrationData CollectCalibrationData(const CalibrationOptions& opt) {
     anytime_mcts::GenerateCandidates(model, before->state, cand, nullptr, candidates.get());
     for (int k = 0; k < opt.pushes_per_multi_scene && candidates->size > 0; ++k) {
       const auto& c = candidates->items[rng.Below(static_cast<std::uint64_t>(candidates->size))];
-      data.multi.push_back(RunPushEnsemble(world, start, before, c.push, multi_ensemble, opt.seed * 7 + static_cast<std::uint64_t>(s * 10 + k)));
+      data.multi.push_back(RunPushEnsemble(world, start, before, c.push, multi_ensemble,
+                                           opt.seed * 7 + static_cast<std::uint64_t>(s * 10 + k)));
     }
   }
   if (opt.verbose) std::printf("  collected %zu pushes in %d packed scenes\n", data.multi.size(), opt.multi_scenes);
@@ -114,9 +117,8 @@ models::PushParams FitPushParams(const CalibrationData& data, const models::Push
     if (opt.verbose) std::printf("  fit %-28s loss %.4f -> %.4f\n", name.c_str(), before, r.value);
   };
   for (int round = 0; round < opt.rounds; ++round) {
-    block("global single-object", data.single,
-          {&p.pusher_object_friction, &p.pusher_inflation_m, &p.post_push_slide_m}, {0.2, 0.001, 0.001},
-          {0.05, 0.0, 0.0}, {1.5, 0.004, 0.01});
+    block("global single-object", data.single, {&p.pusher_object_friction, &p.pusher_inflation_m, &p.post_push_slide_m},
+          {0.2, 0.001, 0.001}, {0.05, 0.0, 0.0}, {1.5, 0.004, 0.01});
     for (const models::ShapeDef& shape : models::BuiltinShapes()) {
       std::vector<PushSample> mine;
       for (const PushSample& s : data.single) {

@@ -5,8 +5,8 @@
 #include "foresight/drivers/motion.hpp"
 #include "foresight/drivers/robot_hardware.hpp"
 #include "foresight/drivers/virtual_can_bus.hpp"
-#include "foresight/sim_hil/drive_emulator.hpp"
 #include "foresight/models/data_files.hpp"
+#include "foresight/sim_hil/drive_emulator.hpp"
 
 #include <time.h>
 
@@ -36,7 +36,8 @@ void EnqueueAction(drivers::MotionGenerator& motion, int k) {
 }  // namespace
 
 nlohmann::json RunCanBench(const CanBenchOptions& options) {
-  const std::string path = options.config_path.empty() ? models::DataConfigFile("drives.yaml").string() : options.config_path;
+  const std::string path =
+      options.config_path.empty() ? models::DataConfigFile("drives.yaml").string() : options.config_path;
   const drivers::DeviceConfig config = drivers::LoadDeviceConfig(path);
   drivers::VirtualCanBus bus({.bitrate_bps = config.bus.bitrate_bps});
   drivers::VirtualCanPort& master_port = bus.AddPort();
@@ -68,7 +69,8 @@ nlohmann::json RunCanBench(const CanBenchOptions& options) {
     run_bus();
   }
   if (hardware.arm_state() != drivers::LifecycleState::kActive) {
-    throw std::runtime_error("bench can: the emulated drives did not come up: " + hardware.DescribeFault(hardware.first_fault()));
+    throw std::runtime_error("bench can: the emulated drives did not come up: " +
+                             hardware.DescribeFault(hardware.first_fault()));
   }
   motion.Reset(hardware.arm_commanded_rad());
 

@@ -1,8 +1,8 @@
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/sim_robot.hpp"
+#include "foresight/models/data_files.hpp"
 #include "foresight/rt/controller.hpp"
 #include "foresight/rt/robot_config.hpp"
-#include "foresight/models/data_files.hpp"
 
 #include <filesystem>
 
@@ -36,14 +36,17 @@ EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std:
   EpisodeResult r = EpisodeHeader(scenario, suite, trial, config);
   r.through = "controller";
   if (camera) r.observe = "perception";
-  sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
-  const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
+  sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial),
+                                sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
+  const std::unique_ptr<anytime_mcts::PushPlanner> planner =
+      MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
 
   const rt::ControllerConfig cc = EpisodeControllerConfig(config);
   // Perceived objects are planned with the world's collision margin, as the harness plans them.
   std::optional<rt::CameraObserverConfig> seeing;
   if (camera) seeing = rt::CameraObserverSettings(rt::CameraSourceConfig{}, config.collision_margin_m);
-  SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1, seeing, camera.value_or(sim_hil::CameraConfig{}));
+  SimulatedCell cell(world, cc, *planner, static_cast<std::uint64_t>(trial) + 1, seeing,
+                     camera.value_or(sim_hil::CameraConfig{}));
   const rt::ControllerReport report = cell.controller().Run();
   const SimRobot& robot = cell.robot();
 

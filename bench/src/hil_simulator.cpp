@@ -34,7 +34,8 @@ std::string Segment(const Reader& r, const YAML::Node& n, const std::string& pat
 
 void ReadWorld(const Reader& r, const YAML::Node& n, HilConfig* c) {
   r.CheckKeys(n, "world", {"collision_margin_mm", "gripper_force_n", "home_B_m"});
-  c->collision_margin_m = 1e-3 * r.Number(r.Required(n, "world", "collision_margin_mm"), "world.collision_margin_mm", 0.0, 5.0);
+  c->collision_margin_m =
+      1e-3 * r.Number(r.Required(n, "world", "collision_margin_mm"), "world.collision_margin_mm", 0.0, 5.0);
   c->gripper_force_n = r.Number(r.Required(n, "world", "gripper_force_n"), "world.gripper_force_n", 1.0, 235.0);
   const YAML::Node home = r.Required(n, "world", "home_B_m");
   if (!home.IsSequence() || home.size() != 3) r.Fail(home, "world.home_B_m", "expected [x, y, z] in metres");
@@ -57,7 +58,8 @@ void ReadTime(const Reader& r, const YAML::Node& n, HilConfig* c) {
   r.CheckKeys(n, "time", {"mode", "clock_segment", "controller_silence_ms"});
   const YAML::Node mode = r.Required(n, "time", "mode");
   const std::string m = mode.IsScalar() ? mode.Scalar() : std::string();
-  if (m != "lockstep" && m != "wall_clock") r.Fail(mode, "time.mode", "expected lockstep or wall_clock, got '" + Reader::Text(mode) + "'");
+  if (m != "lockstep" && m != "wall_clock")
+    r.Fail(mode, "time.mode", "expected lockstep or wall_clock, got '" + Reader::Text(mode) + "'");
   c->lockstep = m == "lockstep";
   c->clock_segment = Segment(r, r.Required(n, "time", "clock_segment"), "time.clock_segment");
   c->controller_silence_ns = static_cast<std::int64_t>(
@@ -66,11 +68,13 @@ void ReadTime(const Reader& r, const YAML::Node& n, HilConfig* c) {
 
 void ReadCan(const Reader& r, const YAML::Node& n, HilConfig* c) {
   r.CheckKeys(n, "can", {"udp_local_port", "udp_remote", "udp_remote_port"});
-  c->udp_local_port = static_cast<std::uint16_t>(r.Integer(r.Required(n, "can", "udp_local_port"), "can.udp_local_port", 1, 65535));
+  c->udp_local_port =
+      static_cast<std::uint16_t>(r.Integer(r.Required(n, "can", "udp_local_port"), "can.udp_local_port", 1, 65535));
   const YAML::Node host = r.Required(n, "can", "udp_remote");
   if (!host.IsScalar() || host.Scalar().empty()) r.Fail(host, "can.udp_remote", "expected an IPv4 address");
   c->udp_remote_address = host.Scalar();
-  c->udp_remote_port = static_cast<std::uint16_t>(r.Integer(r.Required(n, "can", "udp_remote_port"), "can.udp_remote_port", 1, 65535));
+  c->udp_remote_port =
+      static_cast<std::uint16_t>(r.Integer(r.Required(n, "can", "udp_remote_port"), "can.udp_remote_port", 1, 65535));
 }
 
 std::uint16_t Port(const std::string& text, const std::string& whole) {
@@ -81,14 +85,16 @@ std::uint16_t Port(const std::string& text, const std::string& whole) {
   } catch (const std::exception&) {
   }
   if (used != text.size() || value < 1 || value > 65535) {
-    throw std::invalid_argument("CAN link \"" + whole + "\": port \"" + text + "\" is not in 1..65535 (expected udp or udp:LOCAL_PORT:HOST:REMOTE_PORT)");
+    throw std::invalid_argument("CAN link \"" + whole + "\": port \"" + text +
+                                "\" is not in 1..65535 (expected udp or udp:LOCAL_PORT:HOST:REMOTE_PORT)");
   }
   return static_cast<std::uint16_t>(value);
 }
 
 }  // namespace
 
-HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir) {
+HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_name,
+                         const std::filesystem::path& base_dir) {
   const Reader r(source_name);
   const YAML::Node root = r.Load(yaml_text);
   const std::string top = "(top level)";
@@ -98,7 +104,8 @@ HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_nam
   if (!devices.IsScalar() || devices.Scalar().empty()) r.Fail(devices, "devices", "expected a file name");
   c.devices_path = base_dir / devices.Scalar();
   std::error_code ec;  // a name the file system cannot hold is "no such file", not an exception
-  if (!std::filesystem::is_regular_file(c.devices_path, ec)) r.Fail(devices, "devices", "no such file: " + c.devices_path.string());
+  if (!std::filesystem::is_regular_file(c.devices_path, ec))
+    r.Fail(devices, "devices", "no such file: " + c.devices_path.string());
   ReadWorld(r, r.Required(root, top, "world"), &c);
   ReadCamera(r, r.Required(root, top, "camera"), &c);
   ReadTime(r, r.Required(root, top, "time"), &c);
@@ -110,8 +117,8 @@ HilConfig LoadHilConfig(const std::filesystem::path& path) {
   return ParseHilConfig(Reader::ReadFile(path, "simulator configuration"), path.string(), path.parent_path());
 }
 
-drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local_port, const std::string& remote_address,
-                                    std::uint16_t remote_port) {
+drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local_port,
+                                    const std::string& remote_address, std::uint16_t remote_port) {
   drivers::UdpCanOptions o;
   o.local_port = local_port;
   o.remote_address = remote_address;
@@ -121,7 +128,8 @@ drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local
   if (text.rfind("udp:", 0) != 0) throw std::invalid_argument("CAN link \"" + text + "\": unknown kind" + form);
   const std::string rest = text.substr(4);
   const std::size_t a = rest.find(':'), b = rest.rfind(':');
-  if (a == std::string::npos || a == b) throw std::invalid_argument("CAN link \"" + text + "\": expected three fields after udp:" + form);
+  if (a == std::string::npos || a == b)
+    throw std::invalid_argument("CAN link \"" + text + "\": expected three fields after udp:" + form);
   o.local_port = Port(rest.substr(0, a), text);
   o.remote_address = rest.substr(a + 1, b - a - 1);
   o.remote_port = Port(rest.substr(b + 1), text);
@@ -137,11 +145,14 @@ CanLink OpenCanLink(const std::string& text, std::uint16_t local_port, const std
     const drivers::UdpCanOptions o = ParseUdpLink(text, local_port, remote_address, remote_port);
     auto udp = std::make_unique<drivers::UdpCanTransport>(o);
     fd = udp->fd();
-    link.where = "CAN over UDP :" + std::to_string(o.local_port) + " -> " + o.remote_address + ":" + std::to_string(o.remote_port);
+    link.where = "CAN over UDP :" + std::to_string(o.local_port) + " -> " + o.remote_address + ":" +
+                 std::to_string(o.remote_port);
     link.transport = std::move(udp);
   } else {
     if (text.empty() || text.size() > 15 || text.find(':') != std::string::npos) {
-      throw std::invalid_argument("CAN link \"" + text + "\": not an interface name (expected udp, udp:LOCAL_PORT:HOST:REMOTE_PORT or an interface such as vcan0)");
+      throw std::invalid_argument(
+          "CAN link \"" + text +
+          "\": not an interface name (expected udp, udp:LOCAL_PORT:HOST:REMOTE_PORT or an interface such as vcan0)");
     }
     drivers::SocketCanOptions o;
     o.interface = text;
@@ -155,9 +166,11 @@ CanLink OpenCanLink(const std::string& text, std::uint16_t local_port, const std
 }
 
 SimFault ParseSimFault(const std::string& text) {
-  const std::string form = " (expected KIND@START_S[+DURATION_S][:PARAM], KIND one of can_loss, can_delay, can_reorder, "
-                           "can_corrupt, drive_emcy, heartbeat_loss, encoder_jump, gripper_stall, gripper_slip, camera_dropout, camera_frozen, "
-                           "camera_latency)";
+  const std::string form =
+      " (expected KIND@START_S[+DURATION_S][:PARAM], KIND one of can_loss, can_delay, can_reorder, "
+      "can_corrupt, drive_emcy, heartbeat_loss, encoder_jump, gripper_stall, gripper_slip, camera_dropout, "
+      "camera_frozen, "
+      "camera_latency)";
   SimFault f;
   const std::size_t at = text.find('@');
   f.kind = text.substr(0, at);
@@ -166,7 +179,8 @@ SimFault ParseSimFault(const std::string& text) {
     f.can = drivers::ParseCanFault(text, 0);
     f.window = f.can->window;
     if (f.can->kind == drivers::CanFaultKind::kBusOff || f.can->kind == drivers::CanFaultKind::kTxFull) {
-      throw std::invalid_argument("fault \"" + text + "\": bus-off and a full TX queue are the controller's (foresight run --fault)");
+      throw std::invalid_argument("fault \"" + text +
+                                  "\": bus-off and a full TX queue are the controller's (foresight run --fault)");
     }
     return f;
   }
@@ -199,7 +213,8 @@ SimFault ParseSimFault(const std::string& text) {
     f.node = static_cast<int>(number("drive index"));
   } else if (f.kind == "camera_latency") {
     f.value = number("latency in ms");
-  } else if (f.kind != "camera_dropout" && f.kind != "camera_frozen" && f.kind != "gripper_stall" && f.kind != "gripper_slip") {
+  } else if (f.kind != "camera_dropout" && f.kind != "camera_frozen" && f.kind != "gripper_stall" &&
+             f.kind != "gripper_slip") {
     throw std::invalid_argument("fault \"" + text + "\": unknown kind \"" + f.kind + "\"" + form);
   } else if (!param.empty()) {
     throw std::invalid_argument("fault \"" + text + "\": " + f.kind + " takes no parameter" + form);
@@ -228,8 +243,8 @@ SimRobotOptions WithStart(SimRobotOptions o, std::int64_t start_ns) {
 
 }  // namespace
 
-HilSimulator::HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& config, const drivers::DeviceConfig& devices,
-                           drivers::CountedTransport& link, std::uint64_t trial)
+HilSimulator::HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& config,
+                           const drivers::DeviceConfig& devices, drivers::CountedTransport& link, std::uint64_t trial)
     : world_(world),
       config_(config),
       link_(link),
@@ -237,8 +252,8 @@ HilSimulator::HilSimulator(sim_hil::ReferenceWorld& world, const HilConfig& conf
       bus_(drivers::VirtualBusOptions{.seed = trial + 1}),
       bridge_(bus_.AddPort()),
       camera_(config.camera_segment, sim_hil::CameraConfig{}.model, /*with_rgb=*/true, config.camera_slots),
-      robot_(world, bus_, devices, WithStart(StreamingRobotOptions(config, &camera_, trial), config.lockstep ? 0 : SteadyNs()),
-             nullptr),
+      robot_(world, bus_, devices,
+             WithStart(StreamingRobotOptions(config, &camera_, trial), config.lockstep ? 0 : SteadyNs()), nullptr),
       devices_(devices),
       out_(&link) {
   // The clock segment last: a controller that opens it finds the camera ring there already.
@@ -253,7 +268,8 @@ Eigen::Vector3d HilSimulator::tool_B_m() {
 
 std::vector<std::string> HilSimulator::drive_states() {
   std::vector<std::string> states;
-  for (int i = 0; i < robot_.drives().size(); ++i) states.emplace_back(drivers::Cia402StateName(robot_.drives().drive(i).state()));
+  for (int i = 0; i < robot_.drives().size(); ++i)
+    states.emplace_back(drivers::Cia402StateName(robot_.drives().drive(i).state()));
   return states;
 }
 
@@ -261,8 +277,8 @@ void HilSimulator::SetFaults(const std::vector<SimFault>& faults) {
   std::vector<drivers::CanFault> wire;
   for (const SimFault& f : faults) {
     if (f.node >= robot_.drives().size()) {
-      throw std::invalid_argument("fault " + f.kind + ": drive index " + std::to_string(f.node) + " is not in drives.yaml (0.." +
-                                  std::to_string(robot_.drives().size() - 1) + ")");
+      throw std::invalid_argument("fault " + f.kind + ": drive index " + std::to_string(f.node) +
+                                  " is not in drives.yaml (0.." + std::to_string(robot_.drives().size() - 1) + ")");
     }
     if (f.can) wire.push_back(*f.can);
     events_.push_back(FaultEvent{f.kind});
@@ -327,7 +343,10 @@ void HilSimulator::ApplyFaults(std::int64_t controller_ns) {
     for (std::size_t i = 0; i < faults_.size(); ++i) {
       if (!faults_[i].can) continue;
       const std::string& k = faults_[i].kind;
-      events_[i].acted = k == "can_loss" ? c.lost : k == "can_delay" ? c.delayed : k == "can_reorder" ? c.reordered : c.corrupted;
+      events_[i].acted = k == "can_loss"      ? c.lost
+                         : k == "can_delay"   ? c.delayed
+                         : k == "can_reorder" ? c.reordered
+                                              : c.corrupted;
     }
   }
 }
@@ -414,7 +433,8 @@ void HilSimulator::RunLockstep(const std::atomic<bool>& stop, bool keep_running)
       // Quiet: no request, and (until the silence is established) no keep-alive either: a
       // controller deciding on a held clock still bumps it, a killed one does not.
       const bool quiet = w.request.load(std::memory_order_acquire) == request && w.session.load() == session_ &&
-                         SteadyNs() - before >= timeout && (silent_ || w.controller_alive.load(std::memory_order_relaxed) == alive);
+                         SteadyNs() - before >= timeout &&
+                         (silent_ || w.controller_alive.load(std::memory_order_relaxed) == alive);
       if (quiet && session_started_ && w.controller_finished.load() != session_) {
         // A controller gone quiet mid-session (killed, hung): the drives see its silence as they would.
         if (!silent_) silence_tool_B_m_ = tool_B_m();
@@ -474,9 +494,9 @@ void HilSimulator::RunWallClock(const std::atomic<bool>& stop, double max_s) {
   }
 }
 
-StreamingCell::StreamingCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
-                             const HilConfig& hil, std::uint64_t trial, const rt::CameraObserverConfig& seeing,
-                             const std::string& segment)
+StreamingCell::StreamingCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config,
+                             anytime_mcts::PushPlanner& planner, const HilConfig& hil, std::uint64_t trial,
+                             const rt::CameraObserverConfig& seeing, const std::string& segment)
     : config_([&] {
         config.realtime.fifo_priority = 0;
         config.realtime.lock_memory = false;

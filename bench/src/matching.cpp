@@ -38,8 +38,8 @@ double FootprintIou(const models::Footprint& a, const models::Footprint& b) {
   return uni > 0 ? static_cast<double>(both) / uni : 0.0;
 }
 
-IouMatching MatchByIou(const std::vector<models::Footprint>& estimates_W, const std::vector<models::Footprint>& truths_W,
-                       double min_iou) {
+IouMatching MatchByIou(const std::vector<models::Footprint>& estimates_W,
+                       const std::vector<models::Footprint>& truths_W, double min_iou) {
   const int n_est = static_cast<int>(estimates_W.size()), n_gt = static_cast<int>(truths_W.size());
   std::vector<std::tuple<double, int, int>> pairs;  // (-IoU, estimate, truth): sorts best first
   for (int i = 0; i < n_est; ++i) {

@@ -42,7 +42,8 @@ State Settle(const std::string& name, const sim_hil::Scenario& scenario) {
 std::vector<State> LoadStates(const ModelBenchOptions& opt) {
   std::vector<State> states;
   for (const char* suite : {"vft-hard", "vft-simple"}) {
-    for (const auto& f : sim_hil::SuiteFiles(suite)) states.push_back(Settle(f.filename().string(), sim_hil::LoadScenario(f)));
+    for (const auto& f : sim_hil::SuiteFiles(suite))
+      states.push_back(Settle(f.filename().string(), sim_hil::LoadScenario(f)));
   }
   for (int g = 0; g < opt.generated_scenes; ++g) {
     const std::uint64_t seed = opt.seed + static_cast<std::uint64_t>(g);
@@ -115,7 +116,8 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
     const models::PushModel model(st.planar->scene, opt.params);
     for (std::size_t k = 0; k < pushes[si].size(); ++k) {
       const models::Push& push = pushes[si][k];
-      const PushSample sample = RunPushEnsemble(world, st.start, st.planar, push, ensemble, opt.seed * 100000 + si * 100 + k);
+      const PushSample sample =
+          RunPushEnsemble(world, st.start, st.planar, push, ensemble, opt.seed * 100000 + si * 100 + k);
       if (k < 2) part.after.push_back(sample.after);
       models::PlanarState predicted;
       const models::PushOutcome out = model.Predict(st.planar->state, push, &predicted);
@@ -150,7 +152,9 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
   std::vector<std::pair<const State*, sim_hil::WorldState>> grasp_states;
   for (std::size_t si = 0; si < states.size(); ++si) {
     const AccuracyPart& part = accuracy[si];
-    auto append = [](std::vector<double>& to, const std::vector<double>& from) { to.insert(to.end(), from.begin(), from.end()); };
+    auto append = [](std::vector<double>& to, const std::vector<double>& from) {
+      to.insert(to.end(), from.begin(), from.end());
+    };
     append(pos_single, part.pos_single), append(rot_single, part.rot_single);
     append(pos_chain, part.pos_chain), append(rot_chain, part.rot_chain);
     append(z_pos, part.z_pos), append(z_rot, part.z_rot);
@@ -170,7 +174,9 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
   const int num_ranking = std::min(opt.ranking_states, static_cast<int>(states.size()));
   std::vector<Ranking> ranking(static_cast<std::size_t>(std::max(num_ranking, 0)));
   // Published hard scenes first, then generated ones.
-  auto ranking_state = [&](int r) -> const State& { return states[static_cast<std::size_t>(r < 22 ? r : published + (r - 22))]; };
+  auto ranking_state = [&](int r) -> const State& {
+    return states[static_cast<std::size_t>(r < 22 ? r : published + (r - 22))];
+  };
   ParallelFor(pool, num_ranking, [&](int r) {
     const State& st = ranking_state(r);
     sim_hil::ReferenceWorld world(st.scenario);
@@ -194,7 +200,8 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
     out.candidates = candidates->size;
     out.best = *std::max_element(bullet_score.begin(), bullet_score.end());
     const double worst = *std::min_element(bullet_score.begin(), bullet_score.end());
-    const std::size_t pick = static_cast<std::size_t>(std::max_element(model_score.begin(), model_score.end()) - model_score.begin());
+    const std::size_t pick =
+        static_cast<std::size_t>(std::max_element(model_score.begin(), model_score.end()) - model_score.begin());
     out.picked = bullet_score[pick];
     out.regret = out.best > worst ? (out.best - out.picked) / (out.best - worst) : 0.0;
     out.rho = Spearman(model_score, bullet_score);
@@ -230,11 +237,12 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
     const models::PlanarWorld planar = sim_hil::ObservePlanar(world);
     const int distinct = grasps.config().num_yaws / 2;
     for (int k = 0; k < std::min(distinct, opt.grasp_yaws_per_state); ++k) {
-      const models::Grasp g = grasps.BestForYaw(planar.scene, planar.state,
-                                                planar.state.pose(planar.scene.target).yaw_rad + models::kPi * k / distinct);
+      const models::Grasp g = grasps.BestForYaw(
+          planar.scene, planar.state, planar.state.pose(planar.scene.target).yaw_rad + models::kPi * k / distinct);
       world.Restore(ws);
       const sim_hil::GraspReport report = world.Grasp({g.pose_W.Translation(), g.pose_W.yaw_rad, g.opening_m});
-      executed_in[static_cast<std::size_t>(index)].push_back({g.score >= threshold, report.success, g.score > 0.0 ? g.clearance_m : -1.0});
+      executed_in[static_cast<std::size_t>(index)].push_back(
+          {g.score >= threshold, report.success, g.score > 0.0 ? g.clearance_m : -1.0});
     }
   });
   int g_pos = 0, g_pos_ok = 0, g_ok = 0, g_ok_found = 0, executed = 0;
@@ -323,10 +331,15 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
       }
     }
     const std::string key = std::to_string(size) + "obj";
-    timing[key] = {{"pushes", us.size()}, {"us_p50", Median(us)}, {"us_p99", Percentile(us, 99)},
-                   {"bullet_ms_median", Median(ms)}, {"bullet_samples", ms.size()}};
+    timing[key] = {{"pushes", us.size()},
+                   {"us_p50", Median(us)},
+                   {"us_p99", Percentile(us, 99)},
+                   {"bullet_ms_median", Median(ms)},
+                   {"bullet_samples", ms.size()}};
     if (size == 10) us_p50_10 = Median(us);
-    if (opt.verbose) std::printf("  timing %2d objects: %.2f us p50, %.2f us p99 (Bullet %.1f ms)\n", size, Median(us), Percentile(us, 99), Median(ms));
+    if (opt.verbose)
+      std::printf("  timing %2d objects: %.2f us p50, %.2f us p99 (Bullet %.1f ms)\n", size, Median(us),
+                  Percentile(us, 99), Median(ms));
   }
 
   const double precision = g_pos > 0 ? static_cast<double>(g_pos_ok) / g_pos : std::numeric_limits<double>::quiet_NaN();

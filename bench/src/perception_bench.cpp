@@ -8,8 +8,8 @@
 
 #include "foresight/bench/matching.hpp"
 #include "foresight/bench/retrieval.hpp"
-#include "foresight/bench/summary.hpp"
 #include "foresight/bench/stats.hpp"
+#include "foresight/bench/summary.hpp"
 #include "foresight/models/random.hpp"
 #include "foresight/perception/pipeline.hpp"
 #include "foresight/sim_hil/ground_truth.hpp"
@@ -200,8 +200,8 @@ nlohmann::json RetrievalCost(const PerceptionBenchOptions& opt) {
       truth_rows.push_back(EpisodeRowFromJson(ToJson(truth), "ground truth"));
       seen_rows.push_back(EpisodeRowFromJson(ToJson(seen), "perception"));
       if (opt.verbose) {
-        std::printf("  retrieval %-10s trial %d  actions ground truth %d, perception %d (%s)\n", truth.scene.c_str(), trial,
-                    truth.actions, seen.actions, seen.reason.c_str());
+        std::printf("  retrieval %-10s trial %d  actions ground truth %d, perception %d (%s)\n", truth.scene.c_str(),
+                    trial, truth.actions, seen.actions, seen.reason.c_str());
       }
     }
   }

@@ -85,7 +85,8 @@ nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
     }
     j["pushes_per_s_" + std::to_string(t) + "t"] = static_cast<double>(calls) / seconds;
     j["iterations_per_s_" + std::to_string(t) + "t"] = static_cast<double>(iterations) / seconds;
-    if (opt.verbose) std::printf("  throughput %d thread(s): %.0f model pushes/s\n", t, static_cast<double>(calls) / seconds);
+    if (opt.verbose)
+      std::printf("  throughput %d thread(s): %.0f model pushes/s\n", t, static_cast<double>(calls) / seconds);
   }
   const double p1 = j.value("pushes_per_s_1t", 0.0), p2 = j.value("pushes_per_s_2t", 0.0);
   if (p1 > 0.0 && p2 > 0.0) j["scaling_2t_over_1t"] = p2 / p1;
@@ -108,9 +109,13 @@ nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
         }
       }
       all.insert(all.end(), over.begin(), over.end());
-      by_budget[std::to_string(static_cast<int>(budget)) + "ms"] = {
-          {"p50", Median(over)}, {"p99", Percentile(over, 99)}, {"max", Percentile(over, 100)}, {"samples", over.size()}};
-      if (opt.verbose) std::printf("  overshoot at %4.0f ms: p50 %.3f p99 %.3f max %.3f ms\n", budget, Median(over), Percentile(over, 99), Percentile(over, 100));
+      by_budget[std::to_string(static_cast<int>(budget)) + "ms"] = {{"p50", Median(over)},
+                                                                    {"p99", Percentile(over, 99)},
+                                                                    {"max", Percentile(over, 100)},
+                                                                    {"samples", over.size()}};
+      if (opt.verbose)
+        std::printf("  overshoot at %4.0f ms: p50 %.3f p99 %.3f max %.3f ms\n", budget, Median(over),
+                    Percentile(over, 99), Percentile(over, 100));
     }
     j["overshoot_ms"] = by_budget;
     j["overshoot_ms_p99"] = Percentile(all, 99);
@@ -121,9 +126,12 @@ nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
   // configuration, MCTS by budget and parallel mode.
   const PlannerConfig defaults;
   std::vector<models::PushModel> judges;
-  for (const models::PlanarWorld& s : states) judges.emplace_back(s.scene, opt.params, models::PusherGeometry{}, defaults.model);
+  for (const models::PlanarWorld& s : states)
+    judges.emplace_back(s.scene, opt.params, models::PusherGeometry{}, defaults.model);
   const models::GraspEvaluator decision_grasps(defaults.grasp);
-  auto judged = [&](std::size_t i, const Plan& p) { return JudgedValue(states[i], p, judges[i], decision_grasps, defaults.discount); };
+  auto judged = [&](std::size_t i, const Plan& p) {
+    return JudgedValue(states[i], p, judges[i], decision_grasps, defaults.discount);
+  };
   std::vector<double> greedy_values, vft_values, vft_ms;
   {
     anytime_mcts::GreedyPlanner greedy(defaults, opt.params);
@@ -142,7 +150,9 @@ nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
   j["value_vft150_mean"] = Mean(vft_values);
   j["vft150_ms_median"] = Median(vft_ms);
   j["vft150_ms_max"] = Percentile(vft_ms, 100);
-  if (opt.verbose) std::printf("  greedy value %.3f, vft150 value %.3f in %.1f ms (median)\n", Mean(greedy_values), Mean(vft_values), Median(vft_ms));
+  if (opt.verbose)
+    std::printf("  greedy value %.3f, vft150 value %.3f in %.1f ms (median)\n", Mean(greedy_values), Mean(vft_values),
+                Median(vft_ms));
   for (ParallelMode mode : {ParallelMode::kRootParallel, ParallelMode::kSharedTree}) {
     const std::string name = mode == ParallelMode::kRootParallel ? "root" : "shared";
     PlannerConfig cfg;
@@ -159,12 +169,15 @@ nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
         if (v < greedy_values[i] - 1e-9) below.push_back(names[i]);
       }
       const double ge = 1.0 - static_cast<double>(below.size()) / static_cast<double>(states.size());
-      curve[std::to_string(static_cast<int>(budget)) + "ms"] = {{"value_mean", Mean(values)}, {"ge_greedy_fraction", ge}, {"below_greedy", below}};
+      curve[std::to_string(static_cast<int>(budget)) + "ms"] = {
+          {"value_mean", Mean(values)}, {"ge_greedy_fraction", ge}, {"below_greedy", below}};
       if (mode == ParallelMode::kRootParallel && budget == 100.0) {
         j["value_mcts_100ms_mean"] = Mean(values);
         j["mcts_ge_greedy_fraction"] = ge;
       }
-      if (opt.verbose) std::printf("  %s-parallel MCTS at %4.0f ms: value %.3f, >= greedy on %zu of %zu\n", name.c_str(), budget, Mean(values), states.size() - below.size(), states.size());
+      if (opt.verbose)
+        std::printf("  %s-parallel MCTS at %4.0f ms: value %.3f, >= greedy on %zu of %zu\n", name.c_str(), budget,
+                    Mean(values), states.size() - below.size(), states.size());
     }
     j["value_by_budget_" + name] = curve;
   }

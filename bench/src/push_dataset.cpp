@@ -16,7 +16,8 @@ PushSample RunPushEnsemble(sim_hil::ReferenceWorld& world, const sim_hil::WorldS
   sample.scene_objects = sample.before->state.num_objects;
   for (int r = 0; r < config.runs; ++r) {
     world.Restore(start);
-    if (r > 0) world.PerturbPoses({seed * 1000 + static_cast<std::uint64_t>(r), config.position_sigma_m, config.yaw_sigma_rad});
+    if (r > 0)
+      world.PerturbPoses({seed * 1000 + static_cast<std::uint64_t>(r), config.position_sigma_m, config.yaw_sigma_rad});
     const auto t0 = std::chrono::steady_clock::now();
     const sim_hil::ActionReport report = world.Push(push);
     if (r == 0) {

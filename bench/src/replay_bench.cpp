@@ -2,10 +2,10 @@
 
 #include "foresight/bench/sim_robot.hpp"
 #include "foresight/drivers/device_config.hpp"
+#include "foresight/models/data_files.hpp"
 #include "foresight/rt/robot_config.hpp"
 #include "foresight/rt/run_recorder.hpp"
 #include "foresight/sim_hil/suites.hpp"
-#include "foresight/models/data_files.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -26,9 +26,12 @@ std::string FileText(const std::filesystem::path& path) {
 }  // namespace
 
 RecordedRun RecordControllerEpisode(const sim_hil::Scenario& scenario, int trial, const EpisodeConfig& config,
-                                    const std::optional<sim_hil::CameraConfig>& camera, const std::filesystem::path& path) {
-  sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
-  const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
+                                    const std::optional<sim_hil::CameraConfig>& camera,
+                                    const std::filesystem::path& path) {
+  sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial),
+                                sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
+  const std::unique_ptr<anytime_mcts::PushPlanner> planner =
+      MakeEpisodePlanner(config, static_cast<std::uint64_t>(trial));
   std::optional<rt::CameraObserverConfig> seeing;
   if (camera) seeing = rt::CameraObserverSettings(rt::CameraSourceConfig{}, config.collision_margin_m);
   SimulatedCell cell(world, EpisodeControllerConfig(config), *planner, static_cast<std::uint64_t>(trial) + 1, seeing,
@@ -36,10 +39,11 @@ RecordedRun RecordControllerEpisode(const sim_hil::Scenario& scenario, int trial
   RecordedRun r;
   r.path = path;
   rt::RunRecorder recorder(path);
-  recorder.WriteMetadata("foresight", {{"clock_start_ns", std::to_string(cell.controller().clock().Now().time_since_epoch().count())},
-                                       {"lockstep", "1"},
-                                       {"scenario", scenario.source},
-                                       {"trial", std::to_string(trial)}});
+  recorder.WriteMetadata(
+      "foresight", {{"clock_start_ns", std::to_string(cell.controller().clock().Now().time_since_epoch().count())},
+                    {"lockstep", "1"},
+                    {"scenario", scenario.source},
+                    {"trial", std::to_string(trial)}});
   recorder.WriteMetadata("config", {{"drives.yaml", FileText(models::DataConfigFile("drives.yaml"))}});
   cell.controller().SetRunSink(&recorder);
   r.mission = cell.controller().Run().mission;
@@ -50,7 +54,8 @@ RecordedRun RecordControllerEpisode(const sim_hil::Scenario& scenario, int trial
 }
 
 nlohmann::json RunReplayBench(const ReplayBenchOptions& o) {
-  if (!o.episode.iteration_budget) throw std::invalid_argument("bench replay: an iteration budget is required (bit-identical plans)");
+  if (!o.episode.iteration_budget)
+    throw std::invalid_argument("bench replay: an iteration budget is required (bit-identical plans)");
   std::optional<sim_hil::CameraConfig> camera;
   if (o.perception) {
     camera.emplace();
@@ -68,7 +73,8 @@ nlohmann::json RunReplayBench(const ReplayBenchOptions& o) {
     const RecordedRun rec = RecordControllerEpisode(scenario, o.trial, o.episode, camera, log_path);
     const auto t1 = std::chrono::steady_clock::now();
     const rt::RunLog log = rt::ReadRunLog(log_path);
-    const std::unique_ptr<anytime_mcts::PushPlanner> planner = MakeEpisodePlanner(o.episode, static_cast<std::uint64_t>(o.trial));
+    const std::unique_ptr<anytime_mcts::PushPlanner> planner =
+        MakeEpisodePlanner(o.episode, static_cast<std::uint64_t>(o.trial));
     const rt::ReplayResult r = rt::Replay(log, EpisodeControllerConfig(o.episode), planner.get());
     const auto t2 = std::chrono::steady_clock::now();
     const bool same = r.identical() && rec.can_entries_dropped == 0 && !log.damage;
@@ -82,12 +88,15 @@ nlohmann::json RunReplayBench(const ReplayBenchOptions& o) {
                         {"record_s", std::chrono::duration<double>(t1 - t0).count()},
                         {"replay_s", std::chrono::duration<double>(t2 - t1).count()}};
     if (r.divergence) {
-      s["difference"] = {{"t_ns", r.divergence->t_ns}, {"channel", r.divergence->channel}, {"recorded", r.divergence->expected},
+      s["difference"] = {{"t_ns", r.divergence->t_ns},
+                         {"channel", r.divergence->channel},
+                         {"recorded", r.divergence->expected},
                          {"replayed", r.divergence->actual}};
     }
     if (!r.stopped.empty()) s["stopped"] = r.stopped;
-    std::printf("  %-10s %s  %6zu frames, %d plans, %s after %d action(s), %.1f MB\n", name.c_str(), same ? "identical" : "DIFFERS",
-                r.frames_checked, static_cast<int>(r.plans_checked), rec.mission.reason.c_str(), rec.mission.actions,
+    std::printf("  %-10s %s  %6zu frames, %d plans, %s after %d action(s), %.1f MB\n", name.c_str(),
+                same ? "identical" : "DIFFERS", r.frames_checked, static_cast<int>(r.plans_checked),
+                rec.mission.reason.c_str(), rec.mission.actions,
                 1e-6 * static_cast<double>(std::filesystem::file_size(log_path)));
     std::fflush(stdout);
     if (!o.keep) std::filesystem::remove(log_path);
@@ -95,8 +104,14 @@ nlohmann::json RunReplayBench(const ReplayBenchOptions& o) {
     ++runs;
     scenes.push_back(s);
   }
-  return {{"suite", o.suite}, {"trial", o.trial}, {"iterations", *o.episode.iteration_budget}, {"threads", o.episode.threads},
-          {"observe", o.perception ? "perception" : "ground_truth"}, {"runs", runs}, {"identical", identical}, {"scenes", scenes}};
+  return {{"suite", o.suite},
+          {"trial", o.trial},
+          {"iterations", *o.episode.iteration_budget},
+          {"threads", o.episode.threads},
+          {"observe", o.perception ? "perception" : "ground_truth"},
+          {"runs", runs},
+          {"identical", identical},
+          {"scenes", scenes}};
 }
 
 }  // namespace foresight::bench

@@ -2,18 +2,18 @@
 
 #include "foresight/bench/perception_bench.hpp"
 #include "foresight/bench/stats.hpp"
+#include "foresight/models/random.hpp"
 #include "foresight/perception/pipeline.hpp"
 #include "foresight/rt/decision.hpp"
+#include "foresight/sim_hil/ground_truth.hpp"
 #include "foresight/sim_hil/rgbd_camera.hpp"
 #include "foresight/sim_hil/scene_view.hpp"
-#include "foresight/models/random.hpp"
-#include "foresight/sim_hil/ground_truth.hpp"
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -79,16 +79,17 @@ rt::Observation PerceptionObservation::Observe(std::int64_t not_before_ns) {
   o.world = obs.world;
   for (models::ObjectModel& m : o.world.scene.objects) m = models::WithCollisionMargin(m, impl_->collision_margin_m);
   const int target = o.world.scene.target;
-  o.target_found = obs.status != perception::FrameStatus::kInvalidInput && obs.target_status == perception::TargetStatus::kFound &&
-                   target >= 0 && target < o.world.state.num_objects;
+  o.target_found = obs.status != perception::FrameStatus::kInvalidInput &&
+                   obs.target_status == perception::TargetStatus::kFound && target >= 0 &&
+                   target < o.world.state.num_objects;
   if (!o.target_found) o.problem = obs.message.empty() ? "target not found" : std::string(obs.message.view());
   for (int i = 0; i < obs.num_objects; ++i) o.object_ids.push_back(obs.objects[static_cast<std::size_t>(i)].track_id);
   return o;
 }
 
-const std::vector<std::string> kSettingNames = {"robust_samples",           "robust_pusher_friction", "polish_clearance_mm",
-                                                "sure_clearance_mm",        "prefer_pads_flat",       "search_sure_clearance_mm",
-                                                "near_target_mm",           "root_widening_k"};
+const std::vector<std::string> kSettingNames = {
+    "robust_samples",   "robust_pusher_friction",   "polish_clearance_mm", "sure_clearance_mm",
+    "prefer_pads_flat", "search_sure_clearance_mm", "near_target_mm",      "root_widening_k"};
 
 SettingOverride ParseSettingOverride(const std::string& text) {
   const std::size_t eq = text.find('=');
@@ -123,7 +124,8 @@ void ApplyOverrides(const std::vector<SettingOverride>& overrides, anytime_mcts:
     if (o.name == "polish_clearance_mm") c->polish_clearance_m = o.value / 1000.0;
     if (o.name == "sure_clearance_mm") c->grasp.sure_clearance_m = o.value / 1000.0;
     if (o.name == "prefer_pads_flat") c->grasp.prefer_pads_flat = c->search_grasp.prefer_pads_flat = o.value != 0.0;
-    if (o.name == "search_sure_clearance_mm") c->search_grasp.sure_clearance_m = c->search_grasp.narrow_below_clearance_m = o.value / 1000.0;
+    if (o.name == "search_sure_clearance_mm")
+      c->search_grasp.sure_clearance_m = c->search_grasp.narrow_below_clearance_m = o.value / 1000.0;
     if (o.name == "near_target_mm") {
       c->candidates.target_only_pushes = o.value > 0.0;
       c->candidates.near_target_m = o.value / 1000.0;
@@ -164,7 +166,8 @@ std::string PlannerLabel(const EpisodeConfig& config) {
       }
       return buf + OverridesText(config.overrides);
     case PlannerKind::kGreedy:
-      std::snprintf(buf, sizeof buf, "greedy: every first push on every object, %d thread(s), no deadline", config.threads);
+      std::snprintf(buf, sizeof buf, "greedy: every first push on every object, %d thread(s), no deadline",
+                    config.threads);
       return buf + OverridesText(config.overrides);
     case PlannerKind::kVft150:
       return "published configuration: 150 iterations, depth 4, 1 thread, no deadline";
@@ -214,7 +217,8 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
                          const EpisodeConfig& config, HarnessObserver* source, const ActionHook& hook,
                          anytime_mcts::PushPlanner* planner_override) {
   EpisodeResult r = EpisodeHeader(scenario, suite, trial, config);
-  sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial), sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
+  sim_hil::ReferenceWorld world(scenario, TrialWorldConfig(config, trial),
+                                sim_hil::Perturbation{static_cast<std::uint64_t>(trial)});
   GroundTruthObservation truth(config.observation_position_sigma_m, config.observation_yaw_sigma_rad,
                                static_cast<std::uint64_t>(trial));
   HarnessObserver& observe = source != nullptr ? *source : truth;
@@ -252,9 +256,11 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
     ++r.actions;
     if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
       ++r.grasp_attempts;
-      const sim_hil::GraspReport g = world.Grasp({plan.grasp.pose_W.Translation(), plan.grasp.pose_W.yaw_rad, plan.grasp.opening_m});
-      r.grasp_records.push_back({plan.grasp.pose_W, plan.grasp.score, g.status == sim_hil::ActionStatus::kBlockedOnDescent,
-                                 g.success, g.target_lifted, int(g.contact_left) + int(g.contact_right), g.opening_m});
+      const sim_hil::GraspReport g =
+          world.Grasp({plan.grasp.pose_W.Translation(), plan.grasp.pose_W.yaw_rad, plan.grasp.opening_m});
+      r.grasp_records.push_back({plan.grasp.pose_W, plan.grasp.score,
+                                 g.status == sim_hil::ActionStatus::kBlockedOnDescent, g.success, g.target_lifted,
+                                 int(g.contact_left) + int(g.contact_right), g.opening_m});
       if (g.success) {
         r.lift_poses = g.lifted_poses;
         r.lift_pads = g.lifted_pads;
@@ -312,28 +318,28 @@ nlohmann::json ToJson(const EpisodeResult& r) {
                       {"opening_m", g.opening_m}});
   }
   nlohmann::json j = {{"scene", r.scene},
-          {"suite", r.suite},
-          {"trial", r.trial},
-          {"planner", r.planner},
-          {"label", r.label},
-          {"settings", r.settings},
-          {"budget_ms", r.budget_ms},
-          {"threads", r.threads},
-          {"collision_margin_mm", r.collision_margin_mm},
-          {"actions", r.actions},
-          {"pushes", r.pushes},
-          {"grasp_attempts", r.grasp_attempts},
-          {"grasp_successes", r.grasp_successes},
-          {"success", r.success},
-          {"reason", r.reason},
-          {"observe", r.observe},
-          {"decision_ms", r.decision_ms},
-          {"decision_iterations", r.decision_iterations},
-          {"decision_model_calls", r.decision_model_calls},
-          {"push_records", pushes},
-          {"grasp_records", grasps},
-          {"through", r.through},
-          {"discarded_plans", r.discarded_plans}};
+                      {"suite", r.suite},
+                      {"trial", r.trial},
+                      {"planner", r.planner},
+                      {"label", r.label},
+                      {"settings", r.settings},
+                      {"budget_ms", r.budget_ms},
+                      {"threads", r.threads},
+                      {"collision_margin_mm", r.collision_margin_mm},
+                      {"actions", r.actions},
+                      {"pushes", r.pushes},
+                      {"grasp_attempts", r.grasp_attempts},
+                      {"grasp_successes", r.grasp_successes},
+                      {"success", r.success},
+                      {"reason", r.reason},
+                      {"observe", r.observe},
+                      {"decision_ms", r.decision_ms},
+                      {"decision_iterations", r.decision_iterations},
+                      {"decision_model_calls", r.decision_model_calls},
+                      {"push_records", pushes},
+                      {"grasp_records", grasps},
+                      {"through", r.through},
+                      {"discarded_plans", r.discarded_plans}};
   if (r.through == "controller") {
     j["cycles"] = r.cycles;
     j["overruns"] = r.overruns;
@@ -355,6 +361,5 @@ nlohmann::json ToJson(const EpisodeResult& r) {
   }
   return j;
 }
-
 
 }  // namespace foresight::bench

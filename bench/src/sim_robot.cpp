@@ -14,7 +14,8 @@ namespace foresight::bench {
 
 // The base turned to face +x: nearer q1 = 0 the solution folds the elbow down onto the table,
 // where the safety check refuses every move.
-sim_hil::DriveEmulatorOptions HomeEmulatorOptions(const drivers::DeviceConfig& config, const Eigen::Vector3d& home_B_m) {
+sim_hil::DriveEmulatorOptions HomeEmulatorOptions(const drivers::DeviceConfig& config,
+                                                  const Eigen::Vector3d& home_B_m) {
   const drivers::Ur5eKinematics kinematics(config.arm.tool_length_m);
   drivers::JointVector q_ref, q;
   q_ref << models::kPi, -1.6, 1.6, -1.57, -1.57, 0.0;
@@ -204,7 +205,8 @@ void SimRobot::Stream(std::int64_t t_ns) {
   // latency below the frame period). A fresh noise draw per frame, deterministic in (seed, frame).
   if (t_ns >= next_capture_ns_) {
     if (captured_ns_ < 0) {
-      stream_render_->Post(sim_hil::RenderBodies(world_), models::HashKeys(options_.camera.noise.seed, frames_streamed_));
+      stream_render_->Post(sim_hil::RenderBodies(world_),
+                           models::HashKeys(options_.camera.noise.seed, frames_streamed_));
       captured_ns_ = t_ns;
     }
     ++captures_;
@@ -277,7 +279,8 @@ bool SimRobot::Settled() const {
   for (std::size_t i = 0; i < s.objects.size(); ++i) {
     if (i < s.removed.size() && s.removed[i] != 0) continue;
     if (in_hand && static_cast<int>(i) == world_.target_index()) continue;
-    if (s.objects[i].v_W.norm() >= c.settle_speed_mps || s.objects[i].w_W.norm() >= c.settle_angular_speed_radps) return false;
+    if (s.objects[i].v_W.norm() >= c.settle_speed_mps || s.objects[i].w_W.norm() >= c.settle_angular_speed_radps)
+      return false;
   }
   return true;
 }
@@ -341,15 +344,19 @@ rt::ControllerConfig SimulatedCell::Lockstep(rt::ControllerConfig config) {
   return config;
 }
 
-SimulatedCell::SimulatedCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
-                             std::uint64_t bus_seed, const std::optional<rt::CameraObserverConfig>& camera,
+SimulatedCell::SimulatedCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config,
+                             anytime_mcts::PushPlanner& planner, std::uint64_t bus_seed,
+                             const std::optional<rt::CameraObserverConfig>& camera,
                              const sim_hil::CameraConfig& rendering)
     : config_(Lockstep(std::move(config))),
       bus_(drivers::VirtualBusOptions{.seed = bus_seed}),
       master_(bus_.AddPort()),
       robot_(world, bus_, config_.devices,
-             SimRobotOptions{.home_B_m = config_.mission.home_B_m, .render_frames = camera.has_value(), .camera = rendering}, &clock_),
+             SimRobotOptions{
+                 .home_B_m = config_.mission.home_B_m, .render_frames = camera.has_value(), .camera = rendering},
+             &clock_),
       camera_(camera ? std::make_unique<rt::CameraObserver>(robot_, *camera) : nullptr),
-      controller_(config_, master_, clock_, camera_ ? static_cast<rt::Observer&>(*camera_) : robot_, planner, &robot_, &clock_) {}
+      controller_(config_, master_, clock_, camera_ ? static_cast<rt::Observer&>(*camera_) : robot_, planner, &robot_,
+                  &clock_) {}
 
 }  // namespace foresight::bench

@@ -27,12 +27,20 @@ std::string FaultText(models::RandomStream& r, bool* controller_side) {
   std::snprintf(at, sizeof at, "%.3f", r.Uniform(0.5, 10.0));
   std::snprintf(window, sizeof window, "%s+%.3f", at, r.Uniform(0.2, 3.0));
   const std::string t = at, w = window, axis = std::to_string(r.Below(6));
-  const std::vector<std::pair<std::string, bool>> kinds = {
-      {"can_loss@" + w + ":0.01", false},     {"can_delay@" + w + ":6ms", false},   {"can_reorder@" + w + ":0.05", false},
-      {"can_corrupt@" + w + ":0.01", false},  {"drive_emcy@" + t + ":" + axis, false}, {"heartbeat_loss@" + w + ":" + axis, false},
-      {"encoder_jump@" + t + ":" + axis, false}, {"gripper_stall@" + w, false},     {"gripper_slip@" + w, false},
-      {"camera_dropout@" + w, false},         {"camera_frozen@" + w, false},        {"camera_latency@" + w + ":200", false},
-      {"bus_off@" + w, true},                 {"tx_full@" + w, true}};
+  const std::vector<std::pair<std::string, bool>> kinds = {{"can_loss@" + w + ":0.01", false},
+                                                           {"can_delay@" + w + ":6ms", false},
+                                                           {"can_reorder@" + w + ":0.05", false},
+                                                           {"can_corrupt@" + w + ":0.01", false},
+                                                           {"drive_emcy@" + t + ":" + axis, false},
+                                                           {"heartbeat_loss@" + w + ":" + axis, false},
+                                                           {"encoder_jump@" + t + ":" + axis, false},
+                                                           {"gripper_stall@" + w, false},
+                                                           {"gripper_slip@" + w, false},
+                                                           {"camera_dropout@" + w, false},
+                                                           {"camera_frozen@" + w, false},
+                                                           {"camera_latency@" + w + ":200", false},
+                                                           {"bus_off@" + w, true},
+                                                           {"tx_full@" + w, true}};
   const auto& kind = kinds[r.Below(kinds.size())];
   *controller_side = kind.second;
   return kind.first;
@@ -60,15 +68,16 @@ SoakSetup LoadSetup(const SoakOptions& o) {
   s.robot.controller.realtime.lock_memory = false;
   s.params = models::LoadPushParams(s.robot.push_params_path);
   s.robot.controller.mission.push_params = s.params;
-  s.robot.controller.mission.budget = anytime_mcts::DecisionBudget(anytime_mcts::PlannerKind::kMcts, s.robot.budget_ms, o.iterations, std::nullopt);
+  s.robot.controller.mission.budget =
+      anytime_mcts::DecisionBudget(anytime_mcts::PlannerKind::kMcts, s.robot.budget_ms, o.iterations, std::nullopt);
   return s;
 }
 
 // The controller's side, as `foresight run --lockstep` builds it, until its mission ends.
 rt::MissionResult RunController(const SoakSetup& s, const SoakOptions& o, const std::vector<drivers::CanFault>& faults,
                                 std::uint64_t seed) {
-  const CanLink bus = OpenCanLink("udp:" + std::to_string(o.port_base + 1) + ":127.0.0.1:" + std::to_string(o.port_base),
-                                  0, "", 0);
+  const CanLink bus =
+      OpenCanLink("udp:" + std::to_string(o.port_base + 1) + ":127.0.0.1:" + std::to_string(o.port_base), 0, "", 0);
   rt::VirtualClock clock{rt::TimePoint(rt::Nanoseconds(0))};
   rt::SimLink link(s.hil.clock_segment, *bus.counted, s.devices.bus.CyclePeriodNs(), 30'000'000'000);
   drivers::FaultTransport faulty(*bus.counted, faults, seed);
@@ -105,8 +114,8 @@ SoakEpisode RunEpisode(const SoakSetup& s, const SoakOptions& o, int index) {
   sim_hil::WorldConfig wc;
   wc.collision_margin_m = s.hil.collision_margin_m;
   sim_hil::ReferenceWorld world(scene, wc, sim_hil::Perturbation{e.scene_seed});
-  const CanLink sim_link = OpenCanLink("udp:" + std::to_string(o.port_base) + ":127.0.0.1:" + std::to_string(o.port_base + 1),
-                                       0, "", 0);
+  const CanLink sim_link =
+      OpenCanLink("udp:" + std::to_string(o.port_base) + ":127.0.0.1:" + std::to_string(o.port_base + 1), 0, "", 0);
   HilSimulator sim(world, s.hil, s.devices, *sim_link.counted, e.scene_seed);
   sim.SetFaults(sim_faults);
   const std::atomic<bool> never{false};

@@ -22,7 +22,8 @@ struct Published {
 };
 constexpr Published kPublished[] = {
     {"DIPN greedy (published: learned push model, one step)", "100% | 100% | 2.30", "100% | 98.3% | 4.31"},
-    {"VFT (published: learned model + MCTS on a GPU, ~2 min per decision)", "100% | 100% | 2.00", "100% | 98.8% | 2.45"},
+    {"VFT (published: learned model + MCTS on a GPU, ~2 min per decision)", "100% | 100% | 2.00",
+     "100% | 98.8% | 2.45"},
 };
 
 // Planners in the order the tables list them; others follow alphabetically.
@@ -60,23 +61,23 @@ std::string PlannerKey(const EpisodeRow& e) {
 
 nlohmann::json ToJson(const RetrievalFigures& f) {
   nlohmann::json j = {{"episodes", f.episodes},
-          {"successes", f.successes},
-          {"completion", f.completion},
-          {"completion_ci95", f.completion_ci95},
-          {"grasp_attempts", f.grasp_attempts},
-          {"grasp_successes", f.grasp_successes},
-          {"grasp_success", f.grasp_success},
-          {"grasp_success_ci95", f.grasp_success_ci95},
-          {"actions_mean", f.actions_mean},
-          {"actions_mean_se", f.actions_mean_se},
-          {"actions_per_episode_mean", f.actions_per_episode_mean},
-          {"actions_per_episode_se", f.actions_per_episode_se},
-          {"actions_per_success_mean", f.actions_per_success_mean},
-          {"decisions", f.decisions},
-          {"decisions_over_budget_plus_5ms", f.decisions_over_budget_plus_5ms},
-          {"decision_ms_p50", f.decision_ms_p50},
-          {"decision_ms_p99", f.decision_ms_p99},
-          {"decision_ms_max", f.decision_ms_max}};
+                      {"successes", f.successes},
+                      {"completion", f.completion},
+                      {"completion_ci95", f.completion_ci95},
+                      {"grasp_attempts", f.grasp_attempts},
+                      {"grasp_successes", f.grasp_successes},
+                      {"grasp_success", f.grasp_success},
+                      {"grasp_success_ci95", f.grasp_success_ci95},
+                      {"actions_mean", f.actions_mean},
+                      {"actions_mean_se", f.actions_mean_se},
+                      {"actions_per_episode_mean", f.actions_per_episode_mean},
+                      {"actions_per_episode_se", f.actions_per_episode_se},
+                      {"actions_per_success_mean", f.actions_per_success_mean},
+                      {"decisions", f.decisions},
+                      {"decisions_over_budget_plus_5ms", f.decisions_over_budget_plus_5ms},
+                      {"decision_ms_p50", f.decision_ms_p50},
+                      {"decision_ms_p99", f.decision_ms_p99},
+                      {"decision_ms_max", f.decision_ms_max}};
   if (f.through_controller) {
     j["overruns"] = f.overruns;
     j["safety_refusals"] = f.safety_refusals;
@@ -124,10 +125,11 @@ void Add(Group* g, EpisodeRow row, const std::string& group, const std::string& 
 
 std::string Row(const std::string& label, const RetrievalFigures& f) {
   char buf[512];
-  std::snprintf(buf, sizeof buf, "| %s | %d | %.1f%% (%.1f–%.1f) | %.1f%% | %.2f ± %.2f | %.2f ± %.2f | %.1f / %.1f / %.1f |\n",
-                label.c_str(), f.episodes, 100.0 * f.completion, 100.0 * f.completion_ci95[0], 100.0 * f.completion_ci95[1],
-                100.0 * f.grasp_success, f.actions_mean, f.actions_mean_se, f.actions_per_episode_mean,
-                f.actions_per_episode_se, f.decision_ms_p50, f.decision_ms_p99, f.decision_ms_max);
+  std::snprintf(
+      buf, sizeof buf, "| %s | %d | %.1f%% (%.1f–%.1f) | %.1f%% | %.2f ± %.2f | %.2f ± %.2f | %.1f / %.1f / %.1f |\n",
+      label.c_str(), f.episodes, 100.0 * f.completion, 100.0 * f.completion_ci95[0], 100.0 * f.completion_ci95[1],
+      100.0 * f.grasp_success, f.actions_mean, f.actions_mean_se, f.actions_per_episode_mean, f.actions_per_episode_se,
+      f.decision_ms_p50, f.decision_ms_p99, f.decision_ms_max);
   return buf;
 }
 
@@ -167,8 +169,9 @@ EpisodeRow EpisodeRowFromJson(const nlohmann::json& j, const std::string& where)
   e.decision_ms = Field<std::vector<double>>(j, "decision_ms", where);
   if (e.actions < 0 || e.grasp_attempts < 0 || e.grasp_successes < 0 || e.grasp_successes > e.grasp_attempts ||
       e.grasp_attempts > e.actions) {
-    throw std::runtime_error(where + ": inconsistent counts (actions " + std::to_string(e.actions) + ", grasp attempts " +
-                             std::to_string(e.grasp_attempts) + ", grasp successes " + std::to_string(e.grasp_successes) + ")");
+    throw std::runtime_error(where + ": inconsistent counts (actions " + std::to_string(e.actions) +
+                             ", grasp attempts " + std::to_string(e.grasp_attempts) + ", grasp successes " +
+                             std::to_string(e.grasp_successes) + ")");
   }
   return e;
 }
@@ -201,7 +204,8 @@ RetrievalFigures ComputeFigures(const std::vector<EpisodeRow>& episodes) {
     }
   }
   f.prediction_episodes = static_cast<int>(prediction_mean.size());
-  if (f.prediction_episodes > 0) f.prediction_error_mm_mean = Mean(prediction_mean), f.prediction_error_mm_p90 = Mean(prediction_p90);
+  if (f.prediction_episodes > 0)
+    f.prediction_error_mm_mean = Mean(prediction_mean), f.prediction_error_mm_p90 = Mean(prediction_p90);
   f.completion = f.episodes ? static_cast<double>(f.successes) / f.episodes : 0.0;
   f.completion_ci95 = WilsonInterval95(f.successes, f.episodes);
   f.grasp_success = f.grasp_attempts ? static_cast<double>(f.grasp_successes) / f.grasp_attempts : 0.0;
@@ -246,30 +250,36 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
   }
   nlohmann::json out = {{"suites", nlohmann::json::object()}, {"paired", nlohmann::json::object()}};
   // As [key, definition] pairs, so that no object but a figures row holds a figure's key.
-  out["definitions"] = nlohmann::json::array({
-      {"actions_mean", "all episodes' actions / successful episodes (VFT's evaluation script); SE by the delta method"},
-      {"actions_per_episode_mean", "all episodes' actions / episodes; SE of the mean"},
-      {"completion", "successful episodes / episodes; 95% Wilson interval"},
-      {"cycle_compute_us_p99", "through the controller: the largest per-episode 99th percentile of the control cycle's "
-                               "own work (Read to Write, wall clock)"},
-      {"grasp_success", "grasps that lifted the target / grasp attempts"},
-      {"paired", "a - b over the trials both planners ran (same scene, same trial seed)"},
-      {"prediction_error_mm_mean", "through the controller: per episode, the mean distance (mm) in the table plane "
-                                   "between where the planner's push model put an object after a push and where the "
-                                   "next observation showed it, over every push of the episode and every object the "
-                                   "model moved or that moved (more than 2 mm or 2 degrees), objects the observation "
-                                   "lacked left out; the row's figure is the mean over the episodes that have one"},
-      {"prediction_error_mm_p90", "the 90th percentile (linear interpolation) of the same distances per episode; the "
-                                  "row's figure is the mean over the episodes that have one"},
-      {"standard_errors", "over episodes, the scenes held fixed"}});
+  out["definitions"] = nlohmann::json::array(
+      {{"actions_mean",
+        "all episodes' actions / successful episodes (VFT's evaluation script); SE by the delta method"},
+       {"actions_per_episode_mean", "all episodes' actions / episodes; SE of the mean"},
+       {"completion", "successful episodes / episodes; 95% Wilson interval"},
+       {"cycle_compute_us_p99",
+        "through the controller: the largest per-episode 99th percentile of the control cycle's "
+        "own work (Read to Write, wall clock)"},
+       {"grasp_success", "grasps that lifted the target / grasp attempts"},
+       {"paired", "a - b over the trials both planners ran (same scene, same trial seed)"},
+       {"prediction_error_mm_mean",
+        "through the controller: per episode, the mean distance (mm) in the table plane "
+        "between where the planner's push model put an object after a push and where the "
+        "next observation showed it, over every push of the episode and every object the "
+        "model moved or that moved (more than 2 mm or 2 degrees), objects the observation "
+        "lacked left out; the row's figure is the mean over the episodes that have one"},
+       {"prediction_error_mm_p90",
+        "the 90th percentile (linear interpolation) of the same distances per episode; the "
+        "row's figure is the mean over the episodes that have one"},
+       {"standard_errors", "over episodes, the scenes held fixed"}});
   std::ostringstream md;
   for (const auto& [group, planners] : groups) {
     std::vector<std::string> order;
     for (const auto& [name, g] : planners) order.push_back(name);
-    std::stable_sort(order.begin(), order.end(), [](const std::string& x, const std::string& y) { return PlannerRank(x) < PlannerRank(y); });
+    std::stable_sort(order.begin(), order.end(),
+                     [](const std::string& x, const std::string& y) { return PlannerRank(x) < PlannerRank(y); });
     const EpisodeRow& any = planners.begin()->second.rows.front();
     const std::string role(sim_hil::SuiteRoleName(sim_hil::RoleOf(any.suite)));
-    md << "\n### " << any.suite << ", collision margin " << MarginText(any.collision_margin_mm) << " mm (" << role << " suite)\n\n"
+    md << "\n### " << any.suite << ", collision margin " << MarginText(any.collision_margin_mm) << " mm (" << role
+       << " suite)\n\n"
        << "| method | episodes | completion (95% CI) | grasp success | actions ± SE | actions per episode ± SE | "
           "decision ms median / p99 / max |\n|---|---|---|---|---|---|---|\n";
     for (const std::string& name : order) {
@@ -298,9 +308,10 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
       }
       if (f.prediction_episodes > 0) {
         char line[256];
-        std::snprintf(line, sizeof line,
-                      "| (push model against the world: error %.1f mm mean, %.1f mm p90, over %d episode(s)) | | | | | | |\n",
-                      f.prediction_error_mm_mean, f.prediction_error_mm_p90, f.prediction_episodes);
+        std::snprintf(
+            line, sizeof line,
+            "| (push model against the world: error %.1f mm mean, %.1f mm p90, over %d episode(s)) | | | | | | |\n",
+            f.prediction_error_mm_mean, f.prediction_error_mm_p90, f.prediction_episodes);
         md << line;
       }
     }
@@ -315,12 +326,13 @@ nlohmann::json Summarize(const std::vector<nlohmann::json>& records, std::string
         if (p.pairs == 0) continue;
         out["paired"][group][order[x] + "-" + order[y]] = ToJson(p);
         char line[512];
-        std::snprintf(line, sizeof line,
-                      "\n%s − %s on the same %d trials: actions per episode %+.3f ± %.3f (ratio %.3f ± %.3f), completion "
-                      "%+.1f ± %.1f points\n",
-                      order[x].c_str(), order[y].c_str(), p.pairs, p.actions_per_episode_diff, p.actions_per_episode_diff_se,
-                      p.actions_per_episode_ratio, p.actions_per_episode_ratio_se, 100.0 * p.completion_diff,
-                      100.0 * p.completion_diff_se);
+        std::snprintf(
+            line, sizeof line,
+            "\n%s − %s on the same %d trials: actions per episode %+.3f ± %.3f (ratio %.3f ± %.3f), completion "
+            "%+.1f ± %.1f points\n",
+            order[x].c_str(), order[y].c_str(), p.pairs, p.actions_per_episode_diff, p.actions_per_episode_diff_se,
+            p.actions_per_episode_ratio, p.actions_per_episode_ratio_se, 100.0 * p.completion_diff,
+            100.0 * p.completion_diff_se);
         md << line;
       }
     }

@@ -7,10 +7,14 @@ namespace foresight::drivers {
 
 const char* BusStateName(BusState state) {
   switch (state) {
-    case BusState::kErrorActive: return "error-active";
-    case BusState::kErrorWarning: return "error-warning";
-    case BusState::kErrorPassive: return "error-passive";
-    case BusState::kBusOff: return "bus-off";
+    case BusState::kErrorActive:
+      return "error-active";
+    case BusState::kErrorWarning:
+      return "error-warning";
+    case BusState::kErrorPassive:
+      return "error-passive";
+    case BusState::kBusOff:
+      return "bus-off";
   }
   return "unknown";
 }
@@ -64,7 +68,9 @@ CanFrame MakeBusStateErrorFrame(BusState state, bool restarted) {
   frame.error = true;
   frame.dlc = 8;
   switch (state) {
-    case BusState::kBusOff: frame.id = CAN_ERR_BUSOFF; break;
+    case BusState::kBusOff:
+      frame.id = CAN_ERR_BUSOFF;
+      break;
     case BusState::kErrorPassive:
       frame.id = CAN_ERR_CRTL;
       frame.data[1] = CAN_ERR_CRTL_TX_PASSIVE;

@@ -14,13 +14,20 @@ std::size_t FrameBytes(const CanFrame& f) { return 5 + (f.remote ? 0 : f.dlc); }
 
 const char* CannelloniErrorName(CannelloniError error) {
   switch (error) {
-    case CannelloniError::kNone: return "no error";
-    case CannelloniError::kTooShort: return "packet shorter than the 5-byte header";
-    case CannelloniError::kBadVersion: return "unsupported version (expected 2)";
-    case CannelloniError::kBadOpcode: return "unsupported opcode (expected DATA)";
-    case CannelloniError::kTruncated: return "packet ends inside a frame";
-    case CannelloniError::kBadLength: return "classical frame longer than 8 bytes";
-    case CannelloniError::kTooManyFrames: return "more frames than the receive buffer holds";
+    case CannelloniError::kNone:
+      return "no error";
+    case CannelloniError::kTooShort:
+      return "packet shorter than the 5-byte header";
+    case CannelloniError::kBadVersion:
+      return "unsupported version (expected 2)";
+    case CannelloniError::kBadOpcode:
+      return "unsupported opcode (expected DATA)";
+    case CannelloniError::kTruncated:
+      return "packet ends inside a frame";
+    case CannelloniError::kBadLength:
+      return "classical frame longer than 8 bytes";
+    case CannelloniError::kTooManyFrames:
+      return "more frames than the receive buffer holds";
   }
   return "unknown";
 }

@@ -63,39 +63,66 @@ std::uint8_t ExpeditedSize(std::uint8_t command) {
 bool IsPlainDataFrame(const CanFrame& frame) { return !frame.error && !frame.remote && !frame.extended; }
 
 constexpr PdoObjectInfo kPdoObjects[] = {
-    {"controlword", 0x6040, 0, 16, false},   {"modes_of_operation", 0x6060, 0, 8, true},
+    {"controlword", 0x6040, 0, 16, false},    {"modes_of_operation", 0x6060, 0, 8, true},
     {"target_position", 0x607A, 0, 32, true}, {"max_torque", 0x6072, 0, 16, false},
-    {"statusword", 0x6041, 0, 16, false},    {"modes_of_operation_display", 0x6061, 0, 8, true},
+    {"statusword", 0x6041, 0, 16, false},     {"modes_of_operation_display", 0x6061, 0, 8, true},
     {"position_actual", 0x6064, 0, 32, true}, {"velocity_actual", 0x606C, 0, 32, true},
     {"torque_actual", 0x6077, 0, 16, true},
 };
 
 std::int64_t ReadObject(const DriveProcessData& d, PdoObject o) {
   switch (o) {
-    case PdoObject::kControlword: return d.controlword;
-    case PdoObject::kModesOfOperation: return d.modes_of_operation;
-    case PdoObject::kTargetPosition: return d.target_position;
-    case PdoObject::kMaxTorque: return d.max_torque;
-    case PdoObject::kStatusword: return d.statusword;
-    case PdoObject::kModesOfOperationDisplay: return d.modes_of_operation_display;
-    case PdoObject::kPositionActual: return d.position_actual;
-    case PdoObject::kVelocityActual: return d.velocity_actual;
-    case PdoObject::kTorqueActual: return d.torque_actual;
+    case PdoObject::kControlword:
+      return d.controlword;
+    case PdoObject::kModesOfOperation:
+      return d.modes_of_operation;
+    case PdoObject::kTargetPosition:
+      return d.target_position;
+    case PdoObject::kMaxTorque:
+      return d.max_torque;
+    case PdoObject::kStatusword:
+      return d.statusword;
+    case PdoObject::kModesOfOperationDisplay:
+      return d.modes_of_operation_display;
+    case PdoObject::kPositionActual:
+      return d.position_actual;
+    case PdoObject::kVelocityActual:
+      return d.velocity_actual;
+    case PdoObject::kTorqueActual:
+      return d.torque_actual;
   }
   return 0;
 }
 
 void WriteObject(DriveProcessData& d, PdoObject o, std::uint32_t raw) {
   switch (o) {
-    case PdoObject::kControlword: d.controlword = static_cast<std::uint16_t>(raw); break;
-    case PdoObject::kModesOfOperation: d.modes_of_operation = static_cast<std::int8_t>(raw); break;
-    case PdoObject::kTargetPosition: d.target_position = static_cast<std::int32_t>(raw); break;
-    case PdoObject::kMaxTorque: d.max_torque = static_cast<std::uint16_t>(raw); break;
-    case PdoObject::kStatusword: d.statusword = static_cast<std::uint16_t>(raw); break;
-    case PdoObject::kModesOfOperationDisplay: d.modes_of_operation_display = static_cast<std::int8_t>(raw); break;
-    case PdoObject::kPositionActual: d.position_actual = static_cast<std::int32_t>(raw); break;
-    case PdoObject::kVelocityActual: d.velocity_actual = static_cast<std::int32_t>(raw); break;
-    case PdoObject::kTorqueActual: d.torque_actual = static_cast<std::int16_t>(raw); break;
+    case PdoObject::kControlword:
+      d.controlword = static_cast<std::uint16_t>(raw);
+      break;
+    case PdoObject::kModesOfOperation:
+      d.modes_of_operation = static_cast<std::int8_t>(raw);
+      break;
+    case PdoObject::kTargetPosition:
+      d.target_position = static_cast<std::int32_t>(raw);
+      break;
+    case PdoObject::kMaxTorque:
+      d.max_torque = static_cast<std::uint16_t>(raw);
+      break;
+    case PdoObject::kStatusword:
+      d.statusword = static_cast<std::uint16_t>(raw);
+      break;
+    case PdoObject::kModesOfOperationDisplay:
+      d.modes_of_operation_display = static_cast<std::int8_t>(raw);
+      break;
+    case PdoObject::kPositionActual:
+      d.position_actual = static_cast<std::int32_t>(raw);
+      break;
+    case PdoObject::kVelocityActual:
+      d.velocity_actual = static_cast<std::int32_t>(raw);
+      break;
+    case PdoObject::kTorqueActual:
+      d.torque_actual = static_cast<std::int16_t>(raw);
+      break;
   }
 }
 
@@ -103,10 +130,14 @@ void WriteObject(DriveProcessData& d, PdoObject o, std::uint32_t raw) {
 
 const char* NmtStateName(NmtState state) {
   switch (state) {
-    case NmtState::kBootUp: return "boot-up";
-    case NmtState::kStopped: return "stopped";
-    case NmtState::kOperational: return "operational";
-    case NmtState::kPreOperational: return "pre-operational";
+    case NmtState::kBootUp:
+      return "boot-up";
+    case NmtState::kStopped:
+      return "stopped";
+    case NmtState::kOperational:
+      return "operational";
+    case NmtState::kPreOperational:
+      return "pre-operational";
   }
   return "unknown";
 }
@@ -123,7 +154,8 @@ std::optional<NmtRequest> DecodeNmt(const CanFrame& frame) {
     case NmtCommand::kStop:
     case NmtCommand::kEnterPreOperational:
     case NmtCommand::kResetNode:
-    case NmtCommand::kResetCommunication: return NmtRequest{command, frame.data[1]};
+    case NmtCommand::kResetCommunication:
+      return NmtRequest{command, frame.data[1]};
   }
   return std::nullopt;
 }
@@ -178,62 +210,106 @@ std::optional<Emergency> DecodeEmergency(const CanFrame& frame) {
 const char* EmergencyCodeName(std::uint16_t error_code) {
   // Specific CiA 402 codes first, then the CiA 301 classes by their top digits.
   switch (error_code) {
-    case 0x0000: return "error reset or no error";
-    case 0x8611: return "following error";
-    case 0x8130: return "life guard or heartbeat error";
-    case 0x8110: return "CAN overrun (objects lost)";
-    case 0x8120: return "CAN in error passive mode";
-    case 0x8140: return "recovered from bus-off";
-    case 0x5441: return "drive disabled by external input";
-    default: break;
+    case 0x0000:
+      return "error reset or no error";
+    case 0x8611:
+      return "following error";
+    case 0x8130:
+      return "life guard or heartbeat error";
+    case 0x8110:
+      return "CAN overrun (objects lost)";
+    case 0x8120:
+      return "CAN in error passive mode";
+    case 0x8140:
+      return "recovered from bus-off";
+    case 0x5441:
+      return "drive disabled by external input";
+    default:
+      break;
   }
   switch (error_code >> 12) {
-    case 0x1: return "generic error";
-    case 0x2: return "current";
-    case 0x3: return "voltage";
-    case 0x4: return "temperature";
-    case 0x5: return "device hardware";
-    case 0x6: return "device software";
-    case 0x7: return "additional modules";
-    case 0x8: return "monitoring";
-    case 0x9: return "external error";
-    case 0xF: return (error_code >> 8) == 0xFF ? "device specific" : "additional functions";
-    default: return "unknown error code";
+    case 0x1:
+      return "generic error";
+    case 0x2:
+      return "current";
+    case 0x3:
+      return "voltage";
+    case 0x4:
+      return "temperature";
+    case 0x5:
+      return "device hardware";
+    case 0x6:
+      return "device software";
+    case 0x7:
+      return "additional modules";
+    case 0x8:
+      return "monitoring";
+    case 0x9:
+      return "external error";
+    case 0xF:
+      return (error_code >> 8) == 0xFF ? "device specific" : "additional functions";
+    default:
+      return "unknown error code";
   }
 }
 
 const char* SdoAbortText(std::uint32_t abort_code) {
   switch (abort_code) {
-    case 0x05030000: return "toggle bit not alternated";
-    case 0x05040000: return "SDO protocol timed out";
-    case 0x05040001: return "client/server command specifier not valid or unknown";
-    case 0x05040005: return "out of memory";
-    case 0x06010000: return "unsupported access to an object";
-    case 0x06010001: return "attempt to read a write only object";
-    case 0x06010002: return "attempt to write a read only object";
-    case 0x06020000: return "object does not exist in the object dictionary";
-    case 0x06040041: return "object cannot be mapped to the PDO";
-    case 0x06040042: return "the number and length of the objects to be mapped would exceed PDO length";
-    case 0x06040043: return "general parameter incompatibility";
-    case 0x06040047: return "general internal incompatibility in the device";
-    case 0x06060000: return "access failed due to a hardware error";
-    case 0x06070010: return "data type does not match, length of service parameter does not match";
-    case 0x06070012: return "data type does not match, length of service parameter too high";
-    case 0x06070013: return "data type does not match, length of service parameter too low";
-    case 0x06090011: return "sub-index does not exist";
-    case 0x06090030: return "invalid value for parameter";
-    case 0x06090031: return "value of parameter written too high";
-    case 0x06090032: return "value of parameter written too low";
-    case 0x08000000: return "general error";
-    case 0x08000020: return "data cannot be transferred or stored to the application";
-    case 0x08000021: return "data cannot be transferred or stored to the application because of local control";
-    case 0x08000022: return "data cannot be transferred or stored to the application because of the present device state";
-    default: return "unknown abort code";
+    case 0x05030000:
+      return "toggle bit not alternated";
+    case 0x05040000:
+      return "SDO protocol timed out";
+    case 0x05040001:
+      return "client/server command specifier not valid or unknown";
+    case 0x05040005:
+      return "out of memory";
+    case 0x06010000:
+      return "unsupported access to an object";
+    case 0x06010001:
+      return "attempt to read a write only object";
+    case 0x06010002:
+      return "attempt to write a read only object";
+    case 0x06020000:
+      return "object does not exist in the object dictionary";
+    case 0x06040041:
+      return "object cannot be mapped to the PDO";
+    case 0x06040042:
+      return "the number and length of the objects to be mapped would exceed PDO length";
+    case 0x06040043:
+      return "general parameter incompatibility";
+    case 0x06040047:
+      return "general internal incompatibility in the device";
+    case 0x06060000:
+      return "access failed due to a hardware error";
+    case 0x06070010:
+      return "data type does not match, length of service parameter does not match";
+    case 0x06070012:
+      return "data type does not match, length of service parameter too high";
+    case 0x06070013:
+      return "data type does not match, length of service parameter too low";
+    case 0x06090011:
+      return "sub-index does not exist";
+    case 0x06090030:
+      return "invalid value for parameter";
+    case 0x06090031:
+      return "value of parameter written too high";
+    case 0x06090032:
+      return "value of parameter written too low";
+    case 0x08000000:
+      return "general error";
+    case 0x08000020:
+      return "data cannot be transferred or stored to the application";
+    case 0x08000021:
+      return "data cannot be transferred or stored to the application because of local control";
+    case 0x08000022:
+      return "data cannot be transferred or stored to the application because of the present device state";
+    default:
+      return "unknown abort code";
   }
 }
 
-CanFrame EncodeSdoDownloadRequest(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex,
-                                  std::uint32_t value, std::uint8_t size_bytes) {
+CanFrame EncodeSdoDownloadRequest(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex, std::uint32_t value,
+                                  std::uint8_t size_bytes) {
   const std::uint8_t size = std::clamp<std::uint8_t>(size_bytes, 1, 4);
   const auto command = static_cast<std::uint8_t>(0x23 | ((4 - size) << 2));
   return SdoFrame(kSdoRxBase + node_id, command, index, subindex, MaskToSize(value, size));
@@ -247,8 +323,8 @@ CanFrame EncodeSdoDownloadResponse(std::uint8_t node_id, std::uint16_t index, st
   return SdoFrame(kSdoTxBase + node_id, 0x60, index, subindex, 0);
 }
 
-CanFrame EncodeSdoUploadResponse(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex,
-                                 std::uint32_t value, std::uint8_t size_bytes) {
+CanFrame EncodeSdoUploadResponse(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex, std::uint32_t value,
+                                 std::uint8_t size_bytes) {
   const std::uint8_t size = std::clamp<std::uint8_t>(size_bytes, 1, 4);
   const auto command = static_cast<std::uint8_t>(0x43 | ((4 - size) << 2));
   return SdoFrame(kSdoTxBase + node_id, command, index, subindex, MaskToSize(value, size));
@@ -317,7 +393,8 @@ CanFrame PackPdo(const PdoMapping& mapping, const DriveProcessData& data) {
     const PdoObject object = mapping.entries[static_cast<std::size_t>(i)];
     const auto raw = static_cast<std::uint64_t>(ReadObject(data, object));
     const int bytes = GetPdoObjectInfo(object).bits / 8;
-    for (int b = 0; b < bytes; ++b) f.data[static_cast<std::size_t>(at + b)] = static_cast<std::uint8_t>(raw >> (8 * b));
+    for (int b = 0; b < bytes; ++b)
+      f.data[static_cast<std::size_t>(at + b)] = static_cast<std::uint8_t>(raw >> (8 * b));
     at += bytes;
   }
   f.dlc = static_cast<std::uint8_t>(at);
@@ -331,7 +408,8 @@ bool UnpackPdo(const PdoMapping& mapping, const CanFrame& frame, DriveProcessDat
     const PdoObject object = mapping.entries[static_cast<std::size_t>(i)];
     const int bytes = GetPdoObjectInfo(object).bits / 8;
     std::uint32_t raw = 0;
-    for (int b = 0; b < bytes; ++b) raw |= static_cast<std::uint32_t>(frame.data[static_cast<std::size_t>(at + b)]) << (8 * b);
+    for (int b = 0; b < bytes; ++b)
+      raw |= static_cast<std::uint32_t>(frame.data[static_cast<std::size_t>(at + b)]) << (8 * b);
     WriteObject(data, object, raw);
     at += bytes;
   }

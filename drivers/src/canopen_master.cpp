@@ -12,8 +12,15 @@ CanopenMaster::CanopenMaster(const DeviceConfig& config, CanTransport& transport
   // Route table: every id a configured node sends, resolved once here.
   for (std::size_t i = 0; i < config.nodes.size(); ++i) {
     const NodeConfig& n = config.nodes[i];
-    nodes_.push_back(Node{SdoClient(n.node_id, sdo_timeout_ns), {}, {}, {}, false, 0,
-                          static_cast<std::int64_t>(n.heartbeat_timeout_ms) * 1'000'000, false, false});
+    nodes_.push_back(Node{SdoClient(n.node_id, sdo_timeout_ns),
+                          {},
+                          {},
+                          {},
+                          false,
+                          0,
+                          static_cast<std::int64_t>(n.heartbeat_timeout_ms) * 1'000'000,
+                          false,
+                          false});
     const auto node = static_cast<std::uint8_t>(i);
     for (std::size_t p = 0; p < n.tpdos.size(); ++p) {
       routes_[n.tpdos[p].cob_id] = RouteEntry{Route::kTpdo, node, static_cast<std::uint8_t>(p)};
@@ -24,7 +31,9 @@ CanopenMaster::CanopenMaster(const DeviceConfig& config, CanTransport& transport
   }
 }
 
-void CanopenMaster::AddSdoStep(int node, const SdoStep& step) { nodes_[static_cast<std::size_t>(node)].script.push_back(step); }
+void CanopenMaster::AddSdoStep(int node, const SdoStep& step) {
+  nodes_[static_cast<std::size_t>(node)].script.push_back(step);
+}
 
 void CanopenMaster::StartScript(int node, std::int64_t now_ns) {
   NodeStatus& s = nodes_[static_cast<std::size_t>(node)].status;
@@ -140,7 +149,8 @@ void CanopenMaster::Dispatch(const CanFrame& frame, std::int64_t now_ns) {
       n.sdo.OnFrame(frame);
       return;
     case Route::kNone:
-    case Route::kEStop: return;  // handled before the node lookup
+    case Route::kEStop:
+      return;  // handled before the node lookup
   }
 }
 

@@ -9,14 +9,22 @@ bool Is(std::uint16_t cw, std::uint16_t mask, std::uint16_t value) { return (cw 
 
 const char* Cia402StateName(Cia402State state) {
   switch (state) {
-    case Cia402State::kNotReadyToSwitchOn: return "not ready to switch on";
-    case Cia402State::kSwitchOnDisabled: return "switch on disabled";
-    case Cia402State::kReadyToSwitchOn: return "ready to switch on";
-    case Cia402State::kSwitchedOn: return "switched on";
-    case Cia402State::kOperationEnabled: return "operation enabled";
-    case Cia402State::kQuickStopActive: return "quick stop active";
-    case Cia402State::kFaultReactionActive: return "fault reaction active";
-    case Cia402State::kFault: return "fault";
+    case Cia402State::kNotReadyToSwitchOn:
+      return "not ready to switch on";
+    case Cia402State::kSwitchOnDisabled:
+      return "switch on disabled";
+    case Cia402State::kReadyToSwitchOn:
+      return "ready to switch on";
+    case Cia402State::kSwitchedOn:
+      return "switched on";
+    case Cia402State::kOperationEnabled:
+      return "operation enabled";
+    case Cia402State::kQuickStopActive:
+      return "quick stop active";
+    case Cia402State::kFaultReactionActive:
+      return "fault reaction active";
+    case Cia402State::kFault:
+      return "fault";
   }
   return "unknown";
 }
@@ -38,14 +46,30 @@ Cia402State DecodeStatusword(std::uint16_t sw) {
 std::uint16_t EncodeStatusword(Cia402State state, std::uint16_t extra) {
   std::uint16_t sw = 0;
   switch (state) {
-    case Cia402State::kNotReadyToSwitchOn: sw = 0x0000; break;
-    case Cia402State::kSwitchOnDisabled: sw = 0x0040; break;
-    case Cia402State::kReadyToSwitchOn: sw = 0x0021; break;
-    case Cia402State::kSwitchedOn: sw = 0x0023 | statusword::kVoltageEnabled; break;
-    case Cia402State::kOperationEnabled: sw = 0x0027 | statusword::kVoltageEnabled; break;
-    case Cia402State::kQuickStopActive: sw = 0x0007 | statusword::kVoltageEnabled; break;
-    case Cia402State::kFaultReactionActive: sw = 0x000F | statusword::kVoltageEnabled; break;
-    case Cia402State::kFault: sw = 0x0008; break;
+    case Cia402State::kNotReadyToSwitchOn:
+      sw = 0x0000;
+      break;
+    case Cia402State::kSwitchOnDisabled:
+      sw = 0x0040;
+      break;
+    case Cia402State::kReadyToSwitchOn:
+      sw = 0x0021;
+      break;
+    case Cia402State::kSwitchedOn:
+      sw = 0x0023 | statusword::kVoltageEnabled;
+      break;
+    case Cia402State::kOperationEnabled:
+      sw = 0x0027 | statusword::kVoltageEnabled;
+      break;
+    case Cia402State::kQuickStopActive:
+      sw = 0x0007 | statusword::kVoltageEnabled;
+      break;
+    case Cia402State::kFaultReactionActive:
+      sw = 0x000F | statusword::kVoltageEnabled;
+      break;
+    case Cia402State::kFault:
+      sw = 0x0008;
+      break;
   }
   return static_cast<std::uint16_t>(sw | extra);
 }
@@ -58,32 +82,33 @@ Cia402State NextDeviceState(Cia402State state, std::uint16_t cw, std::uint16_t p
   const bool quick_stop = Is(cw, 0x86, 0x02);
   const bool reset_edge = (cw & 0x80) != 0 && (previous_cw & 0x80) == 0;
   switch (state) {
-    case Cia402State::kNotReadyToSwitchOn: return Cia402State::kSwitchOnDisabled;  // T1
+    case Cia402State::kNotReadyToSwitchOn:
+      return Cia402State::kSwitchOnDisabled;  // T1
     case Cia402State::kSwitchOnDisabled:
       return shutdown ? Cia402State::kReadyToSwitchOn : state;  // T2
     case Cia402State::kReadyToSwitchOn:
-      if (switch_on || enable_operation) return Cia402State::kSwitchedOn;                 // T3
-      if (disable_voltage || quick_stop) return Cia402State::kSwitchOnDisabled;           // T7
+      if (switch_on || enable_operation) return Cia402State::kSwitchedOn;        // T3
+      if (disable_voltage || quick_stop) return Cia402State::kSwitchOnDisabled;  // T7
       return state;
     case Cia402State::kSwitchedOn:
-      if (enable_operation) return Cia402State::kOperationEnabled;                        // T4
-      if (shutdown) return Cia402State::kReadyToSwitchOn;                                 // T6
-      if (disable_voltage || quick_stop) return Cia402State::kSwitchOnDisabled;           // T10
+      if (enable_operation) return Cia402State::kOperationEnabled;               // T4
+      if (shutdown) return Cia402State::kReadyToSwitchOn;                        // T6
+      if (disable_voltage || quick_stop) return Cia402State::kSwitchOnDisabled;  // T10
       return state;
     case Cia402State::kOperationEnabled:
-      if (switch_on) return Cia402State::kSwitchedOn;                                     // T5
-      if (shutdown) return Cia402State::kReadyToSwitchOn;                                 // T8
-      if (disable_voltage) return Cia402State::kSwitchOnDisabled;                         // T9
-      if (quick_stop) return Cia402State::kQuickStopActive;                               // T11
+      if (switch_on) return Cia402State::kSwitchedOn;              // T5
+      if (shutdown) return Cia402State::kReadyToSwitchOn;          // T8
+      if (disable_voltage) return Cia402State::kSwitchOnDisabled;  // T9
+      if (quick_stop) return Cia402State::kQuickStopActive;        // T11
       return state;
     case Cia402State::kQuickStopActive:
-      if (disable_voltage) return Cia402State::kSwitchOnDisabled;                         // T12
-      if (enable_operation) return Cia402State::kOperationEnabled;                        // T16
+      if (disable_voltage) return Cia402State::kSwitchOnDisabled;   // T12
+      if (enable_operation) return Cia402State::kOperationEnabled;  // T16
       return state;
     case Cia402State::kFaultReactionActive:
-      return fault_reaction_done ? Cia402State::kFault : state;                           // T14
+      return fault_reaction_done ? Cia402State::kFault : state;  // T14
     case Cia402State::kFault:
-      return reset_edge ? Cia402State::kSwitchOnDisabled : state;                         // T15
+      return reset_edge ? Cia402State::kSwitchOnDisabled : state;  // T15
   }
   return state;
 }
@@ -107,18 +132,26 @@ std::uint16_t Cia402Drive::Update(std::uint16_t sw) {
   // Walk towards the goal one transition per cycle.
   if (goal_ == Goal::kEnabled) {
     switch (state_) {
-      case Cia402State::kSwitchOnDisabled: return controlword::kShutdown;
-      case Cia402State::kReadyToSwitchOn: return controlword::kSwitchOn;
+      case Cia402State::kSwitchOnDisabled:
+        return controlword::kShutdown;
+      case Cia402State::kReadyToSwitchOn:
+        return controlword::kSwitchOn;
       case Cia402State::kSwitchedOn:
-      case Cia402State::kOperationEnabled: return controlword::kEnableOperation;
-      case Cia402State::kQuickStopActive: return controlword::kDisableVoltage;
-      default: return controlword::kDisableVoltage;
+      case Cia402State::kOperationEnabled:
+        return controlword::kEnableOperation;
+      case Cia402State::kQuickStopActive:
+        return controlword::kDisableVoltage;
+      default:
+        return controlword::kDisableVoltage;
     }
   }
   switch (state_) {
-    case Cia402State::kOperationEnabled: return controlword::kSwitchOn;  // disable operation
-    case Cia402State::kQuickStopActive: return controlword::kDisableVoltage;
-    default: return controlword::kShutdown;  // rest in Ready to Switch On
+    case Cia402State::kOperationEnabled:
+      return controlword::kSwitchOn;  // disable operation
+    case Cia402State::kQuickStopActive:
+      return controlword::kDisableVoltage;
+    default:
+      return controlword::kShutdown;  // rest in Ready to Switch On
   }
 }
 

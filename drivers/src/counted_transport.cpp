@@ -4,7 +4,8 @@
 
 namespace foresight::drivers {
 
-CountedTransport::CountedTransport(CanTransport& inner, int fd, std::size_t capacity) : inner_(inner), fd_(fd), ring_(capacity) {}
+CountedTransport::CountedTransport(CanTransport& inner, int fd, std::size_t capacity)
+    : inner_(inner), fd_(fd), ring_(capacity) {}
 
 bool CountedTransport::Pump() {
   CanFrame f;

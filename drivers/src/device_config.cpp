@@ -24,7 +24,8 @@ std::string Hex(std::uint32_t v) {
 PdoMapping ReadPdo(const Reader& r, const YAML::Node& node, const std::string& path) {
   r.CheckKeys(node, path, {"cob_id", "map"});
   PdoMapping pdo;
-  pdo.cob_id = static_cast<std::uint32_t>(r.Integer(r.Required(node, path, "cob_id"), path + ".cob_id", 0x181, 0x57F, true));
+  pdo.cob_id =
+      static_cast<std::uint32_t>(r.Integer(r.Required(node, path, "cob_id"), path + ".cob_id", 0x181, 0x57F, true));
   const YAML::Node map = r.Required(node, path, "map");
   if (!map.IsSequence() || map.size() == 0) r.Fail(map, path + ".map", "expected a non-empty list of object names");
   int bits = 0;
@@ -79,8 +80,8 @@ NodeConfig ReadNode(const Reader& r, const YAML::Node& node, const std::string& 
   n.heartbeat_timeout_ms = n.heartbeat_period_ms * 5 / 2;
   r.Optional(node, "heartbeat_timeout_ms", [&](const YAML::Node& v) {
     // Loss must be detected before three periods pass, and a late frame must not trip it.
-    n.heartbeat_timeout_ms = static_cast<int>(r.Integer(v, path + ".heartbeat_timeout_ms", n.heartbeat_period_ms + 1,
-                                                        3 * n.heartbeat_period_ms - 1));
+    n.heartbeat_timeout_ms = static_cast<int>(
+        r.Integer(v, path + ".heartbeat_timeout_ms", n.heartbeat_period_ms + 1, 3 * n.heartbeat_period_ms - 1));
   });
   // PDO lists.
   for (const char* key : {"rpdo", "tpdo"}) {
@@ -95,13 +96,16 @@ NodeConfig ReadNode(const Reader& r, const YAML::Node& node, const std::string& 
   if (n.role == NodeRole::kArmAxis) {
     AxisConfig& a = n.axis;
     a.joint = static_cast<int>(r.Integer(r.Required(node, path, "joint"), path + ".joint", 0, kArmJoints - 1));
-    r.Optional(node, "counts_per_rad", [&](const YAML::Node& v) { a.counts_per_rad = r.Number(v, path + ".counts_per_rad", 1.0, 1e8); });
+    r.Optional(node, "counts_per_rad",
+               [&](const YAML::Node& v) { a.counts_per_rad = r.Number(v, path + ".counts_per_rad", 1.0, 1e8); });
     r.Optional(node, "position_limits_rad", [&](const YAML::Node& v) {
       if (!v.IsSequence() || v.size() != 2) r.Fail(v, path + ".position_limits_rad", "expected [min, max]");
       a.min_position_rad = r.Number(v[0], path + ".position_limits_rad[0]", -20.0, 20.0);
       a.max_position_rad = r.Number(v[1], path + ".position_limits_rad[1]", a.min_position_rad, 20.0);
     });
-    r.Optional(node, "max_velocity_rad_s", [&](const YAML::Node& v) { a.max_velocity_rad_s = r.Number(v, path + ".max_velocity_rad_s", 0.01, 10.0); });
+    r.Optional(node, "max_velocity_rad_s", [&](const YAML::Node& v) {
+      a.max_velocity_rad_s = r.Number(v, path + ".max_velocity_rad_s", 0.01, 10.0);
+    });
     r.Optional(node, "max_acceleration_rad_s2", [&](const YAML::Node& v) {
       a.max_acceleration_rad_s2 = r.Number(v, path + ".max_acceleration_rad_s2", 0.01, 100.0);
     });
@@ -110,24 +114,32 @@ NodeConfig ReadNode(const Reader& r, const YAML::Node& node, const std::string& 
     });
   } else {
     GripperConfig& g = n.gripper;
-    r.Optional(node, "counts_per_mm", [&](const YAML::Node& v) { g.counts_per_mm = r.Number(v, path + ".counts_per_mm", 1.0, 1e6); });
-    r.Optional(node, "stroke_mm", [&](const YAML::Node& v) { g.stroke_mm = r.Number(v, path + ".stroke_mm", 1.0, 500.0); });
-    r.Optional(node, "rated_force_n", [&](const YAML::Node& v) { g.rated_force_n = r.Number(v, path + ".rated_force_n", 1.0, 5000.0); });
+    r.Optional(node, "counts_per_mm",
+               [&](const YAML::Node& v) { g.counts_per_mm = r.Number(v, path + ".counts_per_mm", 1.0, 1e6); });
+    r.Optional(node, "stroke_mm",
+               [&](const YAML::Node& v) { g.stroke_mm = r.Number(v, path + ".stroke_mm", 1.0, 500.0); });
+    r.Optional(node, "rated_force_n",
+               [&](const YAML::Node& v) { g.rated_force_n = r.Number(v, path + ".rated_force_n", 1.0, 5000.0); });
     r.Optional(node, "profile_velocity_mm_s", [&](const YAML::Node& v) {
       g.profile_velocity_mm_s = r.Number(v, path + ".profile_velocity_mm_s", 1.0, 1000.0);
     });
-    r.Optional(node, "grasp_margin_mm", [&](const YAML::Node& v) { g.grasp_margin_mm = r.Number(v, path + ".grasp_margin_mm", 0.1, 50.0); });
-    r.Optional(node, "settle_cycles", [&](const YAML::Node& v) { g.settle_cycles = static_cast<int>(r.Integer(v, path + ".settle_cycles", 1, 1000)); });
+    r.Optional(node, "grasp_margin_mm",
+               [&](const YAML::Node& v) { g.grasp_margin_mm = r.Number(v, path + ".grasp_margin_mm", 0.1, 50.0); });
+    r.Optional(node, "settle_cycles", [&](const YAML::Node& v) {
+      g.settle_cycles = static_cast<int>(r.Integer(v, path + ".settle_cycles", 1, 1000));
+    });
   }
   // The objects each role cannot work without.
   const bool gripper = n.role == NodeRole::kGripper;
-  const std::pair<PdoObject, bool> needed[] = {
-      {PdoObject::kControlword, true}, {PdoObject::kTargetPosition, true}, {PdoObject::kStatusword, false},
-      {PdoObject::kPositionActual, false}};
+  const std::pair<PdoObject, bool> needed[] = {{PdoObject::kControlword, true},
+                                               {PdoObject::kTargetPosition, true},
+                                               {PdoObject::kStatusword, false},
+                                               {PdoObject::kPositionActual, false}};
   for (const auto& [object, in_rpdo] : needed) {
     if (!Maps(in_rpdo ? n.rpdos : n.tpdos, object)) {
-      r.Fail(node, path, std::string("role ") + (gripper ? "gripper" : "arm_axis") + " needs '" +
-                             std::string(GetPdoObjectInfo(object).name) + "' mapped in a " + (in_rpdo ? "RPDO" : "TPDO"));
+      r.Fail(node, path,
+             std::string("role ") + (gripper ? "gripper" : "arm_axis") + " needs '" +
+                 std::string(GetPdoObjectInfo(object).name) + "' mapped in a " + (in_rpdo ? "RPDO" : "TPDO"));
     }
   }
   if (gripper && !Maps(n.rpdos, PdoObject::kMaxTorque)) {
@@ -161,8 +173,9 @@ DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view sour
 
   // bus: bitrate, cycle rate, SYNC id, SDO timeout.
   const YAML::Node bus = r.Required(root, "(top level)", "bus");
-  r.CheckKeys(bus, "bus", {"bitrate_bps", "cycle_rate_hz", "sync_cob_id", "sdo_timeout_ms", "master_node_id",
-                           "master_heartbeat_ms", "master_heartbeat_timeout_ms"});
+  r.CheckKeys(bus, "bus",
+              {"bitrate_bps", "cycle_rate_hz", "sync_cob_id", "sdo_timeout_ms", "master_node_id", "master_heartbeat_ms",
+               "master_heartbeat_timeout_ms"});
   r.Optional(bus, "master_node_id", [&](const YAML::Node& v) {
     config.bus.master_node_id = static_cast<std::uint8_t>(r.Integer(v, "bus.master_node_id", 1, 127));
   });
@@ -170,9 +183,11 @@ DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view sour
     config.bus.master_heartbeat_ms = static_cast<int>(r.Integer(v, "bus.master_heartbeat_ms", 1, 1000));
   });
   r.Optional(bus, "master_heartbeat_timeout_ms", [&](const YAML::Node& v) {
-    config.bus.master_heartbeat_timeout_ms = static_cast<int>(r.Integer(v, "bus.master_heartbeat_timeout_ms", 0, 10000));
+    config.bus.master_heartbeat_timeout_ms =
+        static_cast<int>(r.Integer(v, "bus.master_heartbeat_timeout_ms", 0, 10000));
   });
-  config.bus.bitrate_bps = static_cast<double>(r.Integer(r.Required(bus, "bus", "bitrate_bps"), "bus.bitrate_bps", 10000, 1000000));
+  config.bus.bitrate_bps =
+      static_cast<double>(r.Integer(r.Required(bus, "bus", "bitrate_bps"), "bus.bitrate_bps", 10000, 1000000));
   config.bus.cycle_rate_hz = r.Number(r.Required(bus, "bus", "cycle_rate_hz"), "bus.cycle_rate_hz", 1.0, 8000.0);
   r.Optional(bus, "sync_cob_id", [&](const YAML::Node& v) {
     config.bus.sync_cob_id = static_cast<std::uint32_t>(r.Integer(v, "bus.sync_cob_id", 0x001, 0x7FF, true));
@@ -184,7 +199,8 @@ DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view sour
   // arm: tool geometry.
   r.Optional(root, "arm", [&](const YAML::Node& arm) {
     r.CheckKeys(arm, "arm", {"tool_length_m"});
-    r.Optional(arm, "tool_length_m", [&](const YAML::Node& v) { config.arm.tool_length_m = r.Number(v, "arm.tool_length_m", 0.0, 0.5); });
+    r.Optional(arm, "tool_length_m",
+               [&](const YAML::Node& v) { config.arm.tool_length_m = r.Number(v, "arm.tool_length_m", 0.0, 0.5); });
   });
 
   // nodes, then the checks across nodes: unique ids, names and COB-IDs, one axis per joint.
@@ -198,12 +214,15 @@ DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view sour
     for (std::size_t j = 0; j < config.nodes.size(); ++j) {
       const std::string other = "nodes[" + std::to_string(j) + "]";
       if (config.nodes[j].node_id == node.node_id) {
-        r.Fail(nodes[i]["node_id"], path + ".node_id", "node id " + std::to_string(node.node_id) + " already used by " + other);
+        r.Fail(nodes[i]["node_id"], path + ".node_id",
+               "node id " + std::to_string(node.node_id) + " already used by " + other);
       }
-      if (config.nodes[j].name == node.name) r.Fail(nodes[i]["name"], path + ".name", "name '" + node.name + "' already used by " + other);
+      if (config.nodes[j].name == node.name)
+        r.Fail(nodes[i]["name"], path + ".name", "name '" + node.name + "' already used by " + other);
       if (node.role == NodeRole::kArmAxis && config.nodes[j].role == NodeRole::kArmAxis &&
           config.nodes[j].axis.joint == node.axis.joint) {
-        r.Fail(nodes[i]["joint"], path + ".joint", "joint " + std::to_string(node.axis.joint) + " already driven by " + other);
+        r.Fail(nodes[i]["joint"], path + ".joint",
+               "joint " + std::to_string(node.axis.joint) + " already driven by " + other);
       }
       if (node.role == NodeRole::kGripper && config.nodes[j].role == NodeRole::kGripper) {
         r.Fail(nodes[i]["role"], path + ".role", "a second gripper (the first is " + other + ")");
@@ -215,7 +234,8 @@ DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view sour
         const std::string pdo_path = path + "." + key + "[" + std::to_string(k) + "].cob_id";
         const auto [it, inserted] = cob_owner.emplace(pdos[k].cob_id, pdo_path);
         if (!inserted) {
-          r.Fail(nodes[i][key][k]["cob_id"], pdo_path, "COB-ID " + Hex(pdos[k].cob_id) + " already used by " + it->second);
+          r.Fail(nodes[i][key][k]["cob_id"], pdo_path,
+                 "COB-ID " + Hex(pdos[k].cob_id) + " already used by " + it->second);
         }
       }
     }
@@ -230,6 +250,5 @@ DeviceConfig ParseDeviceConfig(std::string_view yaml_text, std::string_view sour
 DeviceConfig LoadDeviceConfig(const std::filesystem::path& path) {
   return ParseDeviceConfig(Reader::ReadFile(path, "device configuration"), path.string());
 }
-
 
 }  // namespace foresight::drivers

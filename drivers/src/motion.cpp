@@ -212,9 +212,11 @@ bool MotionGenerator::StartNext(MotionOutput& out) {
       }
       return StartJointMove(q_goal);
     }
-    case PrimitiveKind::kMoveJoints: return StartJointMove(p.q_rad);
+    case PrimitiveKind::kMoveJoints:
+      return StartJointMove(p.q_rad);
     case PrimitiveKind::kDescend:
-    case PrimitiveKind::kLift: return StartLine(Eigen::Vector3d(p_now.x(), p_now.y(), p.p_BT.z()), speed);
+    case PrimitiveKind::kLift:
+      return StartLine(Eigen::Vector3d(p_now.x(), p_now.y(), p.p_BT.z()), speed);
     case PrimitiveKind::kPushLine: {
       const double push = p.speed_m_s > 0.0 ? std::min(p.speed_m_s, limits_.max_speed_m_s) : limits_.push_speed_m_s;
       return StartLine(Eigen::Vector3d(p.p_BT.x(), p.p_BT.y(), p_now.z()), push);
@@ -236,7 +238,8 @@ MotionOutput MotionGenerator::Step(bool gripper_moving) {
   MotionOutput out;
   if (segment_ == Segment::kNone && error_ == MotionError::kNone) StartNext(out);
   switch (segment_) {
-    case Segment::kNone: break;
+    case Segment::kNone:
+      break;
     case Segment::kJoint: {
       t_s_ += dt_s_;
       const double s = distance_ > 0.0 ? TrapezoidPosition(t_s_, distance_, v_max_, a_max_) : 1.0;

@@ -31,31 +31,50 @@ bool IsRunning(LifecycleState s) {
 
 const char* LifecycleStateName(LifecycleState state) {
   switch (state) {
-    case LifecycleState::kUnconfigured: return "unconfigured";
-    case LifecycleState::kConfiguring: return "configuring";
-    case LifecycleState::kInactive: return "inactive";
-    case LifecycleState::kActivating: return "activating";
-    case LifecycleState::kActive: return "active";
-    case LifecycleState::kDeactivating: return "deactivating";
-    case LifecycleState::kError: return "error";
+    case LifecycleState::kUnconfigured:
+      return "unconfigured";
+    case LifecycleState::kConfiguring:
+      return "configuring";
+    case LifecycleState::kInactive:
+      return "inactive";
+    case LifecycleState::kActivating:
+      return "activating";
+    case LifecycleState::kActive:
+      return "active";
+    case LifecycleState::kDeactivating:
+      return "deactivating";
+    case LifecycleState::kError:
+      return "error";
   }
   return "unknown";
 }
 
 const char* FaultReasonName(FaultReason reason) {
   switch (reason) {
-    case FaultReason::kNone: return "no fault";
-    case FaultReason::kHeartbeatLost: return "heartbeat lost";
-    case FaultReason::kEmergency: return "emergency";
-    case FaultReason::kDriveFault: return "drive fault";
-    case FaultReason::kSdoFailed: return "SDO failed";
-    case FaultReason::kPdoTimeout: return "TPDO timeout";
-    case FaultReason::kUnexpectedBoot: return "unexpected boot-up";
-    case FaultReason::kNotOperational: return "not operational";
-    case FaultReason::kBusOff: return "bus-off";
-    case FaultReason::kSetPointJump: return "set point jump";
-    case FaultReason::kDependency: return "stopped by a dependency";
-    case FaultReason::kEncoderFault: return "encoder fault";
+    case FaultReason::kNone:
+      return "no fault";
+    case FaultReason::kHeartbeatLost:
+      return "heartbeat lost";
+    case FaultReason::kEmergency:
+      return "emergency";
+    case FaultReason::kDriveFault:
+      return "drive fault";
+    case FaultReason::kSdoFailed:
+      return "SDO failed";
+    case FaultReason::kPdoTimeout:
+      return "TPDO timeout";
+    case FaultReason::kUnexpectedBoot:
+      return "unexpected boot-up";
+    case FaultReason::kNotOperational:
+      return "not operational";
+    case FaultReason::kBusOff:
+      return "bus-off";
+    case FaultReason::kSetPointJump:
+      return "set point jump";
+    case FaultReason::kDependency:
+      return "stopped by a dependency";
+    case FaultReason::kEncoderFault:
+      return "encoder fault";
   }
   return "unknown";
 }
@@ -73,18 +92,24 @@ RobotHardware::RobotHardware(const DeviceConfig& config, CanTransport& transport
     const NodeConfig& n = config.nodes[i];
     const int node = static_cast<int>(i);
     master_.AddSdoStep(node, SdoStep{kDeviceType, 0, kCia402Profile, 4, true, 0xFFFF});
-    master_.AddSdoStep(node, SdoStep{kProducerHeartbeatTime, 0, static_cast<std::uint32_t>(n.heartbeat_period_ms), 2, false, 0});
+    master_.AddSdoStep(
+        node, SdoStep{kProducerHeartbeatTime, 0, static_cast<std::uint32_t>(n.heartbeat_period_ms), 2, false, 0});
     // The drive watches the controller's heartbeat: (node id << 16) | consumer time in ms.
     const std::uint32_t consumer = (static_cast<std::uint32_t>(config.bus.master_node_id) << 16) |
                                    static_cast<std::uint32_t>(config.bus.master_heartbeat_timeout_ms);
-    if (config.bus.master_heartbeat_timeout_ms > 0) master_.AddSdoStep(node, SdoStep{kConsumerHeartbeatTime, 1, consumer, 4, false, 0});
+    if (config.bus.master_heartbeat_timeout_ms > 0)
+      master_.AddSdoStep(node, SdoStep{kConsumerHeartbeatTime, 1, consumer, 4, false, 0});
     if (n.role == NodeRole::kArmAxis) {
-      master_.AddSdoStep(node, SdoStep{kModesOfOperation, 0, static_cast<std::uint8_t>(kModeCyclicSynchronousPosition), 1, false, 0});
-      const auto window = static_cast<std::uint32_t>(std::lround(n.axis.following_error_limit_rad * n.axis.counts_per_rad));
+      master_.AddSdoStep(
+          node, SdoStep{kModesOfOperation, 0, static_cast<std::uint8_t>(kModeCyclicSynchronousPosition), 1, false, 0});
+      const auto window =
+          static_cast<std::uint32_t>(std::lround(n.axis.following_error_limit_rad * n.axis.counts_per_rad));
       master_.AddSdoStep(node, SdoStep{kFollowingErrorWindow, 0, window, 4, false, 0});
     } else {
-      master_.AddSdoStep(node, SdoStep{kModesOfOperation, 0, static_cast<std::uint8_t>(kModeProfilePosition), 1, false, 0});
-      const auto velocity = static_cast<std::uint32_t>(std::lround(n.gripper.profile_velocity_mm_s * n.gripper.counts_per_mm));
+      master_.AddSdoStep(node,
+                         SdoStep{kModesOfOperation, 0, static_cast<std::uint8_t>(kModeProfilePosition), 1, false, 0});
+      const auto velocity =
+          static_cast<std::uint32_t>(std::lround(n.gripper.profile_velocity_mm_s * n.gripper.counts_per_mm));
       master_.AddSdoStep(node, SdoStep{kProfileVelocity, 0, velocity, 4, false, 0});
     }
   }
@@ -166,7 +191,8 @@ void RobotHardware::StopArm(int cause_node, std::int64_t now_ns) {
   for (int i = 0; i < static_cast<int>(devices_.size()); ++i) {
     Device& d = devices_[static_cast<std::size_t>(i)];
     if (i != cause_node && d.state != LifecycleState::kError && d.fault.reason == FaultReason::kNone) {
-      d.fault = FaultRecord{FaultReason::kDependency, i, cause_node < 0 ? kArmCause : static_cast<std::uint32_t>(cause_node), now_ns};
+      d.fault = FaultRecord{FaultReason::kDependency, i,
+                            cause_node < 0 ? kArmCause : static_cast<std::uint32_t>(cause_node), now_ns};
     }
   }
 }
@@ -190,7 +216,8 @@ void RobotHardware::CheckEncoder(int node, std::int64_t now_ns) {
   }
   // Out of reach: set aside (the last plausible sample stands); a run of them is the encoder.
   ++samples_set_aside_;
-  if (++d.implausible_run >= kEncoderRun) Fail(node, FaultReason::kEncoderFault, static_cast<std::uint32_t>(d.implausible_run), now_ns);
+  if (++d.implausible_run >= kEncoderRun)
+    Fail(node, FaultReason::kEncoderFault, static_cast<std::uint32_t>(d.implausible_run), now_ns);
 }
 
 void RobotHardware::CheckNode(int node, std::int64_t now_ns) {
@@ -200,7 +227,8 @@ void RobotHardware::CheckNode(int node, std::int64_t now_ns) {
   if ((s.faults & node_fault::kSdoFailed) != 0) return Fail(node, FaultReason::kSdoFailed, s.sdo_abort_code, now_ns);
   if ((s.faults & node_fault::kHeartbeatLost) != 0) return Fail(node, FaultReason::kHeartbeatLost, 0, now_ns);
   if ((s.faults & node_fault::kUnexpectedBoot) != 0) return Fail(node, FaultReason::kUnexpectedBoot, 0, now_ns);
-  if ((s.faults & node_fault::kEmergency) != 0) return Fail(node, FaultReason::kEmergency, s.last_emcy.error_code, now_ns);
+  if ((s.faults & node_fault::kEmergency) != 0)
+    return Fail(node, FaultReason::kEmergency, s.last_emcy.error_code, now_ns);
   if ((s.faults & node_fault::kPdoTimeout) != 0) return Fail(node, FaultReason::kPdoTimeout, 0, now_ns);
   if (!IsRunning(d.state)) return;
   if (d.drive.faulted()) {
@@ -218,7 +246,8 @@ HardwareStatus RobotHardware::Read(std::int64_t now_ns) {
   if (master_.bus_off()) {
     if (first_fault_.reason == FaultReason::kNone) first_fault_ = FaultRecord{FaultReason::kBusOff, -1, 0, now_ns};
     for (int i = 0; i < static_cast<int>(devices_.size()); ++i) {
-      if (devices_[static_cast<std::size_t>(i)].state != LifecycleState::kUnconfigured) Fail(i, FaultReason::kBusOff, 0, now_ns);
+      if (devices_[static_cast<std::size_t>(i)].state != LifecycleState::kUnconfigured)
+        Fail(i, FaultReason::kBusOff, 0, now_ns);
     }
   }
   for (int i = 0; i < static_cast<int>(devices_.size()); ++i) {
@@ -226,7 +255,8 @@ HardwareStatus RobotHardware::Read(std::int64_t now_ns) {
     if (d.state == LifecycleState::kUnconfigured || d.state == LifecycleState::kError) continue;
     d.drive.Observe(master_.data(i).statusword);
     CheckNode(i, now_ns);
-    if (config_.nodes[static_cast<std::size_t>(i)].role == NodeRole::kArmAxis && d.state != LifecycleState::kError) CheckEncoder(i, now_ns);
+    if (config_.nodes[static_cast<std::size_t>(i)].role == NodeRole::kArmAxis && d.state != LifecycleState::kError)
+      CheckEncoder(i, now_ns);
     const NodeStatus& s = master_.status(i);
     switch (d.state) {
       case LifecycleState::kConfiguring:
@@ -253,7 +283,8 @@ HardwareStatus RobotHardware::Read(std::int64_t now_ns) {
       case LifecycleState::kDeactivating:
         if (!d.drive.enabled()) d.state = LifecycleState::kInactive;
         break;
-      default: break;
+      default:
+        break;
     }
   }
   // After Recover(), the arm runs again once every device is active.
@@ -360,7 +391,8 @@ JointVector RobotHardware::arm_positions_rad() const {
 
 JointVector RobotHardware::arm_commanded_rad() const {
   JointVector q;
-  for (int j = 0; j < kArmJoints; ++j) q[j] = devices_[static_cast<std::size_t>(axis_node_[static_cast<std::size_t>(j)])].commanded;
+  for (int j = 0; j < kArmJoints; ++j)
+    q[j] = devices_[static_cast<std::size_t>(axis_node_[static_cast<std::size_t>(j)])].commanded;
   return q;
 }
 
@@ -374,7 +406,8 @@ std::string RobotHardware::DescribeFault(const FaultRecord& fault) const {
     where = "arm";
   }
   switch (fault.reason) {
-    case FaultReason::kNone: return "no fault";
+    case FaultReason::kNone:
+      return "no fault";
     case FaultReason::kHeartbeatLost:
       std::snprintf(buffer, sizeof buffer, "heartbeat lost (silent for more than %d ms)",
                     config_.nodes[static_cast<std::size_t>(fault.node)].heartbeat_timeout_ms);
@@ -405,7 +438,8 @@ std::string RobotHardware::DescribeFault(const FaultRecord& fault) const {
       std::snprintf(buffer, sizeof buffer, "set point jump on joint %u (rejected, arm holding)", fault.code);
       break;
     case FaultReason::kEncoderFault:
-      std::snprintf(buffer, sizeof buffer, "encoder fault: %u position samples in a row out of the axis's reach", fault.code);
+      std::snprintf(buffer, sizeof buffer, "encoder fault: %u position samples in a row out of the axis's reach",
+                    fault.code);
       break;
     case FaultReason::kDependency: {
       if (fault.code == kArmCause) {
@@ -416,7 +450,9 @@ std::string RobotHardware::DescribeFault(const FaultRecord& fault) const {
       }
       break;
     }
-    default: std::snprintf(buffer, sizeof buffer, "%s", FaultReasonName(fault.reason)); break;
+    default:
+      std::snprintf(buffer, sizeof buffer, "%s", FaultReasonName(fault.reason));
+      break;
   }
   return where + ": " + buffer;
 }

@@ -4,11 +4,16 @@ namespace foresight::drivers {
 
 const char* SdoStatusName(SdoStatus status) {
   switch (status) {
-    case SdoStatus::kIdle: return "idle";
-    case SdoStatus::kPending: return "pending";
-    case SdoStatus::kDone: return "done";
-    case SdoStatus::kAborted: return "aborted";
-    case SdoStatus::kTimeout: return "timeout";
+    case SdoStatus::kIdle:
+      return "idle";
+    case SdoStatus::kPending:
+      return "pending";
+    case SdoStatus::kDone:
+      return "done";
+    case SdoStatus::kAborted:
+      return "aborted";
+    case SdoStatus::kTimeout:
+      return "timeout";
   }
   return "unknown";
 }

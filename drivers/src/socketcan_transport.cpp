@@ -49,7 +49,9 @@ SocketCanTransport::SocketCanTransport(const SocketCanOptions& options)
                              std::to_string(IFNAMSIZ - 1) + " characters");
   }
   fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
-  if (fd_ < 0) Throw(interface_, "socket(PF_CAN, SOCK_RAW, CAN_RAW) failed (is the can and can-raw kernel support loaded?)", errno);
+  if (fd_ < 0)
+    Throw(interface_, "socket(PF_CAN, SOCK_RAW, CAN_RAW) failed (is the can and can-raw kernel support loaded?)",
+          errno);
   try {
     // Filters, error mask, own-message echo, drop counting, buffer size; then bind.
     if (!options.filters.empty()) {
@@ -69,11 +71,13 @@ SocketCanTransport::SocketCanTransport(const SocketCanOptions& options)
       Throw(interface_, "setsockopt(CAN_RAW_RECV_OWN_MSGS)", errno);
     }
     const int one = 1;
-    if (::setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) Throw(interface_, "setsockopt(SO_RXQ_OVFL)", errno);
+    if (::setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0)
+      Throw(interface_, "setsockopt(SO_RXQ_OVFL)", errno);
     // The kernel's receive time of each frame (in CLOCK_REALTIME; Receive converts it).
-    if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) != 0) Throw(interface_, "setsockopt(SO_TIMESTAMPNS)", errno);
-    if (options.receive_buffer_bytes > 0 &&
-        ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes, sizeof options.receive_buffer_bytes) != 0) {
+    if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) != 0)
+      Throw(interface_, "setsockopt(SO_TIMESTAMPNS)", errno);
+    if (options.receive_buffer_bytes > 0 && ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes,
+                                                         sizeof options.receive_buffer_bytes) != 0) {
       Throw(interface_, "setsockopt(SO_RCVBUF)", errno);
     }
     const unsigned index = ::if_nametoindex(options.interface.c_str());

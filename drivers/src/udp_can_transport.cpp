@@ -54,8 +54,8 @@ UdpCanTransport::~UdpCanTransport() {
 bool UdpCanTransport::SendBatch() {
   if (batch_.empty()) return true;
   const std::size_t size = EncodeCannelloni(batch_, tx_sequence_, tx_buffer_);
-  const ssize_t n = ::sendto(fd_, tx_buffer_.data(), size, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&remote_),
-                             sizeof remote_);
+  const ssize_t n =
+      ::sendto(fd_, tx_buffer_.data(), size, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&remote_), sizeof remote_);
   if (n != static_cast<ssize_t>(size)) {
     stats_.last_errno = n < 0 ? errno : EIO;
     // Pushing back keeps the batch for the next Flush; any other failure loses it (counted).

@@ -28,7 +28,9 @@ double Wrap(double a) {
 }  // namespace
 
 Ur5eKinematics::Ur5eKinematics(double tool_length_m)
-    : tool_length_m_(tool_length_m), min_rad_(JointVector::Constant(-2.0 * kPi)), max_rad_(JointVector::Constant(2.0 * kPi)) {}
+    : tool_length_m_(tool_length_m),
+      min_rad_(JointVector::Constant(-2.0 * kPi)),
+      max_rad_(JointVector::Constant(2.0 * kPi)) {}
 
 void Ur5eKinematics::SetJointLimits(const JointVector& min_rad, const JointVector& max_rad) {
   min_rad_ = min_rad;

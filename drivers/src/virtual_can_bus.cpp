@@ -62,7 +62,8 @@ VirtualCanBus::VirtualCanBus(const VirtualBusOptions& options) : options_(option
 VirtualCanBus::~VirtualCanBus() = default;
 
 VirtualCanPort& VirtualCanBus::AddPort() {
-  ports_.push_back(std::unique_ptr<VirtualCanPort>(new VirtualCanPort(*this, static_cast<int>(ports_.size()), options_)));
+  ports_.push_back(
+      std::unique_ptr<VirtualCanPort>(new VirtualCanPort(*this, static_cast<int>(ports_.size()), options_)));
   return *ports_.back();
 }
 

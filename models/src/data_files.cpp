@@ -41,7 +41,8 @@ std::vector<DataRoot> DataSearchPath() {
   if (const char* env = std::getenv("FORESIGHT_DATA_DIR"); env != nullptr && *env != '\0') {
     path.push_back(Installed(env, "FORESIGHT_DATA_DIR"));
   }
-  if (const std::filesystem::path dir = InstallDataDir(); !dir.empty()) path.push_back(Installed(dir, "install prefix"));
+  if (const std::filesystem::path dir = InstallDataDir(); !dir.empty())
+    path.push_back(Installed(dir, "install prefix"));
   const std::filesystem::path source = FORESIGHT_SOURCE_DIR;
   path.push_back({source / "config", source / "sim_hil" / "scenarios", "build tree"});
   return path;

@@ -77,9 +77,8 @@ ConvexPolygon ConvexPolygon::Hull(std::span<const Vec2> points) {
   std::array<Vec2, kMaxPoints> pts{};
   const std::size_t n = std::min(points.size(), kMaxPoints);
   std::copy_n(points.begin(), n, pts.begin());
-  std::sort(pts.begin(), pts.begin() + static_cast<std::ptrdiff_t>(n), [](const Vec2& a, const Vec2& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
+  std::sort(pts.begin(), pts.begin() + static_cast<std::ptrdiff_t>(n),
+            [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
   std::array<Vec2, 2 * kMaxPoints> hull{};
   std::size_t k = 0;
   constexpr double kCollinear = 1e-12;

@@ -89,8 +89,8 @@ Hold HoldOnSide(const GraspConfig& config, const ConvexPolygon& p, const Vec2& o
       const Vec2 a = (p[v] - p[(v + n - 1) % n]).normalized(), b = (p[(v + 1) % n] - p[v]).normalized();
       return std::acos(std::clamp(-a.dot(b), -1.0, 1.0)) >= config.curved_corner_angle_rad;
     };
-    const bool borders_curve = (in.norm() < config.min_face_length_m && blunt(j)) ||
-                               (out.norm() < config.min_face_length_m && blunt(k));
+    const bool borders_curve =
+        (in.norm() < config.min_face_length_m && blunt(j)) || (out.norm() < config.min_face_length_m && blunt(k));
     return borders_curve ? Hold::kNone : Hold::kCorner;
   }
   const Vec2 b(-u.y(), u.x());
@@ -129,7 +129,7 @@ namespace {
 struct Placed {
   Footprint target;
   Vec2 target_centroid = Vec2::Zero();  // area centroid, world frame
-  bool round_target = false;  // a cylinder: pads off its centre line let it slip (Bullet)
+  bool round_target = false;            // a cylinder: pads off its centre line let it slip (Bullet)
   std::array<Footprint, kMaxObjects> others;
   std::array<Vec2, kMaxObjects> center;
   std::array<double, kMaxObjects> radius;

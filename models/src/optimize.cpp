@@ -51,8 +51,10 @@ MinimizeResult NelderMead(const std::function<double(const std::vector<double>&)
     if (fr < vals[best]) {
       const std::vector<double> expanded = along(-2.0);
       const double fe = eval(expanded);
-      if (fe < fr) pts[worst] = expanded, vals[worst] = fe;
-      else pts[worst] = reflected, vals[worst] = fr;
+      if (fe < fr)
+        pts[worst] = expanded, vals[worst] = fe;
+      else
+        pts[worst] = reflected, vals[worst] = fr;
     } else if (fr < vals[second]) {
       pts[worst] = reflected, vals[worst] = fr;
     } else {

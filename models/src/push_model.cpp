@@ -108,7 +108,8 @@ int Collide(const PolyView& a, const PolyView& b, double margin, ContactPoint ou
   double d1 = (v1 - r1).dot(t), d2 = (v2 - r1).dot(t);
   if ((d1 < lo && d2 < lo) || (d1 > hi && d2 > hi)) {
     // Incident edge beside the face: fall back to its vertex nearest the face.
-    const Vec2 v = (d1 < lo ? std::abs(d1 - lo) : std::abs(d1 - hi)) < (d2 < lo ? std::abs(d2 - lo) : std::abs(d2 - hi)) ? v1 : v2;
+    const Vec2 v =
+        (d1 < lo ? std::abs(d1 - lo) : std::abs(d1 - hi)) < (d2 < lo ? std::abs(d2 - lo) : std::abs(d2 - hi)) ? v1 : v2;
     v1 = v2 = v;
     d1 = d2 = std::clamp((v - r1).dot(t), lo, hi);
   }
@@ -194,18 +195,18 @@ Vec2 FootprintCentroid(const Footprint& f) {
 // Plain aggregate (no default member values): arrays of them are scratch that Predict fills,
 // so declaring one costs nothing.
 struct Contact {
-  int a, b;                 // body slots (a may be the pusher's slot)
-  bool pusher;              // a is the pusher
-  std::uint32_t key;        // identifies the feature pair across steps (for warm starting)
-  Vec2 n;                   // from a to b
-  Vec2 p;                   // contact point, world
-  double gap;               // separation now; the step may close it but not go below zero
+  int a, b;           // body slots (a may be the pusher's slot)
+  bool pusher;        // a is the pusher
+  std::uint32_t key;  // identifies the feature pair across steps (for warm starting)
+  Vec2 n;             // from a to b
+  Vec2 p;             // contact point, world
+  double gap;         // separation now; the step may close it but not go below zero
   double mu;
   double ra_n, ra_t, rb_n, rb_t;  // (p - cop) x n and x t for both bodies
-  double k_n, k_t;          // effective compliances
+  double k_n, k_t;                // effective compliances
   double lambda_n, lambda_t;
-  bool active;              // active-set solver: normal constraint holds with equality
-  std::int8_t slide;        // active-set solver: 0 sticking, +1/-1 friction at +/- mu * lambda_n
+  bool active;        // active-set solver: normal constraint holds with equality
+  std::int8_t slide;  // active-set solver: 0 sticking, +1/-1 friction at +/- mu * lambda_n
 };
 
 // Exact solve of the contact problem of one step (a linear complementarity problem with
@@ -259,8 +260,8 @@ bool SolveDense(double* K, double* rhs, int n) {
   return true;
 }
 
-bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double* inv_wc2, double step_m,
-                    int max_pivots, Vec2* dp, double* dth) {
+bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double* inv_wc2, double step_m, int max_pivots,
+                    Vec2* dp, double* dth) {
   constexpr double kRegularisation = 1e-10;
   std::array<int, kMaxActiveRows> var_contact;
   std::array<bool, kMaxActiveRows> var_tangent;
@@ -285,7 +286,8 @@ bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double*
   for (int pivot = 0; pivot <= max_pivots; ++pivot) {
     std::uint64_t hash = 14695981039346656037ull;  // FNV-1a over each contact's state
     for (int c = 0; c < m; ++c) {
-      hash = (hash ^ static_cast<std::uint64_t>((contacts[c].active ? 4 : 0) + contacts[c].slide + 1)) * 1099511628211ull;
+      hash =
+          (hash ^ static_cast<std::uint64_t>((contacts[c].active ? 4 : 0) + contacts[c].slide + 1)) * 1099511628211ull;
     }
     if (std::find(visited.begin(), visited.begin() + pivot, hash) != visited.begin() + pivot) return false;
     visited[static_cast<std::size_t>(pivot)] = hash;
@@ -295,7 +297,8 @@ bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double*
       if (!contacts[c].active || contacts[c].k_n <= 0.0) continue;
       if (nv + 2 > kMaxActiveRows) return false;
       var_contact[static_cast<std::size_t>(nv)] = c, var_tangent[static_cast<std::size_t>(nv++)] = false;
-      if (contacts[c].slide == 0) var_contact[static_cast<std::size_t>(nv)] = c, var_tangent[static_cast<std::size_t>(nv++)] = true;
+      if (contacts[c].slide == 0)
+        var_contact[static_cast<std::size_t>(nv)] = c, var_tangent[static_cast<std::size_t>(nv++)] = true;
     }
     // Equations: zero normal gap for active contacts, zero tangential motion for sticking ones.
     for (int i = 0; i < nv; ++i) {
@@ -351,11 +354,11 @@ bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double*
         if (v > worst_v) worst_v = v, worst = c, fix = what;
       };
       if (ct.active) {
-        consider(-ct.lambda_n / scale, 1);                                          // pulling: release
+        consider(-ct.lambda_n / scale, 1);                                                      // pulling: release
         if (ct.slide == 0) consider((std::abs(ct.lambda_t) - ct.mu * ct.lambda_n) / scale, 2);  // outside the cone
-        if (ct.slide != 0) consider(ct.slide * wt / step_m, 3);                     // sliding the wrong way
+        if (ct.slide != 0) consider(ct.slide * wt / step_m, 3);                                 // sliding the wrong way
       } else {
-        consider(-wn / step_m, 4);                                                  // penetrating: activate
+        consider(-wn / step_m, 4);  // penetrating: activate
       }
     }
     if (worst < 0) {
@@ -386,15 +389,17 @@ int CollidePolygons(const ConvexPolygon& a, const ConvexPolygon& b, double margi
                  margin_m, out);
 }
 
-void SweepOverlapInterval(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b, double* enter, double* exit) {
+void SweepOverlapInterval(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b, double* enter,
+                          double* exit) {
   std::array<Vec2, kMaxPolygonVertices> na, nb;
-  SweepInterval(MakeView(a.vertices().data(), a.size(), na.data()), dir, MakeView(b.vertices().data(), b.size(), nb.data()),
-                enter, exit);
+  SweepInterval(MakeView(a.vertices().data(), a.size(), na.data()), dir,
+                MakeView(b.vertices().data(), b.size(), nb.data()), enter, exit);
 }
 
 double SweepDistance(const ConvexPolygon& a, const Vec2& dir, const ConvexPolygon& b) {
   std::array<Vec2, kMaxPolygonVertices> na, nb;
-  return Sweep(MakeView(a.vertices().data(), a.size(), na.data()), dir, MakeView(b.vertices().data(), b.size(), nb.data()));
+  return Sweep(MakeView(a.vertices().data(), a.size(), na.data()), dir,
+               MakeView(b.vertices().data(), b.size(), nb.data()));
 }
 
 PushModel::PushModel(const PlanarScene& scene, const PushParams& params, const PusherGeometry& pusher,
@@ -448,7 +453,8 @@ void PushModel::Reset(const PlanarScene& scene) {
       const PolyView view = MakeView(p.vertices().data(), p.size(), nrm.data());
       pm.center_B = view.center;
       pm.radius_m = view.radius;
-      for (int k = 0; k < p.size(); ++k) vertices_B_.push_back(p[k]), normals_B_.push_back(nrm[static_cast<std::size_t>(k)]);
+      for (int k = 0; k < p.size(); ++k)
+        vertices_B_.push_back(p[k]), normals_B_.push_back(nrm[static_cast<std::size_t>(k)]);
       parts_B_.push_back(pm);
     }
   }
@@ -517,7 +523,8 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
         w[j] = Vec2(c * b.x() - sn * b.y() + X.x_m, sn * b.x() + c * b.y() + X.y_m);
         wn[j] = Vec2(c * nb.x() - sn * nb.y(), sn * nb.x() + c * nb.y());
       }
-      view.center = Vec2(c * pm.center_B.x() - sn * pm.center_B.y() + X.x_m, sn * pm.center_B.x() + c * pm.center_B.y() + X.y_m);
+      view.center =
+          Vec2(c * pm.center_B.x() - sn * pm.center_B.y() + X.x_m, sn * pm.center_B.x() + c * pm.center_B.y() + X.y_m);
       view.radius = pm.radius_m;
     }
     dirty[static_cast<std::size_t>(i)] = false;
@@ -542,8 +549,8 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
   // motion folded into each contact's gap.
   constexpr int kMaxSlots = kMaxIsland + kMaxObjects;
   constexpr int kPusherSlot = kMaxSlots;
-  std::array<int, kMaxObjects> slot_of;       // object -> slot, or -1
-  std::array<int, kMaxSlots + 1> slot_obj;    // slot -> object
+  std::array<int, kMaxObjects> slot_of;     // object -> slot, or -1
+  std::array<int, kMaxSlots + 1> slot_obj;  // slot -> object
   std::array<bool, kMaxSlots + 1> dynamic{};
   std::array<Vec2, kMaxSlots + 1> cop_W, dp;  // centre of pressure and its displacement this step
   std::array<double, kMaxSlots + 1> dtheta, inv_w, inv_wc2;
@@ -657,7 +664,8 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
         int lo = i, hi = i;
         for (int j = i + 1; j < num_contacts; ++j) {
           const Contact& cj = contacts[static_cast<std::size_t>(j)];
-          if (drop[static_cast<std::size_t>(j)] || ci.n.dot(cj.n) < 0.9998 || std::abs(ci.n.dot(cj.p - ci.p)) > 2e-4) continue;
+          if (drop[static_cast<std::size_t>(j)] || ci.n.dot(cj.n) < 0.9998 || std::abs(ci.n.dot(cj.p - ci.p)) > 2e-4)
+            continue;
           const double sj = t.dot(cj.p);
           if (sj < t.dot(contacts[static_cast<std::size_t>(lo)].p)) {
             if (lo != i) drop[static_cast<std::size_t>(lo)] = true;
@@ -673,7 +681,8 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
       }
       int w = begin;
       for (int i = begin; i < num_contacts; ++i) {
-        if (!drop[static_cast<std::size_t>(i)]) contacts[static_cast<std::size_t>(w++)] = contacts[static_cast<std::size_t>(i)];
+        if (!drop[static_cast<std::size_t>(i)])
+          contacts[static_cast<std::size_t>(w++)] = contacts[static_cast<std::size_t>(i)];
       }
       num_contacts = w;
     };
@@ -683,7 +692,8 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
         outcome.flags |= kPushIslandLimit;
         return false;
       }
-      const int slot = slot_of[static_cast<std::size_t>(obj)] >= 0 ? slot_of[static_cast<std::size_t>(obj)] : add_slot(obj);
+      const int slot =
+          slot_of[static_cast<std::size_t>(obj)] >= 0 ? slot_of[static_cast<std::size_t>(obj)] : add_slot(obj);
       const BodyModel& bm = bodies_[static_cast<std::size_t>(obj)];
       const double w = bm.inv_weight * std::max(speed_ratio[static_cast<std::size_t>(obj)], config_.min_speed_ratio);
       dynamic[static_cast<std::size_t>(slot)] = true;
@@ -727,7 +737,8 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     if (num_dynamic > 0 || relaxing) {
       for (int i = 0; i < n; ++i) {
         const int slot = slot_of[static_cast<std::size_t>(i)];
-        if (was_moving[static_cast<std::size_t>(i)] && (slot < 0 || !dynamic[static_cast<std::size_t>(slot)])) make_dynamic(i);
+        if (was_moving[static_cast<std::size_t>(i)] && (slot < 0 || !dynamic[static_cast<std::size_t>(slot)]))
+          make_dynamic(i);
       }
     }
 
@@ -825,14 +836,16 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
     auto presses_static = [&]() {
       for (int c = 0; c < num_contacts; ++c) {
         const Contact& ct = contacts[static_cast<std::size_t>(c)];
-        if (ct.lambda_n > 0.0 && (!dynamic[static_cast<std::size_t>(ct.a)] || !dynamic[static_cast<std::size_t>(ct.b)])) return true;
+        if (ct.lambda_n > 0.0 && (!dynamic[static_cast<std::size_t>(ct.a)] || !dynamic[static_cast<std::size_t>(ct.b)]))
+          return true;
       }
       return false;
     };
     // Solves the step; true when it was left unsolved for the island to grow first.
     auto solve_step = [&](bool may_grow) {
       // A few warm Gauss-Seidel sweeps guess the active set; pivoting then makes it exact.
-      for (int q = 0; q < num_slots; ++q) dp[static_cast<std::size_t>(q)] = Vec2::Zero(), dtheta[static_cast<std::size_t>(q)] = 0.0;
+      for (int q = 0; q < num_slots; ++q)
+        dp[static_cast<std::size_t>(q)] = Vec2::Zero(), dtheta[static_cast<std::size_t>(q)] = 0.0;
       for (int c = 0; c < num_contacts; ++c) {
         const Contact& ct = contacts[static_cast<std::size_t>(c)];
         if (ct.k_n <= 0.0 || (ct.lambda_n == 0.0 && ct.lambda_t == 0.0)) continue;
@@ -859,8 +872,8 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
         rows += ct.active ? (ct.slide == 0 ? 2 : 1) : 0;
       }
       if (rows <= config_.exact_max_rows &&
-          SolveActiveSet(contacts.data(), num_contacts, inv_w.data(), inv_wc2.data(), std::max(step, 0.001), num_contacts + 4,
-                         dp.data(), dtheta.data())) {
+          SolveActiveSet(contacts.data(), num_contacts, inv_w.data(), inv_wc2.data(), std::max(step, 0.001),
+                         num_contacts + 4, dp.data(), dtheta.data())) {
         dp[kPusherSlot] = Vec2::Zero();
         dtheta[kPusherSlot] = 0.0;
         return false;

@@ -52,7 +52,8 @@ PushParams ParsePushParams(const std::string& yaml_text, const std::string& sour
   if (!root.IsMap()) throw ParamsError(source + ": expected a mapping at the top level");
   PushParams p;
   const YAML::Node shapes = root["shapes"];
-  if (!shapes || !shapes.IsMap()) throw ParamsError(source + ": shapes: missing (a mapping from shape name to parameters)");
+  if (!shapes || !shapes.IsMap())
+    throw ParamsError(source + ": shapes: missing (a mapping from shape name to parameters)");
   for (const auto& entry : shapes) {
     if (!entry.first.IsScalar()) throw ParamsError(source + ": shapes: expected shape names as keys");
     const std::string name = entry.first.Scalar();
@@ -73,7 +74,8 @@ PushParams ParsePushParams(const std::string& yaml_text, const std::string& sour
     if (!node.IsMap()) throw ParamsError(source + ": " + where + ": expected a mapping of the shape's parameters");
     ShapeFriction& f = p.For(s.shape_class);
     f.torsion_radius_m = Number(node, "torsion_radius_m", where, source, true);
-    f.cop_offset_m = {Number(node, "cop_offset_x_m", where, source, false), Number(node, "cop_offset_y_m", where, source, false)};
+    f.cop_offset_m = {Number(node, "cop_offset_x_m", where, source, false),
+                      Number(node, "cop_offset_y_m", where, source, false)};
     f.friction_weight = Number(node, "friction_weight", where, source, true);
   }
   p.unknown_torsion_factor = Number(root, "unknown_torsion_factor", "", source, true);

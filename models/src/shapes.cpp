@@ -88,7 +88,8 @@ std::array<ShapeDef, kNumBuiltinShapes> MakeShapes() {
     // Right half (m = 1) and its mirror image; mirrored vertex lists are reversed to stay CCW.
     const std::array<std::array<Vec2, 5>, 3> right = {{
         {Vec2(0.0175, -0.0225), Vec2(0.045, -0.0225), Vec2(0.045, 0.0225), Vec2(0.0246, 0.0225), Vec2(0.0175, 0.0060)},
-        {Vec2(0.0094, -0.0225), Vec2(0.0175, -0.0225), Vec2(0.0175, 0.0060), Vec2(0.0094, 0.0006), Vec2(0.0094, 0.0006)},
+        {Vec2(0.0094, -0.0225), Vec2(0.0175, -0.0225), Vec2(0.0175, 0.0060), Vec2(0.0094, 0.0006),
+         Vec2(0.0094, 0.0006)},
         {Vec2(0.0, -0.0225), Vec2(0.0094, -0.0225), Vec2(0.0094, 0.0006), Vec2(0.0, -0.0013), Vec2(0.0, -0.0013)},
     }};
     const std::array<int, 3> sizes = {5, 4, 4};

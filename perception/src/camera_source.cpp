@@ -16,11 +16,13 @@ constexpr const char* kDepthSuffix = "_depth.png";
 constexpr const char* kRgbSuffix = "_rgb.png";
 
 std::int64_t MonotonicNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 
 double Number(const nlohmann::json& j, const char* key, const std::string& file) {
-  if (!j.contains(key) || !j[key].is_number()) throw CameraError(file + ": field '" + key + "' is missing or not a number");
+  if (!j.contains(key) || !j[key].is_number())
+    throw CameraError(file + ": field '" + key + "' is missing or not a number");
   return j[key].get<double>();
 }
 
@@ -34,7 +36,8 @@ Eigen::Matrix4d Matrix4(const nlohmann::json& j, const std::string& file) {
     }
     for (std::size_t c = 0; c < 4; ++c) {
       if (!X[r][c].is_number()) {
-        throw CameraError(file + ": field 'X_WC' [" + std::to_string(r) + "][" + std::to_string(c) + "] is not a number");
+        throw CameraError(file + ": field 'X_WC' [" + std::to_string(r) + "][" + std::to_string(c) +
+                          "] is not a number");
       }
       M(static_cast<int>(r), static_cast<int>(c)) = X[r][c].get<double>();
     }
@@ -78,9 +81,14 @@ std::string CameraJson(const models::CameraModel& camera) {
   nlohmann::json pose = nlohmann::json::array();
   const Eigen::Matrix4d X = camera.X_WC.matrix();
   for (int r = 0; r < 4; ++r) pose.push_back({X(r, 0), X(r, 1), X(r, 2), X(r, 3)});
-  const nlohmann::json j = {{"width_px", camera.width_px}, {"height_px", camera.height_px}, {"fx_px", camera.fx_px},
-                            {"fy_px", camera.fy_px},       {"cx_px", camera.cx_px},         {"cy_px", camera.cy_px},
-                            {"depth_unit_m", camera.depth_unit_m}, {"X_WC", pose}};
+  const nlohmann::json j = {{"width_px", camera.width_px},
+                            {"height_px", camera.height_px},
+                            {"fx_px", camera.fx_px},
+                            {"fy_px", camera.fy_px},
+                            {"cx_px", camera.cx_px},
+                            {"cy_px", camera.cy_px},
+                            {"depth_unit_m", camera.depth_unit_m},
+                            {"X_WC", pose}};
   return j.dump(2) + "\n";
 }
 

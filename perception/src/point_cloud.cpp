@@ -42,8 +42,8 @@ Roi ViewOfVolume(const models::CameraModel& cam, const models::Workspace& ws, do
 // Deprojects the rows [v0, v1) x columns [u0, u1) of a depth image of element type T (Z16
 // counts scaled by `unit`, or metres with unit 1); returns the number of points written.
 template <typename T>
-int Scan(const cv::Mat& depth, const models::CameraModel& cam, const Roi& roi, float unit, const float box[6], PointCloud* out,
-         int* invalid) {
+int Scan(const cv::Mat& depth, const models::CameraModel& cam, const Roi& roi, float unit, const float box[6],
+         PointCloud* out, int* invalid) {
   // p_W = t + z * (a_u * c0 + b_v * c1 + c2) with a_u = (u - cx) / fx, b_v = (v - cy) / fy and
   // c0, c1, c2 the columns of R_WC: per row, only the z scaling and one add per axis remain.
   const Eigen::Matrix3d R = cam.X_WC.linear();

@@ -88,7 +88,8 @@ void CopyFromShared(void* target, std::byte* shared, std::size_t n) {
 std::string Errno(const std::string& what) { return what + ": " + std::strerror(errno); }
 
 std::int64_t MonotonicNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 
 std::string SlotRange() { return std::to_string(kShmMinSlots) + ".." + std::to_string(kShmMaxSlots); }
@@ -158,7 +159,8 @@ ShmCameraWriter::ShmCameraWriter(const std::string& name, const models::CameraMo
   }
   Message problem;
   if (!CheckCamera(camera, &problem)) throw CameraError(name + ": " + std::string(problem.view()));
-  if (camera.width_px > kMaxSide_px || camera.height_px > kMaxSide_px) throw CameraError(name + ": image larger than 8192 px");
+  if (camera.width_px > kMaxSide_px || camera.height_px > kMaxSide_px)
+    throw CameraError(name + ": image larger than 8192 px");
   slot_bytes_ = SlotBytes(camera.width_px, camera.height_px, with_rgb);
   const std::size_t bytes = sizeof(Header) + static_cast<std::size_t>(slots) * slot_bytes_;
   // A new segment under the name: a reader of an old one sees it replaced and maps this one.
@@ -202,11 +204,13 @@ void ShmCameraWriter::Write(const cv::Mat& depth, const cv::Mat& rgb, std::int64
   Header& h = HeaderOf(map_.data());
   const int w = static_cast<int>(h.width_px), ht = static_cast<int>(h.height_px);
   if (depth.type() != CV_16UC1 || depth.cols != w || depth.rows != ht || !depth.isContinuous()) {
-    throw CameraError(name_ + ": depth must be a continuous CV_16UC1 image of " + std::to_string(w) + "x" + std::to_string(ht));
+    throw CameraError(name_ + ": depth must be a continuous CV_16UC1 image of " + std::to_string(w) + "x" +
+                      std::to_string(ht));
   }
   const bool has_rgb = (h.flags & kHasRgb) != 0;
   if (has_rgb && (rgb.type() != CV_8UC3 || rgb.cols != w || rgb.rows != ht || !rgb.isContinuous())) {
-    throw CameraError(name_ + ": rgb must be a continuous CV_8UC3 image of " + std::to_string(w) + "x" + std::to_string(ht));
+    throw CameraError(name_ + ": rgb must be a continuous CV_8UC3 image of " + std::to_string(w) + "x" +
+                      std::to_string(ht));
   }
   if (sequence == 0 || sequence < last_frame_) {
     throw CameraError(name_ + ": frame number " + std::to_string(sequence) + " after " + std::to_string(last_frame_) +
@@ -240,7 +244,8 @@ void ShmCameraSource::Map() {
   mapped->map = MapDescriptor(fd, false, name_);
   const ShmMapping& map = mapped->map;
   const Header& h = HeaderOf(map.data());
-  if (std::memcmp(h.magic, kMagic, sizeof kMagic) != 0) throw CameraError(name_ + ": not a Foresight camera segment (magic)");
+  if (std::memcmp(h.magic, kMagic, sizeof kMagic) != 0)
+    throw CameraError(name_ + ": not a Foresight camera segment (magic)");
   if (h.version != kVersion) {
     throw CameraError(name_ + ": segment layout version " + std::to_string(h.version) + ", this reader reads version " +
                       std::to_string(kVersion) + " (is the camera bridge from another Foresight release?)");
@@ -253,7 +258,8 @@ void ShmCameraSource::Map() {
     throw CameraError(name_ + ": slot count " + std::to_string(h.slot_count) + " is out of range " + SlotRange());
   }
   if (h.width_px == 0 || h.height_px == 0 || h.width_px > kMaxSide_px || h.height_px > kMaxSide_px) {
-    throw CameraError(name_ + ": image size " + std::to_string(h.width_px) + "x" + std::to_string(h.height_px) + " out of range");
+    throw CameraError(name_ + ": image size " + std::to_string(h.width_px) + "x" + std::to_string(h.height_px) +
+                      " out of range");
   }
   const bool rgb = (h.flags & kHasRgb) != 0;
   const std::size_t slot = SlotBytes(static_cast<int>(h.width_px), static_cast<int>(h.height_px), rgb);

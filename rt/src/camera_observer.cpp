@@ -61,7 +61,9 @@ bool CameraObserver::PerceiveOne(perception::CameraFrame* frame, perception::Per
     const std::int64_t published_ns = TraceNowNs();
     const bool from_capture = capture_on_monotonic_clock_.load(std::memory_order_relaxed);
     p->perception.Record(published_ns - (from_capture ? frame->capture_ns : grabbed_ns));
-    if (p->perception_ring) p->perception_ring->Complete("perceive", grabbed_ns, published_ns - grabbed_ns, static_cast<std::int64_t>(frame->sequence));
+    if (p->perception_ring)
+      p->perception_ring->Complete("perceive", grabbed_ns, published_ns - grabbed_ns,
+                                   static_cast<std::int64_t>(frame->sequence));
   }
   return true;
 }
@@ -84,7 +86,8 @@ Observation CameraObserver::ToObservation(const Estimate& e, bool stale, std::in
     for (int i = 0; i < p.num_objects; ++i) o.object_ids.push_back(p.objects[static_cast<std::size_t>(i)].track_id);
   }
   if (config_.object_margin_m > 0.0) {
-    for (models::ObjectModel& object : o.world.scene.objects) object = models::WithCollisionMargin(object, config_.object_margin_m);
+    for (models::ObjectModel& object : o.world.scene.objects)
+      object = models::WithCollisionMargin(object, config_.object_margin_m);
   }
   const int target = p.world.scene.target;
   o.target_found = e.capture_ns >= 0 && p.target_status == perception::TargetStatus::kFound && target >= 0 &&
@@ -92,14 +95,17 @@ Observation CameraObserver::ToObservation(const Estimate& e, bool stale, std::in
   // Held: the target's colour seen lifted, even where the fingers cut it into pieces (then no
   // single instance is the target, but every piece is high above the table).
   for (int i = 0; e.capture_ns >= 0 && i < p.num_objects; ++i) {
-    const bool target_colour = p.objects[static_cast<std::size_t>(i)].target_score >= config_.perception.target.min_fraction;
-    if (target_colour && p.world.scene.objects[static_cast<std::size_t>(i)].height_m >= config_.held_min_top_m) o.target_held = true;
+    const bool target_colour =
+        p.objects[static_cast<std::size_t>(i)].target_score >= config_.perception.target.min_fraction;
+    if (target_colour && p.world.scene.objects[static_cast<std::size_t>(i)].height_m >= config_.held_min_top_m)
+      o.target_held = true;
   }
   if (!e.source_error.empty()) {
     o.problem = std::string(e.source_error.view());
   } else if (stale) {
     char line[200];
-    std::snprintf(line, sizeof line, "no new frame from %s for %.0f ms", source_.name().c_str(), 1e-6 * static_cast<double>(waited_ns));
+    std::snprintf(line, sizeof line, "no new frame from %s for %.0f ms", source_.name().c_str(),
+                  1e-6 * static_cast<double>(waited_ns));
     o.problem = line;
   } else if (!p.message.empty()) {
     o.problem = std::string(p.message.view());
@@ -131,8 +137,8 @@ Observation CameraObserver::Observe(std::int64_t not_before_ns) {
 
 CameraObserverStats CameraObserver::stats() const {
   return {frames_.load(std::memory_order_relaxed), invalid_.load(std::memory_order_relaxed),
-          errors_.load(std::memory_order_relaxed), stale_, old_.load(std::memory_order_relaxed),
-          oldest_ns_.load(std::memory_order_relaxed)};
+          errors_.load(std::memory_order_relaxed), stale_,
+          old_.load(std::memory_order_relaxed),    oldest_ns_.load(std::memory_order_relaxed)};
 }
 
 }  // namespace foresight::rt

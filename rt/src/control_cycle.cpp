@@ -12,15 +12,22 @@ std::int64_t SteadyNowNs() { return std::chrono::steady_clock::now().time_since_
 ControlCycle::ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGenerator& motion,
                            const drivers::Ur5eKinematics& kinematics, SpscQueue<ControlCommand>& commands,
                            TripleBuffer<RobotState>& state, const ControlConfig& config, LockstepPlant* plant)
-    : hardware_(hardware), motion_(motion), kinematics_(kinematics), commands_(commands), state_(state), config_(config), plant_(plant) {}
+    : hardware_(hardware),
+      motion_(motion),
+      kinematics_(kinematics),
+      commands_(commands),
+      state_(state),
+      config_(config),
+      plant_(plant) {}
 
-SetpointCheck CheckSetpoint(const drivers::Ur5eKinematics& kinematics, const ToolBox& box, const drivers::JointVector& held,
-                            const drivers::JointVector& next) {
+SetpointCheck CheckSetpoint(const drivers::Ur5eKinematics& kinematics, const ToolBox& box,
+                            const drivers::JointVector& held, const drivers::JointVector& next) {
   SetpointCheck c;
   for (int j = 0; j < drivers::kArmJoints; ++j) {
     if (next[j] < kinematics.min_position_rad()[j] || next[j] > kinematics.max_position_rad()[j]) c.joint = j;
   }
-  const bool leaves_box = box.Contains(kinematics.Forward(held).translation()) && !box.Contains(kinematics.Forward(next).translation());
+  const bool leaves_box =
+      box.Contains(kinematics.Forward(held).translation()) && !box.Contains(kinematics.Forward(next).translation());
   c.refused = c.joint >= 0 || leaves_box;
   return c;
 }
@@ -50,16 +57,21 @@ void ControlCycle::Cycle(const CycleTiming& timing) {
 
 bool ControlCycle::MissionEvent(const RobotState& a, const RobotState& b) {
   return a.command_done != b.command_done || a.arm != b.arm || a.gripper_state != b.gripper_state ||
-         a.arm_stopped != b.arm_stopped || a.estop_latched != b.estop_latched || a.setpoint_refused != b.setpoint_refused ||
-         a.motion_error != b.motion_error || a.fault.reason != b.fault.reason;
+         a.arm_stopped != b.arm_stopped || a.estop_latched != b.estop_latched ||
+         a.setpoint_refused != b.setpoint_refused || a.motion_error != b.motion_error ||
+         a.fault.reason != b.fault.reason;
 }
 
 void ControlCycle::TakeCommands(std::int64_t now_ns) {
   ControlCommand c;
   while (commands_.TryPop(&c)) {
     switch (c.kind) {
-      case ControlCommand::Kind::kConfigure: hardware_.Configure(now_ns); break;
-      case ControlCommand::Kind::kActivate: hardware_.Activate(); break;
+      case ControlCommand::Kind::kConfigure:
+        hardware_.Configure(now_ns);
+        break;
+      case ControlCommand::Kind::kActivate:
+        hardware_.Activate();
+        break;
       case ControlCommand::Kind::kRecover:
         hardware_.Recover(now_ns);
         recovering_ = true;
@@ -136,7 +148,8 @@ void ControlCycle::Update() {
   last_ = out;
 }
 
-void ControlCycle::Measure(const CycleTiming& timing, std::int64_t work_start_ns, std::int64_t work_end_ns, std::uint64_t rx_before) {
+void ControlCycle::Measure(const CycleTiming& timing, std::int64_t work_start_ns, std::int64_t work_end_ns,
+                           std::uint64_t rx_before) {
   ControllerProfile& p = *profile_;
   p.cycle_compute.Record(work_end_ns - work_start_ns);
   // On a virtual clock the wake-up is exact and the bus has no arrival times: the work stands in.

@@ -19,8 +19,9 @@ MissionConfig MissionFrom(const ControllerConfig& c) {
 
 }  // namespace
 
-Controller::Controller(const ControllerConfig& config, drivers::CanTransport& transport, Clock& clock, Observer& observer,
-                       anytime_mcts::PushPlanner& planner, LockstepPlant* plant, VirtualClock* lockstep)
+Controller::Controller(const ControllerConfig& config, drivers::CanTransport& transport, Clock& clock,
+                       Observer& observer, anytime_mcts::PushPlanner& planner, LockstepPlant* plant,
+                       VirtualClock* lockstep)
     : config_(config),
       clock_(clock),
       lockstep_(lockstep),
@@ -41,8 +42,8 @@ Controller::Controller(const ControllerConfig& config, drivers::CanTransport& tr
   planner_.SetProfile(&profile_);
   cycle_.SetLockstepClock(lockstep_);
   mission_.SetLockstepClock(lockstep_);
-  mission_.SetMotionModel(&kinematics_, drivers::MotionLimitsFromConfig(config_.devices), 1.0 / config_.devices.bus.cycle_rate_hz,
-                          config_.control.tool_box);
+  mission_.SetMotionModel(&kinematics_, drivers::MotionLimitsFromConfig(config_.devices),
+                          1.0 / config_.devices.bus.cycle_rate_hz, config_.control.tool_box);
 }
 
 void Controller::SetRunSink(RunSink* sink) {

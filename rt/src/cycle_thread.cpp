@@ -16,11 +16,12 @@ void StoreMax(std::atomic<std::int64_t>& target, std::int64_t value) {
 
 CycleThread::CycleThread(Clock& clock, const CycleConfig& config) : clock_(clock), config_(config) {
   if (config_.period.count() <= 0) {
-    throw std::invalid_argument("cycle: period must be positive, got " + std::to_string(config_.period.count()) + " ns");
+    throw std::invalid_argument("cycle: period must be positive, got " + std::to_string(config_.period.count()) +
+                                " ns");
   }
   if (config_.phase >= config_.period) {
-    throw std::invalid_argument("cycle: phase must be below the period (" + std::to_string(config_.period.count()) + " ns), got " +
-                                std::to_string(config_.phase.count()) + " ns");
+    throw std::invalid_argument("cycle: phase must be below the period (" + std::to_string(config_.period.count()) +
+                                " ns), got " + std::to_string(config_.phase.count()) + " ns");
   }
   ValidateRealtimeOptions(config_.realtime);
 }

@@ -12,7 +12,8 @@ bool UseFallback(anytime_mcts::Plan* plan) {
   return true;
 }
 
-Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& world, const anytime_mcts::Budget& budget) {
+Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& world,
+                const anytime_mcts::Budget& budget) {
   const anytime_mcts::TimeSource* clock = budget.clock;
   const auto now = [clock] { return clock != nullptr ? clock->Now() : std::chrono::steady_clock::now(); };
   Decision d;

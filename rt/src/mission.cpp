@@ -42,7 +42,8 @@ std::string DescribeFault(const RobotState& s, const std::vector<std::string>& n
   if (s.fault.reason == drivers::FaultReason::kNone) return "fault: the arm stopped";
   const int n = s.fault.node;
   // Node -1: the arm as a whole (a set point jump: code is the joint), or the bus.
-  const bool arm = s.fault.reason == drivers::FaultReason::kSetPointJump || s.fault.reason == drivers::FaultReason::kDependency;
+  const bool arm =
+      s.fault.reason == drivers::FaultReason::kSetPointJump || s.fault.reason == drivers::FaultReason::kDependency;
   const std::string device = n >= 0 && n < static_cast<int>(names.size()) ? names[static_cast<std::size_t>(n)]
                              : n >= 0                                     ? "node " + std::to_string(n)
                              : arm                                        ? std::string("the arm")
@@ -55,15 +56,18 @@ std::string DescribeFault(const RobotState& s, const std::vector<std::string>& n
 std::string DescribeDecision(int index, const anytime_mcts::Plan& plan, const MissionAction& a) {
   char line[256];
   if (plan.kind == anytime_mcts::Plan::Kind::kGraspNow) {
-    std::snprintf(line, sizeof line, "action %d: grasp at (%.3f, %.3f) m, yaw %.1f deg, opening %.1f mm, score %.2f "
-                  "(decided in %.1f ms, %lld iterations)", index, plan.grasp.pose_W.x_m, plan.grasp.pose_W.y_m,
-                  plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi, 1000.0 * plan.grasp.opening_m, plan.grasp.score,
-                  a.decision_ms, static_cast<long long>(a.iterations));
+    std::snprintf(line, sizeof line,
+                  "action %d: grasp at (%.3f, %.3f) m, yaw %.1f deg, opening %.1f mm, score %.2f "
+                  "(decided in %.1f ms, %lld iterations)",
+                  index, plan.grasp.pose_W.x_m, plan.grasp.pose_W.y_m, plan.grasp.pose_W.yaw_rad * 180.0 / models::kPi,
+                  1000.0 * plan.grasp.opening_m, plan.grasp.score, a.decision_ms, static_cast<long long>(a.iterations));
   } else {
     const models::Push& p = plan.pushes[0];
-    std::snprintf(line, sizeof line, "action %d: push from (%.3f, %.3f) m at %.1f deg for %.3f m "
-                  "(decided in %.1f ms, %lld iterations)", index, p.start_W.x(), p.start_W.y(),
-                  p.direction_rad * 180.0 / models::kPi, p.length_m, a.decision_ms, static_cast<long long>(a.iterations));
+    std::snprintf(line, sizeof line,
+                  "action %d: push from (%.3f, %.3f) m at %.1f deg for %.3f m "
+                  "(decided in %.1f ms, %lld iterations)",
+                  index, p.start_W.x(), p.start_W.y(), p.direction_rad * 180.0 / models::kPi, p.length_m, a.decision_ms,
+                  static_cast<long long>(a.iterations));
   }
   return line;
 }
@@ -77,8 +81,9 @@ std::string DescribePrediction(const PushPrediction& p) {
     std::snprintf(line, sizeof line, "  prediction: %d object(s) moved, none of them observed", s.moved);
     return line;
   }
-  std::snprintf(line, sizeof line, "  prediction: %d object(s) moved, mean error %.1f mm / %.1f deg, worst object %d: %.1f mm",
-                s.moved, 1000.0 * s.mean_error_m, s.mean_error_rad * 180.0 / models::kPi, s.worst_id, 1000.0 * s.worst_error_m);
+  std::snprintf(line, sizeof line,
+                "  prediction: %d object(s) moved, mean error %.1f mm / %.1f deg, worst object %d: %.1f mm", s.moved,
+                1000.0 * s.mean_error_m, s.mean_error_rad * 180.0 / models::kPi, s.worst_id, 1000.0 * s.worst_error_m);
   std::string text = line;
   if (s.unobserved > 0) text += ", " + std::to_string(s.unobserved) + " not observed";
   return text;
@@ -162,9 +167,13 @@ std::vector<Mission::Leg> Mission::ReturnLegs() const {
 // After a grasp that missed: let go of whatever the fingers hold, where they are.
 Mission::Leg Mission::LetGo() { return {Primitive::OpenGripper(85.0), "let go", false}; }
 
-ControlCommand Mission::PushCommand(const models::Push& push, std::uint64_t id) const { return Motion(id, PushLegs(push)); }
+ControlCommand Mission::PushCommand(const models::Push& push, std::uint64_t id) const {
+  return Motion(id, PushLegs(push));
+}
 
-ControlCommand Mission::GraspCommand(const models::Grasp& grasp, std::uint64_t id) const { return Motion(id, GraspLegs(grasp)); }
+ControlCommand Mission::GraspCommand(const models::Grasp& grasp, std::uint64_t id) const {
+  return Motion(id, GraspLegs(grasp));
+}
 
 ControlCommand Mission::ReturnCommand(std::uint64_t id) const { return Motion(id, ReturnLegs()); }
 
@@ -203,13 +212,15 @@ Mission::Wait Mission::Execute(const ControlCommand& command, MissionResult* res
           result->reason = DescribeFault(s, config_.node_names);
           outcome = Wait::kFault;
         } else if (s.setpoint_refused) {
-          result->reason = s.refused_joint < 0 ? "setpoint_refused: the tool would leave its box"
-                                               : "setpoint_refused: joint " + std::to_string(s.refused_joint) + " past its limit";
+          result->reason = s.refused_joint < 0
+                               ? "setpoint_refused: the tool would leave its box"
+                               : "setpoint_refused: joint " + std::to_string(s.refused_joint) + " past its limit";
           outcome = Wait::kRefused;
         } else if (s.motion_error != drivers::MotionError::kNone) {
-          result->reason = s.motion_error == drivers::MotionError::kUnreachable ? "fault: a motion target is out of reach"
-                           : s.motion_error == drivers::MotionError::kSingular  ? "fault: a motion line passes a singularity"
-                                                                                : "fault: a motion breaks a joint limit";
+          result->reason =
+              s.motion_error == drivers::MotionError::kUnreachable ? "fault: a motion target is out of reach"
+              : s.motion_error == drivers::MotionError::kSingular  ? "fault: a motion line passes a singularity"
+                                                                   : "fault: a motion breaks a joint limit";
           outcome = Wait::kMotionError;
         } else if (s.command_done == command.id) {
           outcome = Wait::kDone;
@@ -302,7 +313,8 @@ anytime_mcts::Plan Mission::Decide(const models::PlanarWorld& world, MissionActi
   result->fallbacks_used += d.fallback_used ? 1 : 0;
   result->starved_plans += d.starved ? 1 : 0;
   if (d.starved && log_) {
-    log_("  planner starved (" + std::to_string(d.plan.stats.iterations) + " iterations in " + std::to_string(d.decision_ms) +
+    log_("  planner starved (" + std::to_string(d.plan.stats.iterations) + " iterations in " +
+         std::to_string(d.decision_ms) +
          " ms): " + (d.fallback_used ? "the heuristic push instead" : "no heuristic push to fall back on"));
   }
   return d.plan;
@@ -330,7 +342,8 @@ std::string Mission::DryRun(const std::vector<Leg>& legs, ArmPath* path) const {
       if (g.error() == drivers::MotionError::kSingular) return "motion: a line passes a singularity";
       if (g.error() == drivers::MotionError::kJointLimit) return "motion: a joint would pass its limit";
       const SetpointCheck check = CheckSetpoint(*kinematics_, tool_box_, q, out.q_rad);
-      if (check.refused) return check.joint >= 0 ? "motion: a joint would pass its limit" : "motion: the tool would leave its box";
+      if (check.refused)
+        return check.joint >= 0 ? "motion: a joint would pass its limit" : "motion: the tool would leave its box";
       if (out.gripper_command) opening_m = out.closing ? 0.0 : 1e-3 * out.opening_mm;
       q = out.q_rad;
       path->samples.push_back({q, segment, opening_m});
@@ -388,8 +401,10 @@ bool Mission::MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* pla
       }
       if (!Check(world, instead).empty()) continue;
       *plan = instead;
-      if (log_) log_(a < plan->num_alternatives ? "  running the next best push instead (alternative " + std::to_string(a + 1) + ")"
-                                                : std::string("  running the fallback push instead"));
+      if (log_)
+        log_(a < plan->num_alternatives
+                 ? "  running the next best push instead (alternative " + std::to_string(a + 1) + ")"
+                 : std::string("  running the fallback push instead"));
       return true;
     }
   }
@@ -405,7 +420,8 @@ Mission::Step Mission::Act(const ControlCommand& command, MissionResult* result,
   const RobotState& s = state_.Read();
   // An encoder that cannot be trusted is not recovered from: the arm holds for an operator.
   const bool encoder = s.fault.reason == drivers::FaultReason::kEncoderFault;
-  if (done != Wait::kFault || s.estop_latched || encoder || result->recoveries >= config_.max_recoveries) return Step::kEnd;
+  if (done != Wait::kFault || s.estop_latched || encoder || result->recoveries >= config_.max_recoveries)
+    return Step::kEnd;
   result->faults.push_back(result->reason);
   if (profile_ != nullptr && profile_->mission_ring) profile_->mission_ring->Instant("fault");
   if (log_) log_("  " + result->reason + "; recovering");
@@ -473,7 +489,9 @@ MissionResult Mission::Run() {
       r.log.push_back(action);
       if (done == Step::kEnd) return r;
       if (done == Step::kRecovered) continue;
-      if (log_) log_(std::string("  grasp ") + (action.held ? "holds the target" : "missed: the target is not between the fingers"));
+      if (log_)
+        log_(std::string("  grasp ") +
+             (action.held ? "holds the target" : "missed: the target is not between the fingers"));
       if (action.held) {
         ++r.grasp_successes;
         r.success = true;

@@ -31,7 +31,8 @@ void ValidateRealtimeOptions(const RealtimeOptions& o) {
     throw std::invalid_argument("real-time options: fifo_priority must be in 0-99 (0: normal scheduling), got " +
                                 std::to_string(o.fifo_priority));
   }
-  if (o.cpu < -1) throw std::invalid_argument("real-time options: cpu must be -1 (any) or a CPU index, got " + std::to_string(o.cpu));
+  if (o.cpu < -1)
+    throw std::invalid_argument("real-time options: cpu must be -1 (any) or a CPU index, got " + std::to_string(o.cpu));
   if (o.prefault_stack_bytes > (8u << 20)) {
     throw std::invalid_argument("real-time options: prefault_stack_bytes must be at most 8 MiB, got " +
                                 std::to_string(o.prefault_stack_bytes));

@@ -71,7 +71,8 @@ std::vector<T> GetIntegers(const json& j, const char* key) {
 json PoseJson(const models::Pose2& p) { return json::array({Num(p.x_m), Num(p.y_m), Num(p.yaw_rad)}); }
 
 models::Pose2 PoseFrom(const json& j, const char* key) {
-  if (!j.is_array() || j.size() != 3) throw std::runtime_error(std::string("run log: key '") + key + "' is not [x, y, yaw]");
+  if (!j.is_array() || j.size() != 3)
+    throw std::runtime_error(std::string("run log: key '") + key + "' is not [x, y, yaw]");
   return {ToNum(j[0], key), ToNum(j[1], key), ToNum(j[2], key)};
 }
 
@@ -94,7 +95,8 @@ json FootprintJson(const models::Footprint& f) {
 
 models::Footprint FootprintFrom(const json& j) {
   if (!j.is_array() || j.size() > static_cast<std::size_t>(models::kMaxFootprintParts)) {
-    throw std::runtime_error("run log: key 'footprint_B' is not a list of at most " + std::to_string(models::kMaxFootprintParts) + " parts");
+    throw std::runtime_error("run log: key 'footprint_B' is not a list of at most " +
+                             std::to_string(models::kMaxFootprintParts) + " parts");
   }
   models::Footprint f;
   for (const json& part : j) {
@@ -110,15 +112,20 @@ models::Footprint FootprintFrom(const json& j) {
 }
 
 json ObjectJson(const models::ObjectModel& m) {
-  return {{"class", static_cast<int>(m.shape_class)}, {"footprint_B", FootprintJson(m.footprint_B)},
-          {"height_m", Num(m.height_m)}, {"symmetry_order", m.symmetry_order},
-          {"bounding_radius_m", Num(m.bounding_radius_m)}, {"resting_on", m.resting_on}, {"tilted", m.tilted}};
+  return {{"class", static_cast<int>(m.shape_class)},
+          {"footprint_B", FootprintJson(m.footprint_B)},
+          {"height_m", Num(m.height_m)},
+          {"symmetry_order", m.symmetry_order},
+          {"bounding_radius_m", Num(m.bounding_radius_m)},
+          {"resting_on", m.resting_on},
+          {"tilted", m.tilted}};
 }
 
 models::ObjectModel ObjectFrom(const json& j) {
   models::ObjectModel m;
   const int c = Get<int>(j, "class");
-  if (c < 0 || c > static_cast<int>(models::ShapeClass::kUnknown)) throw std::runtime_error("run log: key 'class' is out of range");
+  if (c < 0 || c > static_cast<int>(models::ShapeClass::kUnknown))
+    throw std::runtime_error("run log: key 'class' is out of range");
   m.shape_class = static_cast<models::ShapeClass>(c);
   m.footprint_B = FootprintFrom(At(j, "footprint_B"));
   m.height_m = NumAt(j, "height_m");
@@ -130,7 +137,9 @@ models::ObjectModel ObjectFrom(const json& j) {
 }
 
 json PushJson(const models::Push& p) {
-  return {{"start_W", Vec2Json(p.start_W)}, {"direction_rad", Num(p.direction_rad)}, {"length_m", Num(p.length_m)},
+  return {{"start_W", Vec2Json(p.start_W)},
+          {"direction_rad", Num(p.direction_rad)},
+          {"length_m", Num(p.length_m)},
           {"height_m", Num(p.height_m)}};
 }
 
@@ -144,8 +153,8 @@ models::Push PushFrom(const json& j) {
 }
 
 json GraspJson(const models::Grasp& g) {
-  return {{"pose_W", PoseJson(g.pose_W)}, {"score", Num(g.score)}, {"clearance_m", Num(g.clearance_m)},
-          {"width_m", Num(g.width_m)}, {"opening_m", Num(g.opening_m)}, {"pads_flat", g.pads_flat}};
+  return {{"pose_W", PoseJson(g.pose_W)}, {"score", Num(g.score)},         {"clearance_m", Num(g.clearance_m)},
+          {"width_m", Num(g.width_m)},    {"opening_m", Num(g.opening_m)}, {"pads_flat", g.pads_flat}};
 }
 
 models::Grasp GraspFrom(const json& j) {
@@ -164,7 +173,8 @@ template <std::size_t N>
 int PushesFrom(const json& j, const char* key, std::array<models::Push, N>* out) {
   const json& list = At(j, key);
   if (!list.is_array() || list.size() > N) {
-    throw std::runtime_error(std::string("run log: key '") + key + "' is not a list of at most " + std::to_string(N) + " pushes");
+    throw std::runtime_error(std::string("run log: key '") + key + "' is not a list of at most " + std::to_string(N) +
+                             " pushes");
   }
   for (std::size_t i = 0; i < list.size(); ++i) (*out)[i] = PushFrom(list[i]);
   return static_cast<int>(list.size());
@@ -185,8 +195,8 @@ std::int64_t IntegerFromJson(const json& j, const char* key, std::int64_t min, s
     value = j.get<std::int64_t>();
   }
   if (!exact || value < min || value > max) {
-    throw std::runtime_error(std::string("run log: key '") + key + "' is not an integer in " + std::to_string(min) + ".." +
-                             std::to_string(max));
+    throw std::runtime_error(std::string("run log: key '") + key + "' is not an integer in " + std::to_string(min) +
+                             ".." + std::to_string(max));
   }
   return value;
 }
@@ -199,10 +209,16 @@ json ObservationJson(const Observation& o) {
     flags.push_back(o.world.state.flags[static_cast<std::size_t>(i)]);
   }
   const models::Workspace& w = o.world.scene.workspace;
-  return {{"capture_ns", o.capture_ns}, {"target_found", o.target_found}, {"target_held", o.target_held},
-          {"problem", o.problem}, {"object_ids", o.object_ids}, {"target", o.world.scene.target},
+  return {{"capture_ns", o.capture_ns},
+          {"target_found", o.target_found},
+          {"target_held", o.target_held},
+          {"problem", o.problem},
+          {"object_ids", o.object_ids},
+          {"target", o.world.scene.target},
           {"workspace", json::array({Num(w.x_min_m), Num(w.x_max_m), Num(w.y_min_m), Num(w.y_max_m)})},
-          {"objects", objects}, {"poses_W", poses}, {"flags", flags}};
+          {"objects", objects},
+          {"poses_W", poses},
+          {"flags", flags}};
 }
 
 Observation ObservationFromJson(const json& j) {
@@ -214,8 +230,10 @@ Observation ObservationFromJson(const json& j) {
   o.object_ids = GetIntegers<int>(j, "object_ids");
   o.world.scene.target = Get<int>(j, "target");
   const json& w = At(j, "workspace");
-  if (!w.is_array() || w.size() != 4) throw std::runtime_error("run log: key 'workspace' is not [x_min, x_max, y_min, y_max]");
-  o.world.scene.workspace = {ToNum(w[0], "workspace"), ToNum(w[1], "workspace"), ToNum(w[2], "workspace"), ToNum(w[3], "workspace")};
+  if (!w.is_array() || w.size() != 4)
+    throw std::runtime_error("run log: key 'workspace' is not [x_min, x_max, y_min, y_max]");
+  o.world.scene.workspace = {ToNum(w[0], "workspace"), ToNum(w[1], "workspace"), ToNum(w[2], "workspace"),
+                             ToNum(w[3], "workspace")};
   for (const json& m : At(j, "objects")) o.world.scene.objects.push_back(ObjectFrom(m));
   const json& poses = At(j, "poses_W");
   const json& flags = At(j, "flags");
@@ -234,10 +252,12 @@ Observation ObservationFromJson(const json& j) {
 json PlanJson(const anytime_mcts::Plan& p) {
   json pushes = json::array(), alternatives = json::array();
   for (int i = 0; i < p.num_pushes; ++i) pushes.push_back(PushJson(p.pushes[static_cast<std::size_t>(i)]));
-  for (int i = 0; i < p.num_alternatives; ++i) alternatives.push_back(PushJson(p.alternatives[static_cast<std::size_t>(i)]));
+  for (int i = 0; i < p.num_alternatives; ++i)
+    alternatives.push_back(PushJson(p.alternatives[static_cast<std::size_t>(i)]));
   const anytime_mcts::PlanStats& s = p.stats;
-  const std::vector<std::int64_t> per_thread(s.per_thread_iterations.begin(),
-                                             s.per_thread_iterations.begin() + std::max(0, std::min(s.threads, anytime_mcts::kMaxThreads)));
+  const std::vector<std::int64_t> per_thread(
+      s.per_thread_iterations.begin(),
+      s.per_thread_iterations.begin() + std::max(0, std::min(s.threads, anytime_mcts::kMaxThreads)));
   return {{"kind", p.kind == anytime_mcts::Plan::Kind::kPush ? "push" : "grasp"},
           {"grasp", GraspJson(p.grasp)},
           {"pushes", pushes},
@@ -246,15 +266,21 @@ json PlanJson(const anytime_mcts::Plan& p) {
           {"has_fallback", p.has_fallback},
           {"fallback_push", PushJson(p.fallback_push)},
           {"stats",
-           {{"iterations", s.iterations}, {"model_calls", s.model_calls}, {"nodes", s.nodes}, {"depth_reached", s.depth_reached},
-            {"threads", s.threads}, {"per_thread_iterations", per_thread}, {"node_cap_reached", s.node_cap_reached},
+           {{"iterations", s.iterations},
+            {"model_calls", s.model_calls},
+            {"nodes", s.nodes},
+            {"depth_reached", s.depth_reached},
+            {"threads", s.threads},
+            {"per_thread_iterations", per_thread},
+            {"node_cap_reached", s.node_cap_reached},
             {"used_fallback", s.used_fallback}}}};
 }
 
 anytime_mcts::Plan PlanFromJson(const json& j) {
   anytime_mcts::Plan p;
   const std::string kind = Get<std::string>(j, "kind");
-  if (kind != "push" && kind != "grasp") throw std::runtime_error("run log: key 'kind' is '" + kind + "', expected push or grasp");
+  if (kind != "push" && kind != "grasp")
+    throw std::runtime_error("run log: key 'kind' is '" + kind + "', expected push or grasp");
   p.kind = kind == "push" ? anytime_mcts::Plan::Kind::kPush : anytime_mcts::Plan::Kind::kGraspNow;
   p.grasp = GraspFrom(At(j, "grasp"));
   p.num_pushes = PushesFrom(j, "pushes", &p.pushes);
@@ -269,7 +295,8 @@ anytime_mcts::Plan PlanFromJson(const json& j) {
   p.stats.depth_reached = Get<int>(s, "depth_reached");
   p.stats.threads = Get<int>(s, "threads");
   const auto per_thread = GetIntegers<std::int64_t>(s, "per_thread_iterations");
-  if (per_thread.size() > p.stats.per_thread_iterations.size()) throw std::runtime_error("run log: key 'per_thread_iterations' is too long");
+  if (per_thread.size() > p.stats.per_thread_iterations.size())
+    throw std::runtime_error("run log: key 'per_thread_iterations' is too long");
   std::copy(per_thread.begin(), per_thread.end(), p.stats.per_thread_iterations.begin());
   p.stats.node_cap_reached = Get<bool>(s, "node_cap_reached");
   p.stats.used_fallback = Get<bool>(s, "used_fallback");
@@ -283,7 +310,8 @@ json CanFrameJson(const drivers::CanFrame& f) {
     data += kHex[f.data[static_cast<std::size_t>(i)] >> 4];
     data += kHex[f.data[static_cast<std::size_t>(i)] & 15];
   }
-  return {{"id", f.id}, {"ext", f.extended}, {"rtr", f.remote}, {"err", f.error}, {"dlc", f.dlc}, {"data", data}, {"t_ns", f.timestamp_ns}};
+  return {{"id", f.id},   {"ext", f.extended}, {"rtr", f.remote},       {"err", f.error},
+          {"dlc", f.dlc}, {"data", data},      {"t_ns", f.timestamp_ns}};
 }
 
 drivers::CanFrame CanFrameFromJson(const json& j) {
@@ -295,7 +323,8 @@ drivers::CanFrame CanFrameFromJson(const json& j) {
   const int dlc = Get<int>(j, "dlc");
   const std::string data = Get<std::string>(j, "data");
   if (dlc < 0 || dlc > 8 || data.size() != 2 * static_cast<std::size_t>(dlc)) {
-    throw std::runtime_error("run log: a CAN frame's 'dlc' " + std::to_string(dlc) + " does not match its data '" + data + "'");
+    throw std::runtime_error("run log: a CAN frame's 'dlc' " + std::to_string(dlc) + " does not match its data '" +
+                             data + "'");
   }
   f.dlc = static_cast<std::uint8_t>(dlc);
   for (int i = 0; i < dlc; ++i) {

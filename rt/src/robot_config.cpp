@@ -23,15 +23,17 @@ void ReadCycle(const Reader& r, const YAML::Node& n, RealtimeOptions* o) {
   o->fifo_priority = static_cast<int>(r.Integer(r.Required(n, "cycle", "fifo_priority"), "cycle.fifo_priority", 0, 99));
   r.Optional(n, "cpu", [&](const YAML::Node& v) { o->cpu = static_cast<int>(r.Integer(v, "cycle.cpu", -1, 1023)); });
   r.Optional(n, "lock_memory", [&](const YAML::Node& v) {
-    if (!v.IsScalar() || (v.Scalar() != "true" && v.Scalar() != "false")) r.Fail(v, "cycle.lock_memory", "expected true or false");
+    if (!v.IsScalar() || (v.Scalar() != "true" && v.Scalar() != "false"))
+      r.Fail(v, "cycle.lock_memory", "expected true or false");
     o->lock_memory = v.Scalar() == "true";
   });
 }
 
 void ReadMission(const Reader& r, const YAML::Node& n, MissionConfig* m) {
   const std::string p = "mission";
-  r.CheckKeys(n, p, {"safe_height_m", "grasp_height_m", "push_speed_m_s", "grasp_force_n", "home_B_m", "home_yaw_rad",
-                     "max_actions", "step_timeout_s", "world_in_base"});
+  r.CheckKeys(n, p,
+              {"safe_height_m", "grasp_height_m", "push_speed_m_s", "grasp_force_n", "home_B_m", "home_yaw_rad",
+               "max_actions", "step_timeout_s", "world_in_base"});
   m->safe_height_m = r.Number(r.Required(n, p, "safe_height_m"), p + ".safe_height_m", 0.05, 0.5);
   m->grasp_height_m = r.Number(r.Required(n, p, "grasp_height_m"), p + ".grasp_height_m", 0.0, 0.05);
   m->push_speed_m_s = r.Number(r.Required(n, p, "push_speed_m_s"), p + ".push_speed_m_s", 0.001, 0.25);
@@ -82,17 +84,20 @@ void ReadCamera(const Reader& r, const YAML::Node& n, const std::filesystem::pat
     c->directory = base_dir / dir.Scalar();
   }
   c->watchdog_ms = r.Number(r.Required(n, "camera", "watchdog_ms"), "camera.watchdog_ms", 10.0, 60000.0);
-  r.Optional(n, "held_min_top_m", [&](const YAML::Node& v) { c->held_min_top_m = r.Number(v, "camera.held_min_top_m", 0.0, 1.0); });
+  r.Optional(n, "held_min_top_m",
+             [&](const YAML::Node& v) { c->held_min_top_m = r.Number(v, "camera.held_min_top_m", 0.0, 1.0); });
 }
 
 }  // namespace
 
-RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir) {
+RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source_name,
+                             const std::filesystem::path& base_dir) {
   const Reader r(source_name);
   const YAML::Node root = r.Load(yaml_text);
   const std::string top = "(top level)";
   if (!root.IsMap()) r.Fail(root, top, "expected a mapping");
-  r.CheckKeys(root, top, {"devices", "push_params", "can", "cycle", "mission", "tool_box", "planner", "camera", "estop"});
+  r.CheckKeys(root, top,
+              {"devices", "push_params", "can", "cycle", "mission", "tool_box", "planner", "camera", "estop"});
   RobotConfig c;
   auto path_of = [&](const char* key) {
     const YAML::Node v = r.Required(root, top, key);
@@ -108,7 +113,8 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
   r.CheckKeys(can, "can", {"interface"});
   const YAML::Node iface = r.Required(can, "can", "interface");
   if (!iface.IsScalar() || iface.Scalar().empty() || iface.Scalar().size() > 15) {
-    r.Fail(iface, "can.interface", "expected an interface name (at most 15 characters), got '" + Reader::Text(iface) + "'");
+    r.Fail(iface, "can.interface",
+           "expected an interface name (at most 15 characters), got '" + Reader::Text(iface) + "'");
   }
   c.can_interface = iface.Scalar();
   ReadCycle(r, r.Required(root, top, "cycle"), &c.controller.realtime);

@@ -32,7 +32,8 @@ std::string Base64(const std::vector<std::uint8_t>& bytes) {
   std::string out;
   out.reserve((bytes.size() + 2) / 3 * 4);
   for (std::size_t i = 0; i < bytes.size(); i += 3) {
-    const std::uint32_t b = (std::uint32_t{bytes[i]} << 16) | (i + 1 < bytes.size() ? std::uint32_t{bytes[i + 1]} << 8 : 0u) |
+    const std::uint32_t b = (std::uint32_t{bytes[i]} << 16) |
+                            (i + 1 < bytes.size() ? std::uint32_t{bytes[i + 1]} << 8 : 0u) |
                             (i + 2 < bytes.size() ? std::uint32_t{bytes[i + 2]} : 0u);
     out += kDigits[(b >> 18) & 63];
     out += kDigits[(b >> 12) & 63];
@@ -62,19 +63,25 @@ json PrismLines(const Observation& o, int i, bool target) {
       points.push_back(point(a, m.height_m));
     }
   }
-  const json color = target ? json{{"r", 0.9}, {"g", 0.2}, {"b", 0.1}, {"a", 1.0}} : json{{"r", 0.6}, {"g", 0.6}, {"b", 0.65}, {"a", 1.0}};
-  const json pose = {{"position", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}}}, {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}};
-  return {{"type", 2}, {"pose", pose}, {"thickness", 0.002}, {"scale_invariant", false}, {"points", points}, {"color", color},
-          {"colors", json::array()}, {"indices", json::array()}};
+  const json color = target ? json{{"r", 0.9}, {"g", 0.2}, {"b", 0.1}, {"a", 1.0}}
+                            : json{{"r", 0.6}, {"g", 0.6}, {"b", 0.65}, {"a", 1.0}};
+  const json pose = {{"position", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}}},
+                     {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}};
+  return {{"type", 2},        {"pose", pose},   {"thickness", 0.002},      {"scale_invariant", false},
+          {"points", points}, {"color", color}, {"colors", json::array()}, {"indices", json::array()}};
 }
 
 json SceneUpdate(const Observation& o) {
   json entities = json::array();
   for (int i = 0; i < o.world.state.num_objects; ++i) {
     const bool target = i == o.world.scene.target && o.target_found;
-    entities.push_back({{"timestamp", FoxgloveTime(o.capture_ns)}, {"frame_id", "world"},
-                        {"id", "object-" + std::to_string(ObjectId(o, i))}, {"lifetime", FoxgloveTime(0)},
-                        {"frame_locked", false}, {"metadata", json::array()}, {"lines", json::array({PrismLines(o, i, target)})}});
+    entities.push_back({{"timestamp", FoxgloveTime(o.capture_ns)},
+                        {"frame_id", "world"},
+                        {"id", "object-" + std::to_string(ObjectId(o, i))},
+                        {"lifetime", FoxgloveTime(0)},
+                        {"frame_locked", false},
+                        {"metadata", json::array()},
+                        {"lines", json::array({PrismLines(o, i, target)})}});
   }
   return {{"deletions", json::array({{{"timestamp", FoxgloveTime(o.capture_ns)}, {"type", 1}, {"id", ""}}})},
           {"entities", entities}};
@@ -82,10 +89,14 @@ json SceneUpdate(const Observation& o) {
 
 const char* ReceiveKind(CanLogEntry::Kind k) {
   switch (k) {
-    case CanLogEntry::Kind::kReceived: return "frame";
-    case CanLogEntry::Kind::kNothing: return "nothing";
-    case CanLogEntry::Kind::kReceiveError: return "error";
-    case CanLogEntry::Kind::kSent: break;
+    case CanLogEntry::Kind::kReceived:
+      return "frame";
+    case CanLogEntry::Kind::kNothing:
+      return "nothing";
+    case CanLogEntry::Kind::kReceiveError:
+      return "error";
+    case CanLogEntry::Kind::kSent:
+      break;
   }
   return "sent";
 }
@@ -130,7 +141,8 @@ void RunRecorder::OnObservation(std::int64_t asked_ns, std::int64_t returned_ns,
   // The CAN traffic up to this moment goes first, so the log stays in the order things happened.
   Drain();
   const std::lock_guard<std::mutex> lock(mutex_);
-  WriteJson(channels_.observations, seen.capture_ns, {{"asked_ns", asked_ns}, {"returned_ns", returned_ns}, {"observation", ObservationJson(seen)}});
+  WriteJson(channels_.observations, seen.capture_ns,
+            {{"asked_ns", asked_ns}, {"returned_ns", returned_ns}, {"observation", ObservationJson(seen)}});
   WriteJson(channels_.scene, seen.capture_ns, SceneUpdate(seen));
   WriteFrame(seen);
 }
@@ -161,7 +173,8 @@ void RunRecorder::WriteKeptFrame() {
     cv::Mat bgr;
     if (rgb) cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
     if (!cv::imencode(".png", rgb ? bgr : m, png)) return;
-    WriteJson(channel, t_ns, {{"timestamp", FoxgloveTime(t_ns)}, {"frame_id", "camera"}, {"data", Base64(png)}, {"format", "png"}});
+    WriteJson(channel, t_ns,
+              {{"timestamp", FoxgloveTime(t_ns)}, {"frame_id", "camera"}, {"data", Base64(png)}, {"format", "png"}});
   };
   image(channels_.depth, kept_.input.depth, false);
   image(channels_.color, kept_.input.rgb, true);
@@ -172,13 +185,19 @@ void RunRecorder::WriteKeptFrame() {
 void RunRecorder::OnDecision(const DecisionRecord& d) {
   Drain();
   const std::lock_guard<std::mutex> lock(mutex_);
-  WriteJson(channels_.decisions, d.t_ns, {{"t_ns", d.t_ns}, {"decision_ms", d.decision_ms}, {"plan", PlanJson(d.plan)}});
+  WriteJson(channels_.decisions, d.t_ns,
+            {{"t_ns", d.t_ns}, {"decision_ms", d.decision_ms}, {"plan", PlanJson(d.plan)}});
 }
 
 void RunRecorder::OnLog(std::int64_t t_ns, const std::string& line) {
   const std::lock_guard<std::mutex> lock(mutex_);
   WriteJson(channels_.log, t_ns,
-            {{"timestamp", FoxgloveTime(t_ns)}, {"level", 2}, {"message", line}, {"name", "mission"}, {"file", ""}, {"line", 0}});
+            {{"timestamp", FoxgloveTime(t_ns)},
+             {"level", 2},
+             {"message", line},
+             {"name", "mission"},
+             {"file", ""},
+             {"line", 0}});
 }
 
 void RunRecorder::WriteJson(std::uint16_t channel, std::int64_t t_ns, const json& message) {

@@ -23,7 +23,8 @@ CanLogEntry::Kind ReceivedKind(const std::string& kind, std::size_t index) {
 
 // A 64-bit integer member of a message (a fraction or a number out of range is refused).
 std::int64_t Int64At(const json& m, const char* key) {
-  return IntegerFromJson(m.at(key), key, std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::max());
+  return IntegerFromJson(m.at(key), key, std::numeric_limits<std::int64_t>::min(),
+                         std::numeric_limits<std::int64_t>::max());
 }
 
 // One message of the log into the run, by its topic.
@@ -42,8 +43,8 @@ void TakeMessage(const std::string& topic, const json& m, std::int64_t t_ns, Run
     e.frame = CanFrameFromJson(m.at("frame"));
     log->sent.push_back(e);
   } else if (topic == kTopicObservations) {
-    log->observations.push_back({Int64At(m, "asked_ns"), Int64At(m, "returned_ns"),
-                                 ObservationFromJson(m.at("observation"))});
+    log->observations.push_back(
+        {Int64At(m, "asked_ns"), Int64At(m, "returned_ns"), ObservationFromJson(m.at("observation"))});
   } else if (topic == kTopicDecisions) {
     log->decisions.push_back({Int64At(m, "t_ns"), m.at("decision_ms").get<double>(), PlanFromJson(m.at("plan"))});
   } else if (topic == kTopicSummary) {
@@ -78,11 +79,13 @@ RunLog ReadRunLog(const std::filesystem::path& path) {
       const json m = json::parse(msg.data.begin(), msg.data.end());
       TakeMessage(topic->second, m, static_cast<std::int64_t>(msg.log_time_ns), &log);
     } catch (const std::exception& e) {
-      throw std::runtime_error(path.string() + ": " + topic->second + " message " + std::to_string(i) + ": " + e.what());
+      throw std::runtime_error(path.string() + ": " + topic->second + " message " + std::to_string(i) + ": " +
+                               e.what());
     }
   }
   if (log.run.empty() || log.config.empty()) {
-    throw std::runtime_error(path.string() + ": no 'foresight' and 'config' metadata: not a run recorded by foresight run --record");
+    throw std::runtime_error(path.string() +
+                             ": no 'foresight' and 'config' metadata: not a run recorded by foresight run --record");
   }
   return log;
 }
@@ -105,7 +108,8 @@ drivers::SendStatus ReplayRig::Send(const drivers::CanFrame& frame) {
   }
   const CanLogEntry& want = log_.sent[next_sent_++];
   if (!(want.frame == frame)) {
-    Diverge(now_ns, kTopicCanTx, WithoutTimestamp(CanFrameJson(want.frame)).dump() + " at " + std::to_string(want.t_ns) + " ns",
+    Diverge(now_ns, kTopicCanTx,
+            WithoutTimestamp(CanFrameJson(want.frame)).dump() + " at " + std::to_string(want.t_ns) + " ns",
             WithoutTimestamp(CanFrameJson(frame)).dump());
   }
   ++stats_.tx_frames;
@@ -138,7 +142,8 @@ void ReplayRig::AdvanceTo(std::int64_t) {
 Observation ReplayRig::Observe(std::int64_t not_before_ns) {
   if (next_observation_ >= log_.observations.size()) {
     exhausted_.store(true, std::memory_order_release);
-    throw std::runtime_error("replay: the log has no more observations (" + std::to_string(log_.observations.size()) + " recorded)");
+    throw std::runtime_error("replay: the log has no more observations (" + std::to_string(log_.observations.size()) +
+                             " recorded)");
   }
   const RecordedObservation& r = log_.observations[next_observation_++];
   const std::int64_t now_ns = clock_.Now().time_since_epoch().count();
@@ -162,7 +167,8 @@ anytime_mcts::Plan ReplayRig::Plan(const models::PlanarWorld& world, const anyti
   const std::int64_t now_ns = clock_.Now().time_since_epoch().count();
   if (next_decision_ >= log_.decisions.size()) {
     exhausted_.store(true, std::memory_order_release);
-    throw std::runtime_error("replay: the log has no more decisions (" + std::to_string(log_.decisions.size()) + " recorded)");
+    throw std::runtime_error("replay: the log has no more decisions (" + std::to_string(log_.decisions.size()) +
+                             " recorded)");
   }
   const DecisionRecord& d = log_.decisions[next_decision_++];
   decision_clock_ns_ += static_cast<std::int64_t>(d.decision_ms * 1e6 + 0.5);
@@ -200,7 +206,8 @@ namespace {
 std::optional<Divergence> CompareOutcome(const RunLog& log, const MissionResult& r, std::int64_t t_ns) {
   if (log.summary.empty()) return std::nullopt;
   const json s = json::parse(log.summary);
-  const std::string want = s.value("reason", std::string()) + " after " + std::to_string(s.value("actions", -1)) + " action(s)";
+  const std::string want =
+      s.value("reason", std::string()) + " after " + std::to_string(s.value("actions", -1)) + " action(s)";
   const std::string got = r.reason + " after " + std::to_string(r.actions) + " action(s)";
   if (want == got) return std::nullopt;
   return Divergence{t_ns, kTopicSummary, want, got};
@@ -225,7 +232,9 @@ ReplayResult Replay(const RunLog& log, ControllerConfig config, anytime_mcts::Pu
     Controller controller(config, rig, clock, rig, rig, &rig, &clock);
     try {
       const ControllerReport report = controller.Run();
-      result.divergence = rig.divergence() ? rig.divergence() : CompareOutcome(log, report.mission, clock.Now().time_since_epoch().count());
+      result.divergence = rig.divergence()
+                              ? rig.divergence()
+                              : CompareOutcome(log, report.mission, clock.Now().time_since_epoch().count());
     } catch (const std::runtime_error& e) {
       result.stopped = e.what();
     }

@@ -31,23 +31,23 @@ std::vector<Prism> Prisms(const models::PlanarWorld& world) {
     const double h = world.scene.objects[static_cast<std::size_t>(i)].height_m;
     const models::Footprint footprint = models::WorldFootprint(world.scene, world.state, i);
     for (const models::ConvexPolygon& f : footprint.parts()) {
-    const int n = f.size();
-    auto vertices = std::make_shared<std::vector<fcl::Vector3d>>();
-    Eigen::AlignedBox3d bounds;
-    for (int k = 0; k < n; ++k) vertices->emplace_back(f[k].x(), f[k].y(), 0.0);
-    for (int k = 0; k < n; ++k) vertices->emplace_back(f[k].x(), f[k].y(), h);
-    for (const fcl::Vector3d& v : *vertices) bounds.extend(v);
-    // Faces as FCL wants them: a count, then vertex indices, counter-clockwise seen from outside.
-    auto faces = std::make_shared<std::vector<int>>();
-    faces->push_back(n);
-    for (int k = n - 1; k >= 0; --k) faces->push_back(k);  // bottom
-    faces->push_back(n);
-    for (int k = 0; k < n; ++k) faces->push_back(n + k);  // top
-    for (int k = 0; k < n; ++k) {
-      const int a = k, b = (k + 1) % n;
-      faces->insert(faces->end(), {4, a, b, n + b, n + a});
-    }
-    prisms.push_back({i, std::make_shared<fcl::Convexd>(vertices, n + 2, faces), bounds});
+      const int n = f.size();
+      auto vertices = std::make_shared<std::vector<fcl::Vector3d>>();
+      Eigen::AlignedBox3d bounds;
+      for (int k = 0; k < n; ++k) vertices->emplace_back(f[k].x(), f[k].y(), 0.0);
+      for (int k = 0; k < n; ++k) vertices->emplace_back(f[k].x(), f[k].y(), h);
+      for (const fcl::Vector3d& v : *vertices) bounds.extend(v);
+      // Faces as FCL wants them: a count, then vertex indices, counter-clockwise seen from outside.
+      auto faces = std::make_shared<std::vector<int>>();
+      faces->push_back(n);
+      for (int k = n - 1; k >= 0; --k) faces->push_back(k);  // bottom
+      faces->push_back(n);
+      for (int k = 0; k < n; ++k) faces->push_back(n + k);  // top
+      for (int k = 0; k < n; ++k) {
+        const int a = k, b = (k + 1) % n;
+        faces->insert(faces->end(), {4, a, b, n + b, n + a});
+      }
+      prisms.push_back({i, std::make_shared<fcl::Convexd>(vertices, n + 2, faces), bounds});
     }
   }
   return prisms;
@@ -63,11 +63,13 @@ struct Part {
 std::vector<Part> GripperParts(const GripperGeometry& g, double opening_m, bool pads_only) {
   std::vector<Part> parts;
   const double pad_x = 0.5 * opening_m + 0.5 * g.pad_thickness_m;
-  for (double side : {-1.0, 1.0}) parts.push_back({"pads", {g.pad_thickness_m, g.pad_width_m, g.pad_height_m}, {side * pad_x, 0, 0}});
+  for (double side : {-1.0, 1.0})
+    parts.push_back({"pads", {g.pad_thickness_m, g.pad_width_m, g.pad_height_m}, {side * pad_x, 0, 0}});
   if (pads_only) return parts;
   const double finger_x = 0.5 * opening_m + 0.5 * g.finger_thickness_m;
   for (double side : {-1.0, 1.0}) {
-    parts.push_back({"fingers", {g.finger_thickness_m, g.finger_width_m, g.finger_height_m}, {side * finger_x, 0, g.pad_height_m}});
+    parts.push_back(
+        {"fingers", {g.finger_thickness_m, g.finger_width_m, g.finger_height_m}, {side * finger_x, 0, g.pad_height_m}});
   }
   parts.push_back({"body", {g.body_x_m, g.body_y_m, g.body_height_m}, {0, 0, g.pad_height_m + g.finger_height_m}});
   return parts;
@@ -111,7 +113,7 @@ SafetyVerdict Refusal(const models::PlanarWorld& world, const std::string& segme
   return v;
 }
 
-constexpr auto kNothing = [](int) { return false; };  // no contact allowed
+constexpr auto kNothing = [](int) { return false; };                    // no contact allowed
 constexpr auto kTouchNothing = [](const char*, int) { return false; };  // ... for any gripper part
 
 // The observed objects, to check shapes against.
@@ -150,8 +152,8 @@ class Sweep {
   // The tool point from `a` to `b` (W, heights above the table) with the closing axis at `yaw`.
   // `may_touch(part, object)`: contacts allowed on this segment.
   template <class MayTouch>
-  SafetyVerdict Line(const char* segment, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double yaw, double opening_m,
-                     bool pads_only, MayTouch may_touch) const {
+  SafetyVerdict Line(const char* segment, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double yaw,
+                     double opening_m, bool pads_only, MayTouch may_touch) const {
     const int samples = std::max(1, static_cast<int>(std::ceil((b - a).norm() / config_.step_m)));
     const std::vector<Part> parts = GripperParts(config_.gripper, opening_m, pads_only);
     // One box per part and interval between samples: together they cover the swept volume.
@@ -262,7 +264,8 @@ Pose ArmSweep::At(const drivers::JointVector& q_rad, const ArmPath::Sample& samp
     return X.translation() + offset_m * X.linear().col(2);
   };
   for (std::size_t k = 0; k < kLinks.size(); ++k) {
-    pose.axis_W[k] = {on_axis(kLinks[k].start_frame, kLinks[k].start_offset_m), on_axis(kLinks[k].end_frame, kLinks[k].end_offset_m)};
+    pose.axis_W[k] = {on_axis(kLinks[k].start_frame, kLinks[k].start_offset_m),
+                      on_axis(kLinks[k].end_frame, kLinks[k].end_offset_m)};
   }
   // The tool frame points down; the gripper's parts are placed with z up.
   pose.X_WT = X_WF[6] * Eigen::Translation3d(0.0, 0.0, kinematics_.tool_length_m()) *
@@ -312,13 +315,15 @@ SafetyVerdict ArmSweep::Links(const Pose& a, const Pose& b, const std::string& s
     const Eigen::Vector3d& p1 = b.axis_W[k][1];
     const double moved_m = std::max((p0 - a.axis_W[k][0]).norm(), (p1 - a.axis_W[k][1]).norm());
     const double r = config_.arm.*kLinks[k].radius_m + moved_m + sag_m;
-    if (std::min(p0.z(), p1.z()) - r < config_.arm.table_clearance_m) return Refusal(scene_.world(), segment, kLinks[k].name, -1);
+    if (std::min(p0.z(), p1.z()) - r < config_.arm.table_clearance_m)
+      return Refusal(scene_.world(), segment, kLinks[k].name, -1);
     const Eigen::Vector3d axis = p1 - p0;
     const fcl::Capsuled capsule(r, axis.norm());
     Transform X = Transform::Identity();
     X.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis).toRotationMatrix();
     X.translation() = 0.5 * (p0 + p1);
-    const Eigen::AlignedBox3d bounds(p0.cwiseMin(p1) - Eigen::Vector3d::Constant(r), p0.cwiseMax(p1) + Eigen::Vector3d::Constant(r));
+    const Eigen::AlignedBox3d bounds(p0.cwiseMin(p1) - Eigen::Vector3d::Constant(r),
+                                     p0.cwiseMax(p1) + Eigen::Vector3d::Constant(r));
     const int hit = scene_.Hit(capsule, X, bounds, kNothing);
     if (hit >= 0) return Refusal(scene_.world(), segment, kLinks[k].name, hit);
   }
@@ -332,7 +337,8 @@ SafetyVerdict ArmSweep::Gripper(const Pose& a, const Pose& b, bool touch_nothing
   for (const Part& part : GripperParts(config_.gripper, b.opening_m, false)) {
     const PlacedBox box = SweptBox(part, a.X_WT, b.X_WT, sag_m);
     const bool pads = std::string_view(part.name) == "pads";
-    if (!pads && box.Bounds().min().z() < config_.arm.table_clearance_m) return Refusal(scene_.world(), segment, part.name, -1);
+    if (!pads && box.Bounds().min().z() < config_.arm.table_clearance_m)
+      return Refusal(scene_.world(), segment, part.name, -1);
     if (!touch_nothing) continue;
     if (const int hit = scene_.Hit(box, kNothing); hit >= 0) return Refusal(scene_.world(), segment, part.name, hit);
   }
@@ -347,8 +353,8 @@ std::string SafetyVerdict::Describe() const {
   if (object < 0) {
     std::snprintf(line, sizeof line, "%s: the %s would hit the table", segment.c_str(), part.c_str());
   } else {
-    std::snprintf(line, sizeof line, "%s: the %s would hit object %d (%.3f m tall)", segment.c_str(), part.c_str(), object,
-                  object_height_m);
+    std::snprintf(line, sizeof line, "%s: the %s would hit object %d (%.3f m tall)", segment.c_str(), part.c_str(),
+                  object, object_height_m);
   }
   return line;
 }
@@ -366,7 +372,8 @@ SafetyVerdict SafetyChecker::CheckPush(const models::PlanarWorld& world, const m
     return a.x_m != b.x_m || a.y_m != b.y_m || a.yaw_rad != b.yaw_rad;
   };
   auto pads_push = [&](const char* part, int i) { return std::string_view(part) == "pads" && pushed(i); };
-  if (SafetyVerdict v = sweep.Line("push descent", top, low, push.direction_rad, 0.0, false, kTouchNothing); !v.safe) return v;
+  if (SafetyVerdict v = sweep.Line("push descent", top, low, push.direction_rad, 0.0, false, kTouchNothing); !v.safe)
+    return v;
   if (SafetyVerdict v = sweep.Line("push line", low, end, push.direction_rad, 0.0, false, pads_push); !v.safe) return v;
   // The lift starts where the pushed objects now are (predicted, when known); the pads leave
   // what they pushed, the parts above them touch nothing.
@@ -375,8 +382,8 @@ SafetyVerdict SafetyChecker::CheckPush(const models::PlanarWorld& world, const m
   return Sweep(after, config_).Line("push lift", end, lifted, push.direction_rad, 0.0, false, pads_push);
 }
 
-SafetyVerdict SafetyChecker::CheckGrasp(const models::PlanarWorld& world, const models::Grasp& grasp, double safe_height_m,
-                                        double grasp_height_m) const {
+SafetyVerdict SafetyChecker::CheckGrasp(const models::PlanarWorld& world, const models::Grasp& grasp,
+                                        double safe_height_m, double grasp_height_m) const {
   const Sweep sweep(world, config_);
   const Eigen::Vector3d top(grasp.pose_W.x_m, grasp.pose_W.y_m, safe_height_m);
   const Eigen::Vector3d low(grasp.pose_W.x_m, grasp.pose_W.y_m, grasp_height_m);

@@ -12,7 +12,8 @@ namespace foresight::rt {
 
 ServiceNotifier::ServiceNotifier() {
   const char* socket_path = std::getenv("NOTIFY_SOCKET");
-  if (socket_path == nullptr || socket_path[0] == '\0' || std::strlen(socket_path) >= sizeof(sockaddr_un::sun_path)) return;
+  if (socket_path == nullptr || socket_path[0] == '\0' || std::strlen(socket_path) >= sizeof(sockaddr_un::sun_path))
+    return;
   if (socket_path[0] != '/' && socket_path[0] != '@') return;
   address_ = socket_path;
   fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
@@ -37,8 +38,8 @@ bool ServiceNotifier::Send(const std::string& state) const {
   if (to.sun_path[0] == '@') to.sun_path[0] = '\0';  // the abstract namespace
   const auto length = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + address_.size());
   // Never blocks: a manager that stopped reading loses a datagram rather than stalling the supervisor.
-  return sendto(fd_, state.data(), state.size(), MSG_NOSIGNAL | MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to), length) ==
-         static_cast<ssize_t>(state.size());
+  return sendto(fd_, state.data(), state.size(), MSG_NOSIGNAL | MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to),
+                length) == static_cast<ssize_t>(state.size());
 }
 
 }  // namespace foresight::rt

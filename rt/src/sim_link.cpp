@@ -69,7 +69,9 @@ SimClockSegment SimClockSegment::Create(const std::string& name, std::int64_t pe
 
 SimClockSegment SimClockSegment::Open(const std::string& name) {
   const int fd = ::shm_open(name.c_str(), O_RDWR, 0);
-  if (fd < 0) Fail(name, errno == ENOENT ? "missing (is foresight sim-hil running?)" : std::string("shm_open: ") + std::strerror(errno));
+  if (fd < 0)
+    Fail(name, errno == ENOENT ? "missing (is foresight sim-hil running?)"
+                               : std::string("shm_open: ") + std::strerror(errno));
   struct stat st {};
   if (::fstat(fd, &st) != 0 || static_cast<std::size_t>(st.st_size) < sizeof(SimClockWords)) {
     ::close(fd);
@@ -118,14 +120,14 @@ SimClockSegment OpenWaiting(const std::string& name, std::int64_t wait_ns) {
 
 }  // namespace
 
-SimLink::SimLink(const std::string& segment, drivers::CountedTransport& transport, std::int64_t period_ns, std::int64_t wait_ns,
-                 std::int64_t answer_timeout_ns)
+SimLink::SimLink(const std::string& segment, drivers::CountedTransport& transport, std::int64_t period_ns,
+                 std::int64_t wait_ns, std::int64_t answer_timeout_ns)
     : segment_(OpenWaiting(segment, wait_ns)), transport_(transport), answer_timeout_ns_(answer_timeout_ns) {
   SimClockWords& w = segment_.words();
   if (w.period_ns != period_ns) {
-    throw std::runtime_error("simulator clock segment " + segment + ": the simulator steps " + std::to_string(w.period_ns) +
-                             " ns per period, the controller's cycle is " + std::to_string(period_ns) +
-                             " ns (are both using the same drives.yaml?)");
+    throw std::runtime_error("simulator clock segment " + segment + ": the simulator steps " +
+                             std::to_string(w.period_ns) + " ns per period, the controller's cycle is " +
+                             std::to_string(period_ns) + " ns (are both using the same drives.yaml?)");
   }
   // A new session: counters from zero, then the simulator's acknowledgement.
   session_ = w.session.load(std::memory_order_acquire) + 1;

@@ -79,7 +79,8 @@ std::optional<bool> RtGroupSched(const std::string& release) {
   std::string text;
   if (gzFile gz = gzopen("/proc/config.gz", "rb"); gz != nullptr) {
     std::array<char, 65536> buffer{};
-    for (int n; (n = gzread(gz, buffer.data(), static_cast<unsigned>(buffer.size()))) > 0;) text.append(buffer.data(), static_cast<std::size_t>(n));
+    for (int n; (n = gzread(gz, buffer.data(), static_cast<unsigned>(buffer.size()))) > 0;)
+      text.append(buffer.data(), static_cast<std::size_t>(n));
     gzclose(gz);
   }
   if (text.empty()) {
@@ -140,19 +141,20 @@ void AskLink(CanInterfaceFacts* can) {
   if (header.nlmsg_type != RTM_NEWLINK || header.nlmsg_len > n) return;
   can->up = (info.ifi_flags & IFF_UP) != 0;
   const char* attributes = reply.data() + header_size + info_size;
-  ForEachAttribute(attributes, header.nlmsg_len - header_size - info_size, [&](unsigned short type, const char* p, std::size_t len) {
-    if (type != IFLA_LINKINFO) return;
-    ForEachAttribute(p, len, [&](unsigned short t, const char* q, std::size_t l) {
-      if (t == IFLA_INFO_KIND) can->kind.assign(q, strnlen(q, l));
-      if (t != IFLA_INFO_DATA) return;
-      ForEachAttribute(q, l, [&](unsigned short c, const char* r, std::size_t rl) {
-        if (c != IFLA_CAN_BITTIMING || rl < sizeof(can_bittiming)) return;
-        can_bittiming timing{};
-        std::memcpy(&timing, r, sizeof timing);
-        if (timing.bitrate != 0) can->bitrate_bit_s = timing.bitrate;
-      });
-    });
-  });
+  ForEachAttribute(attributes, header.nlmsg_len - header_size - info_size,
+                   [&](unsigned short type, const char* p, std::size_t len) {
+                     if (type != IFLA_LINKINFO) return;
+                     ForEachAttribute(p, len, [&](unsigned short t, const char* q, std::size_t l) {
+                       if (t == IFLA_INFO_KIND) can->kind.assign(q, strnlen(q, l));
+                       if (t != IFLA_INFO_DATA) return;
+                       ForEachAttribute(q, l, [&](unsigned short c, const char* r, std::size_t rl) {
+                         if (c != IFLA_CAN_BITTIMING || rl < sizeof(can_bittiming)) return;
+                         can_bittiming timing{};
+                         std::memcpy(&timing, r, sizeof timing);
+                         if (timing.bitrate != 0) can->bitrate_bit_s = timing.bitrate;
+                       });
+                     });
+                   });
 }
 
 // Every interface whose ARP type is CAN (280), sorted by name.
@@ -194,7 +196,8 @@ SystemFacts GatherSystemFacts(int fifo_priority) {
   f.nohz_full_cpus = FirstLine("/sys/devices/system/cpu/nohz_full");
   f.clocksource = FirstLine("/sys/devices/system/clocksource/clocksource0/current_clocksource");
   f.available_clocksources = FirstLine("/sys/devices/system/clocksource/clocksource0/available_clocksource");
-  while (!f.available_clocksources.empty() && f.available_clocksources.back() == ' ') f.available_clocksources.pop_back();
+  while (!f.available_clocksources.empty() && f.available_clocksources.back() == ' ')
+    f.available_clocksources.pop_back();
   f.can_interfaces = CanInterfaces();
   return f;
 }

@@ -25,7 +25,9 @@ struct Item {
   Pose2 X_PB;  // in the pack frame P
 };
 
-models::Footprint FootprintAt(ShapeClass shape, const Pose2& X) { return models::GetShape(shape).cross_section_B.Transformed(X); }
+models::Footprint FootprintAt(ShapeClass shape, const Pose2& X) {
+  return models::GetShape(shape).cross_section_B.Transformed(X);
+}
 
 // Draws an index from unnormalised weights.
 template <std::size_t N>
@@ -44,7 +46,17 @@ double HalfTurn(models::RandomStream& rng) { return models::kPi * static_cast<do
 
 // ---- Cell layouts (grid and brick): a rows x cols lattice of 45 mm cells plus the gap. ----
 
-enum class CellKind { kCube, kCylinder, kHalfCubePair, kHalfCylinderPair, kHalfCube, kEmpty, kRect, kConcave, kTriangle };
+enum class CellKind {
+  kCube,
+  kCylinder,
+  kHalfCubePair,
+  kHalfCylinderPair,
+  kHalfCube,
+  kEmpty,
+  kRect,
+  kConcave,
+  kTriangle
+};
 
 bool TwoCells(CellKind k) { return k == CellKind::kRect || k == CellKind::kConcave || k == CellKind::kTriangle; }
 
@@ -60,9 +72,10 @@ struct Lattice {
 };
 
 // The blocks of one cell item; a two-cell item spans (r, c) and (r + dr, c + dc).
-void EmitCellItem(CellKind kind, const Lattice& grid, int r, int c, int dr, int dc, double gap_m, models::RandomStream& rng,
-                  std::vector<Item>* out) {
-  const Vec2 center = TwoCells(kind) ? Vec2(0.5 * (grid.Center(r, c) + grid.Center(r + dr, c + dc))) : grid.Center(r, c);
+void EmitCellItem(CellKind kind, const Lattice& grid, int r, int c, int dr, int dc, double gap_m,
+                  models::RandomStream& rng, std::vector<Item>* out) {
+  const Vec2 center =
+      TwoCells(kind) ? Vec2(0.5 * (grid.Center(r, c) + grid.Center(r + dr, c + dc))) : grid.Center(r, c);
   const bool along_x = dc != 0;  // a two-cell item's long axis in the pack frame
   switch (kind) {
     case CellKind::kCube:
@@ -109,7 +122,8 @@ void EmitCellItem(CellKind kind, const Lattice& grid, int r, int c, int dr, int 
 
 // A free neighbour cell for a two-cell item at (r, c), as (dr, dc): along the rows only for a
 // brick bond, else the first free one from a random side.
-std::optional<std::array<int, 2>> FreeNeighbour(const Lattice& grid, int r, int c, bool brick, models::RandomStream& rng) {
+std::optional<std::array<int, 2>> FreeNeighbour(const Lattice& grid, int r, int c, bool brick,
+                                                models::RandomStream& rng) {
   if (brick) return grid.Free(r, c + 1) ? std::optional<std::array<int, 2>>({0, 1}) : std::nullopt;
   static constexpr std::array<std::array<int, 2>, 4> kDirs = {{{0, 1}, {0, -1}, {1, 0}, {-1, 0}}};
   const int start = static_cast<int>(rng.Below(4));
@@ -132,9 +146,9 @@ std::vector<Item> CellPack(bool brick, double gap_m, models::RandomStream& rng) 
 
   // The target first, in an interior cell (both cells interior for a two-cell target), so that a
   // neighbour lies against each of its sides; of a pair, the target is the first half.
-  static constexpr std::array<CellKind, 7> kTargetKinds = {CellKind::kCube, CellKind::kRect, CellKind::kCylinder,
-                                                           CellKind::kHalfCubePair, CellKind::kHalfCylinderPair,
-                                                           CellKind::kTriangle, CellKind::kConcave};
+  static constexpr std::array<CellKind, 7> kTargetKinds = {
+      CellKind::kCube,     CellKind::kRect,   CellKind::kCylinder, CellKind::kHalfCubePair, CellKind::kHalfCylinderPair,
+      CellKind::kTriangle, CellKind::kConcave};
   const CellKind target = kTargetKinds[static_cast<std::size_t>(Draw(rng, std::array<double, 7>{4, 2, 1, 1, 1, 1, 1}))];
   const int tr = 1 + static_cast<int>(rng.Below(static_cast<std::uint64_t>(grid.rows - 2)));
   const int tc = 1 + static_cast<int>(rng.Below(static_cast<std::uint64_t>(grid.cols - 2)));
@@ -159,9 +173,9 @@ std::vector<Item> CellPack(bool brick, double gap_m, models::RandomStream& rng) 
   if (!brick) {
     for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.Below(i)]);
   }
-  static constexpr std::array<CellKind, 9> kKinds = {CellKind::kCube,     CellKind::kCylinder, CellKind::kHalfCubePair,
-                                                     CellKind::kHalfCylinderPair, CellKind::kHalfCube, CellKind::kEmpty,
-                                                     CellKind::kRect,     CellKind::kConcave,  CellKind::kTriangle};
+  static constexpr std::array<CellKind, 9> kKinds = {
+      CellKind::kCube,  CellKind::kCylinder, CellKind::kHalfCubePair, CellKind::kHalfCylinderPair, CellKind::kHalfCube,
+      CellKind::kEmpty, CellKind::kRect,     CellKind::kConcave,      CellKind::kTriangle};
   const std::array<double, 9> grid_weights = {30, 10, 15, 4, 4, 4, 22, 6, 5};
   const std::array<double, 9> brick_weights = {12, 3, 6, 1, 2, 2, 60, 8, 6};
   for (int cell : order) {
@@ -215,9 +229,9 @@ std::optional<Vec2> SlideIn(ShapeClass shape, double yaw, const Vec2& start, con
 }
 
 ShapeClass DrawClutterShape(models::RandomStream& rng) {
-  static constexpr std::array<ShapeClass, 7> kShapes = {ShapeClass::kCube,     ShapeClass::kRect,     ShapeClass::kHalfCube,
-                                                        ShapeClass::kCylinder, ShapeClass::kTriangle, ShapeClass::kConcave,
-                                                        ShapeClass::kHalfCylinder};
+  static constexpr std::array<ShapeClass, 7> kShapes = {
+      ShapeClass::kCube,     ShapeClass::kRect,    ShapeClass::kHalfCube,    ShapeClass::kCylinder,
+      ShapeClass::kTriangle, ShapeClass::kConcave, ShapeClass::kHalfCylinder};
   return kShapes[static_cast<std::size_t>(Draw(rng, std::array<double, 7>{5, 4, 2, 2, 1, 1, 1}))];
 }
 
@@ -256,7 +270,8 @@ std::vector<Item> IrregularPack(int n_objects, double gap_m, models::RandomStrea
 }
 
 // The scene from pack-frame items: every block inside the workspace, none overlapping.
-std::optional<Scenario> Place(const std::vector<Item>& items, const Pose2& X_WP, std::uint64_t seed, models::RandomStream& rng) {
+std::optional<Scenario> Place(const std::vector<Item>& items, const Pose2& X_WP, std::uint64_t seed,
+                              models::RandomStream& rng) {
   const models::Workspace ws;
   Scenario s;
   char name[32];
@@ -291,9 +306,12 @@ std::optional<Scenario> Place(const std::vector<Item>& items, const Pose2& X_WP,
 
 std::string_view DenseLayoutName(DenseLayout layout) {
   switch (layout) {
-    case DenseLayout::kGrid: return "grid";
-    case DenseLayout::kBrick: return "brick";
-    case DenseLayout::kIrregular: return "irregular";
+    case DenseLayout::kGrid:
+      return "grid";
+    case DenseLayout::kBrick:
+      return "brick";
+    case DenseLayout::kIrregular:
+      return "irregular";
   }
   return "?";
 }
@@ -311,7 +329,8 @@ int EnclosedSides(const Scenario& scenario, double within_m) {
     bool enclosed = false;
     for (std::size_t i = 1; i < scenario.objects.size() && !enclosed; ++i) {
       const SceneObject& o = scenario.objects[i];
-      enclosed = models::FootprintOverlapDepth(moved, FootprintAt(o.shape, {o.p_W.x(), o.p_W.y(), o.rpy_rad.z()})) > 0.0;
+      enclosed =
+          models::FootprintOverlapDepth(moved, FootprintAt(o.shape, {o.p_W.x(), o.p_W.y(), o.rpy_rad.z()})) > 0.0;
     }
     sides += enclosed ? 1 : 0;
   }
@@ -325,10 +344,12 @@ Scenario GenerateDensePack(std::uint64_t seed, const DenseGeneratorConfig& confi
   for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
     models::RandomStream rng(models::HashKeys(seed, 0xde45e, static_cast<std::uint64_t>(attempt)));
     const double gap_m = rng.Uniform(config.min_gap_m, config.max_gap_m);
-    const int n_wanted = config.min_objects +
-                         static_cast<int>(rng.Below(static_cast<std::uint64_t>(config.max_objects - config.min_objects + 1)));
-    const std::vector<Item> items = layout == DenseLayout::kIrregular ? IrregularPack(n_wanted, gap_m, rng)
-                                                                      : CellPack(layout == DenseLayout::kBrick, gap_m, rng);
+    const int n_wanted =
+        config.min_objects +
+        static_cast<int>(rng.Below(static_cast<std::uint64_t>(config.max_objects - config.min_objects + 1)));
+    const std::vector<Item> items = layout == DenseLayout::kIrregular
+                                        ? IrregularPack(n_wanted, gap_m, rng)
+                                        : CellPack(layout == DenseLayout::kBrick, gap_m, rng);
     const int n = static_cast<int>(items.size());
     if (n < config.min_objects || n > config.max_objects) continue;
     const Pose2 X_WP{ws.Center().x() + rng.Uniform(-0.02, 0.02), ws.Center().y() + rng.Uniform(-0.02, 0.02),

@@ -25,9 +25,9 @@ struct ObjectInfo {
 };
 
 constexpr ObjectInfo kObjects[] = {
-    {0x1000, 4, false}, {0x1001, 1, false}, {0x1016, 4, true}, {0x1017, 2, true}, {0x6040, 2, true}, {0x6041, 2, false},
-    {0x6060, 1, true},  {0x6061, 1, false}, {0x6064, 4, false}, {0x6065, 4, true}, {0x6072, 2, true},
-    {0x607A, 4, true},  {0x6081, 4, true},
+    {0x1000, 4, false}, {0x1001, 1, false}, {0x1016, 4, true},  {0x1017, 2, true},  {0x6040, 2, true},
+    {0x6041, 2, false}, {0x6060, 1, true},  {0x6061, 1, false}, {0x6064, 4, false}, {0x6065, 4, true},
+    {0x6072, 2, true},  {0x607A, 4, true},  {0x6081, 4, true},
 };
 
 const ObjectInfo* FindObject(std::uint16_t index) {
@@ -42,8 +42,9 @@ const ObjectInfo* FindObject(std::uint16_t index) {
 DriveEmulator::DriveEmulator(const drivers::NodeConfig& node, const DriveEmulatorOptions& options)
     : node_(node), options_(options), object_width_mm_(options.gripper_object_width_mm) {
   const bool gripper = node_.role == drivers::NodeRole::kGripper;
-  position_counts_ = gripper ? options.initial_opening_mm * node_.gripper.counts_per_mm
-                             : options.initial_joint_rad[static_cast<std::size_t>(node_.axis.joint)] * node_.axis.counts_per_rad;
+  position_counts_ =
+      gripper ? options.initial_opening_mm * node_.gripper.counts_per_mm
+              : options.initial_joint_rad[static_cast<std::size_t>(node_.axis.joint)] * node_.axis.counts_per_rad;
   target_counts_ = position_counts_;
   heartbeat_ms_ = static_cast<std::uint16_t>(node_.heartbeat_period_ms);
   following_window_counts_ = static_cast<std::uint32_t>(0.1 * CountsPerUnit());
@@ -104,11 +105,19 @@ void DriveEmulator::OnFrame(const CanFrame& frame, std::int64_t now_ns, FrameQue
   if (const auto nmt = drivers::DecodeNmt(frame)) {
     if (nmt->node_id != 0 && nmt->node_id != node_.node_id) return;
     switch (nmt->command) {
-      case drivers::NmtCommand::kStart: nmt_ = NmtState::kOperational; break;
-      case drivers::NmtCommand::kStop: nmt_ = NmtState::kStopped; break;
-      case drivers::NmtCommand::kEnterPreOperational: nmt_ = NmtState::kPreOperational; break;
+      case drivers::NmtCommand::kStart:
+        nmt_ = NmtState::kOperational;
+        break;
+      case drivers::NmtCommand::kStop:
+        nmt_ = NmtState::kStopped;
+        break;
+      case drivers::NmtCommand::kEnterPreOperational:
+        nmt_ = NmtState::kPreOperational;
+        break;
       case drivers::NmtCommand::kResetNode:
-      case drivers::NmtCommand::kResetCommunication: Reset(out); break;
+      case drivers::NmtCommand::kResetCommunication:
+        Reset(out);
+        break;
     }
     next_heartbeat_ns_ = now_ns;
     return;
@@ -134,7 +143,9 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
   const auto request = drivers::DecodeSdoRequest(frame);
   if (!request || request->kind == drivers::SdoKind::kAbort) return;
   const std::uint32_t reply_id = drivers::kSdoTxBase + node_.node_id;
-  auto abort = [&](std::uint32_t code) { out.Push(drivers::EncodeSdoAbort(reply_id, request->index, request->subindex, code)); };
+  auto abort = [&](std::uint32_t code) {
+    out.Push(drivers::EncodeSdoAbort(reply_id, request->index, request->subindex, code));
+  };
   if (request->kind == drivers::SdoKind::kUnsupported) return abort(drivers::kSdoAbortCommandInvalid);
   const ObjectInfo* object = FindObject(request->index);
   if (object == nullptr) return abort(drivers::kSdoAbortNoObject);
@@ -144,20 +155,46 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
   if (request->kind == drivers::SdoKind::kUpload) {
     std::uint32_t value = 0;
     switch (object->index) {
-      case 0x1000: value = kDeviceTypeServo402; break;
-      case 0x1001: value = error_register_; break;
-      case 0x1016: value = (static_cast<std::uint32_t>(consumer_node_id_) << 16) | consumer_ms_; break;
-      case 0x1017: value = heartbeat_ms_; break;
-      case 0x6040: value = controlword_; break;
-      case 0x6041: value = Statusword(); break;
+      case 0x1000:
+        value = kDeviceTypeServo402;
+        break;
+      case 0x1001:
+        value = error_register_;
+        break;
+      case 0x1016:
+        value = (static_cast<std::uint32_t>(consumer_node_id_) << 16) | consumer_ms_;
+        break;
+      case 0x1017:
+        value = heartbeat_ms_;
+        break;
+      case 0x6040:
+        value = controlword_;
+        break;
+      case 0x6041:
+        value = Statusword();
+        break;
       case 0x6060:
-      case 0x6061: value = static_cast<std::uint8_t>(mode_); break;
-      case 0x6064: value = static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(position_counts_ + encoder_offset_counts_))); break;
-      case 0x6065: value = following_window_counts_; break;
-      case 0x6072: value = max_torque_permille_; break;
-      case 0x607A: value = static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(target_counts_))); break;
-      case 0x6081: value = profile_velocity_counts_s_; break;
-      default: break;
+      case 0x6061:
+        value = static_cast<std::uint8_t>(mode_);
+        break;
+      case 0x6064:
+        value = static_cast<std::uint32_t>(
+            static_cast<std::int32_t>(std::lround(position_counts_ + encoder_offset_counts_)));
+        break;
+      case 0x6065:
+        value = following_window_counts_;
+        break;
+      case 0x6072:
+        value = max_torque_permille_;
+        break;
+      case 0x607A:
+        value = static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(target_counts_)));
+        break;
+      case 0x6081:
+        value = profile_velocity_counts_s_;
+        break;
+      default:
+        break;
     }
     out.Push(drivers::EncodeSdoUploadResponse(node_.node_id, request->index, request->subindex, value, object->size));
     return;
@@ -172,8 +209,12 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
       consumer_ms_ = static_cast<std::uint16_t>(v & 0xFFFF);
       consumer_seen_ = false;  // monitoring starts with the first heartbeat heard
       break;
-    case 0x1017: heartbeat_ms_ = static_cast<std::uint16_t>(v); break;
-    case 0x6040: controlword_ = static_cast<std::uint16_t>(v); break;
+    case 0x1017:
+      heartbeat_ms_ = static_cast<std::uint16_t>(v);
+      break;
+    case 0x6040:
+      controlword_ = static_cast<std::uint16_t>(v);
+      break;
     case 0x6060: {
       const auto mode = static_cast<std::int8_t>(v);
       const bool ok = node_.role == drivers::NodeRole::kGripper ? mode == drivers::kModeProfilePosition
@@ -182,11 +223,20 @@ void DriveEmulator::HandleSdo(const CanFrame& frame, FrameQueue& out) {
       mode_ = mode;
       break;
     }
-    case 0x6065: following_window_counts_ = v; break;
-    case 0x6072: max_torque_permille_ = static_cast<std::uint16_t>(v); break;
-    case 0x607A: target_counts_ = static_cast<std::int32_t>(v); break;
-    case 0x6081: profile_velocity_counts_s_ = v; break;
-    default: break;
+    case 0x6065:
+      following_window_counts_ = v;
+      break;
+    case 0x6072:
+      max_torque_permille_ = static_cast<std::uint16_t>(v);
+      break;
+    case 0x607A:
+      target_counts_ = static_cast<std::int32_t>(v);
+      break;
+    case 0x6081:
+      profile_velocity_counts_s_ = v;
+      break;
+    default:
+      break;
   }
   out.Push(drivers::EncodeSdoDownloadResponse(node_.node_id, request->index, request->subindex));
 }
@@ -239,7 +289,8 @@ void DriveEmulator::OnSync(FrameQueue& out) {
 void DriveEmulator::WatchController(std::int64_t now_ns) {
   // Heartbeat consumer (1016h): the controller silent past the consumer time -> quick stop (the
   // abort connection option 6007h = 3), once per silence, with an EMCY saying why.
-  if (consumer_ms_ == 0 || !consumer_seen_ || now_ns - consumer_heard_ns_ <= static_cast<std::int64_t>(consumer_ms_) * 1'000'000) {
+  if (consumer_ms_ == 0 || !consumer_seen_ ||
+      now_ns - consumer_heard_ns_ <= static_cast<std::int64_t>(consumer_ms_) * 1'000'000) {
     return;
   }
   consumer_seen_ = false;
@@ -264,7 +315,7 @@ void DriveEmulator::Advance(std::int64_t now_ns, FrameQueue& out) {
   const double dt_s = std::max(0.0, static_cast<double>(now_ns - last_advance_ns_) * 1e-9);
   last_advance_ns_ = now_ns;
   if (state_ == Cia402State::kNotReadyToSwitchOn) state_ = Cia402State::kSwitchOnDisabled;  // self test done
-  if (state_ == Cia402State::kFaultReactionActive) state_ = Cia402State::kFault;             // brake applied
+  if (state_ == Cia402State::kFaultReactionActive) state_ = Cia402State::kFault;            // brake applied
   // Dynamics: only an enabled drive moves.
   const bool enabled = state_ == Cia402State::kOperationEnabled;
   const double previous = position_counts_;
@@ -310,7 +361,8 @@ void DriveEmulator::Advance(std::int64_t now_ns, FrameQueue& out) {
 DriveEmulatorSet::DriveEmulatorSet(const drivers::DeviceConfig& config, drivers::CanTransport& transport,
                                    const DriveEmulatorOptions& options)
     : transport_(transport), out_(512) {
-  for (const drivers::NodeConfig& node : config.nodes) drives_.push_back(std::make_unique<DriveEmulator>(node, options));
+  for (const drivers::NodeConfig& node : config.nodes)
+    drives_.push_back(std::make_unique<DriveEmulator>(node, options));
 }
 
 void DriveEmulatorSet::Step(std::int64_t now_ns) {

@@ -6,8 +6,8 @@ namespace {
 constexpr double kRestingGap_m = 0.005;
 
 models::PlanarWorld Build(const Scenario& scenario, const std::vector<Eigen::Vector3d>& p_W,
-                        const std::vector<Eigen::Matrix3d>& R_WB, const std::vector<std::uint8_t>& removed,
-                        const models::Workspace& workspace, double collision_margin_m) {
+                          const std::vector<Eigen::Matrix3d>& R_WB, const std::vector<std::uint8_t>& removed,
+                          const models::Workspace& workspace, double collision_margin_m) {
   models::PlanarWorld obs;
   obs.scene.workspace = workspace;
   obs.scene.target = 0;
@@ -31,7 +31,8 @@ models::PlanarWorld Build(const Scenario& scenario, const std::vector<Eigen::Vec
     double best_top = -1.0;
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
-      const double top = p_W[static_cast<std::size_t>(j)].z() + 0.5 * obs.scene.objects[static_cast<std::size_t>(j)].height_m;
+      const double top =
+          p_W[static_cast<std::size_t>(j)].z() + 0.5 * obs.scene.objects[static_cast<std::size_t>(j)].height_m;
       if (top > best_top && bottom_z[static_cast<std::size_t>(j)] < bottom_z[k] &&
           models::WorldFootprint(obs.scene, obs.state, j).Contains(p_W[k].head<2>())) {
         best_top = top;

@@ -39,16 +39,15 @@ btTransform PlanarTransform(const Vec2& p, double z, double yaw) {
   return t;
 }
 
-double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
-  return a.angularDistance(b);
-}
+double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) { return a.angularDistance(b); }
 
 // Collects objects (user index >= 0) penetrating a probe body.
 struct OverlapCallback : btCollisionWorld::ContactResultCallback {
   explicit OverlapCallback(const btCollisionObject* probe) : probe_(probe) {}
   btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper* a, int, int,
                            const btCollisionObjectWrapper* b, int, int) override {
-    const btCollisionObject* other = a->getCollisionObject() == probe_ ? b->getCollisionObject() : a->getCollisionObject();
+    const btCollisionObject* other =
+        a->getCollisionObject() == probe_ ? b->getCollisionObject() : a->getCollisionObject();
     if (other->getUserIndex() >= 0 && cp.getDistance() < -1e-4 &&
         std::find(hits.begin(), hits.end(), other->getUserIndex()) == hits.end()) {
       hits.push_back(other->getUserIndex());
@@ -97,7 +96,8 @@ struct ReferenceWorld::Impl {
 
   // A prism hull whose surface, Bullet's own hull margin included, lies `margin` outside the true
   // outline: its points are the outline moved inward by the hull margin less `margin`.
-  static std::unique_ptr<btCollisionShape> MakeHull(const models::ConvexPolygon& polygon, double half_h, double margin) {
+  static std::unique_ptr<btCollisionShape> MakeHull(const models::ConvexPolygon& polygon, double half_h,
+                                                    double margin) {
     auto hull = std::make_unique<btConvexHullShape>();
     const double inset = kHullMargin_m - margin;
     const models::ConvexPolygon inner = polygon.Offset(-inset);
@@ -143,8 +143,8 @@ struct ReferenceWorld::Impl {
     dispatcher = std::make_unique<btCollisionDispatcher>(&collision_config);
     broadphase = std::make_unique<btDbvtBroadphase>();
     solver = std::make_unique<btSequentialImpulseConstraintSolver>();
-    world = std::make_unique<btDiscreteDynamicsWorld>(dispatcher.get(), broadphase.get(), solver.get(),
-                                                      &collision_config);
+    world =
+        std::make_unique<btDiscreteDynamicsWorld>(dispatcher.get(), broadphase.get(), solver.get(), &collision_config);
     world->setGravity(btVector3(0, 0, -config.gravity_mps2));
     world->getSolverInfo().m_numIterations = config.solver_iterations;
     btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, &table_shape);
@@ -183,8 +183,9 @@ struct ReferenceWorld::Impl {
     info.m_rollingFriction = def.rolling_friction;
     info.m_spinningFriction = def.spinning_friction;
     info.m_startWorldTransform.setOrigin(ToBt(s.p_W));
-    info.m_startWorldTransform.setBasis(btMatrix3x3(s.R_WB(0, 0), s.R_WB(0, 1), s.R_WB(0, 2), s.R_WB(1, 0), s.R_WB(1, 1),
-                                                    s.R_WB(1, 2), s.R_WB(2, 0), s.R_WB(2, 1), s.R_WB(2, 2)));
+    info.m_startWorldTransform.setBasis(btMatrix3x3(s.R_WB(0, 0), s.R_WB(0, 1), s.R_WB(0, 2), s.R_WB(1, 0),
+                                                    s.R_WB(1, 1), s.R_WB(1, 2), s.R_WB(2, 0), s.R_WB(2, 1),
+                                                    s.R_WB(2, 2)));
     auto body = std::make_unique<btRigidBody>(info);
     body->setLinearVelocity(ToBt(s.v_W));
     body->setAngularVelocity(ToBt(s.w_W));
@@ -223,7 +224,8 @@ struct ReferenceWorld::Impl {
   WorldState Save() const {
     WorldState s;
     s.objects.resize(bodies.size());
-    for (int i = 0; i < static_cast<int>(bodies.size()); ++i) s.objects[static_cast<std::size_t>(i)] = StateOf(i, last_state);
+    for (int i = 0; i < static_cast<int>(bodies.size()); ++i)
+      s.objects[static_cast<std::size_t>(i)] = StateOf(i, last_state);
     s.removed = removed;
     s.time_s = time_s;
     return s;
@@ -353,7 +355,8 @@ struct ReferenceWorld::Impl {
       const int a = manifold->getBody0()->getUserIndex(), b = manifold->getBody1()->getUserIndex();
       const int other = a == object ? b : (b == object ? a : 0);
       bool touching = false;
-      for (int c = 0; c < manifold->getNumContacts(); ++c) touching |= manifold->getContactPoint(c).getDistance() < 1e-3;
+      for (int c = 0; c < manifold->getNumContacts(); ++c)
+        touching |= manifold->getContactPoint(c).getDistance() < 1e-3;
       if (touching && other == -3) *left = true;
       if (touching && other == -4) *right = true;
     }
@@ -437,8 +440,8 @@ double ReferenceWorld::Settle() { return impl_->Settle(); }
 namespace {
 
 // Fills the report's per-object lists by comparing poses before and after a primitive.
-void Summarise(const std::vector<ObjectPose>& before, const std::vector<ObjectPose>& after,
-               const ReferenceWorld& world, ActionReport* report) {
+void Summarise(const std::vector<ObjectPose>& before, const std::vector<ObjectPose>& after, const ReferenceWorld& world,
+               ActionReport* report) {
   for (int i = 0; i < static_cast<int>(after.size()); ++i) {
     const ObjectPose& a = before[static_cast<std::size_t>(i)];
     const ObjectPose& b = after[static_cast<std::size_t>(i)];
@@ -501,7 +504,8 @@ ActionReport ReferenceWorld::Push(const models::Push& command) {
   std::unique_ptr<btRigidBody> pusher =
       w.MakeKinematic(&w.pusher_shape, PlanarTransform(command.start_W, z, command.direction_rad));
   w.world->addRigidBody(pusher.get());
-  const int steps = std::max(1, static_cast<int>(std::ceil(command.length_m / (config_.push_speed_mps * config_.time_step_s))));
+  const int steps =
+      std::max(1, static_cast<int>(std::ceil(command.length_m / (config_.push_speed_mps * config_.time_step_s))));
   for (int k = 1; k <= steps; ++k) {
     const Vec2 p = command.start_W + dir * (command.length_m * k / steps);
     Impl::MoveKinematic(pusher.get(), PlanarTransform(p, z, command.direction_rad));
@@ -541,7 +545,7 @@ GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
   const btVector3 probe_half(kPadHalfThickness_m, kPadHalfWidth_m, 0.5 * (top - bottom));
   for (double side : {1.0, -1.0}) {
     for (int id : w.Overlaps(probe_half, PlanarTransform(command.center_W + side * pad_offset * axis,
-                                                          0.5 * (top + bottom), command.yaw_rad))) {
+                                                         0.5 * (top + bottom), command.yaw_rad))) {
       if (std::find(report.blocking.begin(), report.blocking.end(), id) == report.blocking.end()) {
         report.blocking.push_back(id);
       }
@@ -571,8 +575,8 @@ GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
   auto opening = [&]() { return Impl::Opening(rig); };
 
   // Close until both pads stop (or the stroke is used up).
-  const int max_close_steps = static_cast<int>(std::ceil((kMaxOpening_m / (2 * config_.grasp_close_speed_mps) + 0.5) /
-                                                         config_.time_step_s));
+  const int max_close_steps =
+      static_cast<int>(std::ceil((kMaxOpening_m / (2 * config_.grasp_close_speed_mps) + 0.5) / config_.time_step_s));
   int still = 0;
   for (int k = 0; k < max_close_steps && still < 24; ++k) {
     w.Step();
@@ -582,10 +586,11 @@ GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
   report.opening_m = opening();
 
   // Lift at constant speed with the motors still squeezing.
-  const int lift_steps = static_cast<int>(std::ceil(config_.lift_height_m / (config_.lift_speed_mps * config_.time_step_s)));
+  const int lift_steps =
+      static_cast<int>(std::ceil(config_.lift_height_m / (config_.lift_speed_mps * config_.time_step_s)));
   for (int k = 1; k <= lift_steps; ++k) {
-    Impl::MoveKinematic(wrist.get(), PlanarTransform(command.center_W, z + config_.lift_height_m * k / lift_steps,
-                                                     command.yaw_rad));
+    Impl::MoveKinematic(wrist.get(),
+                        PlanarTransform(command.center_W, z + config_.lift_height_m * k / lift_steps, command.yaw_rad));
     w.Step();
   }
   for (int k = 0; k < 48; ++k) w.Step();  // hold still so a slipping object shows
@@ -593,8 +598,8 @@ GraspReport ReferenceWorld::Grasp(const GraspCommand& command) {
   // Judge by the target itself: raised, and touching both pads.
   const int target = target_index();
   const ObjectPose target_pose = Pose(target);
-  report.target_lifted = target_pose.p_W.z() - before[static_cast<std::size_t>(target)].p_W.z() >
-                         0.5 * config_.lift_height_m;
+  report.target_lifted =
+      target_pose.p_W.z() - before[static_cast<std::size_t>(target)].p_W.z() > 0.5 * config_.lift_height_m;
   w.PadContacts(target, &report.contact_left, &report.contact_right);
   report.success = report.target_lifted && report.contact_left && report.contact_right;
   report.lifted_poses = Poses();
@@ -624,8 +629,8 @@ namespace {
 
 // The wrist body's frame from the tool frame: at the pads' centre height, z up, x the closing axis.
 btTransform WristFromTool(const Eigen::Isometry3d& X_WT) {
-  const Eigen::Isometry3d X =
-      X_WT * Eigen::Translation3d(0.0, 0.0, -kPadHalfHeight_m) * Eigen::AngleAxisd(models::kPi, Eigen::Vector3d::UnitX());
+  const Eigen::Isometry3d X = X_WT * Eigen::Translation3d(0.0, 0.0, -kPadHalfHeight_m) *
+                              Eigen::AngleAxisd(models::kPi, Eigen::Vector3d::UnitX());
   const Eigen::Quaterniond q(X.linear());
   btTransform t;
   t.setOrigin(ToBt(X.translation()));
@@ -644,7 +649,8 @@ void ReferenceWorld::AttachArmGripper(const ArmGripperCommand& start) {
   for (int i = 0; i < 2; ++i) {
     X_pads[static_cast<std::size_t>(i)] = X_wrist;
     X_pads[static_cast<std::size_t>(i)].setOrigin(X_wrist * btVector3(i == 0 ? offset : -offset, 0, 0));
-    X_pads[static_cast<std::size_t>(i)].setRotation(X_wrist.getRotation() * btQuaternion(btVector3(0, 0, 1), i == 0 ? 0.0 : models::kPi));
+    X_pads[static_cast<std::size_t>(i)].setRotation(X_wrist.getRotation() *
+                                                    btQuaternion(btVector3(0, 0, 1), i == 0 ? 0.0 : models::kPi));
   }
   w.AddPadRig(X_wrist, X_pads, offset, &w.arm);
   for (auto& s : w.arm.sliders) s->setMaxLinMotorForce(start.force_n);
@@ -659,7 +665,8 @@ ArmGripperState ReferenceWorld::StepArm(const ArmGripperCommand& command) {
   constexpr double kMaxPadSpeed_mps = 0.2;
   const double opening = std::clamp(command.opening_m, 0.0, kMaxOpening_m);
   const double dt = config_.time_step_s;
-  const double velocity = std::clamp((0.5 * (opening - Impl::Opening(w.arm))) / dt, -kMaxPadSpeed_mps, kMaxPadSpeed_mps);
+  const double velocity =
+      std::clamp((0.5 * (opening - Impl::Opening(w.arm))) / dt, -kMaxPadSpeed_mps, kMaxPadSpeed_mps);
   for (auto& s : w.arm.sliders) {
     s->setMaxLinMotorForce(command.force_n);
     s->setTargetLinMotorVelocity(velocity);

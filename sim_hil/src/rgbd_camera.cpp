@@ -34,7 +34,9 @@ void Triangulate(const RenderBody& body, std::vector<RenderTriangle>* out) {
   const double h = 0.5 * body.height_m;
   for (const models::ConvexPolygon& part : body.cross_section_B.parts()) {
     const int n = part.size();
-    auto at = [&](int i, double z) { return Eigen::Vector3d(body.X_WB * Eigen::Vector3d(part[i].x(), part[i].y(), z)); };
+    auto at = [&](int i, double z) {
+      return Eigen::Vector3d(body.X_WB * Eigen::Vector3d(part[i].x(), part[i].y(), z));
+    };
     const Eigen::Vector3d up = body.X_WB.linear() * Eigen::Vector3d::UnitZ();
     for (int i = 1; i + 1 < n; ++i) {
       out->push_back({{at(0, h), at(i, h), at(i + 1, h)}, Shade(body.rgb, up)});
@@ -80,8 +82,8 @@ void RowSpan(const std::array<Eigen::Vector3d, 3>& s, double area, double y, dou
 // Fills pixels of rows [row_begin, row_end) whose centre lies in the screen triangle (x, y),
 // keeping the smallest key, which is interpolated linearly in screen space. `scratch`: 2 x
 // key->cols doubles.
-void Raster(const std::array<Eigen::Vector3d, 3>& s, const cv::Vec3b& colour, int row_begin, int row_end, double* scratch,
-            cv::Mat* key, cv::Mat* rgb) {
+void Raster(const std::array<Eigen::Vector3d, 3>& s, const cv::Vec3b& colour, int row_begin, int row_end,
+            double* scratch, cv::Mat* key, cv::Mat* rgb) {
   const double area = (s[1].x() - s[0].x()) * (s[2].y() - s[0].y()) - (s[2].x() - s[0].x()) * (s[1].y() - s[0].y());
   if (std::abs(area) < 1e-12) return;
   const double min_x = std::min({s[0].x(), s[1].x(), s[2].x()}), max_x = std::max({s[0].x(), s[1].x(), s[2].x()});
@@ -223,7 +225,8 @@ void AddNoise(const DepthNoise& noise, const models::CameraModel& k, const cv::M
     for (int x = 0; x < w; ++x) {
       const int v = row[x];
       const bool edge = (x + 1 < w && std::abs(row[x + 1] - v) > jump) || (x > 0 && std::abs(row[x - 1] - v) > jump) ||
-                        (down != nullptr && std::abs(down[x] - v) > jump) || (up != nullptr && std::abs(up[x] - v) > jump);
+                        (down != nullptr && std::abs(down[x] - v) > jump) ||
+                        (up != nullptr && std::abs(up[x] - v) > jump);
       const bool edge_hole = edge ? rng.Uniform() < noise.edge_dropout_probability : (rng.NextU64(), false);
       const bool random_hole = rng.Uniform() < noise.random_dropout_probability;
       const bool hole = edge_hole || random_hole || v == 0;
@@ -270,7 +273,8 @@ Eigen::Isometry3d CameraConfig::DefaultCameraPose() {
 
 RenderBody BoxBody(const Eigen::Vector3d& half_extents_m, const Eigen::Isometry3d& X_WB, const Eigen::Vector3d& rgb) {
   RenderBody b;
-  b.cross_section_B = models::Footprint(models::ConvexPolygon::Box(Vec2::Zero(), half_extents_m.x(), half_extents_m.y()));
+  b.cross_section_B =
+      models::Footprint(models::ConvexPolygon::Box(Vec2::Zero(), half_extents_m.x(), half_extents_m.y()));
   b.height_m = 2.0 * half_extents_m.z();
   b.X_WB = X_WB;
   b.rgb = rgb;
@@ -376,7 +380,8 @@ void SceneRenderer::RenderHeightmap(std::span<const RenderBody> bodies, cv::Mat*
   }
   height_m->create(grid_.rows, grid_.cols, CV_32FC1);
   for (int r = 0; r < grid_.rows; ++r) {
-    for (int c = 0; c < grid_.cols; ++c) height_m->at<float>(r, c) = static_cast<float>(std::max(0.0, -key_.at<double>(r, c)));
+    for (int c = 0; c < grid_.cols; ++c)
+      height_m->at<float>(r, c) = static_cast<float>(std::max(0.0, -key_.at<double>(r, c)));
   }
 }
 

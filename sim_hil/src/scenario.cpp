@@ -2,17 +2,17 @@
 
 #include <array>
 #include <cctype>
-#include <optional>
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 namespace foresight::sim_hil {
 namespace {
 
-constexpr std::array<std::string_view, 10> kFieldNames = {"shape", "r", "g", "b", "x", "y", "z",
-                                                          "roll", "pitch", "yaw"};
+constexpr std::array<std::string_view, 10> kFieldNames = {"shape", "r", "g",    "b",     "x",
+                                                          "y",     "z", "roll", "pitch", "yaw"};
 constexpr double kMaxZ_m = 0.5;
 constexpr double kTargetColourTolerance = 0.02;
 
@@ -73,12 +73,13 @@ SceneObject ParseLine(std::string_view text, std::string_view source, int line, 
   obj.line = line;
   const std::optional<models::ShapeClass> shape = models::ShapeClassFromFileName(tokens[0]);
   if (!shape) {
-    throw ScenarioError(Where(source, line, 0) + "unknown shape '" + std::string(tokens[0]) +
-                        "' (expected one of " + KnownShapes() + ")");
+    throw ScenarioError(Where(source, line, 0) + "unknown shape '" + std::string(tokens[0]) + "' (expected one of " +
+                        KnownShapes() + ")");
   }
   obj.shape = *shape;
   std::array<double, 9> v{};
-  for (int f = 1; f < 10; ++f) v[static_cast<std::size_t>(f - 1)] = ParseNumber(tokens[static_cast<std::size_t>(f)], source, line, f);
+  for (int f = 1; f < 10; ++f)
+    v[static_cast<std::size_t>(f - 1)] = ParseNumber(tokens[static_cast<std::size_t>(f)], source, line, f);
   for (int c = 0; c < 3; ++c) {
     if (v[static_cast<std::size_t>(c)] < 0.0 || v[static_cast<std::size_t>(c)] > 1.0) {
       throw ScenarioError(Where(source, line, c + 1) + "colour " + Fixed(v[static_cast<std::size_t>(c)]) +
@@ -97,8 +98,8 @@ SceneObject ParseLine(std::string_view text, std::string_view source, int line, 
                         Fixed(ws.y_min_m) + ", " + Fixed(ws.y_max_m) + "]");
   }
   if (obj.p_W.z() < 0.0 || obj.p_W.z() > kMaxZ_m) {
-    throw ScenarioError(Where(source, line, 6) + "z = " + Fixed(obj.p_W.z()) + " m is outside [0, " +
-                        Fixed(kMaxZ_m) + "]");
+    throw ScenarioError(Where(source, line, 6) + "z = " + Fixed(obj.p_W.z()) + " m is outside [0, " + Fixed(kMaxZ_m) +
+                        "]");
   }
   return obj;
 }

@@ -12,14 +12,14 @@ namespace {
 // Colours of the published scenes' non-target blocks.
 const std::array<Eigen::Vector3d, 6> kPalette = {
     Eigen::Vector3d(0.349, 0.631, 0.310), Eigen::Vector3d(0.612, 0.459, 0.373), Eigen::Vector3d(0.949, 0.557, 0.169),
-    Eigen::Vector3d(0.929, 0.788, 0.282), Eigen::Vector3d(1.0, 0.341, 0.349), Eigen::Vector3d(0.729, 0.690, 0.675)};
+    Eigen::Vector3d(0.929, 0.788, 0.282), Eigen::Vector3d(1.0, 0.341, 0.349),   Eigen::Vector3d(0.729, 0.690, 0.675)};
 
 // Shapes drawn for clutter, weighted like the published scenes (few half-cylinders).
 models::ShapeClass DrawShape(models::RandomStream& rng) {
   static constexpr std::array<models::ShapeClass, 10> kBag = {
-      models::ShapeClass::kCube,     models::ShapeClass::kCube,     models::ShapeClass::kRect,
-      models::ShapeClass::kRect,     models::ShapeClass::kHalfCube, models::ShapeClass::kHalfCube,
-      models::ShapeClass::kCylinder, models::ShapeClass::kTriangle, models::ShapeClass::kConcave,
+      models::ShapeClass::kCube,        models::ShapeClass::kCube,     models::ShapeClass::kRect,
+      models::ShapeClass::kRect,        models::ShapeClass::kHalfCube, models::ShapeClass::kHalfCube,
+      models::ShapeClass::kCylinder,    models::ShapeClass::kTriangle, models::ShapeClass::kConcave,
       models::ShapeClass::kHalfCylinder};
   return kBag[rng.Below(kBag.size())];
 }

@@ -1,7 +1,7 @@
 #include "foresight/sim_hil/suites.hpp"
 
-#include "foresight/sim_hil/dense_generator.hpp"
 #include "foresight/models/data_files.hpp"
+#include "foresight/sim_hil/dense_generator.hpp"
 
 #include <algorithm>
 #include <cstdlib>
@@ -45,8 +45,10 @@ std::vector<std::filesystem::path> SuiteFiles(std::string_view suite) {
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     if (entry.is_regular_file() && entry.path().extension() == ".txt") files.push_back(entry.path());
   }
-  if (ec) throw std::runtime_error("suite '" + std::string(suite) + "': cannot read " + dir.string() + ": " + ec.message());
-  if (files.empty()) throw std::runtime_error("suite '" + std::string(suite) + "': no .txt scene files in " + dir.string());
+  if (ec)
+    throw std::runtime_error("suite '" + std::string(suite) + "': cannot read " + dir.string() + ": " + ec.message());
+  if (files.empty())
+    throw std::runtime_error("suite '" + std::string(suite) + "': no .txt scene files in " + dir.string());
   std::sort(files.begin(), files.end());
   return files;
 }
@@ -84,9 +86,12 @@ SuiteRole RoleOf(std::string_view suite) {
 
 std::string_view SuiteRoleName(SuiteRole role) {
   switch (role) {
-    case SuiteRole::kDevelopment: return "development";
-    case SuiteRole::kReport: return "report";
-    case SuiteRole::kOther: return "other";
+    case SuiteRole::kDevelopment:
+      return "development";
+    case SuiteRole::kReport:
+      return "report";
+    case SuiteRole::kOther:
+      return "other";
   }
   return "other";
 }
@@ -97,7 +102,8 @@ double DefaultCollisionMarginForFile_m(const std::filesystem::path& scene_file) 
   std::error_code ec;
   const std::filesystem::path dir = std::filesystem::weakly_canonical(scene_file, ec).parent_path();
   for (std::string_view suite : {"vft-simple", "vft-hard"}) {
-    const std::filesystem::path published = std::filesystem::weakly_canonical(SuiteFiles(suite).front(), ec).parent_path();
+    const std::filesystem::path published =
+        std::filesystem::weakly_canonical(SuiteFiles(suite).front(), ec).parent_path();
     if (!ec && dir == published) return kPublishedMargin_m;
   }
   return 0.0;

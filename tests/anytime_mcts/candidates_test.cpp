@@ -11,8 +11,10 @@ using models::ShapeClass;
 
 models::PlanarWorld Cluster() {
   models::PlanarWorld w;
-  const std::array<std::tuple<ShapeClass, double, double>, 4> objects = {
-      {{ShapeClass::kCube, 0.5, 0.0}, {ShapeClass::kCube, 0.547, 0.0}, {ShapeClass::kRect, 0.5, 0.07}, {ShapeClass::kCylinder, 0.45, -0.05}}};
+  const std::array<std::tuple<ShapeClass, double, double>, 4> objects = {{{ShapeClass::kCube, 0.5, 0.0},
+                                                                          {ShapeClass::kCube, 0.547, 0.0},
+                                                                          {ShapeClass::kRect, 0.5, 0.07},
+                                                                          {ShapeClass::kCylinder, 0.45, -0.05}}};
   for (const auto& [shape, x, y] : objects) {
     w.scene.objects.push_back(models::MakeObjectModel(shape, Eigen::Matrix3d::Identity(), nullptr));
     w.state.pose(w.state.num_objects++) = {x, y, 0.0};
@@ -27,7 +29,8 @@ TEST(GenerateCandidates, EveryStartLetsTheGripperDescend) {
   CandidateConfig cfg;
   GenerateCandidates(model, w.state, cfg, nullptr, list.get());
   // 4 principal axes + 12 contour points per object, at each length; some starts are blocked.
-  const int lengths = static_cast<int>(std::count_if(cfg.lengths_m.begin(), cfg.lengths_m.end(), [](double l) { return l > 0; }));
+  const int lengths =
+      static_cast<int>(std::count_if(cfg.lengths_m.begin(), cfg.lengths_m.end(), [](double l) { return l > 0; }));
   EXPECT_GT(list->size, 4 * 8 * lengths);
   EXPECT_LE(list->size, 4 * 16 * lengths);
   for (int c = 0; c < list->size; ++c) {

@@ -20,7 +20,9 @@ using models::ShapeClass;
 using foresight::testing::MakeWorld;
 
 // A push's identity for comparing plans.
-std::array<double, 4> ActionKeyOf(const models::Push& p) { return {p.start_W.x(), p.start_W.y(), p.direction_rad, p.length_m}; }
+std::array<double, 4> ActionKeyOf(const models::Push& p) {
+  return {p.start_W.x(), p.start_W.y(), p.direction_rad, p.length_m};
+}
 
 // The target cube boxed in by cubes on both y sides and a rect on its +x side; its -x side is
 // open, so one push of a neighbour frees one closing axis.
@@ -60,7 +62,8 @@ TEST(MctsPlanner, FindsThePushThatFreesABlockedTarget) {
   ASSERT_GT(plan.num_alternatives, 0);
   for (int a = 0; a < plan.num_alternatives; ++a) {
     EXPECT_NE(ActionKeyOf(plan.alternatives[a]), ActionKeyOf(plan.pushes[0])) << a;
-    for (int b = 0; b < a; ++b) EXPECT_NE(ActionKeyOf(plan.alternatives[a]), ActionKeyOf(plan.alternatives[b])) << a << b;
+    for (int b = 0; b < a; ++b)
+      EXPECT_NE(ActionKeyOf(plan.alternatives[a]), ActionKeyOf(plan.alternatives[b])) << a << b;
   }
 }
 
@@ -186,7 +189,8 @@ TEST(MctsPlanner, ADecisionWithAnIterationBudgetReplaysFromItsPerThreadCountsOnA
     EXPECT_EQ(plan.stats.per_thread_iterations, recorded.stats.per_thread_iterations);
     ASSERT_EQ(plan.num_alternatives, recorded.num_alternatives);
     for (int a = 0; a < recorded.num_alternatives; ++a) {
-      EXPECT_EQ(ActionKeyOf(plan.alternatives[static_cast<std::size_t>(a)]), ActionKeyOf(recorded.alternatives[static_cast<std::size_t>(a)]));
+      EXPECT_EQ(ActionKeyOf(plan.alternatives[static_cast<std::size_t>(a)]),
+                ActionKeyOf(recorded.alternatives[static_cast<std::size_t>(a)]));
     }
   }
 }
@@ -355,7 +359,8 @@ TEST(GreedyPlanner, EvaluatesEveryCandidateOnEveryObjectAndTakesTheBest) {
   std::vector<std::size_t> order(scores.size());
   for (std::size_t c = 0; c < order.size(); ++c) order[c] = c;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return scores[a].score != scores[b].score ? scores[a].score > scores[b].score : scores[a].clearance_m > scores[b].clearance_m;
+    return scores[a].score != scores[b].score ? scores[a].score > scores[b].score
+                                              : scores[a].clearance_m > scores[b].clearance_m;
   });
   ASSERT_EQ(order[0], best);
   ASSERT_EQ(plan.num_alternatives, kMaxAlternatives);

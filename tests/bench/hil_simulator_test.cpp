@@ -54,7 +54,8 @@ TEST(HilConfig, ErrorsNameTheLineAndTheKey) {
   EXPECT_EQ(Error(yaml), "sim.yaml:4:14: time.mode: expected lockstep or wall_clock, got 'fast'");
   yaml = kValid;
   yaml.replace(yaml.find("segment: /cam"), 13, "segment: cam");
-  EXPECT_EQ(Error(yaml), "sim.yaml:3:67: camera.segment: expected a shared-memory name like /foresight-camera, got 'cam'");
+  EXPECT_EQ(Error(yaml),
+            "sim.yaml:3:67: camera.segment: expected a shared-memory name like /foresight-camera, got 'cam'");
   EXPECT_EQ(Error(std::string(kValid) + "extra: 1\n"), "sim.yaml:6:1: (top level): unknown key 'extra'");
 }
 
@@ -75,12 +76,16 @@ TEST(HilConfig, UdpLinks) {
     return std::string("no error");
   };
   EXPECT_EQ(error("can0"), "CAN link \"can0\": unknown kind (expected udp or udp:LOCAL_PORT:HOST:REMOTE_PORT)");
-  EXPECT_EQ(error("udp:1:2"), "CAN link \"udp:1:2\": expected three fields after udp: (expected udp or udp:LOCAL_PORT:HOST:REMOTE_PORT)");
+  EXPECT_EQ(error("udp:1:2"),
+            "CAN link \"udp:1:2\": expected three fields after udp: (expected udp or udp:LOCAL_PORT:HOST:REMOTE_PORT)");
   EXPECT_EQ(error("udp:70000:h:1"),
-            "CAN link \"udp:70000:h:1\": port \"70000\" is not in 1..65535 (expected udp or udp:LOCAL_PORT:HOST:REMOTE_PORT)");
+            "CAN link \"udp:70000:h:1\": port \"70000\" is not in 1..65535 (expected udp or "
+            "udp:LOCAL_PORT:HOST:REMOTE_PORT)");
 }
 
-std::string Unique(const char* what) { return std::string("/foresight-test-") + what + "-" + std::to_string(::getpid()); }
+std::string Unique(const char* what) {
+  return std::string("/foresight-test-") + what + "-" + std::to_string(::getpid());
+}
 
 TEST(SimClockSegment, OpenNamesWhatIsWrong) {
   const std::string name = Unique("missing");
@@ -206,9 +211,10 @@ TEST(SimLink, AMismatchedControlPeriodIsRefused) {
     rt::SimLink link(name, controller, 2'000'000, 1'000'000'000);
     FAIL() << "linked with another period";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "simulator clock segment " + name +
-                                         ": the simulator steps 4000000 ns per period, the controller's cycle is 2000000 ns "
-                                         "(are both using the same drives.yaml?)");
+    EXPECT_EQ(std::string(e.what()),
+              "simulator clock segment " + name +
+                  ": the simulator steps 4000000 ns per period, the controller's cycle is 2000000 ns "
+                  "(are both using the same drives.yaml?)");
   }
 }
 
@@ -239,7 +245,8 @@ TEST(SimFault, ParsesEachKindAndNamesWhatIsWrong) {
     return std::string("no error");
   };
   const std::string form =
-      " (expected KIND@START_S[+DURATION_S][:PARAM], KIND one of can_loss, can_delay, can_reorder, can_corrupt, drive_emcy, "
+      " (expected KIND@START_S[+DURATION_S][:PARAM], KIND one of can_loss, can_delay, can_reorder, can_corrupt, "
+      "drive_emcy, "
       "heartbeat_loss, encoder_jump, gripper_stall, gripper_slip, camera_dropout, camera_frozen, camera_latency)";
   EXPECT_EQ(error("drive_emcy"), "fault \"drive_emcy\": no @START_S" + form);
   EXPECT_EQ(error("smoke@1"), "fault \"smoke@1\": unknown kind \"smoke\"" + form);

@@ -115,8 +115,8 @@ TEST(RunEpisode, TheTargetLeavingTheWorkspaceEndsTheEpisode) {
   // The target 4 cm inside the +x edge, pushed 10 cm outward: lost after one action.
   const models::Workspace ws;
   int calls = 0;
-  const EpisodeResult r =
-      RunScripted(Scene({{ws.x_max_m - 0.04, 0.0}}), {PushFrom(ws.x_max_m - 0.09, 0.0, 0.0, 0.10), GraspAt(0.5, 0.0, 0.0)}, &calls);
+  const EpisodeResult r = RunScripted(Scene({{ws.x_max_m - 0.04, 0.0}}),
+                                      {PushFrom(ws.x_max_m - 0.09, 0.0, 0.0, 0.10), GraspAt(0.5, 0.0, 0.0)}, &calls);
   EXPECT_EQ(calls, 1);
   EXPECT_EQ(r.actions, 1);
   EXPECT_EQ(r.pushes, 1);
@@ -135,7 +135,8 @@ TEST(PlannerLabel, SaysWhatRan) {
   c.threads = 1;
   c.model_call_budget = 800;
   c.overrides = {ParseSettingOverride("robust_samples=1"), ParseSettingOverride("sure_clearance_mm=2.5")};
-  EXPECT_EQ(PlannerLabel(c), "MCTS, 800 model calls per decision, 1 thread(s) [robust_samples=1, sure_clearance_mm=2.5]");
+  EXPECT_EQ(PlannerLabel(c),
+            "MCTS, 800 model calls per decision, 1 thread(s) [robust_samples=1, sure_clearance_mm=2.5]");
   EXPECT_EQ(SettingsText(c.overrides), "robust_samples=1, sure_clearance_mm=2.5");
 }
 

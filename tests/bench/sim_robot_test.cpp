@@ -38,7 +38,8 @@ TEST(SimRobot, AnEpisodeThroughTheControllerRetrievesTheTargetOfASimpleScene) {
   EXPECT_FALSE(r.prediction_error_mm.empty());
   EXPECT_EQ(r.prediction_unobserved, 0);
   const nlohmann::json j = ToJson(r);
-  const double mean_mm = j["prediction_error_mm_mean"].get<double>(), p90_mm = j["prediction_error_mm_p90"].get<double>();
+  const double mean_mm = j["prediction_error_mm_mean"].get<double>(),
+               p90_mm = j["prediction_error_mm_p90"].get<double>();
   // The model is not the world, but it is within centimetres of it in a simple scene.
   EXPECT_GT(mean_mm, 0.0);
   EXPECT_LT(p90_mm, 30.0);
@@ -109,7 +110,8 @@ TEST(SimRobot, TheDecisionHookSeesEachDecisionBeforeItsMotion) {
   for (std::size_t k = 0; k < seen_actions.size(); ++k) EXPECT_EQ(seen_actions[k], static_cast<int>(k) + 1);
   // The first decision comes before any action's motion (bring-up and homing only), the later
   // ones after more motion each.
-  for (std::size_t k = 1; k < motion_at_decision_s.size(); ++k) EXPECT_GT(motion_at_decision_s[k], motion_at_decision_s[k - 1]);
+  for (std::size_t k = 1; k < motion_at_decision_s.size(); ++k)
+    EXPECT_GT(motion_at_decision_s[k], motion_at_decision_s[k - 1]);
   EXPECT_LT(motion_at_decision_s.front(), cell.robot().motion_s());
 }
 

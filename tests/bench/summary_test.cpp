@@ -29,10 +29,10 @@ nlohmann::json Record(const std::string& planner, const std::string& scene, int 
 
 // Four MCTS episodes (2, 3, 2 actions, then a 15-action failure) and greedy on the same trials.
 std::vector<nlohmann::json> Episodes() {
-  return {Record("mcts", "a", 0, 2, true),        Record("mcts", "a", 1, 3, true),
-          Record("mcts", "b", 0, 2, true),        Record("mcts", "b", 1, 15, false, 3),
-          Record("greedy", "a", 0, 3, true),      Record("greedy", "a", 1, 3, true),
-          Record("greedy", "b", 0, 4, true, 2),   Record("greedy", "b", 1, 15, false, 2)};
+  return {Record("mcts", "a", 0, 2, true),      Record("mcts", "a", 1, 3, true),
+          Record("mcts", "b", 0, 2, true),      Record("mcts", "b", 1, 15, false, 3),
+          Record("greedy", "a", 0, 3, true),    Record("greedy", "a", 1, 3, true),
+          Record("greedy", "b", 0, 4, true, 2), Record("greedy", "b", 1, 15, false, 2)};
 }
 
 TEST(Summarize, KnownEpisodesGiveKnownFigures) {
@@ -61,7 +61,8 @@ TEST(Summarize, KnownEpisodesGiveKnownFigures) {
   const nlohmann::json& p = s["paired"]["vft-hard@1mm"]["mcts-greedy"];
   EXPECT_EQ(p["pairs"], 4);
   EXPECT_DOUBLE_EQ(p["actions_per_episode_diff"].get<double>(), -0.75);
-  EXPECT_NEAR(p["actions_per_episode_diff_se"].get<double>(), std::sqrt((0.0625 + 0.5625 + 1.5625 + 0.5625) / 3.0 / 4.0), 1e-12);
+  EXPECT_NEAR(p["actions_per_episode_diff_se"].get<double>(),
+              std::sqrt((0.0625 + 0.5625 + 1.5625 + 0.5625) / 3.0 / 4.0), 1e-12);
   EXPECT_DOUBLE_EQ(p["actions_per_episode_ratio"].get<double>(), 22.0 / 25.0);
   EXPECT_DOUBLE_EQ(p["completion_diff"].get<double>(), 0.0);
   EXPECT_NE(md.find("### vft-hard, collision margin 1 mm (report suite)"), std::string::npos) << md;
@@ -101,9 +102,10 @@ TEST(Summarize, RefusesDuplicatesMixedConfigurationsAndBadRecords) {
     Summarize(mixed, nullptr);
     FAIL();
   } catch (const std::runtime_error& e) {
-    EXPECT_STREQ(e.what(),
-                 "summarize: mcts on vft-hard@1mm mixes configurations ('mcts label' and 'MCTS, 50 ms'); summarize them "
-                 "separately");
+    EXPECT_STREQ(
+        e.what(),
+        "summarize: mcts on vft-hard@1mm mixes configurations ('mcts label' and 'MCTS, 50 ms'); summarize them "
+        "separately");
   }
   nlohmann::json old = Record("mcts", "a", 0, 2, true);
   old.erase("collision_margin_mm");
@@ -140,7 +142,8 @@ TEST(Summarize, ControllerRowsStandApartWithTheirOwnFigures) {
   EXPECT_DOUBLE_EQ(c["actions_mean"].get<double>(), 2.5);
   EXPECT_FALSE(group["mcts"].contains("overruns"));
   // The comparison with the harness on the same trials.
-  EXPECT_DOUBLE_EQ(out["paired"]["vft-hard@1mm"]["mcts-mcts@controller"]["actions_per_episode_diff"].get<double>(), -0.5);
+  EXPECT_DOUBLE_EQ(out["paired"]["vft-hard@1mm"]["mcts-mcts@controller"]["actions_per_episode_diff"].get<double>(),
+                   -0.5);
   // A controller record without its figures is refused, naming the key.
   records.back().erase("overruns");
   EXPECT_THROW(Summarize(records, nullptr), std::runtime_error);
@@ -167,7 +170,9 @@ TEST(Summarize, ThePushModelsErrorIsTheMeanOverTheControllerEpisodesThatHaveOne)
   EXPECT_DOUBLE_EQ(c["prediction_error_mm_mean"].get<double>(), 6.0);
   EXPECT_DOUBLE_EQ(c["prediction_error_mm_p90"].get<double>(), 12.0);
   EXPECT_FALSE(out["suites"]["vft-hard@1mm"]["mcts"].contains("prediction_error_mm_mean"));
-  EXPECT_NE(md.find("push model against the world: error 6.0 mm mean, 12.0 mm p90, over 2 episode(s)"), std::string::npos) << md;
+  EXPECT_NE(md.find("push model against the world: error 6.0 mm mean, 12.0 mm p90, over 2 episode(s)"),
+            std::string::npos)
+      << md;
   bool defined = false;
   for (const nlohmann::json& d : out["definitions"]) defined = defined || d[0] == "prediction_error_mm_p90";
   EXPECT_TRUE(defined);

@@ -22,7 +22,8 @@ TEST(Cannelloni, EncodesTheDocumentedLayout) {
 }
 
 TEST(Cannelloni, RoundTripsStandardExtendedRemoteAndErrorFrames) {
-  std::vector<CanFrame> frames = {MakeFrame(0x7FF, {1, 2, 3, 4, 5, 6, 7, 8}), MakeFrame(0x1ABCDEF0, {9}), MakeFrame(0x10, {})};
+  std::vector<CanFrame> frames = {MakeFrame(0x7FF, {1, 2, 3, 4, 5, 6, 7, 8}), MakeFrame(0x1ABCDEF0, {9}),
+                                  MakeFrame(0x10, {})};
   CanFrame remote;
   remote.id = 0x321;
   remote.remote = true;
@@ -145,9 +146,9 @@ TEST(UdpCanTransport, CountsMalformedPacketsAndSequenceGaps) {
   auto send = [&](const std::vector<std::uint8_t>& bytes) {
     ::sendto(raw, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
   };
-  send({9, 9, 9});                                  // garbage
-  send({2, 0, 10, 0, 1, 0, 0, 0, 0x11, 0});         // sequence 10
-  send({2, 0, 13, 0, 1, 0, 0, 0, 0x12, 0});         // sequence 13: 11 and 12 lost
+  send({9, 9, 9});                           // garbage
+  send({2, 0, 10, 0, 1, 0, 0, 0, 0x11, 0});  // sequence 10
+  send({2, 0, 13, 0, 1, 0, 0, 0, 0x12, 0});  // sequence 13: 11 and 12 lost
   ::close(raw);
   CanFrame got;
   int frames = 0;

@@ -54,8 +54,7 @@ TEST(Emergency, RoundTripsAndNamesCodes) {
 TEST(Sdo, ExpeditedDownloadCommandBytesBySize) {
   EXPECT_EQ(EncodeSdoDownloadRequest(2, 0x6060, 0, 8, 1), MakeFrame(0x602, {0x2F, 0x60, 0x60, 0, 8, 0, 0, 0}));
   EXPECT_EQ(EncodeSdoDownloadRequest(2, 0x1017, 0, 100, 2), MakeFrame(0x602, {0x2B, 0x17, 0x10, 0, 100, 0, 0, 0}));
-  EXPECT_EQ(EncodeSdoDownloadRequest(2, 0x6065, 0, 0x01020304, 4),
-            MakeFrame(0x602, {0x23, 0x65, 0x60, 0, 4, 3, 2, 1}));
+  EXPECT_EQ(EncodeSdoDownloadRequest(2, 0x6065, 0, 0x01020304, 4), MakeFrame(0x602, {0x23, 0x65, 0x60, 0, 4, 3, 2, 1}));
   EXPECT_EQ(EncodeSdoUploadRequest(2, 0x1000, 0), MakeFrame(0x602, {0x40, 0x00, 0x10, 0, 0, 0, 0, 0}));
 }
 

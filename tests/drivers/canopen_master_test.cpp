@@ -49,7 +49,8 @@ TEST(CanopenMaster, HeartbeatLossIsAFaultWithinThreeHeartbeatPeriods) {
   EXPECT_TRUE(r.master.status(2).heartbeat_seen);
   r.drives.drive(2).SetSilent(true);
   const std::int64_t silent_since = r.now_ns;
-  while ((r.master.status(2).faults & node_fault::kHeartbeatLost) == 0 && r.now_ns < silent_since + 1'000'000'000) r.Cycle();
+  while ((r.master.status(2).faults & node_fault::kHeartbeatLost) == 0 && r.now_ns < silent_since + 1'000'000'000)
+    r.Cycle();
   const std::int64_t detected_after = r.now_ns - silent_since;
   EXPECT_LT(detected_after, 3 * 100'000'000);
   EXPECT_GT(detected_after, 150'000'000);  // and not on a single late frame
@@ -73,12 +74,12 @@ TEST(CanopenMaster, UnknownIdsAndBadLengthsAreCountedAndIgnored) {
   r.Run(3);
   const DriveProcessData before = r.master.data(0);
   const auto base = r.master.counters();
-  r.spy.Send(MakeFrame(0x555, {1, 2, 3}));                  // nobody's id
-  r.spy.Send(MakeFrame(0x181, {0x37, 0x02}));               // node 1's TPDO, 2 bytes instead of 6
-  r.spy.Send(MakeFrame(0x701, {0x05, 0x00}));               // heartbeat with 2 bytes
-  r.spy.Send(MakeFrame(0x081, {0x10, 0x00}));               // EMCY with 2 bytes
+  r.spy.Send(MakeFrame(0x555, {1, 2, 3}));     // nobody's id
+  r.spy.Send(MakeFrame(0x181, {0x37, 0x02}));  // node 1's TPDO, 2 bytes instead of 6
+  r.spy.Send(MakeFrame(0x701, {0x05, 0x00}));  // heartbeat with 2 bytes
+  r.spy.Send(MakeFrame(0x081, {0x10, 0x00}));  // EMCY with 2 bytes
   CanFrame extended = MakeFrame(0x181, {1, 2, 3, 4, 5, 6});
-  extended.extended = true;                                 // 29-bit id: not ours
+  extended.extended = true;  // 29-bit id: not ours
   r.spy.Send(extended);
   r.Run(2);
   EXPECT_EQ(r.master.counters().unknown_id - base.unknown_id, 2u);

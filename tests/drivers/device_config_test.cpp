@@ -68,20 +68,27 @@ TEST(DeviceConfig, ErrorsNameFileLineKeyAndExpectation) {
   EXPECT_EQ(ErrorOf(bus + "  - {name: x, nod_id: 2}\n"), "test.yaml:3:15: nodes[0]: unknown key 'nod_id'");
   EXPECT_EQ(ErrorOf(bus + "  - {name: x, node_id: 2, role: wheel}\n"),
             "test.yaml:3:33: nodes[0].role: expected arm_axis or gripper, got 'wheel'");
-  EXPECT_EQ(ErrorOf(bus + Axes(1) + "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, rpdo: [{cob_id: 0x100, map: [controlword]}], tpdo: []}\n"),
+  EXPECT_EQ(ErrorOf(bus + Axes(1) +
+                    "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, rpdo: [{cob_id: 0x100, map: [controlword]}], "
+                    "tpdo: []}\n"),
             "test.yaml:8:70: nodes[5].rpdo[0].cob_id: expected an integer in 0x181..0x57f, got '0x100'");
-  EXPECT_EQ(ErrorOf(bus + "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, rpdo: [{cob_id: 0x201, map: [speed]}], tpdo: []}\n"),
-            "test.yaml:3:83: nodes[0].rpdo[0].map[0]: unknown object 'speed' (expected controlword, modes_of_operation, "
-            "target_position, max_torque, statusword, modes_of_operation_display, position_actual, velocity_actual or "
-            "torque_actual)");
+  EXPECT_EQ(
+      ErrorOf(
+          bus +
+          "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, rpdo: [{cob_id: 0x201, map: [speed]}], tpdo: []}\n"),
+      "test.yaml:3:83: nodes[0].rpdo[0].map[0]: unknown object 'speed' (expected controlword, modes_of_operation, "
+      "target_position, max_torque, statusword, modes_of_operation_display, position_actual, velocity_actual or "
+      "torque_actual)");
   EXPECT_EQ(ErrorOf(bus + "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, rpdo: [{cob_id: 0x201, map: "
                           "[target_position, position_actual, controlword]}], tpdo: []}\n"),
             "test.yaml:3:82: nodes[0].rpdo[0].map: maps 10 bytes, a PDO carries at most 8");
-  EXPECT_EQ(ErrorOf(bus + "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, rpdo: [{cob_id: 0x201, map: [controlword]}], "
-                          "tpdo: [{cob_id: 0x181, map: [statusword, position_actual]}]}\n"),
-            "test.yaml:3:5: nodes[0]: role arm_axis needs 'target_position' mapped in a RPDO");
-  EXPECT_EQ(ErrorOf(bus + Axes() + "  - {name: g, node_id: 1, role: gripper, rpdo: [{cob_id: 0x207, map: [controlword]}], "
-                                   "tpdo: [{cob_id: 0x187, map: [statusword]}]}\n"),
+  EXPECT_EQ(
+      ErrorOf(bus + "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, rpdo: [{cob_id: 0x201, map: [controlword]}], "
+                    "tpdo: [{cob_id: 0x181, map: [statusword, position_actual]}]}\n"),
+      "test.yaml:3:5: nodes[0]: role arm_axis needs 'target_position' mapped in a RPDO");
+  EXPECT_EQ(ErrorOf(bus + Axes() +
+                    "  - {name: g, node_id: 1, role: gripper, rpdo: [{cob_id: 0x207, map: [controlword]}], "
+                    "tpdo: [{cob_id: 0x187, map: [statusword]}]}\n"),
             "test.yaml:9:5: nodes[6]: role gripper needs 'target_position' mapped in a RPDO");
   EXPECT_EQ(ErrorOf(bus + Axes(1)), "test.yaml:3:3: nodes: no arm_axis node drives joint 0");
 }
@@ -93,7 +100,8 @@ TEST(DeviceConfig, CrossNodeConflictsAreErrors) {
   EXPECT_EQ(ErrorOf(bus + dup_id), "test.yaml:4:25: nodes[1].node_id: node id 1 already used by nodes[0]");
   std::string dup_cob = Axes();
   dup_cob.replace(dup_cob.find("0x182"), 5, "0x181");
-  EXPECT_EQ(ErrorOf(bus + dup_cob), "test.yaml:4:132: nodes[1].tpdo[0].cob_id: COB-ID 0x181 already used by nodes[0].tpdo[0].cob_id");
+  EXPECT_EQ(ErrorOf(bus + dup_cob),
+            "test.yaml:4:132: nodes[1].tpdo[0].cob_id: COB-ID 0x181 already used by nodes[0].tpdo[0].cob_id");
   std::string dup_joint = Axes();
   dup_joint.replace(dup_joint.find("joint: 1"), 8, "joint: 0");
   EXPECT_EQ(ErrorOf(bus + dup_joint), "test.yaml:4:51: nodes[1].joint: joint 0 already driven by nodes[0]");
@@ -105,9 +113,10 @@ TEST(DeviceConfig, BusAndSyntaxErrors) {
   EXPECT_EQ(ErrorOf("bus: {bitrate_bps: 1000000}\nnodes: []\n"), "test.yaml:1:6: bus: missing key 'cycle_rate_hz'");
   EXPECT_EQ(ErrorOf("bus: {bitrate_bps: 1000000, cycle_rate_hz: 250\n"),
             "test.yaml:2:1: YAML syntax error: end of map flow not found");
-  EXPECT_EQ(ErrorOf(std::string(kBus) + "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, heartbeat_period_ms: 100, "
-                                        "heartbeat_timeout_ms: 400}\n"),
-            "test.yaml:3:102: nodes[0].heartbeat_timeout_ms: expected an integer in 101..299, got '400'");
+  EXPECT_EQ(
+      ErrorOf(std::string(kBus) + "  - {name: j0, node_id: 1, role: arm_axis, joint: 0, heartbeat_period_ms: 100, "
+                                  "heartbeat_timeout_ms: 400}\n"),
+      "test.yaml:3:102: nodes[0].heartbeat_timeout_ms: expected an integer in 101..299, got '400'");
 }
 
 TEST(DeviceConfig, UnreadableFileNamesThePath) {

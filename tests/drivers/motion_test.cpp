@@ -122,9 +122,10 @@ TEST(MotionGenerator, ALineThroughTheElbowSingularityIsRefusedBeforeItMoves) {
   ASSERT_TRUE(k.Inverse(Ur5eKinematics::TopDownPose({0.45, 0.0, 0.3}, 0.0), q_ref, q0));
   g.Reset(q0);
   const double yaw = -0.230, x = 0.468 + 0.15 * std::cos(yaw), y = 0.0322 + 0.15 * std::sin(yaw);
-  for (const Primitive& p : {Primitive::MoveAbove(0.468, 0.0322, 0.15, yaw), Primitive::Descend(0.01), Primitive::PushLine(x, y),
-                             Primitive::Lift(0.15), Primitive::MoveAbove(0.45, 0.0, 0.3, 0.0),
-                             Primitive::MoveAbove(0.6688, 0.0072, 0.15, 1.524), Primitive::Descend(0.005)}) {
+  for (const Primitive& p :
+       {Primitive::MoveAbove(0.468, 0.0322, 0.15, yaw), Primitive::Descend(0.01), Primitive::PushLine(x, y),
+        Primitive::Lift(0.15), Primitive::MoveAbove(0.45, 0.0, 0.3, 0.0),
+        Primitive::MoveAbove(0.6688, 0.0072, 0.15, 1.524), Primitive::Descend(0.005)}) {
     ASSERT_TRUE(g.Enqueue(p));
   }
   const std::vector<JointVector> before = RunToEnd(g);

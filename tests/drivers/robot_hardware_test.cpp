@@ -3,8 +3,8 @@
 #include "alloc_counter.hpp"
 #include "foresight/drivers/motion.hpp"
 #include "foresight/drivers/udp_can_transport.hpp"
-#include "virtual_rig.hpp"
 #include "test_files.hpp"
+#include "virtual_rig.hpp"
 
 #include <gtest/gtest.h>
 
@@ -115,8 +115,10 @@ TEST(RobotHardware, HeartbeatLossStopsTheArmWithinThreePeriods) {
   while (rig.hardware.arm_state() != LifecycleState::kError && rig.now_ns < since + 1'000'000'000) rig.Cycle();
   EXPECT_LT(rig.now_ns - since, 300'000'000);
   EXPECT_EQ(rig.hardware.first_fault().reason, FaultReason::kHeartbeatLost);
-  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.first_fault()), "node 3 'elbow': heartbeat lost (silent for more than 250 ms)");
-  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.node_fault(0)), "node 1 'shoulder_pan': holding: node 3 'elbow' failed");
+  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.first_fault()),
+            "node 3 'elbow': heartbeat lost (silent for more than 250 ms)");
+  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.node_fault(0)),
+            "node 1 'shoulder_pan': holding: node 3 'elbow' failed");
 }
 
 TEST(RobotHardware, SilentNodeTripsTheTpdoWatchdog) {
@@ -142,7 +144,8 @@ TEST(RobotHardware, EmergencyStopsEveryAxisWithoutAJumpAndRecovers) {
   JointVector last = run.Cycle();
   for (int i = 0; i < 5; ++i) last = run.Cycle();
   ASSERT_EQ(rig.hardware.arm_state(), LifecycleState::kError);
-  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.first_fault()), "node 2 'shoulder_lift': emergency 0x2310 (current)");
+  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.first_fault()),
+            "node 2 'shoulder_lift': emergency 0x2310 (current)");
   // From here on every healthy axis holds its set point, and the drives settle on it.
   const JointVector held = rig.hardware.arm_commanded_rad();
   for (int i = 0; i < 100; ++i) {
@@ -178,7 +181,8 @@ TEST(RobotHardware, SetPointJumpIsRejectedAndTheArmHolds) {
   jump[2] += 0.3;
   EXPECT_FALSE(rig.hardware.SetArmTargets(jump));
   EXPECT_TRUE(rig.hardware.arm_stopped());
-  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.first_fault()), "arm: set point jump on joint 2 (rejected, arm holding)");
+  EXPECT_EQ(rig.hardware.DescribeFault(rig.hardware.first_fault()),
+            "arm: set point jump on joint 2 (rejected, arm holding)");
   EXPECT_LT((rig.hardware.arm_commanded_rad() - StartJoints()).cwiseAbs().maxCoeff(), 1e-5);
   rig.WriteAndRun();
   rig.Run(20);

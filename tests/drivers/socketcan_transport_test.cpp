@@ -158,7 +158,8 @@ TEST(SocketCan, TxQueueFullIsBackPressureAndNothingIsLost) {
   constexpr int kFrames = 300;
   int queued = 0;
   for (int i = 0; i < kFrames; ++i) {
-    const SendStatus s = tx.Send(MakeFrame(0x200, {static_cast<std::uint8_t>(i & 0xFF), static_cast<std::uint8_t>(i >> 8)}));
+    const SendStatus s =
+        tx.Send(MakeFrame(0x200, {static_cast<std::uint8_t>(i & 0xFF), static_cast<std::uint8_t>(i >> 8)}));
     ASSERT_TRUE(s == SendStatus::kSent || s == SendStatus::kQueued) << i;
     queued += s == SendStatus::kQueued ? 1 : 0;
   }

@@ -28,9 +28,14 @@ TEST(Ur5eKinematics, JointFramesLieThePublishedLengthsApart) {
   const std::array<Eigen::Isometry3d, 6> X = k.Frames(JointVector::Zero());
   // Stretched along -x: shoulder d1 up, elbow a2 and wrist 1 a3 out, then d4 along -y, d5 down,
   // d6 along -y to the flange.
-  const Eigen::Vector3d expected[6] = {{0, 0, 0.1625},          {-0.425, 0, 0.1625},       {-0.8172, 0, 0.1625},
-                                       {-0.8172, -0.1333, 0.1625}, {-0.8172, -0.1333, 0.0628}, {-0.8172, -0.2329, 0.0628}};
-  for (std::size_t i = 0; i < X.size(); ++i) EXPECT_LT((X[i].translation() - expected[i]).norm(), 1e-12) << "frame " << i + 1;
+  const Eigen::Vector3d expected[6] = {{0, 0, 0.1625},
+                                       {-0.425, 0, 0.1625},
+                                       {-0.8172, 0, 0.1625},
+                                       {-0.8172, -0.1333, 0.1625},
+                                       {-0.8172, -0.1333, 0.0628},
+                                       {-0.8172, -0.2329, 0.0628}};
+  for (std::size_t i = 0; i < X.size(); ++i)
+    EXPECT_LT((X[i].translation() - expected[i]).norm(), 1e-12) << "frame " << i + 1;
   EXPECT_LT(PoseError(X[5], k.ForwardFlange(JointVector::Zero())), 1e-12);
 }
 
@@ -113,7 +118,10 @@ TEST(Ur5eKinematics, JointLimitsExcludeSolutions) {
   // Forbid the elbow sign of the free solution: the other elbow branch must come back.
   JointVector lo = JointVector::Constant(-2 * kPi);
   JointVector hi = JointVector::Constant(2 * kPi);
-  if (q_free[2] > 0) hi[2] = 0.0; else lo[2] = 0.0;
+  if (q_free[2] > 0)
+    hi[2] = 0.0;
+  else
+    lo[2] = 0.0;
   k.SetJointLimits(lo, hi);
   JointVector q_limited;
   ASSERT_TRUE(k.Inverse(X, q_ref, q_limited));

@@ -27,9 +27,8 @@ namespace {
 
 constexpr int kMaxCyclesPerInput = 600;  // a bring-up, a fault and a recovery; about 10 ms an input
 constexpr std::uint32_t kEStopId = 0x010;
-constexpr std::array<std::uint32_t, 7> kNodeFunctionBase = {0x180, 0x280, 0x380, 0x480,
-                                                            drivers::kHeartbeatBase, drivers::kEmcyBase,
-                                                            drivers::kSdoTxBase};
+constexpr std::array<std::uint32_t, 7> kNodeFunctionBase = {
+    0x180, 0x280, 0x380, 0x480, drivers::kHeartbeatBase, drivers::kEmcyBase, drivers::kSdoTxBase};
 
 const drivers::DeviceConfig& Config() {
   static const drivers::DeviceConfig config = drivers::LoadDeviceConfig(ConfigDir() / "drives.yaml");
@@ -72,9 +71,9 @@ void DecodeAlone(const drivers::CanFrame& frame, drivers::Cia402Drive& lone_driv
   lone_drive.SetGoal(static_cast<drivers::Cia402Drive::Goal>(frame.data[2] % 3));
   if ((frame.data[3] & 1) != 0) lone_drive.RequestFaultReset();
   const std::uint16_t controlword = lone_drive.Update(statusword);
-  (void)drivers::Cia402StateName(drivers::NextDeviceState(drivers::DecodeStatusword(statusword), controlword,
-                                                          static_cast<std::uint16_t>(frame.data[4] | (frame.data[5] << 8)),
-                                                          (frame.data[6] & 1) != 0));
+  (void)drivers::Cia402StateName(drivers::NextDeviceState(
+      drivers::DecodeStatusword(statusword), controlword,
+      static_cast<std::uint16_t>(frame.data[4] | (frame.data[5] << 8)), (frame.data[6] & 1) != 0));
 }
 
 // The bus, the controller's hardware interface on one port, optionally the drive emulators on
@@ -104,14 +103,30 @@ class Rig {
   void Step(ByteStream& in) {
     const std::uint8_t op = in.U8();
     switch (op % 8) {
-      case 0: SendRaw(in, op); break;
-      case 1: SendNodeFunction(in); break;
-      case 2: Cycles(1 + in.U8() % 16); break;
-      case 3: Lifecycle(in.U8()); break;
-      case 4: ArmTargets(in); break;
-      case 5: Gripper(in); break;
-      case 6: BusState(in.U8()); break;
-      default: SendError(in); break;
+      case 0:
+        SendRaw(in, op);
+        break;
+      case 1:
+        SendNodeFunction(in);
+        break;
+      case 2:
+        Cycles(1 + in.U8() % 16);
+        break;
+      case 3:
+        Lifecycle(in.U8());
+        break;
+      case 4:
+        ArmTargets(in);
+        break;
+      case 5:
+        Gripper(in);
+        break;
+      case 6:
+        BusState(in.U8());
+        break;
+      default:
+        SendError(in);
+        break;
     }
   }
 
@@ -150,11 +165,21 @@ class Rig {
 
   void Lifecycle(std::uint8_t which) {
     switch (which % 6) {
-      case 0: hardware_.Configure(now_ns_); break;
-      case 1: hardware_.Activate(); break;
-      case 2: hardware_.Deactivate(); break;
-      case 3: hardware_.Recover(now_ns_); break;
-      default: hardware_.QuickStop(which % 6 == 4); break;
+      case 0:
+        hardware_.Configure(now_ns_);
+        break;
+      case 1:
+        hardware_.Activate();
+        break;
+      case 2:
+        hardware_.Deactivate();
+        break;
+      case 3:
+        hardware_.Recover(now_ns_);
+        break;
+      default:
+        hardware_.QuickStop(which % 6 == 4);
+        break;
     }
   }
 

@@ -32,7 +32,8 @@ std::vector<std::uint8_t> ReadBytes(const fs::path& path) {
 // A gtest name from a file name: letters, digits and '_' only.
 std::string TestName(std::string_view kind, const fs::path& file) {
   std::string name = std::string(kind) + "_" + file.filename().string();
-  std::replace_if(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) == 0; }, '_');
+  std::replace_if(
+      name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) == 0; }, '_');
   return name;
 }
 

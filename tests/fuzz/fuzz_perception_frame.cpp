@@ -95,8 +95,9 @@ cv::Mat Upscale(const cv::Mat& source, int factor) {
 
 // Odd intrinsics for the frame's camera: zero, negative, tiny, huge or non-finite values.
 void MakeCameraOdd(models::CameraModel& c, ByteStream& in) {
-  constexpr std::array<double, 8> kOdd = {0.0, -1.0, 1e-9, 1e12, std::numeric_limits<double>::infinity(),
-                                          std::numeric_limits<double>::quiet_NaN(), 1.0, 1e4};
+  constexpr std::array<double, 8> kOdd = {
+      0.0, -1.0, 1e-9, 1e12, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN(),
+      1.0, 1e4};
   c.fx_px = kOdd[in.U8() % kOdd.size()];
   c.cy_px = kOdd[in.U8() % kOdd.size()];
   c.depth_unit_m = kOdd[in.U8() % kOdd.size()] * 1e-3;
@@ -113,7 +114,7 @@ void CheckObservation(const perception::Observation& o, bool must_be_invalid) {
   if (o.num_objects < 0 || o.num_objects > models::kMaxObjects) Finding("perception: object count out of range");
   const int target = o.world.scene.target;
   if (o.target_status == perception::TargetStatus::kFound ? (target < 0 || target >= o.world.state.num_objects)
-                                                           : target != -1) {
+                                                          : target != -1) {
     Finding("perception: target index does not match the target status");
   }
 }

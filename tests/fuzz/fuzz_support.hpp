@@ -45,7 +45,8 @@ const std::filesystem::path& ScratchDir();
 std::filesystem::path ConfigDir();
 
 // A scratch folder holding copies of the given files of config/ (created once per name set).
-std::filesystem::path ScratchConfigDir(std::string_view folder_name, std::initializer_list<std::string_view> config_files);
+std::filesystem::path ScratchConfigDir(std::string_view folder_name,
+                                       std::initializer_list<std::string_view> config_files);
 
 // One file in memory (memfd) whose contents are replaced per input, for readers that take a path.
 class MemoryFile {

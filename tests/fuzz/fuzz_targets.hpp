@@ -15,15 +15,15 @@ namespace foresight::fuzz {
 
 using FuzzBody = int (*)(const std::uint8_t* data, std::size_t size);
 
-int FuzzScene(const std::uint8_t* data, std::size_t size);             // sim_hil::ParseScenario
-int FuzzDrivesYaml(const std::uint8_t* data, std::size_t size);        // drivers::ParseDeviceConfig
-int FuzzPushParamsYaml(const std::uint8_t* data, std::size_t size);    // models::ParsePushParams
-int FuzzRobotYaml(const std::uint8_t* data, std::size_t size);         // rt::ParseRobotConfig
-int FuzzSimYaml(const std::uint8_t* data, std::size_t size);           // bench::ParseHilConfig
-int FuzzCanopenMaster(const std::uint8_t* data, std::size_t size);     // CANopen master, CiA 402, codecs
-int FuzzCannelloni(const std::uint8_t* data, std::size_t size);        // drivers::DecodeCannelloni
-int FuzzMcapReader(const std::uint8_t* data, std::size_t size);        // rt::ReadMcap, ReadRunLog, record codec
-int FuzzPerceptionFrame(const std::uint8_t* data, std::size_t size);   // perception::PerceptionPipeline
+int FuzzScene(const std::uint8_t* data, std::size_t size);            // sim_hil::ParseScenario
+int FuzzDrivesYaml(const std::uint8_t* data, std::size_t size);       // drivers::ParseDeviceConfig
+int FuzzPushParamsYaml(const std::uint8_t* data, std::size_t size);   // models::ParsePushParams
+int FuzzRobotYaml(const std::uint8_t* data, std::size_t size);        // rt::ParseRobotConfig
+int FuzzSimYaml(const std::uint8_t* data, std::size_t size);          // bench::ParseHilConfig
+int FuzzCanopenMaster(const std::uint8_t* data, std::size_t size);    // CANopen master, CiA 402, codecs
+int FuzzCannelloni(const std::uint8_t* data, std::size_t size);       // drivers::DecodeCannelloni
+int FuzzMcapReader(const std::uint8_t* data, std::size_t size);       // rt::ReadMcap, ReadRunLog, record codec
+int FuzzPerceptionFrame(const std::uint8_t* data, std::size_t size);  // perception::PerceptionPipeline
 
 struct FuzzTarget {
   std::string_view name;  // the executable, and the folder under corpus/, regressions/ and dict/

@@ -42,7 +42,8 @@ sim_hil::RgbdFrame Render(const std::filesystem::path& scene_file, int width_px,
   for (const sim_hil::SceneObject& o : scene.objects) {
     sim_hil::ObjectPose p;
     p.p_W = o.p_W;
-    p.q_WB = Eigen::AngleAxisd(o.rpy_rad.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(o.rpy_rad.y(), Eigen::Vector3d::UnitY()) *
+    p.q_WB = Eigen::AngleAxisd(o.rpy_rad.z(), Eigen::Vector3d::UnitZ()) *
+             Eigen::AngleAxisd(o.rpy_rad.y(), Eigen::Vector3d::UnitY()) *
              Eigen::AngleAxisd(o.rpy_rad.x(), Eigen::Vector3d::UnitX());
     p.yaw_rad = o.rpy_rad.z();
     poses.push_back(p);
@@ -60,8 +61,8 @@ std::vector<std::uint8_t> Encode(const sim_hil::RgbdFrame& frame, const Encoding
   const auto flags = static_cast<std::uint8_t>((e.pipeline << kPipelineShift) | (e.raw_depth ? kRawDepth : 0) |
                                                (e.with_rgb ? kWithRgb : 0));
   const int upscale = kPipelineSizes[e.pipeline].width_px / width_px;
-  std::vector<std::uint8_t> bytes = {static_cast<std::uint8_t>(width_px - 1), static_cast<std::uint8_t>(height_px - 1), flags,
-                                     static_cast<std::uint8_t>(upscale - 1)};
+  std::vector<std::uint8_t> bytes = {static_cast<std::uint8_t>(width_px - 1), static_cast<std::uint8_t>(height_px - 1),
+                                     flags, static_cast<std::uint8_t>(upscale - 1)};
   for (int y = 0; y < height_px; ++y) {
     for (int x = 0; x < width_px; ++x) {
       const std::uint16_t d_mm = frame.depth.at<std::uint16_t>(y, x);
@@ -95,7 +96,8 @@ void WritePerceptionSeeds(const std::filesystem::path& source_dir, const std::fi
   };
   std::filesystem::create_directories(dir);
   for (const Seed& seed : kSeeds) {
-    const sim_hil::RgbdFrame frame = Render(source_dir / "sim_hil/scenarios" / seed.scene, kSourceWidthPx, kSourceHeightPx);
+    const sim_hil::RgbdFrame frame =
+        Render(source_dir / "sim_hil/scenarios" / seed.scene, kSourceWidthPx, kSourceHeightPx);
     WriteBytes(dir / (std::string(seed.name) + ".frame"), Encode(frame, seed.encoding));
   }
 }

@@ -27,8 +27,10 @@ using namespace foresight;
 
 rt::Observation TwoObjects() {
   rt::Observation o;
-  o.world.scene.objects.push_back(models::MakeObjectModel(models::ShapeClass::kCube, Eigen::Matrix3d::Identity(), nullptr));
-  o.world.scene.objects.push_back(models::MakeObjectModel(models::ShapeClass::kConcave, Eigen::Matrix3d::Identity(), nullptr));
+  o.world.scene.objects.push_back(
+      models::MakeObjectModel(models::ShapeClass::kCube, Eigen::Matrix3d::Identity(), nullptr));
+  o.world.scene.objects.push_back(
+      models::MakeObjectModel(models::ShapeClass::kConcave, Eigen::Matrix3d::Identity(), nullptr));
   o.world.state.pose(o.world.state.num_objects++) = {0.5, 0.0, 0.1};
   o.world.state.pose(o.world.state.num_objects++) = {0.53, 0.047, -2.9};
   o.world.scene.target = 0;
@@ -126,7 +128,8 @@ void WriteMcapSeeds(const std::filesystem::path& dir) {
   WriteChunks(dir / "chunks.mcap");
   const std::vector<std::uint8_t> log = ReadBytes(dir / "run_log.mcap");
   WriteBytes(dir / "run_log_nocrc.mcap", WithoutCrcs(log));
-  WriteBytes(dir / "run_log_cut.mcap", std::vector<std::uint8_t>(log.begin(), log.begin() + static_cast<std::ptrdiff_t>(log.size() / 2)));
+  WriteBytes(dir / "run_log_cut.mcap",
+             std::vector<std::uint8_t>(log.begin(), log.begin() + static_cast<std::ptrdiff_t>(log.size() / 2)));
 }
 
 }  // namespace

@@ -24,9 +24,9 @@ inline constexpr std::uint8_t kWithRgb = 0x02;       // an RGB image follows the
 inline constexpr std::uint8_t kNarrowRgb = 0x04;     // the RGB source image one column narrower
 inline constexpr std::uint8_t kPipelineMask = 0x18;  // which configured pipeline (kPipelineSizes)
 inline constexpr int kPipelineShift = 3;
-inline constexpr std::uint8_t kOddCamera = 0x20;     // odd intrinsics from the next 3 bytes
-inline constexpr std::uint8_t kSecondFrame = 0x40;   // the frame again, through the same tracks
-inline constexpr std::uint8_t kRawDepth = 0x80;      // CV_16UC1 as two little-endian bytes a pixel
+inline constexpr std::uint8_t kOddCamera = 0x20;    // odd intrinsics from the next 3 bytes
+inline constexpr std::uint8_t kSecondFrame = 0x40;  // the frame again, through the same tracks
+inline constexpr std::uint8_t kRawDepth = 0x80;     // CV_16UC1 as two little-endian bytes a pixel
 
 // The image sizes the pipelines are configured for, each built once (building one takes seconds
 // under the sanitizers): the reference camera (640 x 480), and the reference camera scaled to

@@ -18,9 +18,9 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <cstdlib>
 #include <exception>
+#include <fstream>
 #include <string>
 
 namespace {
@@ -49,7 +49,8 @@ CanFrame ParseFrame(const std::string& id_hex, const std::string& data_hex) {
 std::string Format(const CanFrame& f) {
   char text[40];
   int n = std::snprintf(text, sizeof text, "%03X#", f.id);
-  for (std::size_t i = 0; i < f.dlc; ++i) n += std::snprintf(text + n, sizeof text - static_cast<std::size_t>(n), "%02X", f.data[i]);
+  for (std::size_t i = 0; i < f.dlc; ++i)
+    n += std::snprintf(text + n, sizeof text - static_cast<std::size_t>(n), "%02X", f.data[i]);
   return text;
 }
 
@@ -103,8 +104,9 @@ int Ignore(const std::string& interface, const std::string& config_path, int wai
     master.ProcessInputs(NowNs());
   }
   const MasterCounters& c = master.counters();
-  std::printf("ignore: frames=%llu unknown_id=%llu bad_length=%llu\n", static_cast<unsigned long long>(c.frames_received),
-              static_cast<unsigned long long>(c.unknown_id), static_cast<unsigned long long>(c.bad_length));
+  std::printf("ignore: frames=%llu unknown_id=%llu bad_length=%llu\n",
+              static_cast<unsigned long long>(c.frames_received), static_cast<unsigned long long>(c.unknown_id),
+              static_cast<unsigned long long>(c.bad_length));
   return 0;
 }
 
@@ -124,7 +126,8 @@ int Drives(const std::string& interface, const std::string& config_path, int dur
     SleepUntil(next);
   }
   std::printf("drives: %d emulated drives sent %llu frames, transport dropped %llu\n", drives.size(),
-              static_cast<unsigned long long>(drives.frames_sent()), static_cast<unsigned long long>(t.stats().rx_dropped));
+              static_cast<unsigned long long>(drives.frames_sent()),
+              static_cast<unsigned long long>(t.stats().rx_dropped));
   return 0;
 }
 
@@ -174,7 +177,8 @@ int Master(const std::string& interface, const std::string& config_path, int dur
   const double error = (hardware.arm_positions_rad() - goal).cwiseAbs().maxCoeff();
   const MasterCounters& c = hardware.master().counters();
   std::printf("master: active after %d cycles; joint error %.6f rad; grasp %s at %.1f mm\n", active_after, error,
-              hardware.gripper_status().grasp_detected ? "detected" : "NOT detected", hardware.gripper_status().object_width_mm);
+              hardware.gripper_status().grasp_detected ? "detected" : "NOT detected",
+              hardware.gripper_status().object_width_mm);
   std::printf("master: tpdo=%llu heartbeats=%llu unknown_id=%llu bad_length=%llu send_failures=%llu rx_dropped=%llu\n",
               static_cast<unsigned long long>(c.tpdo_received), static_cast<unsigned long long>(c.heartbeats),
               static_cast<unsigned long long>(c.unknown_id), static_cast<unsigned long long>(c.bad_length),

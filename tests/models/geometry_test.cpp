@@ -43,7 +43,7 @@ TEST(ConvexPolygon, BoxAreaCentroidContains) {
 }
 
 TEST(ConvexPolygon, HullDropsInteriorAndCollinearPoints) {
-  const std::array<Vec2, 7> pts = {Vec2(0, 0), Vec2(1, 0), Vec2(0.5, 0), Vec2(1, 1),
+  const std::array<Vec2, 7> pts = {Vec2(0, 0), Vec2(1, 0),     Vec2(0.5, 0),  Vec2(1, 1),
                                    Vec2(0, 1), Vec2(0.5, 0.5), Vec2(0.2, 0.7)};
   const ConvexPolygon hull = ConvexPolygon::Hull(pts);
   EXPECT_EQ(hull.size(), 4);
@@ -79,7 +79,6 @@ TEST(Footprint, UnionOfPartsTransforms) {
   EXPECT_FALSE(g.Contains(Vec2(11.0, 0.0)));
   EXPECT_NEAR(f.BoundingRadius(), std::sqrt(1.5 * 1.5 + 0.25), 1e-12);
 }
-
 
 TEST(ConvexPolygon, OffsetMovesEveryEdgeAlongItsNormal) {
   const ConvexPolygon box = ConvexPolygon::Box(Vec2(0.5, 0.0), 0.0225, 0.045);

@@ -75,8 +75,10 @@ TEST(GraspEvaluator, PrefersPadsFlatOnFacesToARoomierDiagonalWhenAsked) {
   const GraspEvaluator evaluator(flat_first);
   const GraspConfig& c = evaluator.config();
   const double d = 0.0225 + c.min_open_margin_m + c.pad_thickness_m + 2.0 * c.sure_clearance_m + 0.0225;
-  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kHalfCube, 0.5 + d, 0.0, kPi / 2},
-                                   {ShapeClass::kHalfCube, 0.5 - d, 0.0, kPi / 2}, {ShapeClass::kHalfCube, 0.5, d, 0.0},
+  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
+                                   {ShapeClass::kHalfCube, 0.5 + d, 0.0, kPi / 2},
+                                   {ShapeClass::kHalfCube, 0.5 - d, 0.0, kPi / 2},
+                                   {ShapeClass::kHalfCube, 0.5, d, 0.0},
                                    {ShapeClass::kHalfCube, 0.5, -d, 0.0}});
   const Grasp diagonal = evaluator.BestForYaw(w.scene, w.state, kPi / 4);
   const Grasp square = evaluator.BestForYaw(w.scene, w.state, 0.0);
@@ -100,8 +102,9 @@ TEST(GraspEvaluator, FingersOpenOnlyToTheTargetWidthPlusTheMargin) {
   // pads, beyond pads opened to 45 mm plus the margin on each side.
   auto grasp_with_gap = [](double gap, const GraspConfig& config) {
     const double x = 0.0225 + gap + 0.0225;
-    const PlanarWorld w = MakeWorld(
-        {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.5 + x, 0.0, 0.0}, {ShapeClass::kCube, 0.5 - x, 0.0, 0.0}});
+    const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.5, 0.0, 0.0},
+                                     {ShapeClass::kCube, 0.5 + x, 0.0, 0.0},
+                                     {ShapeClass::kCube, 0.5 - x, 0.0, 0.0}});
     return GraspEvaluator(config).BestForYaw(w.scene, w.state, 0.0);
   };
   const GraspConfig config;

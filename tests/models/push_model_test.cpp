@@ -57,8 +57,9 @@ TEST(PushModel, UntouchedObjectsNeverMove) {
 
 TEST(PushModel, WallOfObjectsTransmitsThePushAlongAChain) {
   // Three cubes in a row 1 mm apart: pushing the first moves the last.
-  const PlanarWorld w = MakeWorld(
-      {{ShapeClass::kCube, 0.45, 0.0, 0.0}, {ShapeClass::kCube, 0.496, 0.0, 0.0}, {ShapeClass::kCube, 0.542, 0.0, 0.0}});
+  const PlanarWorld w = MakeWorld({{ShapeClass::kCube, 0.45, 0.0, 0.0},
+                                   {ShapeClass::kCube, 0.496, 0.0, 0.0},
+                                   {ShapeClass::kCube, 0.542, 0.0, 0.0}});
   const PushModel model(w.scene, Params());
   PlanarState out;
   const PushOutcome o = model.Predict(w.state, {{0.40, 0.0}, 0.0, 0.08, 0.01}, &out);
@@ -111,8 +112,10 @@ TEST(PushModel, DensePackPushesLeaveNoOverlap) {
                                    {ShapeClass::kCylinder, 0.482161, -0.110859, -0.098310},
                                    {ShapeClass::kHalfCube, 0.589926, -0.037021, 1.726043}});
   const PushModel model(w.scene, Params());
-  const Push pushes[] = {{{0.379910, -0.064539}, -0.132091, 0.05, 0.01}, {{0.468149, -0.140174}, 1.481298, 0.05, 0.01},
-                         {{0.483550, -0.140908}, 1.664278, 0.05, 0.01}, {{0.380010, 0.054049}, -0.956227, 0.05, 0.01},
+  const Push pushes[] = {{{0.379910, -0.064539}, -0.132091, 0.05, 0.01},
+                         {{0.468149, -0.140174}, 1.481298, 0.05, 0.01},
+                         {{0.483550, -0.140908}, 1.664278, 0.05, 0.01},
+                         {{0.380010, 0.054049}, -0.956227, 0.05, 0.01},
                          {{0.487109, -0.140716}, 1.735039, 0.05, 0.01}};
   for (const Push& push : pushes) {
     PlanarState out;

@@ -35,7 +35,8 @@ TEST(PushParams, FormatAndParseRoundTrip) {
 TEST(PushParams, MissingKeyIsNamed) {
   EXPECT_EQ(ErrorOf(Replace(Valid(), "object_object_friction:", "object_friction:")),
             "p.yaml: object_object_friction: missing");
-  EXPECT_EQ(ErrorOf(Replace(Valid(), "    torsion_radius_m:", "    radius:")), "p.yaml: shapes.cube.torsion_radius_m: missing");
+  EXPECT_EQ(ErrorOf(Replace(Valid(), "    torsion_radius_m:", "    radius:")),
+            "p.yaml: shapes.cube.torsion_radius_m: missing");
 }
 
 TEST(PushParams, NonPositiveFrictionIsRejected) {

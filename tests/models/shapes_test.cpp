@@ -1,7 +1,7 @@
 #include "foresight/models/shapes.hpp"
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace foresight::models {
 namespace {
@@ -33,9 +33,9 @@ TEST(Shapes, PrimitivesWhereTheShapeAllows) {
 TEST(Shapes, ConcaveBlockHasItsNotchOnPlusY) {
   const Footprint& f = GetShape(ShapeClass::kConcave).cross_section_B;
   EXPECT_GT(f.num_parts(), 1);
-  EXPECT_TRUE(f.Contains(Vec2(0.0, -0.02)));   // the bridge
-  EXPECT_FALSE(f.Contains(Vec2(0.0, 0.01)));   // inside the notch
-  EXPECT_TRUE(f.Contains(Vec2(0.04, 0.02)));   // a wing
+  EXPECT_TRUE(f.Contains(Vec2(0.0, -0.02)));  // the bridge
+  EXPECT_FALSE(f.Contains(Vec2(0.0, 0.01)));  // inside the notch
+  EXPECT_TRUE(f.Contains(Vec2(0.04, 0.02)));  // a wing
   // Parts touch but do not overlap.
   for (int i = 0; i < f.num_parts(); ++i) {
     for (int j = i + 1; j < f.num_parts(); ++j) EXPECT_LT(PolygonOverlap(f.part(i), f.part(j)).depth_m, 1e-9);

@@ -1,7 +1,7 @@
 #include "foresight/models/world_state.hpp"
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace foresight::models {
 namespace {
@@ -37,7 +37,6 @@ TEST(MakeUnknownObjectModel, IsJustItsPolygon) {
   EXPECT_EQ(m.shape_class, ShapeClass::kUnknown);
   EXPECT_NEAR(m.bounding_radius_m, std::hypot(0.03, 0.01), 1e-12);
 }
-
 
 TEST(WithCollisionMargin, ACubeWithOneMillimetreCollidesAsA47MillimetreOne) {
   const ObjectModel cube = MakeObjectModel(ShapeClass::kCube, Eigen::Matrix3d::Identity(), nullptr);

@@ -5,8 +5,8 @@
 #include "foresight/perception/shm_camera.hpp"
 
 #include "alloc_counter.hpp"
-#include "test_files.hpp"
 #include "frames.hpp"
+#include "test_files.hpp"
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -65,12 +65,15 @@ TEST(CameraJson, RoundTripsAndNamesTheFileAndTheFieldWhenBad) {
   EXPECT_TRUE(back.X_WC.isApprox(camera.X_WC));
 
   WriteText(dir / "bad.json", R"({"width_px": 640, "height_px": 480, "fx_px": "x"})");
-  EXPECT_NE(ErrorOf([&] { LoadCameraJson(dir / "bad.json"); }).find("bad.json: field 'fx_px' is missing or not a number"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { LoadCameraJson(dir / "bad.json"); }).find("bad.json: field 'fx_px' is missing or not a number"),
+      std::string::npos);
   WriteText(dir / "zero.json", R"({"width_px": 640, "height_px": 480, "fx_px": 0, "fy_px": 600, "cx_px": 320,
       "cy_px": 240, "depth_unit_m": 0.001, "X_WC": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})");
-  EXPECT_NE(ErrorOf([&] { LoadCameraJson(dir / "zero.json"); }).find("zero.json: camera: fx_px is 0"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { LoadCameraJson(dir / "missing.json"); }).find("missing.json: cannot open"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { LoadCameraJson(dir / "zero.json"); }).find("zero.json: camera: fx_px is 0"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { LoadCameraJson(dir / "missing.json"); }).find("missing.json: cannot open"),
+            std::string::npos);
   fs::remove_all(dir);
 }
 
@@ -95,7 +98,8 @@ TEST(ReplayCameraSource, GivesThePairsInOrderThenNothingMore) {
 
 TEST(ReplayCameraSource, ErrorsNameTheDirectoryAndTheFile) {
   const fs::path dir = TempDir("replay-bad");
-  EXPECT_NE(ErrorOf([&] { ReplayCameraSource s(dir); }).find("camera.json: cannot open camera file"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReplayCameraSource s(dir); }).find("camera.json: cannot open camera file"),
+            std::string::npos);
   WriteText(dir / "camera.json", CameraJson(sim_hil::CameraConfig{}.model));
   EXPECT_NE(ErrorOf([&] { ReplayCameraSource s(dir); }).find("no frames"), std::string::npos);
   // A colour image where the depth should be: refused when it is read, naming the file.
@@ -107,7 +111,9 @@ TEST(ReplayCameraSource, ErrorsNameTheDirectoryAndTheFile) {
   fs::remove_all(dir);
 }
 
-std::string SegmentName(const char* what) { return "/foresight-test-" + std::string(what) + "-" + std::to_string(getpid()); }
+std::string SegmentName(const char* what) {
+  return "/foresight-test-" + std::string(what) + "-" + std::to_string(getpid());
+}
 
 TEST(ShmCamera, TheReaderGetsTheNewestWholeFrameAndItsCamera) {
   const sim_hil::RgbdFrame a = Scene(0.45), b = Scene(0.40), c = Scene(0.35);
@@ -155,7 +161,8 @@ TEST(ShmCamera, AFrameBeingOverwrittenIsNotTaken) {
 }
 
 TEST(ShmCamera, BadSegmentsAndBadFramesAreNamed) {
-  EXPECT_NE(ErrorOf([] { ShmCameraSource s(SegmentName("absent")); }).find("is the camera bridge running?"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ShmCameraSource s(SegmentName("absent")); }).find("is the camera bridge running?"),
+            std::string::npos);
   // A segment that is not ours.
   const std::string other = SegmentName("other");
   const int fd = shm_open(other.c_str(), O_CREAT | O_RDWR, 0600);
@@ -168,8 +175,9 @@ TEST(ShmCamera, BadSegmentsAndBadFramesAreNamed) {
   const sim_hil::RgbdFrame a = Scene(0.45);
   ShmCameraWriter writer(SegmentName("size"), a.camera.model, true);
   const cv::Mat small(240, 320, CV_16UC1, cv::Scalar(0));
-  EXPECT_NE(ErrorOf([&] { writer.Write(small, a.rgb, 0); }).find("depth must be a continuous CV_16UC1 image of 640x480"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { writer.Write(small, a.rgb, 0); }).find("depth must be a continuous CV_16UC1 image of 640x480"),
+      std::string::npos);
 }
 
 TEST(ShmCamera, ABridgeThatStartsAgainIsPickedUp) {

@@ -35,7 +35,9 @@ sim_hil::RgbdFrame Scene(double target_lift_m) {
   return renderer.RenderRgbd(bodies);
 }
 
-std::string Segment(const char* what) { return "/foresight-observer-" + std::string(what) + "-" + std::to_string(getpid()); }
+std::string Segment(const char* what) {
+  return "/foresight-observer-" + std::string(what) + "-" + std::to_string(getpid());
+}
 
 // Answers come as soon as a frame is perceived; the watchdog only bounds a wait for silence, so
 // the tests that expect an answer give it room (sanitizer builds perceive slowly).
@@ -79,7 +81,8 @@ TEST(CameraObserver, SilenceIsAnsweredByTheWatchdogAsStaleNamingTheSource) {
   const Observation late = observer.Observe(6'000);
   EXPECT_LT(late.capture_ns, 6'000);
   EXPECT_FALSE(late.target_found);
-  EXPECT_NE(late.problem.find("no new frame from shm:" + Segment("silent") + " for "), std::string::npos) << late.problem;
+  EXPECT_NE(late.problem.find("no new frame from shm:" + Segment("silent") + " for "), std::string::npos)
+      << late.problem;
   EXPECT_EQ(observer.stats().stale_answers, 1u);
 }
 
@@ -97,8 +100,8 @@ TEST(CameraObserver, TheTargetSeenLiftedCountsAsHeld) {
 TEST(CameraObserver, TheTargetCutIntoPiecesByTheFingersStillCountsAsHeld) {
   // The lifted target seen past a grey bar across its middle, as between two fingers: two pieces
   // in the target colour, neither the target alone.
-  const sim_hil::RenderBody bar = sim_hil::BoxBody({0.004, 0.05, 0.03}, Eigen::Isometry3d(Eigen::Translation3d(0.45, 0.0, 0.19)),
-                                                   Eigen::Vector3d::Constant(0.3));
+  const sim_hil::RenderBody bar = sim_hil::BoxBody(
+      {0.004, 0.05, 0.03}, Eigen::Isometry3d(Eigen::Translation3d(0.45, 0.0, 0.19)), Eigen::Vector3d::Constant(0.3));
   const sim_hil::RenderBody bodies[] = {Cube(0.45, 0.0, 0.10, sim_hil::kTargetRgb), bar};
   const sim_hil::RgbdFrame frame = sim_hil::SceneRenderer().RenderRgbd(bodies);
   perception::ShmCameraWriter bridge(Segment("pieces"), frame.camera.model, true);

@@ -11,7 +11,8 @@ TEST(VirtualClock, MovesOnlyWhenToldAndNeverBack) {
   VirtualClock clock(TimePoint(milliseconds(10)));
   EXPECT_EQ(clock.Now(), TimePoint(milliseconds(10)));
   EXPECT_EQ(clock.SleepUntil(TimePoint(milliseconds(14))), TimePoint(milliseconds(14)));
-  EXPECT_EQ(clock.SleepUntil(TimePoint(milliseconds(12))), TimePoint(milliseconds(14)));  // a past deadline returns at once
+  EXPECT_EQ(clock.SleepUntil(TimePoint(milliseconds(12))),
+            TimePoint(milliseconds(14)));  // a past deadline returns at once
   clock.Advance(milliseconds(3));
   EXPECT_EQ(clock.Now(), TimePoint(milliseconds(17)));
   clock.Advance(milliseconds(-5));

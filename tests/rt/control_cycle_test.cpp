@@ -17,8 +17,8 @@ using testing::Rig;
 TEST(ControlCycle, RunsAPushMotionOnEmulatedDrivesInLockstep) {
   Rig rig;
   rig.BringUp();
-  rig.SendMotion(7, {Primitive::MoveAbove(0.40, 0.05, 0.20, 0.0), Primitive::Descend(0.06), Primitive::PushLine(0.48, 0.05),
-                     Primitive::Lift(0.20)});
+  rig.SendMotion(7, {Primitive::MoveAbove(0.40, 0.05, 0.20, 0.0), Primitive::Descend(0.06),
+                     Primitive::PushLine(0.48, 0.05), Primitive::Lift(0.20)});
   ASSERT_TRUE(rig.RunUntil([](const RobotState& s) { return s.command_done == 7; }, 5000));
   rig.RunUntil([](const RobotState&) { return false; }, 50);  // let the drives settle on the last set point
   const RobotState& s = rig.state.Front();
@@ -38,17 +38,21 @@ TEST(ControlCycle, NeverSendsASetPointThatTakesTheToolOutOfItsBox) {
   // 0.45 m up is out of this box's 0.35 m: the arm stops at the box and holds.
   rig.SendMotion(1, {Primitive::Lift(0.45)});
   double highest = 0.0;
-  rig.RunUntil([&](const RobotState& s) {
-    highest = std::max(highest, rig.kinematics.Forward(s.q_command_rad).translation().z());
-    return s.setpoint_refused;
-  }, 3000);
+  rig.RunUntil(
+      [&](const RobotState& s) {
+        highest = std::max(highest, rig.kinematics.Forward(s.q_command_rad).translation().z());
+        return s.setpoint_refused;
+      },
+      3000);
   const RobotState refused = rig.state.Front();
   ASSERT_TRUE(refused.setpoint_refused) << "motion error " << static_cast<int>(refused.motion_error);
   EXPECT_EQ(refused.motion_error, drivers::MotionError::kNone);
-  rig.RunUntil([&](const RobotState& s) {
-    highest = std::max(highest, rig.kinematics.Forward(s.q_command_rad).translation().z());
-    return false;
-  }, 100);
+  rig.RunUntil(
+      [&](const RobotState& s) {
+        highest = std::max(highest, rig.kinematics.Forward(s.q_command_rad).translation().z());
+        return false;
+      },
+      100);
   EXPECT_LE(highest, 0.35);
   EXPECT_GT(highest, 0.34);
   EXPECT_TRUE((rig.state.Front().q_command_rad - refused.q_command_rad).isZero());
@@ -184,8 +188,9 @@ TEST(ControlCycle, AllocatesNothingOnTheCycleThreadAfterStart) {
   // With the latency histograms and a trace ring, as `foresight run --profile` runs it.
   ControllerProfile profile(rig.config.bus.CyclePeriodNs(), 200.0, /*trace=*/true);
   rig.cycle.SetProfile(&profile, nullptr);
-  rig.SendMotion(9, {Primitive::MoveAbove(0.40, 0.10, 0.25, 0.5), Primitive::Descend(0.08), Primitive::PushLine(0.52, 0.10),
-                     Primitive::Lift(0.25), Primitive::OpenGripper(60.0), Primitive::CloseGripper(40.0)});
+  rig.SendMotion(
+      9, {Primitive::MoveAbove(0.40, 0.10, 0.25, 0.5), Primitive::Descend(0.08), Primitive::PushLine(0.52, 0.10),
+          Primitive::Lift(0.25), Primitive::OpenGripper(60.0), Primitive::CloseGripper(40.0)});
   CycleThread thread(clock, cc);
   thread.Start(counting);
   while (counting.n.load(std::memory_order_acquire) < 1101) std::this_thread::yield();

@@ -78,7 +78,8 @@ TEST(CycleThread, PutsItsDeadlinesAtTheAskedPhase) {
     task.WaitFor(3);
     cycle.Stop();
     for (int k = 0; k < 3; ++k) {
-      EXPECT_EQ(task.timings[static_cast<std::size_t>(k)].scheduled, TimePoint(Nanoseconds(first_ns + 4'000'000 * k))) << phase_ns;
+      EXPECT_EQ(task.timings[static_cast<std::size_t>(k)].scheduled, TimePoint(Nanoseconds(first_ns + 4'000'000 * k)))
+          << phase_ns;
     }
   }
   VirtualClock clock;
@@ -135,7 +136,8 @@ TEST(CycleThread, RunsOnTheWallClockAndRefusesBadConfigurations) {
   cycle.Stop();
   cycle.Stop();
   EXPECT_FALSE(cycle.running());
-  for (int k = 1; k < 5; ++k) EXPECT_GE(task.timings[static_cast<std::size_t>(k)].woke, task.timings[static_cast<std::size_t>(k)].scheduled);
+  for (int k = 1; k < 5; ++k)
+    EXPECT_GE(task.timings[static_cast<std::size_t>(k)].woke, task.timings[static_cast<std::size_t>(k)].scheduled);
   try {
     CycleThread bad(clock, NormalScheduling(Nanoseconds(0)));
     FAIL();

@@ -133,9 +133,11 @@ struct Rig {
     Send(ControlCommand::Kind::kConfigure);
     ASSERT_TRUE(RunUntil([&](const RobotState&) { return AllInactive(); }, 500));
     Send(ControlCommand::Kind::kActivate);
-    ASSERT_TRUE(RunUntil([](const RobotState& s) {
-      return s.arm == drivers::LifecycleState::kActive && s.gripper_state == drivers::LifecycleState::kActive;
-    }, 500));
+    ASSERT_TRUE(RunUntil(
+        [](const RobotState& s) {
+          return s.arm == drivers::LifecycleState::kActive && s.gripper_state == drivers::LifecycleState::kActive;
+        },
+        500));
   }
   bool AllInactive() const {
     for (int i = 0; i < static_cast<int>(config.nodes.size()); ++i) {

@@ -1,5 +1,5 @@
-#include "foresight/rt/decision.hpp"
 #include "foresight/rt/mission.hpp"
+#include "foresight/rt/decision.hpp"
 
 #include "lockstep_rig.hpp"
 
@@ -91,8 +91,8 @@ MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner
   mission.SetLockstepClock(&clock);
   if (log != nullptr) mission.SetLog([log](const std::string& line) { log->push_back(line); });
   if (dry_run) {
-    mission.SetMotionModel(&rig.kinematics, drivers::MotionLimitsFromConfig(rig.config), 1.0 / rig.config.bus.cycle_rate_hz,
-                           ToolBox{});
+    mission.SetMotionModel(&rig.kinematics, drivers::MotionLimitsFromConfig(rig.config),
+                           1.0 / rig.config.bus.cycle_rate_hz, ToolBox{});
   }
   rig.cycle.SetLockstepClock(&clock);
   clock.Hold(true);  // the protocol: time starts when the mission has sent its first command
@@ -145,7 +145,8 @@ class LatePlanner final : public anytime_mcts::PushPlanner {
   LatePlanner(StepClock& clock, double late_ms, anytime_mcts::Plan plan)
       : clock_(clock), late_ms_(late_ms), plan_(std::move(plan)) {}
   anytime_mcts::Plan Plan(const models::PlanarWorld&, const anytime_mcts::Budget&) override {
-    clock_.t += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double, std::milli>(late_ms_));
+    clock_.t += std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double, std::milli>(late_ms_));
     return plan_;
   }
   void Stop() override {}
@@ -327,38 +328,40 @@ TEST(Mission, StalePerceptionHoldsAndLooksAgainInsteadOfMovingBlind) {
 
 TEST(Mission, ADriveFaultOrHeartbeatLossMidPushHoldsEveryAxisReportsTheDeviceAndRecovers) {
   for (const std::uint16_t code : {std::uint16_t{0x2310}, std::uint16_t{0}}) {
-  SCOPED_TRACE(code == 0 ? "heartbeat loss" : "EMCY 0x2310");
-  Rig rig;
-  rig.plant.kinematics = &rig.kinematics;
-  rig.plant.fault_node = 2;  // elbow
-  rig.plant.fault_code = code;
-  ScriptedObserver observer({Seen(true), Seen(true), Seen(true), Seen(true, true)});
-  ScriptedPlanner planner({PushPlan(0.40, 0.05, 0.0, 0.08), PushPlan(0.40, 0.05, 0.0, 0.08), GraspPlan(0.46, -0.02, 0.3, 0.065)});
-  const MissionResult r = RunMission(rig, observer, planner);
-  ASSERT_TRUE(rig.plant.fault_injected);
-  EXPECT_TRUE(r.success) << r.reason;
-  EXPECT_EQ(r.recoveries, 1);
-  ASSERT_EQ(r.faults.size(), 1u);
-  EXPECT_EQ(r.faults[0].rfind("fault: elbow ", 0), 0u) << r.faults[0];
-  EXPECT_NE(r.faults[0].find(code == 0 ? "heartbeat lost" : "emergency (code 0x2310)"), std::string::npos) << r.faults[0];
-  // Held until the recovery lifts the tool: meanwhile it moves no further than the position
-  // loop's lag (the push at 50 mm/s would have gone on), and the gripper keeps its opening.
-  // (A silent drive is noticed once its heartbeat timeout, 250 ms, has passed: 63 periods.)
-  const std::size_t k = rig.plant.fault_at_path + (code == 0 ? 63 : 0);
-  const auto& path = rig.plant.tool_path;
-  std::size_t lifted = k;
-  while (lifted < path.size() && path[lifted].z() < path[k].z() + 0.001) ++lifted;
-  ASSERT_LT(lifted, path.size());
-  ASSERT_GE(lifted - k, 10u);  // stopped for 40 ms at least
-  EXPECT_LT((path[lifted - 1] - path[k]).norm(), 0.0015);
-  EXPECT_LT((path[lifted - 1] - path[k]).norm(), 0.3 * 0.05 * 0.004 * static_cast<double>(lifted - k));
-  EXPECT_EQ(rig.plant.gripper_path[lifted - 1], rig.plant.gripper_path[k]);
-  // Recovered: the push ran again, to its end.
-  double push_end = 1.0;
-  for (std::size_t i = k; i < rig.plant.tool_path.size(); ++i) {
-    push_end = std::min(push_end, (rig.plant.tool_path[i] - Eigen::Vector3d(0.48, 0.05, 0.01)).norm());
-  }
-  EXPECT_LT(push_end, 0.003);
+    SCOPED_TRACE(code == 0 ? "heartbeat loss" : "EMCY 0x2310");
+    Rig rig;
+    rig.plant.kinematics = &rig.kinematics;
+    rig.plant.fault_node = 2;  // elbow
+    rig.plant.fault_code = code;
+    ScriptedObserver observer({Seen(true), Seen(true), Seen(true), Seen(true, true)});
+    ScriptedPlanner planner(
+        {PushPlan(0.40, 0.05, 0.0, 0.08), PushPlan(0.40, 0.05, 0.0, 0.08), GraspPlan(0.46, -0.02, 0.3, 0.065)});
+    const MissionResult r = RunMission(rig, observer, planner);
+    ASSERT_TRUE(rig.plant.fault_injected);
+    EXPECT_TRUE(r.success) << r.reason;
+    EXPECT_EQ(r.recoveries, 1);
+    ASSERT_EQ(r.faults.size(), 1u);
+    EXPECT_EQ(r.faults[0].rfind("fault: elbow ", 0), 0u) << r.faults[0];
+    EXPECT_NE(r.faults[0].find(code == 0 ? "heartbeat lost" : "emergency (code 0x2310)"), std::string::npos)
+        << r.faults[0];
+    // Held until the recovery lifts the tool: meanwhile it moves no further than the position
+    // loop's lag (the push at 50 mm/s would have gone on), and the gripper keeps its opening.
+    // (A silent drive is noticed once its heartbeat timeout, 250 ms, has passed: 63 periods.)
+    const std::size_t k = rig.plant.fault_at_path + (code == 0 ? 63 : 0);
+    const auto& path = rig.plant.tool_path;
+    std::size_t lifted = k;
+    while (lifted < path.size() && path[lifted].z() < path[k].z() + 0.001) ++lifted;
+    ASSERT_LT(lifted, path.size());
+    ASSERT_GE(lifted - k, 10u);  // stopped for 40 ms at least
+    EXPECT_LT((path[lifted - 1] - path[k]).norm(), 0.0015);
+    EXPECT_LT((path[lifted - 1] - path[k]).norm(), 0.3 * 0.05 * 0.004 * static_cast<double>(lifted - k));
+    EXPECT_EQ(rig.plant.gripper_path[lifted - 1], rig.plant.gripper_path[k]);
+    // Recovered: the push ran again, to its end.
+    double push_end = 1.0;
+    for (std::size_t i = k; i < rig.plant.tool_path.size(); ++i) {
+      push_end = std::min(push_end, (rig.plant.tool_path[i] - Eigen::Vector3d(0.48, 0.05, 0.01)).norm());
+    }
+    EXPECT_LT(push_end, 0.003);
   }
 }
 
@@ -379,7 +382,8 @@ TEST(Mission, AMotionThatWouldFailIsRefusedBeforeItIsSentAndTheFallbackRuns) {
   EXPECT_EQ(r.actions, 1);
   EXPECT_EQ(r.reason, "max_actions");
   double push_end = 1.0;
-  for (const Eigen::Vector3d& p : rig.plant.tool_path) push_end = std::min(push_end, (p - Eigen::Vector3d(0.48, 0.05, 0.01)).norm());
+  for (const Eigen::Vector3d& p : rig.plant.tool_path)
+    push_end = std::min(push_end, (p - Eigen::Vector3d(0.48, 0.05, 0.01)).norm());
   EXPECT_LT(push_end, 0.003);
   // Without a fallback the mission ends before any motion, saying why.
   Rig rig2;
@@ -467,7 +471,8 @@ TEST(Mission, EndsWhenTheTargetIsNotSeenOrOutOfTheWorkspaceOrAMotionIsOutOfReach
 // The target, and a cube at (0.44, 0.05) in the way of PushPlan(0.40, 0.05, 0, 0.08) below.
 Observation SeenWithCube() {
   Observation o = Seen(true);
-  o.world.scene.objects.push_back(models::MakeObjectModel(models::ShapeClass::kCube, Eigen::Matrix3d::Identity(), nullptr));
+  o.world.scene.objects.push_back(
+      models::MakeObjectModel(models::ShapeClass::kCube, Eigen::Matrix3d::Identity(), nullptr));
   o.world.state.pose(o.world.state.num_objects++) = {0.44, 0.05, 0.0};
   return o;
 }
@@ -509,7 +514,8 @@ TEST(Mission, APushObservedExactlyAsPredictedHasNoPredictionError) {
     EXPECT_EQ(o.error_rad, 0.0) << o.object_id;
   }
   EXPECT_TRUE(r.log[1].prediction.objects.empty());  // a grasp predicts nothing
-  EXPECT_NE(std::find(log.begin(), log.end(), "  prediction: 1 object(s) moved, mean error 0.0 mm / 0.0 deg, worst object 1: 0.0 mm"),
+  EXPECT_NE(std::find(log.begin(), log.end(),
+                      "  prediction: 1 object(s) moved, mean error 0.0 mm / 0.0 deg, worst object 1: 0.0 mm"),
             log.end());
 }
 
@@ -531,7 +537,8 @@ TEST(Mission, AnObjectObservedOneCentimetreFromItsPredictionHasTenMillimetresOfE
   const PredictionSummary s = SummarizePrediction(r.log[0].prediction);
   EXPECT_EQ(s.moved, 1);
   EXPECT_EQ(s.worst_id, 1);
-  EXPECT_NE(std::find(log.begin(), log.end(), "  prediction: 1 object(s) moved, mean error 10.0 mm / 0.0 deg, worst object 1: 10.0 mm"),
+  EXPECT_NE(std::find(log.begin(), log.end(),
+                      "  prediction: 1 object(s) moved, mean error 10.0 mm / 0.0 deg, worst object 1: 10.0 mm"),
             log.end());
 }
 

@@ -49,7 +49,8 @@ TEST(RobotConfig, TheShippedFileLoadsWithItsDevices) {
 }
 
 TEST(RobotConfig, TheCameraSourceIsCheckedWhereItIsWritten) {
-  EXPECT_EQ(ErrorOf(With("  source: shm ", "  source: usb ")), "robot.yaml:31:11: camera.source: expected shm or replay, got 'usb'");
+  EXPECT_EQ(ErrorOf(With("  source: shm ", "  source: usb ")),
+            "robot.yaml:31:11: camera.source: expected shm or replay, got 'usb'");
   EXPECT_EQ(ErrorOf(With("  segment: /foresight-camera", "  segment: foresight/camera")),
             "robot.yaml:32:12: camera.segment: expected a shared-memory name like /foresight-camera");
   EXPECT_EQ(ErrorOf(With("  source: shm ", "  source: replay ")), "robot.yaml:31:3: camera: missing key 'directory'");
@@ -65,12 +66,14 @@ TEST(RobotConfig, ErrorsNameTheFileTheLineAndTheKey) {
             "robot.yaml:28:12: planner.threads: expected an integer in 1..64, got 'two'");
   EXPECT_EQ(ErrorOf(With("  home_B_m:", "  home_B_m: 0.45")), "robot.yaml:17:13: mission.home_B_m: expected [x, y, z]");
   // A misspelt key is not a silent default.
-  EXPECT_EQ(ErrorOf(With("  grasp_force_n: 40", "  grasp_force: 40")), "robot.yaml:16:3: mission: unknown key 'grasp_force'");
+  EXPECT_EQ(ErrorOf(With("  grasp_force_n: 40", "  grasp_force: 40")),
+            "robot.yaml:16:3: mission: unknown key 'grasp_force'");
   // A planner that does not exist, a devices file that does not.
   EXPECT_EQ(ErrorOf(With("  kind: mcts", "  kind: astar")),
             "robot.yaml:26:9: planner.kind: expected mcts, greedy, grasp-only or vft150, got 'astar'");
-  EXPECT_NE(ErrorOf(With("devices: drives.yaml", "devices: nowhere.yaml")).find("robot.yaml:4:10: devices: no such file"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(With("devices: drives.yaml", "devices: nowhere.yaml")).find("robot.yaml:4:10: devices: no such file"),
+      std::string::npos);
   EXPECT_NE(ErrorOf("mission: [").find("robot.yaml:1:"), std::string::npos);
 }
 

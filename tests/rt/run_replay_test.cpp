@@ -35,8 +35,8 @@ ControllerConfig ControllerFor(const bench::EpisodeConfig& e) { return bench::Ep
 // One episode of the first simple scene through the controller, recorded.
 bench::RecordedRun RecordEpisode(const std::string& name, int trial) {
   const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
-  const bench::RecordedRun r =
-      bench::RecordControllerEpisode(scene, trial, Deterministic(0), std::nullopt, std::filesystem::temp_directory_path() / (name + ".mcap"));
+  const bench::RecordedRun r = bench::RecordControllerEpisode(
+      scene, trial, Deterministic(0), std::nullopt, std::filesystem::temp_directory_path() / (name + ".mcap"));
   EXPECT_EQ(r.can_entries_dropped, 0u);
   return r;
 }
@@ -52,8 +52,9 @@ TEST(RunReplay, ARecordedEpisodeReplaysBitIdentically) {
   const bench::EpisodeConfig e = Deterministic(0);
   const auto planner = bench::MakeEpisodePlanner(e, 0);
   const ReplayResult r = Replay(log, ControllerFor(e), planner.get());
-  EXPECT_TRUE(r.identical()) << (r.divergence ? r.divergence->channel + ": " + r.divergence->expected + " / " + r.divergence->actual
-                                               : r.stopped + r.unused);
+  EXPECT_TRUE(r.identical()) << (r.divergence ? r.divergence->channel + ": " + r.divergence->expected + " / " +
+                                                    r.divergence->actual
+                                              : r.stopped + r.unused);
   EXPECT_EQ(r.frames_checked, log.sent.size());
   EXPECT_EQ(r.plans_checked, log.decisions.size());
   std::filesystem::remove(rec.path);
@@ -96,7 +97,9 @@ TEST(RunReplay, ALogCutShortOrDamagedReplaysWhatPrecedesTheDamage) {
   const bench::EpisodeConfig e = Deterministic(0);
   const auto planner = bench::MakeEpisodePlanner(e, 0);
   const ReplayResult r = Replay(log, ControllerFor(e), planner.get());
-  EXPECT_TRUE(r.identical()) << (r.divergence ? r.divergence->channel + ": " + r.divergence->expected + " / " + r.divergence->actual : "");
+  EXPECT_TRUE(r.identical()) << (r.divergence ? r.divergence->channel + ": " + r.divergence->expected + " / " +
+                                                    r.divergence->actual
+                                              : "");
   EXPECT_TRUE(r.damaged_log);
   EXPECT_EQ(r.frames_checked, log.sent.size());
   std::filesystem::remove(cut);
@@ -125,7 +128,8 @@ TEST(ControllerProfile, SeesEachDecisionEachMotionAndTheMissionsPhases) {
   p.mission_ring->DrainInto(mission);
   std::set<std::string> phases;
   for (const TraceRecord& t : mission) phases.insert(t.name);
-  EXPECT_TRUE(phases.count("observe") && phases.count("decide") && phases.count("grasp") && phases.count("return")) << mission.size();
+  EXPECT_TRUE(phases.count("observe") && phases.count("decide") && phases.count("grasp") && phases.count("return"))
+      << mission.size();
   std::vector<TraceRecord> worker;
   p.planner_rings[0]->DrainInto(worker);
   EXPECT_EQ(worker.size(), actions);
@@ -180,7 +184,8 @@ TEST(RunReplay, AFileThatIsNotARunLogIsAnErrorNamingIt) {
     ReadRunLog(path);
     FAIL();
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), path.string() + ": no 'foresight' and 'config' metadata: not a run recorded by foresight run --record");
+    EXPECT_EQ(std::string(e.what()),
+              path.string() + ": no 'foresight' and 'config' metadata: not a run recorded by foresight run --record");
   }
   std::filesystem::remove(path);
 }

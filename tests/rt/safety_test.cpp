@@ -129,7 +129,8 @@ SafetyVerdict CheckTravel(const models::PlanarWorld& w, const Eigen::Vector3d& a
 }
 
 TEST(SafetyChecker, TheArmTravellingAboveBlocksOfTheUsualHeightIsSafe) {
-  const models::PlanarWorld w = World({{0.40, 0.0, 0.045, 0.046}, {0.35, 0.05, 0.045, 0.094}, {0.30, -0.08, 0.045, 0.046}});
+  const models::PlanarWorld w =
+      World({{0.40, 0.0, 0.045, 0.046}, {0.35, 0.05, 0.045, 0.094}, {0.30, -0.08, 0.045, 0.046}});
   EXPECT_TRUE(CheckTravel(w, {0.45, 0.0, 0.10}, {0.28, 0.0, 0.10}).safe);
 }
 

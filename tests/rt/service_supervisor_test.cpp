@@ -41,7 +41,8 @@ class NotifySocket {
   std::vector<std::string> Received() {
     std::vector<std::string> got;
     char buffer[256];
-    for (ssize_t n; (n = recv(fd_, buffer, sizeof buffer, 0)) > 0;) got.emplace_back(buffer, static_cast<std::size_t>(n));
+    for (ssize_t n; (n = recv(fd_, buffer, sizeof buffer, 0)) > 0;)
+      got.emplace_back(buffer, static_cast<std::size_t>(n));
     return got;
   }
 

@@ -31,7 +31,8 @@ TEST(GenerateDensePack, PacksAreTightValidAndEncloseTheTarget) {
       for (const models::ConvexPolygon& part : f.parts()) {
         for (const models::Vec2& v : part.vertices()) EXPECT_TRUE(ws.Contains(v)) << seed << " object " << i;
       }
-      for (std::size_t j = 0; j < i; ++j) EXPECT_LT(models::FootprintOverlapDepth(f, At(s.objects[j])), 0.0) << seed << " " << i << "/" << j;
+      for (std::size_t j = 0; j < i; ++j)
+        EXPECT_LT(models::FootprintOverlapDepth(f, At(s.objects[j])), 0.0) << seed << " " << i << "/" << j;
     }
   }
   EXPECT_EQ(layouts.size(), 3u);

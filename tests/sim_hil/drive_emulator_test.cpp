@@ -14,7 +14,10 @@ using drivers::FrameQueue;
 using drivers::NmtState;
 
 struct One {
-  One() : config(drivers::LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"))), drive(config.nodes[0], Options()), out(64) {}
+  One()
+      : config(drivers::LoadDeviceConfig(foresight::testing::SourceConfigFile("drives.yaml"))),
+        drive(config.nodes[0], Options()),
+        out(64) {}
   static DriveEmulatorOptions Options() {
     DriveEmulatorOptions o;
     o.initial_joint_rad[0] = 0.5;
@@ -59,7 +62,8 @@ struct One {
     AdvanceBy(1'000'000);  // self test: not ready -> switch on disabled
     Feed(drivers::EncodeNmt(drivers::NmtCommand::kStart, 1));
     const auto actual = static_cast<std::int32_t>(drive.position() * 100000.0);
-    for (std::uint16_t cw : {drivers::controlword::kShutdown, drivers::controlword::kSwitchOn, drivers::controlword::kEnableOperation}) {
+    for (std::uint16_t cw :
+         {drivers::controlword::kShutdown, drivers::controlword::kSwitchOn, drivers::controlword::kEnableOperation}) {
       Feed(Rpdo(cw, actual));
       Feed(drivers::EncodeSync());
     }

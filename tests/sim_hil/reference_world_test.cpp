@@ -89,7 +89,8 @@ TEST(ReferenceWorld, RestoreReplaysAnActionExactly) {
   world.Push(push);
   const WorldState first = world.Save();
   world.Restore(start);
-  for (int i = 0; i < world.num_objects(); ++i) EXPECT_EQ(world.Pose(i).p_W, start.objects[static_cast<std::size_t>(i)].p_W);
+  for (int i = 0; i < world.num_objects(); ++i)
+    EXPECT_EQ(world.Pose(i).p_W, start.objects[static_cast<std::size_t>(i)].p_W);
   world.Push(push);
   const WorldState second = world.Save();
   for (std::size_t i = 0; i < first.objects.size(); ++i) {
@@ -145,8 +146,9 @@ TEST(ReferenceWorld, GraspLiftsAnIsolatedCube) {
 
 TEST(ReferenceWorld, GraspFailsWhenBoxedInOnBothFingerSides) {
   // Neighbours 2 mm away on both sides of the closing axis: the open fingers land on them.
-  ReferenceWorld world(MakeScenario(
-      {{ShapeClass::kCube, 0.5, 0.0, 0.0}, {ShapeClass::kCube, 0.5, 0.047, 0.0}, {ShapeClass::kCube, 0.5, -0.047, 0.0}}));
+  ReferenceWorld world(MakeScenario({{ShapeClass::kCube, 0.5, 0.0, 0.0},
+                                     {ShapeClass::kCube, 0.5, 0.047, 0.0},
+                                     {ShapeClass::kCube, 0.5, -0.047, 0.0}}));
   const GraspReport r = world.Grasp({world.Pose(0).p_W.head<2>(), models::kPi / 2});
   EXPECT_FALSE(r.success);
   EXPECT_EQ(r.status, ActionStatus::kBlockedOnDescent);
@@ -190,7 +192,6 @@ TEST(ReferenceWorld, GraspHoldingNeighboursButNotTheTargetFails) {
   EXPECT_FALSE(world.removed(0));
 }
 
-
 // For every object of a suite settled at `margin_m`: the gap to its nearest neighbour in the
 // world's collision geometry (the footprints ObservePlanar reports), sorted.
 std::vector<double> NearestNeighbourGaps(const char* suite, double margin_m) {
@@ -203,8 +204,9 @@ std::vector<double> NearestNeighbourGaps(const char* suite, double margin_m) {
     for (int i = 0; i < w.state.num_objects; ++i) {
       double depth = -1.0;
       for (int j = 0; j < w.state.num_objects; ++j) {
-        if (j != i) depth = std::max(depth, models::FootprintOverlapDepth(models::WorldFootprint(w.scene, w.state, i),
-                                                                          models::WorldFootprint(w.scene, w.state, j)));
+        if (j != i)
+          depth = std::max(depth, models::FootprintOverlapDepth(models::WorldFootprint(w.scene, w.state, i),
+                                                                models::WorldFootprint(w.scene, w.state, j)));
       }
       gaps.push_back(-depth);
     }
@@ -257,7 +259,8 @@ Eigen::Isometry3d ToolPose(double x, double y, double z, double yaw) {
 // Moves the arm gripper in a straight line at `speed` (one pose per world step), holding the opening.
 ArmGripperState MoveArm(ReferenceWorld& world, const Eigen::Vector3d& from, const Eigen::Vector3d& to, double yaw,
                         double speed_mps, double opening_m) {
-  const int steps = std::max(1, static_cast<int>(std::ceil((to - from).norm() / (speed_mps * world.config().time_step_s))));
+  const int steps =
+      std::max(1, static_cast<int>(std::ceil((to - from).norm() / (speed_mps * world.config().time_step_s))));
   ArmGripperState s;
   for (int k = 1; k <= steps; ++k) {
     const Eigen::Vector3d p = from + (to - from) * (static_cast<double>(k) / steps);

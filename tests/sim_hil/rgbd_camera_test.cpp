@@ -98,7 +98,8 @@ cv::Mat ReferenceNoise(const cv::Mat& clean, const CameraConfig& camera) {
       bool edge = false;
       for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
         const int xx = x + dx, yy = y + dy;
-        if (xx >= 0 && yy >= 0 && xx < clean.cols && yy < clean.rows && std::abs(clean.at<std::uint16_t>(yy, xx) - v) > jump) {
+        if (xx >= 0 && yy >= 0 && xx < clean.cols && yy < clean.rows &&
+            std::abs(clean.at<std::uint16_t>(yy, xx) - v) > jump) {
           edge = true;
         }
       }
@@ -109,7 +110,8 @@ cv::Mat ReferenceNoise(const cv::Mat& clean, const CameraConfig& camera) {
       }
       const double z = v * unit;
       const double sigma = noise.sigma_base_m + noise.sigma_quadratic_per_m * z * z;
-      out.at<std::uint16_t>(y, x) = static_cast<std::uint16_t>(std::clamp(std::round((z + sigma * n) / unit), 1.0, 65535.0));
+      out.at<std::uint16_t>(y, x) =
+          static_cast<std::uint16_t>(std::clamp(std::round((z + sigma * n) / unit), 1.0, 65535.0));
     }
   }
   return out;

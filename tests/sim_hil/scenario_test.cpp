@@ -20,8 +20,8 @@ std::string ErrorOf(const std::string& text) {
 }
 
 TEST(ParseScenario, ReadsObjectsAndTarget) {
-  const Scenario s = ParseScenario(std::string(kTarget) + "\n# comment\nrect.urdf 1 0.3 0.3 0.55 -0.05 0.0235 0 0 1.5\n",
-                                   "scene.txt");
+  const Scenario s =
+      ParseScenario(std::string(kTarget) + "\n# comment\nrect.urdf 1 0.3 0.3 0.55 -0.05 0.0235 0 0 1.5\n", "scene.txt");
   ASSERT_EQ(s.objects.size(), 2u);
   EXPECT_EQ(s.objects[0].shape, models::ShapeClass::kCube);
   EXPECT_EQ(s.objects[1].shape, models::ShapeClass::kRect);
@@ -31,7 +31,8 @@ TEST(ParseScenario, ReadsObjectsAndTarget) {
 }
 
 TEST(ParseScenario, FormatRoundTrips) {
-  const Scenario s = ParseScenario(std::string(kTarget) + "triangle.urdf 1 0.3 0.3 0.55 -0.05 0.0235 0.1 0.2 1.5\n", "a");
+  const Scenario s =
+      ParseScenario(std::string(kTarget) + "triangle.urdf 1 0.3 0.3 0.55 -0.05 0.0235 0.1 0.2 1.5\n", "a");
   const Scenario t = ParseScenario(FormatScenario(s), "b");
   ASSERT_EQ(t.objects.size(), 2u);
   EXPECT_EQ(t.objects[1].p_W, s.objects[1].p_W);
@@ -80,9 +81,10 @@ TEST(ParseScenario, RejectsEmptyFile) {
 }
 
 TEST(ParseScenario, RejectsMissingBlueTarget) {
-  EXPECT_EQ(ErrorOf("cube.urdf 1 0 0 0.5 0 0.02 0 0 0\n"),
-            "scene.txt: line 1: no blue target: the first object must have the target colour RGB (78, 121, 167) / 255 = "
-            "(0.306, 0.475, 0.655), found (1, 0, 0)");
+  EXPECT_EQ(
+      ErrorOf("cube.urdf 1 0 0 0.5 0 0.02 0 0 0\n"),
+      "scene.txt: line 1: no blue target: the first object must have the target colour RGB (78, 121, 167) / 255 = "
+      "(0.306, 0.475, 0.655), found (1, 0, 0)");
 }
 
 TEST(LoadScenario, MissingFileNamesThePath) {

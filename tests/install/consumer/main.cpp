@@ -1,4 +1,5 @@
-// Plans one decision (and records one latency, through foresight::rt) for a target beside one neighbour, through the installed libraries.
+// Plans one decision (and records one latency, through foresight::rt) for a target beside one neighbour, through the
+// installed libraries.
 #include "foresight/anytime_mcts/planner_factory.hpp"
 #include "foresight/models/push_params.hpp"
 #include "foresight/models/world_state.hpp"

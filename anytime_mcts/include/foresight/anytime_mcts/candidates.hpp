@@ -13,9 +13,9 @@
 namespace foresight::anytime_mcts {
 
 struct CandidateConfig {
-  int contour_points = 12;                       // per object, besides the 4 principal axes
+  int contour_points = 12;                                    // per object, besides the 4 principal axes
   std::array<double, 4> lengths_m = {0.05, 0.10, 0.15, 0.0};  // zeros are unused slots
-  double clearance_m = 0.002;                    // gap kept between the descending gripper and objects
+  double clearance_m = 0.002;                                 // gap kept between the descending gripper and objects
   double max_backoff_m = 0.12;
   double push_height_m = 0.01;
   // Only pushes on objects whose centre lies within near_target_m of the target's: far objects

@@ -52,18 +52,18 @@ struct PlannerConfig {
   int max_depth = 4;
   double discount = 0.8;
   double grasp_threshold = 0.8;
-  double ucb_c = 0.42;               // exploration constant (sqrt(2) in the published configuration)
-  double widening_k = 2.0;           // admitted children: ceil(k * N^alpha)
+  double ucb_c = 0.42;      // exploration constant (sqrt(2) in the published configuration)
+  double widening_k = 2.0;  // admitted children: ceil(k * N^alpha)
   double widening_alpha = 0.5;
   // At the root every candidate is kept; widening there is faster than below (k = 1, alpha = 1
   // would try every single push, as the greedy baseline does, before deepening: too slow in dense
   // scenes, where the good plans need two pushes).
   double root_widening_k = 2.0;
   double root_widening_alpha = 0.5;
-  int max_children = 32;             // candidates kept per node below the root
-  double order_jitter = 0.3;         // per-tree random jitter of the heuristic (root-parallel)
+  int max_children = 32;                  // candidates kept per node below the root
+  double order_jitter = 0.3;              // per-tree random jitter of the heuristic (root-parallel)
   std::size_t memory_bytes = 256u << 20;  // all trees together
-  double safety_margin_ms = 0.3;     // the search stops this long before the deadline
+  double safety_margin_ms = 0.3;          // the search stops this long before the deadline
   // A state whose target centre is closer than this to the workspace edge counts as a lost target
   // (value 0): pushes overshoot the model, and off the workspace the episode is lost.
   double target_edge_margin_m = 0.05;
@@ -89,7 +89,7 @@ struct PlannerConfig {
   std::uint64_t seed = 0;
   CandidateConfig candidates{};
   models::PushModelConfig model{};
-  models::GraspConfig grasp{};         // decides "grasp now" at the root
+  models::GraspConfig grasp{};  // decides "grasp now" at the root
   // Rewards inside the search: stricter than the decision, so that plans leave room for the
   // model's error (a push predicted to just free the target often does not in the world).
   models::GraspConfig search_grasp = StrictGrasp();
@@ -115,10 +115,10 @@ inline constexpr int kMaxThreads = 64;
 
 // What may stop the search: any set limit (at least one must be set).
 struct Budget {
-  std::optional<double> time_ms;          // from the call, on `clock`
-  std::optional<std::int64_t> iterations; // per tree in root-parallel mode, total in shared mode
+  std::optional<double> time_ms;           // from the call, on `clock`
+  std::optional<std::int64_t> iterations;  // per tree in root-parallel mode, total in shared mode
   std::optional<std::int64_t> model_calls;
-  const TimeSource* clock = nullptr;      // null: std::chrono::steady_clock; must outlive Plan()
+  const TimeSource* clock = nullptr;  // null: std::chrono::steady_clock; must outlive Plan()
   // Replay of a decision made with an iteration budget: search thread t runs exactly this many
   // iterations (the recorded PlanStats::per_thread_iterations), whatever the others find, and
   // every other limit is ignored. Root-parallel MCTS then makes the recorded plan again bit for
@@ -126,7 +126,6 @@ struct Budget {
   // clock is not reproduced this way (its last playout and its polish depended on the time).
   std::optional<std::array<std::int64_t, kMaxThreads>> thread_iterations;
 };
-
 
 struct PlanStats {
   std::int64_t iterations = 0;
@@ -138,16 +137,16 @@ struct PlanStats {
   std::array<std::int64_t, kMaxThreads> per_thread_iterations{};
   std::array<std::int64_t, kMaxThreads> per_thread_search_ns{};  // each worker's time in the search (steady clock)
   bool node_cap_reached = false;
-  bool used_fallback = false;   // the search never beat the heuristic fallback
+  bool used_fallback = false;  // the search never beat the heuristic fallback
 };
 
 struct Plan {
   enum class Kind : std::uint8_t { kGraspNow, kPush };
   Kind kind = Kind::kGraspNow;
-  models::Grasp grasp;                             // kGraspNow: pose and score
+  models::Grasp grasp;                               // kGraspNow: pose and score
   std::array<models::Push, kMaxPlanDepth> pushes{};  // kPush: the first push and its continuation
   int num_pushes = 0;
-  double expected_value = 0.0;                     // discounted grasp score the plan expects
+  double expected_value = 0.0;  // discounted grasp score the plan expects
   // The heuristic first push, known before the search began (the first root candidate in
   // heuristic order): what a caller runs instead when the plan came back too late to use.
   models::Push fallback_push;
@@ -191,7 +190,7 @@ class MctsPlanner final : public PushPlanner {
   PlannerConfig config_;
   std::vector<ParamParticle> particles_;
   std::vector<double> particle_cdf_;
-  std::vector<std::unique_ptr<models::PushModel>> models_;  // one per particle
+  std::vector<std::unique_ptr<models::PushModel>> models_;         // one per particle
   std::vector<std::unique_ptr<models::PushModel>> robust_models_;  // per particle, robust friction
   models::GraspEvaluator grasps_, search_grasps_, polish_grasps_;
   ThreadPool pool_;

@@ -16,7 +16,8 @@ std::string PlannerName(PlannerKind kind);              // "mcts", "greedy", "gr
 // Builds a planner of `kind`. MCTS takes `config` as it is. Greedy takes it with candidates on
 // every object (GreedyConfig). The published configuration is Vft150Config() with config's seed
 // and grasp threshold. Grasp-only uses config.grasp. `params` is the push model's.
-std::unique_ptr<PushPlanner> MakePlanner(PlannerKind kind, const PlannerConfig& config, const models::PushParams& params);
+std::unique_ptr<PushPlanner> MakePlanner(PlannerKind kind, const PlannerConfig& config,
+                                         const models::PushParams& params);
 
 // The budget a decision of `kind` runs to: 150 iterations for the published configuration; else
 // the iteration or model-call budget when one is given, else time_ms on `clock`.

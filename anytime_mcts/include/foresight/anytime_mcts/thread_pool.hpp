@@ -44,7 +44,8 @@ class ThreadPool {
   // spinning); nothing is allocated.
   template <class Job>
   void Run(int n, Job& job) {
-    RunErased(n, [](void* j, int i) { (*static_cast<Job*>(j))(i); }, &job);
+    RunErased(
+        n, [](void* j, int i) { (*static_cast<Job*>(j))(i); }, &job);
   }
 
  private:
@@ -58,9 +59,9 @@ class ThreadPool {
   std::condition_variable start_cv_, done_cv_, placed_cv_;
   Trampoline fn_ = nullptr;
   void* job_ = nullptr;
-  int active_ = 0;        // workers taking part in the current job
-  int remaining_ = 0;     // workers not finished with it
-  int placed_ = 0;        // workers that have placed themselves (PlaceThisWorker)
+  int active_ = 0;     // workers taking part in the current job
+  int remaining_ = 0;  // workers not finished with it
+  int placed_ = 0;     // workers that have placed themselves (PlaceThisWorker)
   std::uint64_t generation_ = 0;
   bool stopping_ = false;
   WorkerAffinity affinity_;

@@ -25,14 +25,14 @@
 #include "foresight/rt/sim_link.hpp"
 
 #include <atomic>
-#include <memory>
-#include <optional>
-#include <vector>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace foresight::bench {
 
@@ -55,19 +55,20 @@ struct HilConfig {
   bool lockstep = true;
   std::string clock_segment = "/foresight-sim-clock";
   std::int64_t controller_silence_ns = 500'000'000;
-  std::uint16_t udp_local_port = 20000;      // the simulator's
+  std::uint16_t udp_local_port = 20000;  // the simulator's
   std::string udp_remote_address = "127.0.0.1";
-  std::uint16_t udp_remote_port = 20001;     // the controller's
+  std::uint16_t udp_remote_port = 20001;  // the controller's
 };
 
 // Paths in the file are relative to its folder; errors name file:line:column and the key.
 HilConfig LoadHilConfig(const std::filesystem::path& path);
-HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir);
+HilConfig ParseHilConfig(std::string_view yaml_text, std::string_view source_name,
+                         const std::filesystem::path& base_dir);
 
 // "udp" (the configuration's ports) or "udp:LOCAL_PORT:HOST:REMOTE_PORT"; throws
 // std::invalid_argument naming the text and the expected form.
-drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local_port, const std::string& remote_address,
-                                    std::uint16_t remote_port);
+drivers::UdpCanOptions ParseUdpLink(const std::string& text, std::uint16_t local_port,
+                                    const std::string& remote_address, std::uint16_t remote_port);
 
 // One side's CAN link, counted for lockstep: "udp", "udp:LOCAL_PORT:HOST:REMOTE_PORT" (defaults
 // as given) or a SocketCAN interface (vcan0, can0). Throws std::invalid_argument for a bad text,
@@ -108,14 +109,14 @@ struct FaultEvent {
 struct HilStats {
   std::uint64_t periods = 0;
   std::uint64_t sessions = 0;
-  std::uint64_t late_periods = 0;         // wall clock: periods begun more than one period late
-  std::uint64_t silent_periods = 0;       // lockstep: periods run on in real time, the controller silent
-  std::uint64_t missing_frames = 0;       // controller frames announced that did not arrive in time
+  std::uint64_t late_periods = 0;    // wall clock: periods begun more than one period late
+  std::uint64_t silent_periods = 0;  // lockstep: periods run on in real time, the controller silent
+  std::uint64_t missing_frames = 0;  // controller frames announced that did not arrive in time
   double simulated_s = 0.0;
-  double stepping_wall_s = 0.0;           // wall time spent stepping (waits for the controller excluded)
-  double wall_s = 0.0;                    // from the first period to the end
-  double silent_s = 0.0;                  // simulated time run on while the controller was silent
-  double tool_moved_while_silent_m = 0.0; // how far the tool point went after the controller fell silent
+  double stepping_wall_s = 0.0;            // wall time spent stepping (waits for the controller excluded)
+  double wall_s = 0.0;                     // from the first period to the end
+  double silent_s = 0.0;                   // simulated time run on while the controller was silent
+  double tool_moved_while_silent_m = 0.0;  // how far the tool point went after the controller fell silent
   double real_time_factor() const { return stepping_wall_s > 0.0 ? simulated_s / stepping_wall_s : 0.0; }
 };
 
@@ -203,7 +204,8 @@ SimRobotOptions StreamingRobotOptions(const HilConfig& config, perception::ShmCa
 class StreamingCell {
  public:
   StreamingCell(sim_hil::ReferenceWorld& world, rt::ControllerConfig config, anytime_mcts::PushPlanner& planner,
-                const HilConfig& hil, std::uint64_t trial, const rt::CameraObserverConfig& seeing, const std::string& segment);
+                const HilConfig& hil, std::uint64_t trial, const rt::CameraObserverConfig& seeing,
+                const std::string& segment);
   rt::Controller& controller() { return controller_; }
   SimRobot& robot() { return robot_; }
   rt::CameraObserver& camera() { return observer_; }

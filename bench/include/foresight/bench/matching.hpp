@@ -18,7 +18,7 @@ struct IouMatching {
   std::vector<int> estimate_of_truth;  // -1: missed
   int matched = 0;
 };
-IouMatching MatchByIou(const std::vector<models::Footprint>& estimates_W, const std::vector<models::Footprint>& truths_W,
-                       double min_iou = 0.5);
+IouMatching MatchByIou(const std::vector<models::Footprint>& estimates_W,
+                       const std::vector<models::Footprint>& truths_W, double min_iou = 0.5);
 
 }  // namespace foresight::bench

@@ -14,17 +14,17 @@ namespace foresight::bench {
 
 struct ModelBenchOptions {
   models::PushParams params;
-  std::string params_source;           // shown in the report
+  std::string params_source;  // shown in the report
   int published_pushes_per_scene = 16;
   int generated_scenes = 60;
   int generated_pushes_per_scene = 10;
   int ensemble_runs = 10;
-  int ranking_states = 30;             // states whose every candidate runs in Bullet
+  int ranking_states = 30;  // states whose every candidate runs in Bullet
   int grasp_yaws_per_state = 8;
   int timing_pushes_per_size = 150;
   int timing_repeats = 20;
   std::uint64_t seed = 1;
-  int threads = 2;                     // Bullet runs of different states in parallel; timing on one
+  int threads = 2;  // Bullet runs of different states in parallel; timing on one
   bool verbose = true;
 };
 

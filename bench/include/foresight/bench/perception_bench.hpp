@@ -30,9 +30,9 @@ struct PerceptionBenchOptions {
   int timing_repeats = 5;            // timed Perceive() calls per frame after the measured one
   bool compare_segmentation = true;  // also run every segmentation method (F1 per method)
   bool verbose = true;               // a line per scene
-  // End-to-end cost: retrieval on this suite (at its default collision margin), each trial run twice (ground truth, then perception
-  // on noisy frames) with the same start poses and planner seed. An iteration budget per decision
-  // keeps the planner deterministic, so the difference is perception's alone. 0 trials skips it.
+  // End-to-end cost: retrieval on this suite (at its default collision margin), each trial run twice (ground truth,
+  // then perception on noisy frames) with the same start poses and planner seed. An iteration budget per decision keeps
+  // the planner deterministic, so the difference is perception's alone. 0 trials skips it.
   std::string retrieval_suite = "vft-hard";
   int retrieval_trials = 3;
   std::int64_t retrieval_iterations = 400;

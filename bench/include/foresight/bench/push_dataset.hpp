@@ -24,7 +24,7 @@ struct PushSample {
 };
 
 struct EnsembleConfig {
-  int runs = 10;                          // including the unperturbed one
+  int runs = 10;  // including the unperturbed one
   double position_sigma_m = 0.0003;
   double yaw_sigma_rad = 0.3 * models::kPi / 180.0;
 };

@@ -15,7 +15,7 @@
 namespace foresight::bench {
 
 struct RecordedRun {
-  std::filesystem::path path;   // the MCAP log
+  std::filesystem::path path;  // the MCAP log
   rt::MissionResult mission;
   std::uint64_t can_entries_dropped = 0;
 };
@@ -24,7 +24,8 @@ struct RecordedRun {
 // recorded to `path`; with a camera configuration the controller sees rendered frames through
 // its perception thread.
 RecordedRun RecordControllerEpisode(const sim_hil::Scenario& scenario, int trial, const EpisodeConfig& config,
-                                    const std::optional<sim_hil::CameraConfig>& camera, const std::filesystem::path& path);
+                                    const std::optional<sim_hil::CameraConfig>& camera,
+                                    const std::filesystem::path& path);
 
 struct ReplayBenchOptions {
   std::string suite = "vft-hard";

@@ -84,14 +84,14 @@ extern const std::vector<std::string> kSettingNames;
 struct EpisodeConfig {
   PlannerKind planner = PlannerKind::kMcts;
   double budget_ms = 200.0;
-  std::optional<std::int64_t> iteration_budget;  // deterministic episodes (no wall clock)
+  std::optional<std::int64_t> iteration_budget;   // deterministic episodes (no wall clock)
   std::optional<std::int64_t> model_call_budget;  // deterministic too: model calls per decision
-  std::vector<SettingOverride> overrides;       // applied in MakeEpisodePlanner; named in the label
+  std::vector<SettingOverride> overrides;         // applied in MakeEpisodePlanner; named in the label
   int threads = 2;
   std::vector<int> worker_cpus;  // the planner's worker threads' CPUs (PlannerConfig::worker_cpus)
   int max_actions = 15;
   double grasp_threshold = 0.8;
-  models::PushParams params;                     // the planner's model
+  models::PushParams params;  // the planner's model
   // Robustness knobs, drawn per trial: block friction x U(1 - f, 1 + f), mass x U(1 - m, 1 + m).
   double friction_perturbation = 0.0;
   double mass_perturbation = 0.0;
@@ -106,18 +106,18 @@ std::string PlannerLabel(const EpisodeConfig& config);
 
 struct PushRecord {
   models::Push push;
-  bool blocked = false;                   // the gripper could not descend in the reference world
-  std::vector<models::Pose2> predicted;   // the planner's model, from the observed state
-  std::vector<models::Pose2> observed;    // the reference world after the push
+  bool blocked = false;                  // the gripper could not descend in the reference world
+  std::vector<models::Pose2> predicted;  // the planner's model, from the observed state
+  std::vector<models::Pose2> observed;   // the reference world after the push
 };
 
 struct GraspRecord {
   models::Pose2 pose;
-  double score = 0.0;         // the evaluator's
-  bool blocked = false;       // an open finger would land on an object
+  double score = 0.0;    // the evaluator's
+  bool blocked = false;  // an open finger would land on an object
   bool success = false;
   bool target_lifted = false;
-  int pad_contacts = 0;       // target touching 0, 1 or 2 pads after the lift
+  int pad_contacts = 0;  // target touching 0, 1 or 2 pads after the lift
   double opening_m = 0.0;
 };
 
@@ -139,11 +139,11 @@ struct EpisodeResult {
   // Through the controller only: control cycles run, overrunning cycles (wall-clock runs), time the
   // wrist moved, the hash of every CAN frame on the bus (bit-identical episodes have equal hashes).
   std::int64_t cycles = 0, overruns = 0;
-  int discarded_plans = 0;  // both paths: later than budget + 5 ms, the fallback push ran instead
-  std::vector<std::int64_t> action_done_ns;  // when each action's motion finished (controller clock)
+  int discarded_plans = 0;                       // both paths: later than budget + 5 ms, the fallback push ran instead
+  std::vector<std::int64_t> action_done_ns;      // when each action's motion finished (controller clock)
   std::vector<std::int64_t> action_observed_ns;  // when the frame each action was decided on was taken
-  int safety_refusals = 0;  // planned motions the safety check refused
-  std::vector<std::string> refusals;  // what each refused motion would have hit or failed on
+  int safety_refusals = 0;                       // planned motions the safety check refused
+  std::vector<std::string> refusals;             // what each refused motion would have hit or failed on
   double motion_s = 0.0;
   double cycle_compute_us_p99 = 0.0;  // the cycle's Read..Write on the wall clock
   std::uint64_t frames_hash = 0;
@@ -172,8 +172,8 @@ using ActionHook = std::function<void(const sim_hil::ReferenceWorld&, const anyt
 // config.max_actions actions ("max_actions"), when the target's centre is outside the workspace
 // ("target_left_workspace") or when the observation has no target ("target_not_found").
 EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
-                         const EpisodeConfig& config, HarnessObserver* source = nullptr,
-                         const ActionHook& hook = {}, anytime_mcts::PushPlanner* planner = nullptr);
+                         const EpisodeConfig& config, HarnessObserver* source = nullptr, const ActionHook& hook = {},
+                         anytime_mcts::PushPlanner* planner = nullptr);
 
 // The same episode through the controller: rt::Controller in lockstep (virtual time) with
 // bench::SimRobot, so that every push and grasp happens because the controller moved the emulated
@@ -181,7 +181,8 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
 // truth of the settled scene, or with `camera` frames rendered by it through the controller's
 // perception thread. Reasons as RunEpisode's, or the mission's fault / timeout reasons.
 EpisodeResult RunControllerEpisode(const sim_hil::Scenario& scenario, const std::string& suite, int trial,
-                                   const EpisodeConfig& config, const std::optional<sim_hil::CameraConfig>& camera = std::nullopt);
+                                   const EpisodeConfig& config,
+                                   const std::optional<sim_hil::CameraConfig>& camera = std::nullopt);
 // The controller configuration such an episode runs (the default drives, the episode's action
 // cap, decision budget and push model); a replay of its log runs the same.
 rt::ControllerConfig EpisodeControllerConfig(const EpisodeConfig& config);

@@ -43,10 +43,10 @@ struct RtBenchOptions {
   double budget_ms = 200.0;                   // per decision
   int planner_threads = 2;
   double grasp_threshold = 0.8;
-  models::PushParams params;                  // the planner's push model
+  models::PushParams params;  // the planner's push model
   int bootstrap_resamples = 2000;
-  std::uint64_t seed = 1;                     // the pairs' phases and the bootstrap
-  std::string cyclictest = "cyclictest";      // programs, looked up on PATH
+  std::uint64_t seed = 1;                 // the pairs' phases and the bootstrap
+  std::string cyclictest = "cyclictest";  // programs, looked up on PATH
   std::string stress_ng = "stress-ng";
 };
 

@@ -14,8 +14,9 @@
 // holds the virtual clock, so the mission sees it at a fixed virtual time. Two ways to look: the
 // ground truth (rt::Observer), or, with options.render_frames, as a camera source that renders
 // the settled scene with the reference camera for the controller's perception thread (the
-// request comes through Want, the frame through Grab, both on the perception thread). Object i of a ground-truth observation is the scenario's
-// object i (Observation::object_ids = 0..n-1); perceived ones carry perception's track ids.
+// request comes through Want, the frame through Grab, both on the perception thread). Object i of a ground-truth
+// observation is the scenario's object i (Observation::object_ids = 0..n-1); perceived ones carry perception's track
+// ids.
 #pragma once
 
 #include "foresight/drivers/device_config.hpp"
@@ -85,7 +86,7 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   // Between runs (no thread running).
   std::uint64_t frames_hash() const { return frames_hash_; }  // FNV-1a over every frame on the wire
   std::uint64_t frames_seen() const { return frames_seen_; }
-  double motion_s() const { return motion_s_; }               // time the wrist moved faster than 1 mm/s
+  double motion_s() const { return motion_s_; }  // time the wrist moved faster than 1 mm/s
   sim_hil::DriveEmulatorSet& drives() { return drives_; }
   const sim_hil::ArmGripperState& arm() const { return arm_; }
   std::uint64_t frames_streamed() const { return frames_streamed_; }
@@ -149,7 +150,7 @@ class SimRobot final : public rt::LockstepPlant, public rt::Observer, public per
   // (being rendered meanwhile).
   std::int64_t next_capture_ns_ = 0;
   std::uint64_t captures_ = 0, frames_streamed_ = 0;
-  std::int64_t captured_ns_ = -1;  // -1: none waiting
+  std::int64_t captured_ns_ = -1;                // -1: none waiting
   std::unique_ptr<StreamRender> stream_render_;  // with options.stream
   CameraFault camera_fault_{};
   double grip_scale_ = 1.0;

@@ -17,23 +17,23 @@ namespace foresight::bench {
 
 struct SoakOptions {
   int episodes = 1000;
-  std::uint64_t seed = 1;                 // scene seeds, fault draws and planner seeds follow from it
-  std::int64_t iterations = 60;           // per decision (an iteration budget: reproducible, machine-independent)
-  double fault_probability = 0.75;        // an episode draws one fault with this probability
-  int sample_every = 100;                 // RSS sampled after every this many episodes
-  int warmup_episodes = 100;              // growth is counted from the sample here
-  std::uint16_t port_base = 26000;        // two UDP ports from here
-  std::filesystem::path sim_config;       // config/sim.yaml
-  std::filesystem::path robot_config;     // config/robot.yaml
+  std::uint64_t seed = 1;              // scene seeds, fault draws and planner seeds follow from it
+  std::int64_t iterations = 60;        // per decision (an iteration budget: reproducible, machine-independent)
+  double fault_probability = 0.75;     // an episode draws one fault with this probability
+  int sample_every = 100;              // RSS sampled after every this many episodes
+  int warmup_episodes = 100;           // growth is counted from the sample here
+  std::uint16_t port_base = 26000;     // two UDP ports from here
+  std::filesystem::path sim_config;    // config/sim.yaml
+  std::filesystem::path robot_config;  // config/robot.yaml
 };
 
 struct SoakEpisode {
   int index = 0;
   std::uint64_t scene_seed = 0;
   int objects = 0;
-  std::string fault;       // "" or the sim-hil / run --fault text injected
+  std::string fault;  // "" or the sim-hil / run --fault text injected
   bool retrieved = false;
-  std::string reason;      // the mission's
+  std::string reason;  // the mission's
   int actions = 0;
   double wall_s = 0.0;
 };
@@ -45,7 +45,7 @@ struct RssSample {
 
 struct SoakReport {
   int episodes = 0, retrieved = 0, with_fault = 0;
-  std::map<std::string, int> reasons;       // mission end reason (prefix before ':') -> episodes
+  std::map<std::string, int> reasons;  // mission end reason (prefix before ':') -> episodes
   std::vector<RssSample> rss;
   std::int64_t rss_growth_after_warmup_kib = 0;  // last sample minus the warm-up sample
   double wall_s = 0.0;

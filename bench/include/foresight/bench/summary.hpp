@@ -38,10 +38,10 @@ EpisodeRow EpisodeRowFromJson(const nlohmann::json& record, const std::string& w
 // Figures of one group of episodes (one suite at one margin, one planner configuration).
 struct RetrievalFigures {
   int episodes = 0, successes = 0;
-  double completion = 0.0;                   // successes / episodes
-  std::array<double, 2> completion_ci95{};   // Wilson
+  double completion = 0.0;                  // successes / episodes
+  std::array<double, 2> completion_ci95{};  // Wilson
   int grasp_attempts = 0, grasp_successes = 0;
-  double grasp_success = 0.0;                // grasp successes / grasp attempts (0 without attempts)
+  double grasp_success = 0.0;  // grasp successes / grasp attempts (0 without attempts)
   std::array<double, 2> grasp_success_ci95{};
   // VFT's figure: all episodes' actions / successful episodes (failed episodes cost); NaN when
   // no episode succeeded.

@@ -15,12 +15,12 @@ int FrameBitsWorstCase(int data_bytes, bool extended = false);
 
 struct BusLoad {
   double cycle_rate_hz = 0.0;
-  double frames_per_cycle = 0.0;         // SYNC + RPDOs + TPDOs + heartbeats (amortised)
+  double frames_per_cycle = 0.0;  // SYNC + RPDOs + TPDOs + heartbeats (amortised)
   double bits_per_cycle_nominal = 0.0;
   double bits_per_cycle_worst = 0.0;
-  double load_nominal = 0.0;             // fraction of the bus time
-  double load_worst = 0.0;               // the budgeted figure
-  double bus_time_per_cycle_us = 0.0;    // worst case
+  double load_nominal = 0.0;           // fraction of the bus time
+  double load_worst = 0.0;             // the budgeted figure
+  double bus_time_per_cycle_us = 0.0;  // worst case
 };
 
 // Load of `config` at its own cycle rate, or at `cycle_rate_hz` when that is > 0.

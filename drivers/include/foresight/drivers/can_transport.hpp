@@ -39,7 +39,7 @@ struct TransportStats {
   std::uint64_t rx_malformed = 0;  // packets or frames that could not be decoded
   std::uint64_t error_frames = 0;  // error frames received
   std::uint64_t bus_off_events = 0;
-  std::uint64_t restarts = 0;      // bus-off recoveries (CAN_ERR_RESTARTED)
+  std::uint64_t restarts = 0;  // bus-off recoveries (CAN_ERR_RESTARTED)
   std::uint8_t tx_error_counter = 0;
   std::uint8_t rx_error_counter = 0;
   BusState state = BusState::kErrorActive;

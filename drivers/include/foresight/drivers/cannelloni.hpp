@@ -26,20 +26,20 @@ std::size_t EncodeCannelloni(std::span<const CanFrame> frames, std::uint8_t sequ
 
 enum class CannelloniError : std::uint8_t {
   kNone,
-  kTooShort,        // shorter than the header
+  kTooShort,  // shorter than the header
   kBadVersion,
-  kBadOpcode,       // not DATA (ACK/NACK are not used by the tool over UDP)
-  kTruncated,       // the count promised more frames than the packet holds
-  kBadLength,       // a classical frame longer than 8 bytes
-  kTooManyFrames,   // more frames than `frames` can hold
+  kBadOpcode,      // not DATA (ACK/NACK are not used by the tool over UDP)
+  kTruncated,      // the count promised more frames than the packet holds
+  kBadLength,      // a classical frame longer than 8 bytes
+  kTooManyFrames,  // more frames than `frames` can hold
 };
 
 const char* CannelloniErrorName(CannelloniError error);
 
 struct CannelloniPacket {
   std::uint8_t sequence = 0;
-  std::size_t frame_count = 0;   // classical frames written to the output span
-  std::size_t fd_skipped = 0;    // CAN FD frames skipped
+  std::size_t frame_count = 0;  // classical frames written to the output span
+  std::size_t fd_skipped = 0;   // CAN FD frames skipped
   CannelloniError error = CannelloniError::kNone;
 };
 

@@ -83,8 +83,8 @@ inline constexpr std::uint32_t kSdoAbortValueRange = 0x06090030;
 const char* SdoAbortText(std::uint32_t abort_code);
 
 enum class SdoKind : std::uint8_t {
-  kDownload,     // write request (client) / write confirmation (server)
-  kUpload,       // read request (client) / read response with value (server)
+  kDownload,  // write request (client) / write confirmation (server)
+  kUpload,    // read request (client) / read response with value (server)
   kAbort,
   kUnsupported,  // segmented or block transfer, or a malformed frame
 };
@@ -94,18 +94,18 @@ struct SdoMessage {
   std::uint8_t node_id = 0;
   std::uint16_t index = 0;
   std::uint8_t subindex = 0;
-  std::uint32_t value = 0;       // download request / upload response value; abort code for kAbort
-  std::uint8_t size_bytes = 0;   // 1..4 where the frame says, 0 where it does not
+  std::uint32_t value = 0;      // download request / upload response value; abort code for kAbort
+  std::uint8_t size_bytes = 0;  // 1..4 where the frame says, 0 where it does not
 };
 
 // Client -> server requests (id 0x600 + node).
-CanFrame EncodeSdoDownloadRequest(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex,
-                                  std::uint32_t value, std::uint8_t size_bytes);
+CanFrame EncodeSdoDownloadRequest(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex, std::uint32_t value,
+                                  std::uint8_t size_bytes);
 CanFrame EncodeSdoUploadRequest(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex);
 // Server -> client responses (id 0x580 + node).
 CanFrame EncodeSdoDownloadResponse(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex);
-CanFrame EncodeSdoUploadResponse(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex,
-                                 std::uint32_t value, std::uint8_t size_bytes);
+CanFrame EncodeSdoUploadResponse(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex, std::uint32_t value,
+                                 std::uint8_t size_bytes);
 // Abort in either direction: `cob_id` is 0x600 + node (client) or 0x580 + node (server).
 CanFrame EncodeSdoAbort(std::uint32_t cob_id, std::uint16_t index, std::uint8_t subindex, std::uint32_t code);
 // Decodes a request (id 0x601..0x67F) or a response (0x581..0x5FF); nullopt for other ids or
@@ -116,15 +116,15 @@ std::optional<SdoMessage> DecodeSdoResponse(const CanFrame& frame);
 // ---- PDO: CiA 402 process data and static mappings -------------------------------------------
 // The objects a PDO of ours may map, with their dictionary entries.
 enum class PdoObject : std::uint8_t {
-  kControlword,         // 0x6040:00 u16
-  kModesOfOperation,    // 0x6060:00 i8
-  kTargetPosition,      // 0x607A:00 i32
-  kMaxTorque,           // 0x6072:00 u16, per mille of rated torque (force for the gripper)
-  kStatusword,          // 0x6041:00 u16
+  kControlword,              // 0x6040:00 u16
+  kModesOfOperation,         // 0x6060:00 i8
+  kTargetPosition,           // 0x607A:00 i32
+  kMaxTorque,                // 0x6072:00 u16, per mille of rated torque (force for the gripper)
+  kStatusword,               // 0x6041:00 u16
   kModesOfOperationDisplay,  // 0x6061:00 i8
-  kPositionActual,      // 0x6064:00 i32
-  kVelocityActual,      // 0x606C:00 i32
-  kTorqueActual,        // 0x6077:00 i16, per mille
+  kPositionActual,           // 0x6064:00 i32
+  kVelocityActual,           // 0x606C:00 i32
+  kTorqueActual,             // 0x6077:00 i16, per mille
 };
 
 struct PdoObjectInfo {

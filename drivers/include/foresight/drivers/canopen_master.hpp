@@ -31,7 +31,7 @@ inline constexpr std::uint32_t kUnexpectedBoot = 1u << 4;
 struct SdoStep {
   std::uint16_t index = 0;
   std::uint8_t subindex = 0;
-  std::uint32_t value = 0;        // written, or expected (under expect_mask) when reading
+  std::uint32_t value = 0;  // written, or expected (under expect_mask) when reading
   std::uint8_t size_bytes = 4;
   bool upload = false;
   std::uint32_t expect_mask = 0;  // read: (value read & mask) must equal (value & mask)
@@ -49,7 +49,7 @@ struct NodeStatus {
   std::uint64_t tpdo_count = 0;
   int cycles_since_tpdo = 0;
   ScriptState script = ScriptState::kIdle;
-  int script_step = 0;             // the step running, or the one that failed
+  int script_step = 0;  // the step running, or the one that failed
   SdoStatus sdo_status = SdoStatus::kIdle;
   std::uint32_t sdo_abort_code = 0;
   std::uint32_t sdo_value_read = 0;  // last value read (for a failed expectation)
@@ -57,8 +57,8 @@ struct NodeStatus {
 
 struct MasterCounters {
   std::uint64_t frames_received = 0;
-  std::uint64_t unknown_id = 0;     // frames nobody in the configuration sends (ignored)
-  std::uint64_t bad_length = 0;     // known id, wrong data length (ignored)
+  std::uint64_t unknown_id = 0;  // frames nobody in the configuration sends (ignored)
+  std::uint64_t bad_length = 0;  // known id, wrong data length (ignored)
   std::uint64_t error_frames = 0;
   std::uint64_t tpdo_received = 0;
   std::uint64_t heartbeats = 0;

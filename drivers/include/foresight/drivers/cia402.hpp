@@ -37,7 +37,7 @@ inline constexpr std::uint16_t kQuickStop = 0x0002;
 inline constexpr std::uint16_t kShutdown = 0x0006;
 inline constexpr std::uint16_t kSwitchOn = 0x0007;  // also "disable operation"
 inline constexpr std::uint16_t kEnableOperation = 0x000F;
-inline constexpr std::uint16_t kFaultReset = 0x0080;  // acts on the rising edge
+inline constexpr std::uint16_t kFaultReset = 0x0080;    // acts on the rising edge
 inline constexpr std::uint16_t kNewSetPoint = 1u << 4;  // absolute target, taken after the current one
 }  // namespace controlword
 

@@ -26,8 +26,8 @@ inline constexpr int kArmJoints = 6;
 
 // A CiA 402 arm axis in cyclic synchronous position mode.
 struct AxisConfig {
-  int joint = 0;                       // 0..5, base to wrist
-  double counts_per_rad = 100000.0;    // drive position units per radian
+  int joint = 0;                     // 0..5, base to wrist
+  double counts_per_rad = 100000.0;  // drive position units per radian
   double min_position_rad = -6.283185307179586;
   double max_position_rad = 6.283185307179586;
   double max_velocity_rad_s = 3.14;

@@ -13,7 +13,7 @@ namespace foresight::drivers {
 
 struct GripperStatus {
   double opening_mm = 0.0;
-  double force_n = 0.0;          // from torque actual, scaled by the rated force
+  double force_n = 0.0;  // from torque actual, scaled by the rated force
   bool moving = false;
   bool target_reached = false;   // statusword bit 10 on the latest set point
   bool grasp_detected = false;   // stopped more than grasp_margin_mm short of a closing target
@@ -44,8 +44,8 @@ class GripperDrive {
   double force_n_ = 0.0;
   double last_opening_mm_ = 0.0;
   int still_cycles_ = 0;
-  bool new_set_point_ = false;  // a target waits to be handed over
-  bool handshake_high_ = false; // bit 4 is up, waiting for the acknowledge
+  bool new_set_point_ = false;   // a target waits to be handed over
+  bool handshake_high_ = false;  // bit 4 is up, waiting for the acknowledge
   bool closing_ = false;
 };
 

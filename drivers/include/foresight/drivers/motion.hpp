@@ -20,16 +20,24 @@
 
 namespace foresight::drivers {
 
-enum class PrimitiveKind : std::uint8_t { kMoveAbove, kDescend, kPushLine, kLift, kOpenGripper, kCloseGripper, kMoveJoints };
+enum class PrimitiveKind : std::uint8_t {
+  kMoveAbove,
+  kDescend,
+  kPushLine,
+  kLift,
+  kOpenGripper,
+  kCloseGripper,
+  kMoveJoints
+};
 
 struct Primitive {
   PrimitiveKind kind = PrimitiveKind::kMoveJoints;
   Eigen::Vector3d p_BT = Eigen::Vector3d::Zero();  // tool point target (base frame, m)
-  double yaw_rad = 0.0;                             // kMoveAbove: gripper yaw about base z
-  double speed_m_s = 0.0;                           // Cartesian moves; 0: the limit's default
-  double opening_mm = 0.0;                          // kOpenGripper
-  double force_n = 0.0;                             // kCloseGripper
-  JointVector q_rad = JointVector::Zero();          // kMoveJoints
+  double yaw_rad = 0.0;                            // kMoveAbove: gripper yaw about base z
+  double speed_m_s = 0.0;                          // Cartesian moves; 0: the limit's default
+  double opening_mm = 0.0;                         // kOpenGripper
+  double force_n = 0.0;                            // kCloseGripper
+  JointVector q_rad = JointVector::Zero();         // kMoveJoints
 
   static Primitive MoveAbove(double x_m, double y_m, double z_m, double yaw_rad);  // joint move, tool down
   static Primitive Descend(double z_m, double speed_m_s = 0.0);                    // straight down to z
@@ -45,9 +53,9 @@ struct MotionLimits {
   JointVector max_acceleration_rad_s2 = JointVector::Constant(8.0);
   JointVector min_position_rad = JointVector::Constant(-6.283185307179586);
   JointVector max_position_rad = JointVector::Constant(6.283185307179586);
-  double max_speed_m_s = 0.25;       // Cartesian moves
+  double max_speed_m_s = 0.25;  // Cartesian moves
   double max_accel_m_s2 = 1.0;
-  double push_speed_m_s = 0.05;      // default for PushLine (quasi-static pushing)
+  double push_speed_m_s = 0.05;  // default for PushLine (quasi-static pushing)
 };
 
 // Limits of the six axes in the configuration (Cartesian limits keep their defaults).
@@ -67,10 +75,10 @@ enum class MotionError : std::uint8_t { kNone, kUnreachable, kJointLimit, kSingu
 struct MotionOutput {
   JointVector q_rad = JointVector::Zero();  // the set point for this cycle
   MotionStatus status = MotionStatus::kIdle;
-  bool gripper_command = false;             // true on the cycle a gripper primitive starts
+  bool gripper_command = false;  // true on the cycle a gripper primitive starts
   double opening_mm = 0.0;
   double force_n = 0.0;
-  bool closing = false;                      // the gripper command closes (force limit applies)
+  bool closing = false;  // the gripper command closes (force limit applies)
 };
 
 class MotionGenerator {

@@ -23,22 +23,30 @@
 
 namespace foresight::drivers {
 
-enum class LifecycleState : std::uint8_t { kUnconfigured, kConfiguring, kInactive, kActivating, kActive, kDeactivating, kError };
+enum class LifecycleState : std::uint8_t {
+  kUnconfigured,
+  kConfiguring,
+  kInactive,
+  kActivating,
+  kActive,
+  kDeactivating,
+  kError
+};
 const char* LifecycleStateName(LifecycleState state);
 
 enum class FaultReason : std::uint8_t {
   kNone,
   kHeartbeatLost,
-  kEmergency,       // code: EMCY error code
-  kDriveFault,      // statusword says Fault; code: last EMCY error code
-  kSdoFailed,       // code: abort code (0 when a read value did not match)
+  kEmergency,   // code: EMCY error code
+  kDriveFault,  // statusword says Fault; code: last EMCY error code
+  kSdoFailed,   // code: abort code (0 when a read value did not match)
   kPdoTimeout,
   kUnexpectedBoot,
   kNotOperational,  // heartbeat reports a state other than operational
   kBusOff,
-  kSetPointJump,    // code: joint index
-  kDependency,      // holding because another device failed (code: its node index, kArmCause for the arm)
-  kEncoderFault,    // position samples out of the axis's reach, several in a row (code: how many); no automatic recovery
+  kSetPointJump,  // code: joint index
+  kDependency,    // holding because another device failed (code: its node index, kArmCause for the arm)
+  kEncoderFault,  // position samples out of the axis's reach, several in a row (code: how many); no automatic recovery
 };
 const char* FaultReasonName(FaultReason reason);
 
@@ -84,8 +92,8 @@ class RobotHardware {
   LifecycleState arm_state() const;
   LifecycleState gripper_state() const;
   bool arm_stopped() const { return arm_stopped_; }
-  JointVector arm_positions_rad() const;   // actual, from the latest TPDOs
-  JointVector arm_commanded_rad() const;   // the set points being sent
+  JointVector arm_positions_rad() const;  // actual, from the latest TPDOs
+  JointVector arm_commanded_rad() const;  // the set points being sent
   const GripperStatus& gripper_status() const { return gripper_.status(); }
   const FaultRecord& first_fault() const { return first_fault_; }
   const FaultRecord& node_fault(int node) const { return devices_[static_cast<std::size_t>(node)].fault; }

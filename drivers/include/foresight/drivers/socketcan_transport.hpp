@@ -21,10 +21,10 @@ namespace foresight::drivers {
 
 struct SocketCanOptions {
   std::string interface = "can0";
-  std::vector<CanFilter> filters;           // empty: receive everything
-  std::uint32_t error_mask = 0x1FFFFFFF;    // CAN_ERR_MASK: all error classes
-  std::size_t tx_queue_capacity = 64;       // back-pressure queue behind the kernel's
-  int receive_buffer_bytes = 0;             // SO_RCVBUF; 0: the kernel default
+  std::vector<CanFilter> filters;         // empty: receive everything
+  std::uint32_t error_mask = 0x1FFFFFFF;  // CAN_ERR_MASK: all error classes
+  std::size_t tx_queue_capacity = 64;     // back-pressure queue behind the kernel's
+  int receive_buffer_bytes = 0;           // SO_RCVBUF; 0: the kernel default
   bool receive_own_messages = false;
 };
 

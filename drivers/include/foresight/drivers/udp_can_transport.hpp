@@ -23,9 +23,9 @@ namespace foresight::drivers {
 
 struct UdpCanOptions {
   std::string local_address = "127.0.0.1";
-  std::uint16_t local_port = 0;   // 0: any free port (see local_port())
+  std::uint16_t local_port = 0;  // 0: any free port (see local_port())
   std::string remote_address = "127.0.0.1";
-  std::uint16_t remote_port = 20000;        // where every packet goes; packets from anyone are read
+  std::uint16_t remote_port = 20000;       // where every packet goes; packets from anyone are read
   std::size_t max_frames_per_packet = 32;  // a batch this full is sent at once
   std::size_t rx_capacity = 256;
 };
@@ -51,11 +51,11 @@ class UdpCanTransport final : public CanTransport {
   int fd_ = -1;
   std::uint16_t local_port_ = 0;
   sockaddr_in remote_{};
-  std::vector<CanFrame> batch_;        // capacity fixed at construction
+  std::vector<CanFrame> batch_;  // capacity fixed at construction
   std::size_t max_batch_;
   std::vector<std::uint8_t> tx_buffer_;
   std::array<std::uint8_t, 65536> rx_buffer_{};
-  std::vector<CanFrame> decoded_;      // one packet's frames
+  std::vector<CanFrame> decoded_;  // one packet's frames
   FrameQueue rx_;
   TransportStats stats_;
   std::uint8_t tx_sequence_ = 0;

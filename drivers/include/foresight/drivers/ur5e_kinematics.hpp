@@ -18,7 +18,7 @@ using JointVector = Eigen::Matrix<double, 6, 1>;
 struct Ur5eDh {
   static constexpr std::array<double, 6> d_m = {0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996};
   static constexpr std::array<double, 6> a_m = {0.0, -0.425, -0.3922, 0.0, 0.0, 0.0};
-  static constexpr std::array<double, 6> alpha_rad = {1.5707963267948966, 0.0, 0.0, 1.5707963267948966,
+  static constexpr std::array<double, 6> alpha_rad = {1.5707963267948966,  0.0, 0.0, 1.5707963267948966,
                                                       -1.5707963267948966, 0.0};
 };
 

@@ -16,10 +16,10 @@ namespace foresight::drivers {
 struct VirtualBusOptions {
   double bitrate_bps = 1'000'000.0;
   std::size_t in_flight_capacity = 1024;  // frames on the wire at once, over all ports
-  std::size_t controller_tx_slots = 10;    // per-port hardware TX queue (like a real controller)
-  std::size_t backlog_capacity = 64;       // per-port back-pressure queue behind it
-  std::size_t rx_capacity = 256;           // per-port receive ring (overflow is counted as dropped)
-  std::uint64_t seed = 1;                  // fault-injection random stream
+  std::size_t controller_tx_slots = 10;   // per-port hardware TX queue (like a real controller)
+  std::size_t backlog_capacity = 64;      // per-port back-pressure queue behind it
+  std::size_t rx_capacity = 256;          // per-port receive ring (overflow is counted as dropped)
+  std::uint64_t seed = 1;                 // fault-injection random stream
 };
 
 // Probabilities in [0, 1], applied to each frame independently with a seeded stream.

@@ -6,10 +6,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
-#include <filesystem>
-#include <fstream>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <initializer_list>
 #include <sstream>
 #include <string>
@@ -51,7 +51,8 @@ class YamlReader {
   }
 
   // Rejects keys outside `allowed`, so a misspelt key is an error rather than a silent default.
-  void CheckKeys(const YAML::Node& map, const std::string& path, std::initializer_list<std::string_view> allowed) const {
+  void CheckKeys(const YAML::Node& map, const std::string& path,
+                 std::initializer_list<std::string_view> allowed) const {
     if (!map.IsMap()) Fail(map, path, "expected a mapping");
     for (const auto& kv : map) {
       const std::string key = kv.first.Scalar();
@@ -96,8 +97,8 @@ class YamlReader {
     const std::string text = node.IsScalar() ? node.Scalar() : std::string();
     double value = 0.0;
     const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value) ||
-        value < min || value > max) {
+    if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value) || value < min ||
+        value > max) {
       std::ostringstream range;
       range << min << ".." << max;
       Fail(node, path, "expected a number in " + range.str() + ", got '" + Text(node) + "'");

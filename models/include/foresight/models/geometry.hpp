@@ -31,10 +31,10 @@ struct Pose2 {
   double yaw_rad = 0.0;
 
   Vec2 Translation() const { return {x_m, y_m}; }
-  Vec2 Apply(const Vec2& p_B) const;          // p_W of a point given in B
-  Vec2 Rotate(const Vec2& v_B) const;         // direction in W of a vector given in B
-  Vec2 InverseApply(const Vec2& p_W) const;   // p_B of a point given in W
-  Pose2 Compose(const Pose2& X_BC) const;     // X_WC = X_WB * X_BC
+  Vec2 Apply(const Vec2& p_B) const;         // p_W of a point given in B
+  Vec2 Rotate(const Vec2& v_B) const;        // direction in W of a vector given in B
+  Vec2 InverseApply(const Vec2& p_W) const;  // p_B of a point given in W
+  Pose2 Compose(const Pose2& X_BC) const;    // X_WC = X_WB * X_BC
 };
 
 inline constexpr int kMaxPolygonVertices = 20;
@@ -58,8 +58,8 @@ class ConvexPolygon {
 
   double Area() const;
   Vec2 Centroid() const;
-  bool Contains(const Vec2& p) const;               // boundary counts as inside
-  double BoundingRadius(const Vec2& about) const;   // farthest vertex from `about`
+  bool Contains(const Vec2& p) const;                  // boundary counts as inside
+  double BoundingRadius(const Vec2& about) const;      // farthest vertex from `about`
   ConvexPolygon Transformed(const Pose2& X_WB) const;  // vertices mapped from B to W
   // Distance of the polygon boundary from p along +dir (dir unit): the support value max(v.dir).
   double Support(const Vec2& dir) const;
@@ -92,9 +92,7 @@ class Footprint {
   void AddPart(const ConvexPolygon& part);  // more than kMaxFootprintParts is a programming error
   int num_parts() const { return num_parts_; }
   const ConvexPolygon& part(int i) const { return parts_[static_cast<std::size_t>(i)]; }
-  std::span<const ConvexPolygon> parts() const {
-    return {parts_.data(), static_cast<std::size_t>(num_parts_)};
-  }
+  std::span<const ConvexPolygon> parts() const { return {parts_.data(), static_cast<std::size_t>(num_parts_)}; }
 
   double Area() const;  // sum of part areas (parts must not overlap)
   bool Contains(const Vec2& p) const;

@@ -26,20 +26,20 @@ namespace foresight::models {
 
 struct GraspConfig {
   double max_opening_m = 0.085;
-  double open_margin_m = 0.010;     // pre-shape: pad gap = target width + twice this, at most the stroke
-  double min_open_margin_m = 0.005; // ... or this, where the wider opening leaves less clearance than
+  double open_margin_m = 0.010;             // pre-shape: pad gap = target width + twice this, at most the stroke
+  double min_open_margin_m = 0.005;         // ... or this, where the wider opening leaves less clearance than
   double narrow_below_clearance_m = 0.004;  // ... this
-  double pad_width_m = 0.022;       // across the closing axis
-  double pad_thickness_m = 0.00635; // along the closing axis
-  double width_margin_m = 0.004;    // the target must be narrower than the stroke by twice this
-  double sure_clearance_m = 0.0010; // clearance at which the score reaches 1 (foresight bench model's sweep)
-  double min_pad_overlap_m = 0.008; // pads must cover at least this much of the target
+  double pad_width_m = 0.022;               // across the closing axis
+  double pad_thickness_m = 0.00635;         // along the closing axis
+  double width_margin_m = 0.004;            // the target must be narrower than the stroke by twice this
+  double sure_clearance_m = 0.0010;         // clearance at which the score reaches 1 (foresight bench model's sweep)
+  double min_pad_overlap_m = 0.008;         // pads must cover at least this much of the target
   // Stable squeeze (convex targets; round and multi-part ones always pass).
-  double max_face_tilt_rad = 15.0 * kPi / 180.0;       // a face this close to square turns flat on the pad
-  double min_face_length_m = 0.010;                    // shorter edges are facets of a curved side
-  double corner_edge_m = 0.003;                        // shorter edges are a corner split by a tilt
-  double min_corner_angle_rad = 80.0 * kPi / 180.0;    // sharper corners squirt out
-  double curved_corner_angle_rad = 150.0 * kPi / 180.0; // blunter vertices belong to a curved side
+  double max_face_tilt_rad = 15.0 * kPi / 180.0;         // a face this close to square turns flat on the pad
+  double min_face_length_m = 0.010;                      // shorter edges are facets of a curved side
+  double corner_edge_m = 0.003;                          // shorter edges are a corner split by a tilt
+  double min_corner_angle_rad = 80.0 * kPi / 180.0;      // sharper corners squirt out
+  double curved_corner_angle_rad = 150.0 * kPi / 180.0;  // blunter vertices belong to a curved side
   double centre_line_tolerance_m = 0.002;  // a curve, or a face against a corner, this close to the pad centre line
   int num_yaws = 16;
   std::array<double, 3> lateral_offsets_m = {0.0, -0.006, 0.006};
@@ -49,12 +49,12 @@ struct GraspConfig {
 };
 
 struct Grasp {
-  Pose2 pose_W;             // centre between the pads; yaw = direction of the closing axis
-  double score = 0.0;       // [0, 1]
-  double clearance_m = 0.0; // to the nearest other object (negative: blocked)
-  double width_m = 0.0;     // target width across the fingers
-  double opening_m = 0.085; // pad gap to open to before descending (the whole stroke unless pre-shaped)
-  bool pads_flat = false;   // faces meet both pads square: the squeeze turns nothing (convex targets)
+  Pose2 pose_W;              // centre between the pads; yaw = direction of the closing axis
+  double score = 0.0;        // [0, 1]
+  double clearance_m = 0.0;  // to the nearest other object (negative: blocked)
+  double width_m = 0.0;      // target width across the fingers
+  double opening_m = 0.085;  // pad gap to open to before descending (the whole stroke unless pre-shaped)
+  bool pads_flat = false;    // faces meet both pads square: the squeeze turns nothing (convex targets)
   bool feasible() const { return score > 0.0; }
 };
 

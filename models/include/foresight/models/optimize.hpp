@@ -8,8 +8,8 @@ namespace foresight::models {
 
 struct MinimizeOptions {
   int max_evaluations = 400;
-  double initial_step = 0.1;   // relative to each parameter's scale
-  double tolerance = 1e-4;     // stop when the simplex's values differ by less than this
+  double initial_step = 0.1;  // relative to each parameter's scale
+  double tolerance = 1e-4;    // stop when the simplex's values differ by less than this
 };
 
 struct MinimizeResult {

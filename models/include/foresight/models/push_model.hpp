@@ -35,16 +35,16 @@ struct PusherGeometry {
 };
 
 struct PushModelConfig {
-  double step_m = 0.010;                  // pusher travel per step while in contact
-  int guess_iterations = 4;               // Gauss-Seidel sweeps that guess the active set
-  int exact_max_rows = 16;                // exact pivoting when the active set has at most this many rows
-  int solver_iterations = 10;             // Gauss-Seidel fallback: at most, per solve
-  double solver_tolerance = 1e-4;         // stop when impulses change by less than this share
-  double contact_margin_m = 0.0005;       // speculative contacts closer than this (plus the step)
-  double min_speed_ratio = 0.05;          // speed floor for the reweighting (static friction)
-  int max_relax_steps = 4;                // steps without pusher motion after the push, at most
-  double relax_tolerance_m = 0.0003;      // ... taken while an overlap deeper than this is left
-  double moved_distance_m = 0.002;        // "moved" thresholds, as for the reference world
+  double step_m = 0.010;              // pusher travel per step while in contact
+  int guess_iterations = 4;           // Gauss-Seidel sweeps that guess the active set
+  int exact_max_rows = 16;            // exact pivoting when the active set has at most this many rows
+  int solver_iterations = 10;         // Gauss-Seidel fallback: at most, per solve
+  double solver_tolerance = 1e-4;     // stop when impulses change by less than this share
+  double contact_margin_m = 0.0005;   // speculative contacts closer than this (plus the step)
+  double min_speed_ratio = 0.05;      // speed floor for the reweighting (static friction)
+  int max_relax_steps = 4;            // steps without pusher motion after the push, at most
+  double relax_tolerance_m = 0.0003;  // ... taken while an overlap deeper than this is left
+  double moved_distance_m = 0.002;    // "moved" thresholds, as for the reference world
   double moved_angle_rad = 2.0 * kPi / 180.0;
 };
 
@@ -58,11 +58,11 @@ enum PushFlag : std::uint16_t {
 };
 
 struct PushOutcome {
-  std::uint32_t moved_mask = 0;    // bit i: object i displaced > 2 mm or rotated > 2 degrees
-  std::uint32_t left_mask = 0;     // bit i: object i's centre left the workspace
-  std::uint16_t flags = 0;         // PushFlag bits
-  int steps = 0;                   // solver steps taken
-  int max_island = 0;              // most objects moving together in one step
+  std::uint32_t moved_mask = 0;  // bit i: object i displaced > 2 mm or rotated > 2 degrees
+  std::uint32_t left_mask = 0;   // bit i: object i's centre left the workspace
+  std::uint16_t flags = 0;       // PushFlag bits
+  int steps = 0;                 // solver steps taken
+  int max_island = 0;            // most objects moving together in one step
   bool confident() const { return flags == 0; }
 };
 
@@ -91,10 +91,10 @@ class PushModel {
 
   // Per-object friction model, fixed at construction.
   struct BodyModel {
-    Vec2 cop_B = Vec2::Zero();   // centre of pressure, body frame
-    double c2_m2 = 1e-3;         // torsion radius squared
-    double inv_weight = 1.0;     // 1 / friction weight
-    double radius_m = 0.0;       // footprint bounding radius about the body origin
+    Vec2 cop_B = Vec2::Zero();  // centre of pressure, body frame
+    double c2_m2 = 1e-3;        // torsion radius squared
+    double inv_weight = 1.0;    // 1 / friction weight
+    double radius_m = 0.0;      // footprint bounding radius about the body origin
   };
   const BodyModel& body(int i) const { return bodies_[static_cast<std::size_t>(i)]; }
 

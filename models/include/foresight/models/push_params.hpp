@@ -16,9 +16,9 @@ namespace foresight::models {
 // Table friction of one object class, as an ellipsoidal limit surface about the centre of
 // pressure: f_max = weight * mu * m * g (only ratios between objects matter), tau_max = f_max * c.
 struct ShapeFriction {
-  double torsion_radius_m = 0.03;        // c
-  Vec2 cop_offset_m = Vec2::Zero();      // centre of pressure from the footprint centroid, body frame
-  double friction_weight = 1.0;          // relative mu * m
+  double torsion_radius_m = 0.03;    // c
+  Vec2 cop_offset_m = Vec2::Zero();  // centre of pressure from the footprint centroid, body frame
+  double friction_weight = 1.0;      // relative mu * m
 };
 
 struct PushParams {

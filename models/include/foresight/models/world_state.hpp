@@ -19,9 +19,9 @@ inline constexpr int kMaxObjects = 32;
 
 struct ObjectModel {
   ShapeClass shape_class = ShapeClass::kUnknown;
-  Footprint footprint_B;       // on the table, in the object's planar frame
-  double height_m = 0.045;     // top above the table
-  int symmetry_order = 1;      // of the footprint: n-fold, 0 continuous
+  Footprint footprint_B;    // on the table, in the object's planar frame
+  double height_m = 0.045;  // top above the table
+  int symmetry_order = 1;   // of the footprint: n-fold, 0 continuous
   double bounding_radius_m = 0.0;
   // -1, or the object this one rests on (it moves with its support and is never pushed alone).
   int resting_on = -1;

@@ -31,9 +31,9 @@ namespace foresight::rt {
 
 struct CameraObserverConfig {
   perception::PerceptionConfig perception{};  // its camera's image size is replaced by the source's
-  std::int64_t max_wait_ns = 2'000'000'000;    // the freshness watchdog (wall time)
-  std::int64_t poll_period_ns = 2'000'000;     // the perception thread's pause when no frame came
-  double held_min_top_m = 0.12;  // robot.yaml camera.held_min_top_m (rt::CameraObserverSettings)
+  std::int64_t max_wait_ns = 2'000'000'000;   // the freshness watchdog (wall time)
+  std::int64_t poll_period_ns = 2'000'000;    // the perception thread's pause when no frame came
+  double held_min_top_m = 0.12;               // robot.yaml camera.held_min_top_m (rt::CameraObserverSettings)
   // Each perceived object is planned as this much larger on every side (models::WithCollisionMargin):
   // a clearance for the planner, e.g. the reference world's collision margin in simulation.
   double object_margin_m = 0.0;
@@ -87,7 +87,7 @@ class CameraObserver final : public Observer {
   // One perceived frame, as the perception thread publishes it.
   struct Estimate {
     perception::Observation observation;
-    std::int64_t capture_ns = -1;   // -1: nothing perceived yet
+    std::int64_t capture_ns = -1;  // -1: nothing perceived yet
     std::uint64_t sequence = 0;
     perception::Message source_error;  // the source broke (then observation is not updated)
   };
@@ -103,7 +103,7 @@ class CameraObserver final : public Observer {
   std::atomic<std::uint64_t> frames_{0}, invalid_{0}, errors_{0}, old_{0};
   std::atomic<std::int64_t> oldest_ns_{0};
   std::int64_t NowNs() const;
-  std::uint64_t stale_ = 0;  // mission thread
+  std::uint64_t stale_ = 0;                  // mission thread
   std::atomic<std::int64_t> wanted_ns_{-1};  // the mission's moment, passed on to the source
   std::atomic<bool> stop_{false};
   std::atomic<ControllerProfile*> profile_{nullptr};

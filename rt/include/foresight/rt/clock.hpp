@@ -37,7 +37,8 @@ class WallClock final : public Clock {
 // fixed by the episode, never by thread timing.
 class VirtualClock final : public Clock {
  public:
-  explicit VirtualClock(TimePoint start = TimePoint(std::chrono::seconds(1))) : now_ns_(start.time_since_epoch().count()) {}
+  explicit VirtualClock(TimePoint start = TimePoint(std::chrono::seconds(1)))
+      : now_ns_(start.time_since_epoch().count()) {}
   TimePoint Now() const override { return TimePoint(Nanoseconds(now_ns_.load(std::memory_order_acquire))); }
   TimePoint SleepUntil(TimePoint deadline) override;
   void Advance(Nanoseconds step);

@@ -62,8 +62,8 @@ struct SetpointCheck {
   bool refused = false;
   int joint = -1;  // the (last) joint past its limit; -1: the tool box
 };
-SetpointCheck CheckSetpoint(const drivers::Ur5eKinematics& kinematics, const ToolBox& box, const drivers::JointVector& held,
-                            const drivers::JointVector& next);
+SetpointCheck CheckSetpoint(const drivers::Ur5eKinematics& kinematics, const ToolBox& box,
+                            const drivers::JointVector& held, const drivers::JointVector& next);
 
 // What the cycle publishes every period.
 struct RobotState {
@@ -101,9 +101,9 @@ struct ControlConfig {
 
 class ControlCycle final : public CycleTask {
  public:
-  ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGenerator& motion, const drivers::Ur5eKinematics& kinematics,
-               SpscQueue<ControlCommand>& commands, TripleBuffer<RobotState>& state, const ControlConfig& config = {},
-               LockstepPlant* plant = nullptr);
+  ControlCycle(drivers::RobotHardware& hardware, drivers::MotionGenerator& motion,
+               const drivers::Ur5eKinematics& kinematics, SpscQueue<ControlCommand>& commands,
+               TripleBuffer<RobotState>& state, const ControlConfig& config = {}, LockstepPlant* plant = nullptr);
 
   void Cycle(const CycleTiming& timing) override;
 
@@ -124,7 +124,8 @@ class ControlCycle final : public CycleTask {
   void TakeCommands(std::int64_t now_ns);
   void Update();
   void Publish(const CycleTiming& timing);
-  void Measure(const CycleTiming& timing, std::int64_t work_start_ns, std::int64_t work_end_ns, std::uint64_t rx_before);
+  void Measure(const CycleTiming& timing, std::int64_t work_start_ns, std::int64_t work_end_ns,
+               std::uint64_t rx_before);
   static bool MissionEvent(const RobotState& before, const RobotState& after);
   void FinishRecovery();
 
@@ -136,9 +137,9 @@ class ControlCycle final : public CycleTask {
   ControlConfig config_;
   LockstepPlant* plant_;
   VirtualClock* lockstep_ = nullptr;
-  RobotState published_{};  // the previous cycle's state, for MissionEvent
-  bool hold_ = false;       // this cycle ends with the lockstep clock held
-  bool recovering_ = false; // kRecover taken; the devices are not all enabled again yet
+  RobotState published_{};   // the previous cycle's state, for MissionEvent
+  bool hold_ = false;        // this cycle ends with the lockstep clock held
+  bool recovering_ = false;  // kRecover taken; the devices are not all enabled again yet
   ControllerProfile* profile_ = nullptr;
   const TappedTransport* transport_ = nullptr;
   std::int64_t motion_observed_ns_ = -1;  // the newest motion command's frame, until its first set point

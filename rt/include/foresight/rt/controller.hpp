@@ -23,7 +23,7 @@ struct ControllerConfig {
   ControlConfig control{};
   MissionConfig mission{};
   std::optional<std::uint32_t> estop_can_id;  // a frame with this id latches the e-stop
-  bool trace = false;  // record trace events per thread (foresight run --profile)
+  bool trace = false;                         // record trace events per thread (foresight run --profile)
 };
 
 // What a run measured besides the mission's result.
@@ -32,9 +32,9 @@ struct ControllerReport {
   CycleStats cycle;
   double cycle_compute_us_p50 = 0.0, cycle_compute_us_p99 = 0.0, cycle_compute_us_max = 0.0;  // Read..Write (profile)
   RealtimeReport realtime;
-  std::int64_t start_ns = 0, end_ns = 0;  // the mission's run on the controller's clock
-  drivers::MasterCounters bus;             // the CANopen master's counters (after Run)
-  drivers::TransportStats transport;       // the CAN transport's (after Run)
+  std::int64_t start_ns = 0, end_ns = 0;        // the mission's run on the controller's clock
+  drivers::MasterCounters bus;                  // the CANopen master's counters (after Run)
+  drivers::TransportStats transport;            // the CAN transport's (after Run)
   std::uint64_t encoder_samples_set_aside = 0;  // position samples out of their axis's reach
 };
 

@@ -27,7 +27,8 @@ namespace foresight::rt {
 
 struct ControllerProfile {
   // `trace`: make the rings (capacity records each); without, the rings are null and nothing is traced.
-  ControllerProfile(std::int64_t period_ns, double decision_budget_ms, bool trace, std::size_t ring_records = std::size_t{1} << 16);
+  ControllerProfile(std::int64_t period_ns, double decision_budget_ms, bool trace,
+                    std::size_t ring_records = std::size_t{1} << 16);
 
   LatencyHistogram cycle_wakeup, cycle_compute, can_rx_to_tx, perception, decision, data_age, end_to_end;
 

@@ -44,7 +44,7 @@ struct CycleStats {
   std::int64_t skipped_periods = 0;  // deadlines dropped by the overrun policy
   std::int64_t longest_overrun_run = 0;
   std::int64_t max_wake_latency_ns = 0;
-  std::int64_t max_compute_ns = 0;   // task's work per cycle, on the clock
+  std::int64_t max_compute_ns = 0;  // task's work per cycle, on the clock
 };
 
 class CycleThread {

@@ -15,15 +15,16 @@ inline constexpr std::int64_t kStarvedIterations = 8;
 
 struct Decision {
   anytime_mcts::Plan plan;
-  double decision_ms = 0.0;            // from the request to the plan, on the budget's clock
-  bool discarded = false;              // later than budget + kLatePlanMargin_ms
-  bool fallback_used = false;          // ... and the fallback push runs instead
-  bool starved = false;                // a push from fewer than kStarvedIterations iterations (time budget)
+  double decision_ms = 0.0;    // from the request to the plan, on the budget's clock
+  bool discarded = false;      // later than budget + kLatePlanMargin_ms
+  bool fallback_used = false;  // ... and the fallback push runs instead
+  bool starved = false;        // a push from fewer than kStarvedIterations iterations (time budget)
 };
 
 // Makes `plan` the planner's fallback push (when it has one); false when it has none.
 bool UseFallback(anytime_mcts::Plan* plan);
 
-Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& world, const anytime_mcts::Budget& budget);
+Decision Decide(anytime_mcts::PushPlanner& planner, const models::PlanarWorld& world,
+                const anytime_mcts::Budget& budget);
 
 }  // namespace foresight::rt

@@ -48,20 +48,20 @@ struct MissionConfig {
   // with the collision margin); higher lines reach the elbow singularity at the workspace's far
   // edge for more yaws (kinematics alone: no scene).
   double safe_height_m = 0.10;
-  double grasp_height_m = 0.005;     // ... while closing on the target
-  double push_speed_m_s = 0.05;      // quasi-static
-  double travel_speed_m_s = 0.25;    // straight moves at the safe height
+  double grasp_height_m = 0.005;   // ... while closing on the target
+  double push_speed_m_s = 0.05;    // quasi-static
+  double travel_speed_m_s = 0.25;  // straight moves at the safe height
   double grasp_force_n = 40.0;
   Eigen::Vector3d home_B_m{0.45, 0.0, 0.30};  // tool point between actions, out of the camera's way
   double home_yaw_rad = 0.0;
   int max_actions = 15;
-  int observe_attempts = 3;          // frames to wait for a fresh one showing the target
-  int max_recoveries = 1;            // device faults recovered from (then: the mission ends)
+  int observe_attempts = 3;                      // frames to wait for a fresh one showing the target
+  int max_recoveries = 1;                        // device faults recovered from (then: the mission ends)
   std::int64_t recovery_retry_ns = 500'000'000;  // a recovery asked again this often while the fault persists
   // Per decision (time_ms counts from the request, on budget.clock); a plan later than
   // time_ms + 5 ms is discarded for the planner's fallback push.
   anytime_mcts::Budget budget;
-  std::int64_t step_timeout_ns = 60'000'000'000;  // bring-up, one action's motion
+  std::int64_t step_timeout_ns = 60'000'000'000;     // bring-up, one action's motion
   Eigen::Vector2d p_BW_m = Eigen::Vector2d::Zero();  // the world origin in the base frame (planar)
   double yaw_BW_rad = 0.0;
   std::vector<std::string> node_names;  // by node index, to name a faulty device (Controller fills it)
@@ -74,15 +74,15 @@ struct MissionConfig {
 
 struct MissionAction {
   bool grasp = false;
-  models::Push push;       // W
-  models::Grasp planned;   // W, for a grasp
+  models::Push push;      // W
+  models::Grasp planned;  // W, for a grasp
   double decision_ms = 0.0;
   std::int64_t iterations = 0, model_calls = 0;  // the planner's (PlanStats)
-  std::int64_t observed_ns = 0;  // capture time of the frame it was decided on (controller clock)
-  std::int64_t done_ns = 0;      // when its motion finished (controller clock)
-  bool discarded = false;  // the plan came back later than budget + 5 ms; the fallback ran
-  std::string refused;     // the safety check's verdict on the planned motion, when it refused it
-  bool held = false;       // a grasp that holds the target
+  std::int64_t observed_ns = 0;                  // capture time of the frame it was decided on (controller clock)
+  std::int64_t done_ns = 0;                      // when its motion finished (controller clock)
+  bool discarded = false;                        // the plan came back later than budget + 5 ms; the fallback ran
+  std::string refused;                           // the safety check's verdict on the planned motion, when it refused it
+  bool held = false;                             // a grasp that holds the target
   // A push's predicted outcome, per object of the world it was decided on, checked against the
   // next observation (the next decision's, or one more after the last action). Empty without
   // MissionConfig::push_params; unchecked when the push did not finish or no fresh frame came.
@@ -91,14 +91,13 @@ struct MissionAction {
 
 struct MissionResult {
   bool success = false;
-  // "success", "max_actions", "target_not_found", "target_left_workspace", "setpoint_refused: ...", "safety_refused: ...", "perception_stale: ...",
-  // "fault: ...",
-  // "timeout: ..."
+  // "success", "max_actions", "target_not_found", "target_left_workspace", "setpoint_refused: ...", "safety_refused:
+  // ...", "perception_stale: ...", "fault: ...", "timeout: ..."
   std::string reason;
   int actions = 0, pushes = 0, grasp_attempts = 0, grasp_successes = 0;
   int discarded_plans = 0, fallbacks_used = 0;  // late plans, and those replaced by the fallback push
-  int starved_plans = 0;  // pushes from a starved search (rt::kStarvedIterations), the fallback run instead
-  int safety_refusals = 0;  // decisions whose motion the safety check refused (SafetyChecker)
+  int starved_plans = 0;       // pushes from a starved search (rt::kStarvedIterations), the fallback run instead
+  int safety_refusals = 0;     // decisions whose motion the safety check refused (SafetyChecker)
   int stale_observations = 0;  // frames older than the motion's end, or without the target (held)
   int recoveries = 0;
   std::vector<std::string> faults;  // each fault recovered from, as reason says it
@@ -113,8 +112,8 @@ using DecisionHook = std::function<void(const Observation& seen, const anytime_m
 
 class Mission {
  public:
-  Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCommand>& commands, TripleBuffer<RobotState>& state,
-          Observer& observer, anytime_mcts::PushPlanner& planner);
+  Mission(const MissionConfig& config, Clock& clock, SpscQueue<ControlCommand>& commands,
+          TripleBuffer<RobotState>& state, Observer& observer, anytime_mcts::PushPlanner& planner);
 
   // Runs the whole task; blocks until it ends. Prints nothing: the result says what happened.
   MissionResult Run();
@@ -165,7 +164,8 @@ class Mission {
   anytime_mcts::Plan Decide(const models::PlanarWorld& world, MissionAction* action, MissionResult* result);
   // The safety check of a decision's motion; a refused push gives way to the fallback push when
   // that one passes. False: nothing safe to run (result->reason says what hit what).
-  bool MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* plan, MissionAction* action, MissionResult* result);
+  bool MakeSafe(const models::PlanarWorld& world, anytime_mcts::Plan* plan, MissionAction* action,
+                MissionResult* result);
   // A primitive and the segment the safety check names it by; gripper_free: the gripper, too,
   // touches nothing there.
   struct Leg {
@@ -212,7 +212,7 @@ class Mission {
   ControllerProfile* profile_ = nullptr;
   std::uint64_t next_id_ = 1;
   std::unique_ptr<models::PushModel> model_;  // from MissionConfig::push_params, or null
-  int pending_ = -1;  // the log entry whose prediction awaits a fresh frame, or -1
+  int pending_ = -1;                          // the log entry whose prediction awaits a fresh frame, or -1
 };
 
 }  // namespace foresight::rt

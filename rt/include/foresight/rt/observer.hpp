@@ -16,8 +16,8 @@ struct Observation {
   models::PlanarWorld world;
   std::int64_t capture_ns = 0;  // when the frame was taken, on the controller's clock
   bool target_found = false;
-  bool target_held = false;     // the target is off the table, between the fingers (after a lift)
-  std::string problem;          // why the target was not found, when it was not
+  bool target_held = false;  // the target is off the table, between the fingers (after a lift)
+  std::string problem;       // why the target was not found, when it was not
   // Per object, its identity across observations (a perception track id), by index of `world`.
   // Empty: the index is the identity (the simulator's ground truth). Below 0: untracked, the
   // same as no other object.

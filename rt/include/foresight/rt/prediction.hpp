@@ -12,16 +12,16 @@
 namespace foresight::rt {
 
 struct ObjectPrediction {
-  int object_id = -1;             // its identity in the decision's observation (ObjectId)
-  int symmetry_order = 1;         // of its footprint: the yaw error is taken modulo 2 pi / n
-  models::Pose2 before_W;         // where it was when the push was decided
-  models::Pose2 predicted_W;      // where the push model puts it after the push
-  bool predicted_moved = false;   // the model moved it (PushOutcome::moved_mask)
-  bool observed = false;          // the next observation holds it; else the fields below stay 0
+  int object_id = -1;            // its identity in the decision's observation (ObjectId)
+  int symmetry_order = 1;        // of its footprint: the yaw error is taken modulo 2 pi / n
+  models::Pose2 before_W;        // where it was when the push was decided
+  models::Pose2 predicted_W;     // where the push model puts it after the push
+  bool predicted_moved = false;  // the model moved it (PushOutcome::moved_mask)
+  bool observed = false;         // the next observation holds it; else the fields below stay 0
   models::Pose2 observed_W;
-  bool observed_moved = false;    // it moved from before_W (the model's "moved" thresholds)
-  double error_m = 0.0;           // |observed - predicted| position in the table plane
-  double error_rad = 0.0;         // |observed - predicted| yaw, modulo the symmetry
+  bool observed_moved = false;  // it moved from before_W (the model's "moved" thresholds)
+  double error_m = 0.0;         // |observed - predicted| position in the table plane
+  double error_rad = 0.0;       // |observed - predicted| yaw, modulo the symmetry
 
   // The objects the push is judged on: moved by the model, or in the world.
   bool Moved() const { return predicted_moved || observed_moved; }
@@ -42,9 +42,9 @@ void CheckPrediction(const Observation& after, const models::PushModelConfig& mo
 
 // Over the moved objects (ObjectPrediction::Moved) of a checked prediction.
 struct PredictionSummary {
-  int moved = 0, unobserved = 0;             // moved ones, and those of them not observed
+  int moved = 0, unobserved = 0;                    // moved ones, and those of them not observed
   double mean_error_m = 0.0, mean_error_rad = 0.0;  // over the observed moved ones
-  int worst_id = -1;                         // the observed moved one with the largest error_m
+  int worst_id = -1;                                // the observed moved one with the largest error_m
   double worst_error_m = 0.0;
 };
 PredictionSummary SummarizePrediction(const PushPrediction& prediction);

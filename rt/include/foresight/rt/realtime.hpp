@@ -12,16 +12,16 @@
 namespace foresight::rt {
 
 struct RealtimeOptions {
-  int fifo_priority = 80;                 // 1-99; 0 keeps the normal scheduler
-  int cpu = -1;                           // pin the thread to this CPU; -1: any
-  bool lock_memory = true;                // mlockall(MCL_CURRENT | MCL_FUTURE) and mallopt
+  int fifo_priority = 80;   // 1-99; 0 keeps the normal scheduler
+  int cpu = -1;             // pin the thread to this CPU; -1: any
+  bool lock_memory = true;  // mlockall(MCL_CURRENT | MCL_FUTURE) and mallopt
   std::size_t prefault_stack_bytes = 256 * 1024;
 };
 
 struct RealtimeReport {
-  bool fifo = false;           // SCHED_FIFO granted at the asked priority
-  bool pinned = false;         // affinity set
-  bool memory_locked = false;  // mlockall succeeded
+  bool fifo = false;                  // SCHED_FIFO granted at the asked priority
+  bool pinned = false;                // affinity set
+  bool memory_locked = false;         // mlockall succeeded
   std::vector<std::string> warnings;  // one per refusal, ready to print
 };
 

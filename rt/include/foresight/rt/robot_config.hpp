@@ -33,10 +33,10 @@ struct CameraSourceConfig {
 };
 
 struct RobotConfig {
-  ControllerConfig controller;           // devices included
-  std::filesystem::path devices_path;    // the drives.yaml it was read from
-  std::string can_interface = "can0";    // SocketCAN, on the robot
-  std::string planner = "mcts";          // anytime_mcts::ParsePlannerKind
+  ControllerConfig controller;         // devices included
+  std::filesystem::path devices_path;  // the drives.yaml it was read from
+  std::string can_interface = "can0";  // SocketCAN, on the robot
+  std::string planner = "mcts";        // anytime_mcts::ParsePlannerKind
   double budget_ms = 200.0;
   int threads = 2;
   double grasp_threshold = 0.8;
@@ -50,6 +50,7 @@ CameraObserverConfig CameraObserverSettings(const CameraSourceConfig& camera, do
 
 // Paths in the file are relative to the file's folder.
 RobotConfig LoadRobotConfig(const std::filesystem::path& path);
-RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source_name, const std::filesystem::path& base_dir);
+RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source_name,
+                             const std::filesystem::path& base_dir);
 
 }  // namespace foresight::rt

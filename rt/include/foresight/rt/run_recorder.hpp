@@ -79,9 +79,10 @@ class RunRecorder final : public RunSink, public FrameTap {
 
  private:
   struct Channels {
-    std::uint16_t can_rx = 0, can_tx = 0, observations = 0, decisions = 0, log = 0, scene = 0, summary = 0, depth = 0, color = 0;
+    std::uint16_t can_rx = 0, can_tx = 0, observations = 0, decisions = 0, log = 0, scene = 0, summary = 0, depth = 0,
+                  color = 0;
   };
-  void Drain();         // CAN entries to the file; takes mutex_
+  void Drain();  // CAN entries to the file; takes mutex_
   void DrainLoop();
   void WriteJson(std::uint16_t channel, std::int64_t t_ns, const nlohmann::json& message);  // mutex_ held
 
@@ -90,13 +91,13 @@ class RunRecorder final : public RunSink, public FrameTap {
   Channels channels_;
   std::array<std::uint32_t, 16> sequence_{};
   SpscQueue<CanLogEntry> can_;
-  std::mutex mutex_;  // the writer, between the drain thread and the mission thread
+  std::mutex mutex_;        // the writer, between the drain thread and the mission thread
   std::mutex frame_mutex_;  // kept_: try-locked by the perception thread
   perception::CameraFrame kept_;
   std::int64_t kept_capture_ns_ = -1;  // the kept frame's, until written; -1: none waiting
   std::atomic<std::uint64_t> frames_written_{0}, frames_dropped_{0};
-  void WriteFrame(const Observation& seen);   // mutex_ held
-  void WriteKeptFrame();                       // mutex_ and frame_mutex_ held
+  void WriteFrame(const Observation& seen);  // mutex_ held
+  void WriteKeptFrame();                     // mutex_ and frame_mutex_ held
   std::atomic<bool> stop_{false};
   bool finished_ = false;
   std::thread drain_;

@@ -36,9 +36,9 @@ struct RunLog {
   std::vector<CanLogEntry> sent;      // each Send, in order
   std::vector<RecordedObservation> observations;
   std::vector<DecisionRecord> decisions;
-  McapMap run;     // metadata "foresight": version, command line, options
-  McapMap config;  // metadata "config": configuration file name -> text
-  std::string summary;  // the run's summary JSON; empty when the log ends before it
+  McapMap run;                       // metadata "foresight": version, command line, options
+  McapMap config;                    // metadata "config": configuration file name -> text
+  std::string summary;               // the run's summary JSON; empty when the log ends before it
   std::optional<McapDamage> damage;  // where the file is damaged; what precedes it is above
 };
 RunLog ReadRunLog(const std::filesystem::path& path);
@@ -104,7 +104,7 @@ struct ReplayResult {
   std::string stopped;                   // why the controller stopped early (the log ran out), if it did
   std::string unused;                    // recorded entries the controller never asked for
   std::size_t frames_checked = 0, plans_checked = 0, decisions_used = 0;
-  bool damaged_log = false;              // then only what precedes the damage could be checked
+  bool damaged_log = false;  // then only what precedes the damage could be checked
   // Every frame and plan as recorded, and (for a whole log) the run used all of the log.
   bool identical() const { return !divergence && (damaged_log || (stopped.empty() && unused.empty())); }
 };

@@ -51,7 +51,7 @@ struct ArmGeometry {
 struct SafetyConfig {
   GripperGeometry gripper{};
   ArmGeometry arm{};
-  double step_m = 0.002;                 // sampling along a segment (tool travel)
+  double step_m = 0.002;                        // sampling along a segment (tool travel)
   double step_rad = 0.5 * models::kPi / 180.0;  // ... and per joint along the arm's path
 };
 

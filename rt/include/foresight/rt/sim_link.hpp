@@ -36,18 +36,19 @@ struct SimClockWords {
   std::uint64_t magic;
   std::uint32_t version;
   std::uint32_t reserved;
-  std::int64_t period_ns;                     // the simulator's control period
-  std::atomic<std::uint32_t> session;         // controller: its run (a new value: a new session)
-  std::atomic<std::uint32_t> request;         // controller: periods asked for (futex word)
-  std::atomic<std::int64_t> request_end_ns;   // controller: the end of the asked period, its clock
-  std::atomic<std::uint64_t> controller_frames;  // controller: frames sent through the asked period
-  std::atomic<std::uint32_t> acked_session;   // simulator: the session it steps
-  std::atomic<std::uint32_t> done;            // simulator: periods stepped (futex word)
-  std::atomic<std::uint64_t> sim_frames;      // simulator: frames sent through the done period
+  std::int64_t period_ns;                          // the simulator's control period
+  std::atomic<std::uint32_t> session;              // controller: its run (a new value: a new session)
+  std::atomic<std::uint32_t> request;              // controller: periods asked for (futex word)
+  std::atomic<std::int64_t> request_end_ns;        // controller: the end of the asked period, its clock
+  std::atomic<std::uint64_t> controller_frames;    // controller: frames sent through the asked period
+  std::atomic<std::uint32_t> acked_session;        // simulator: the session it steps
+  std::atomic<std::uint32_t> done;                 // simulator: periods stepped (futex word)
+  std::atomic<std::uint64_t> sim_frames;           // simulator: frames sent through the done period
   std::atomic<std::uint32_t> controller_finished;  // controller: its mission ended (the session's last word)
   std::atomic<std::int32_t> simulator_pid;
   std::atomic<std::int32_t> controller_pid;
-  std::atomic<std::uint32_t> controller_alive;  // controller: bumped every 50 ms while it runs (a long decision is not silence)
+  std::atomic<std::uint32_t>
+      controller_alive;  // controller: bumped every 50 ms while it runs (a long decision is not silence)
 };
 
 inline constexpr std::uint64_t kSimClockMagic = 0x4B4C434C4D495346ull;  // "FSIMLCLK"
@@ -69,7 +70,8 @@ class SimClockSegment {
   const std::string& name() const { return name_; }
 
  private:
-  SimClockSegment(std::string name, SimClockWords* words, bool owner) : name_(std::move(name)), words_(words), owner_(owner) {}
+  SimClockSegment(std::string name, SimClockWords* words, bool owner)
+      : name_(std::move(name)), words_(words), owner_(owner) {}
   std::string name_;
   SimClockWords* words_ = nullptr;
   bool owner_ = false;
@@ -82,7 +84,7 @@ void FutexWake(std::atomic<std::uint32_t>& word);
 
 struct SimLinkStats {
   std::uint64_t periods = 0;
-  std::uint64_t lost_answers = 0;  // periods the simulator did not answer within the timeout
+  std::uint64_t lost_answers = 0;    // periods the simulator did not answer within the timeout
   std::uint64_t missing_frames = 0;  // frames it said it sent that did not arrive in time
 };
 
@@ -93,8 +95,8 @@ class SimLink final : public LockstepPlant {
   // Opens the segment (waiting up to wait_ns of wall time for the simulator to create it) and a
   // new session on it; throws std::runtime_error when no simulator answers in that time. The
   // transport must outlive the link.
-  SimLink(const std::string& segment, drivers::CountedTransport& transport, std::int64_t period_ns, std::int64_t wait_ns,
-          std::int64_t answer_timeout_ns = 1'000'000'000);
+  SimLink(const std::string& segment, drivers::CountedTransport& transport, std::int64_t period_ns,
+          std::int64_t wait_ns, std::int64_t answer_timeout_ns = 1'000'000'000);
   ~SimLink() override;  // tells the simulator the session is over
 
   // Cycle thread: asks for the period ending at now_ns and waits for the answer (see above).
@@ -130,9 +132,9 @@ class LockstepCamera final : public perception::CameraSource, public LockstepPla
   perception::ShmCameraSource& source_;
   LockstepPlant& plant_;
   VirtualClock& clock_;
-  std::int64_t wanted_ns_ = -1;                  // perception thread
-  std::atomic<std::int64_t> pending_ns_{-1};     // the wanted moment not answered yet
-  std::atomic<bool> ready_{false};               // a frame answers it; the clock is held
+  std::int64_t wanted_ns_ = -1;               // perception thread
+  std::atomic<std::int64_t> pending_ns_{-1};  // the wanted moment not answered yet
+  std::atomic<bool> ready_{false};            // a frame answers it; the clock is held
 };
 
 }  // namespace foresight::rt

@@ -20,7 +20,9 @@ class TripleBuffer {
   // Writer side. The slot to fill; it holds an older value (not necessarily the last written).
   T& Back() { return slots_[back_]; }
   // Makes Back() the newest value and hands the writer another slot.
-  void Publish() { back_ = static_cast<std::uint8_t>(middle_.exchange(back_ | kFresh, std::memory_order_acq_rel) & kIndex); }
+  void Publish() {
+    back_ = static_cast<std::uint8_t>(middle_.exchange(back_ | kFresh, std::memory_order_acq_rel) & kIndex);
+  }
   void Write(const T& value) {
     Back() = value;
     Publish();

@@ -1,10 +1,10 @@
 // CANopen drive emulators: the simulated twins of the arm's CiA 402 axes and the gripper, built
 // from the same device configuration, usable on every CanTransport (virtual bus, SocketCAN,
 // CAN over UDP). Each implements NMT, an expedited SDO server over its object dictionary,
-// heartbeat production, a heartbeat consumer of the controller (1016h; silence -> quick stop), SYNC-triggered TPDOs, RPDO targets applied at SYNC, the CiA 402 device
-// state machine, EMCY on faults (injected, or a following error), first-order joint dynamics
-// with a velocity limit and a following-error limit (CSP axes), and a profile-position gripper
-// that stops on an object at its force limit.
+// heartbeat production, a heartbeat consumer of the controller (1016h; silence -> quick stop), SYNC-triggered TPDOs,
+// RPDO targets applied at SYNC, the CiA 402 device state machine, EMCY on faults (injected, or a following error),
+// first-order joint dynamics with a velocity limit and a following-error limit (CSP axes), and a profile-position
+// gripper that stops on an object at its force limit.
 //
 // Uses foresight::drivers for codecs only. Construction allocates; OnFrame/Advance/Step do not.
 // One thread.
@@ -23,11 +23,11 @@
 namespace foresight::sim_hil {
 
 struct DriveEmulatorOptions {
-  double time_constant_s = 0.02;          // CSP position loop, first order
-  double velocity_limit_scale = 1.25;     // drive limit = scale x configured max velocity
+  double time_constant_s = 0.02;              // CSP position loop, first order
+  double velocity_limit_scale = 1.25;         // drive limit = scale x configured max velocity
   std::array<double, 6> initial_joint_rad{};  // axis positions at power-up, by joint
   double initial_opening_mm = 85.0;           // gripper opening at power-up
-  double gripper_object_width_mm = -1.0;  // an object between the fingers; < 0: none
+  double gripper_object_width_mm = -1.0;      // an object between the fingers; < 0: none
 };
 
 class DriveEmulator {
@@ -55,8 +55,8 @@ class DriveEmulator {
 
   drivers::Cia402State state() const { return state_; }
   drivers::NmtState nmt_state() const { return nmt_; }
-  double position() const;   // rad (axes) or mm (gripper)
-  double target() const;     // the target in use, same units
+  double position() const;  // rad (axes) or mm (gripper)
+  double target() const;    // the target in use, same units
 
  private:
   void HandleSdo(const drivers::CanFrame& frame, drivers::FrameQueue& out);
@@ -71,8 +71,8 @@ class DriveEmulator {
   DriveEmulatorOptions options_;
   drivers::NmtState nmt_ = drivers::NmtState::kBootUp;
   drivers::Cia402State state_ = drivers::Cia402State::kNotReadyToSwitchOn;
-  drivers::DriveProcessData rx_;       // latest RPDO contents (applied at SYNC)
-  std::uint16_t controlword_ = 0;      // in effect
+  drivers::DriveProcessData rx_;   // latest RPDO contents (applied at SYNC)
+  std::uint16_t controlword_ = 0;  // in effect
   std::uint16_t previous_controlword_ = 0;
   std::int8_t mode_ = 0;
   std::uint16_t heartbeat_ms_ = 0;

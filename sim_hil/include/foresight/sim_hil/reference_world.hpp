@@ -42,7 +42,7 @@ struct WorldConfig {
   double settle_speed_mps = 0.005;
   double settle_angular_speed_radps = 0.05;
   double settle_max_s = 2.0;
-  double push_speed_mps = 0.05;   // quasi-static (docs/published-setup.md, simulating the gripper)
+  double push_speed_mps = 0.05;  // quasi-static (docs/published-setup.md, simulating the gripper)
   double grasp_close_speed_mps = 0.05;
   double grasp_force_n = 40.0;    // per pad, motor force limit
   double grasp_height_m = 0.005;  // finger-pad bottom above the table during a grasp
@@ -91,8 +91,8 @@ struct ObjectPose {
 
 struct GraspCommand {
   Eigen::Vector2d center_W = Eigen::Vector2d::Zero();  // midpoint between the pads, m
-  double yaw_rad = 0.0;  // direction of the closing axis (from one pad to the other)
-  double opening_m = kGripperMaxOpening_m;  // pad gap the fingers open to before descending
+  double yaw_rad = 0.0;                                // direction of the closing axis (from one pad to the other)
+  double opening_m = kGripperMaxOpening_m;             // pad gap the fingers open to before descending
 };
 
 enum class ActionStatus : std::uint8_t {
@@ -119,11 +119,11 @@ struct PadPose {
 };
 
 struct GraspReport : ActionReport {
-  bool success = false;         // the target is held between both pads after the lift
-  bool target_lifted = false;   // the target rose by at least half the lift height
-  bool contact_left = false;    // target touching each pad after the lift
+  bool success = false;        // the target is held between both pads after the lift
+  bool target_lifted = false;  // the target rose by at least half the lift height
+  bool contact_left = false;   // target touching each pad after the lift
   bool contact_right = false;
-  double opening_m = 0.0;       // pad gap when the closing stopped
+  double opening_m = 0.0;  // pad gap when the closing stopped
   // At the top of the lift, for pictures: every object and both pads.
   std::vector<ObjectPose> lifted_poses;
   std::array<PadPose, 2> lifted_pads{};
@@ -138,7 +138,7 @@ struct ArmGripperCommand {
 };
 
 struct ArmGripperState {
-  double opening_m = 0.0;          // actual pad gap
+  double opening_m = 0.0;                          // actual pad gap
   bool target_left = false, target_right = false;  // the target touches each pad
 };
 

@@ -24,7 +24,7 @@ struct DepthNoise {
   bool enabled = false;
   double sigma_base_m = 0.0005;
   double sigma_quadratic_per_m = 0.002;
-  double edge_jump_m = 0.01;          // neighbours differing by more than this make an edge
+  double edge_jump_m = 0.01;  // neighbours differing by more than this make an edge
   double edge_dropout_probability = 0.5;
   double random_dropout_probability = 0.01;
   std::uint64_t seed = 0;

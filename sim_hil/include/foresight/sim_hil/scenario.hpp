@@ -23,25 +23,25 @@ namespace foresight::sim_hil {
 inline const Eigen::Vector3d kTargetRgb{78.0 / 255.0, 121.0 / 255.0, 167.0 / 255.0};
 // The published scenes' other block colours, RGB 0 .. 255.
 inline constexpr std::array<std::array<int, 3>, 9> kPublishedClutterRgb255 = {{{89, 161, 79},
-                                                                              {242, 142, 43},
-                                                                              {156, 117, 95},
-                                                                              {237, 201, 72},
-                                                                              {186, 176, 172},
-                                                                              {255, 87, 89},
-                                                                              {176, 122, 161},
-                                                                              {118, 183, 178},
-                                                                              {255, 157, 167}}};
+                                                                               {242, 142, 43},
+                                                                               {156, 117, 95},
+                                                                               {237, 201, 72},
+                                                                               {186, 176, 172},
+                                                                               {255, 87, 89},
+                                                                               {176, 122, 161},
+                                                                               {118, 183, 178},
+                                                                               {255, 157, 167}}};
 
 struct SceneObject {
   models::ShapeClass shape = models::ShapeClass::kCube;
-  Eigen::Vector3d rgb = Eigen::Vector3d::Zero();   // each channel in [0, 1]
-  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();   // position of the body origin, m
+  Eigen::Vector3d rgb = Eigen::Vector3d::Zero();  // each channel in [0, 1]
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  // position of the body origin, m
   Eigen::Vector3d rpy_rad = Eigen::Vector3d::Zero();
   int line = 0;  // 1-based line in the source file
 };
 
 struct Scenario {
-  std::string source;               // file path or a name, used in messages
+  std::string source;                // file path or a name, used in messages
   std::vector<SceneObject> objects;  // objects[0] is the target
 };
 
@@ -55,8 +55,7 @@ class ScenarioError : public std::runtime_error {
 // Parses a whole scene; throws ScenarioError on the first problem (nothing is half-loaded).
 // Blank lines and lines starting with '#' are skipped. Positions must lie in `workspace`
 // (x, y) and 0 <= z <= 0.5 m.
-Scenario ParseScenario(std::string_view text, std::string_view source,
-                       const models::Workspace& workspace = {});
+Scenario ParseScenario(std::string_view text, std::string_view source, const models::Workspace& workspace = {});
 // Reads and parses a file; an unreadable file is a ScenarioError too.
 Scenario LoadScenario(const std::filesystem::path& path, const models::Workspace& workspace = {});
 

@@ -12,7 +12,7 @@ namespace foresight::sim_hil {
 struct SceneGeneratorConfig {
   int min_objects = 4;
   int max_objects = 15;
-  double gap_m = 0.001;            // spacing between neighbours when placed
+  double gap_m = 0.001;              // spacing between neighbours when placed
   double placement_radius_m = 0.12;  // objects stay within this of the target
 };
 

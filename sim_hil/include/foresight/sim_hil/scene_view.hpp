@@ -11,8 +11,7 @@ namespace foresight::sim_hil {
 
 // Bodies to render for a scene at the given poses (removed objects skipped), plus finger pads.
 std::vector<RenderBody> RenderBodies(const Scenario& scenario, const std::vector<ObjectPose>& poses,
-                                     const std::vector<std::uint8_t>& removed = {},
-                                     std::span<const PadPose> pads = {});
+                                     const std::vector<std::uint8_t>& removed = {}, std::span<const PadPose> pads = {});
 
 // The world as it stands now.
 std::vector<RenderBody> RenderBodies(const ReferenceWorld& world);
