@@ -20,13 +20,16 @@ struct SoakCommand {
 
 nlohmann::json ReportJson(const bench::SoakReport& r, const SoakCommand& c) {
   nlohmann::json rss = nlohmann::json::array();
-  for (const bench::RssSample& s : r.rss) rss.push_back({{"episodes", s.episodes_done}, {"rss_kib", s.rss_kib}});
+  for (const bench::RssSample& s : r.rss) {
+    rss.push_back({{"episodes", s.episodes_done}, {"rss_kib", s.rss_kib}, {"heap_in_use_kib", s.heap_in_use_kib}});
+  }
   return {{"episodes", r.episodes},
           {"retrieved", r.retrieved},
           {"with_fault", r.with_fault},
           {"reasons", r.reasons},
           {"rss", rss},
           {"rss_growth_after_warmup_kib", r.rss_growth_after_warmup_kib},
+          {"heap_growth_after_warmup_kib", r.heap_growth_after_warmup_kib},
           {"warmup_episodes", c.soak.warmup_episodes},
           {"iterations", c.soak.iterations},
           {"seed", c.soak.seed},
@@ -42,19 +45,22 @@ void RunBenchSoak(SoakCommand& c) {
   std::fflush(stdout);
   const bench::SoakReport r = bench::RunSoak(c.soak, [&c](const bench::SoakEpisode& e) {
     if (c.quiet && (e.index + 1) % c.soak.sample_every != 0) return;
-    std::printf("episode %d: scene seed %llu (%d objects), %s: %s after %d action(s), %.1f s, RSS %lld KiB\n", e.index,
-                static_cast<unsigned long long>(e.scene_seed), e.objects,
-                e.fault.empty() ? "no fault" : e.fault.c_str(), e.retrieved ? "retrieved" : e.reason.c_str(), e.actions,
-                e.wall_s, static_cast<long long>(bench::ResidentKib()));
+    std::printf(
+        "episode %d: scene seed %llu (%d objects), %s: %s after %d action(s), %.1f s, RSS %lld KiB, heap %lld KiB\n",
+        e.index, static_cast<unsigned long long>(e.scene_seed), e.objects,
+        e.fault.empty() ? "no fault" : e.fault.c_str(), e.retrieved ? "retrieved" : e.reason.c_str(), e.actions,
+        e.wall_s, static_cast<long long>(bench::ResidentKib()), static_cast<long long>(bench::HeapInUseKib()));
     std::fflush(stdout);
   });
   std::printf("soak: %d of %d episodes ran to their end (%d retrieved, %d with a fault) in %.0f s\n", r.episodes,
               c.soak.episodes, r.retrieved, r.with_fault, r.wall_s);
   for (const auto& [reason, n] : r.reasons) std::printf("  ended %-28s %d\n", reason.c_str(), n);
   for (const bench::RssSample& s : r.rss)
-    std::printf("  RSS after %5d episodes: %lld KiB\n", s.episodes_done, static_cast<long long>(s.rss_kib));
-  std::printf("soak: RSS growth after warm-up (%d episodes): %+lld KiB (limit %lld KiB)\n", c.soak.warmup_episodes,
-              static_cast<long long>(r.rss_growth_after_warmup_kib), static_cast<long long>(c.max_growth_kib));
+    std::printf("  RSS after %5d episodes: %lld KiB (heap in use %lld KiB)\n", s.episodes_done,
+                static_cast<long long>(s.rss_kib), static_cast<long long>(s.heap_in_use_kib));
+  std::printf("soak: RSS growth after warm-up (%d episodes): %+lld KiB (limit %lld KiB); heap in use %+lld KiB\n",
+              c.soak.warmup_episodes, static_cast<long long>(r.rss_growth_after_warmup_kib),
+              static_cast<long long>(c.max_growth_kib), static_cast<long long>(r.heap_growth_after_warmup_kib));
   std::fflush(stdout);
   if (!c.json.empty()) WriteJson(c.json, ReportJson(r, c));
   if (r.rss_growth_after_warmup_kib > c.max_growth_kib) {

@@ -16,6 +16,11 @@ function(foresight_add_test)
   if(_count EQUAL 1)
     set(_label ${T_LABELS})
   endif()
+  # LABEL_tests builds every test of a label (the tsan preset builds only threaded_tests).
+  if(NOT TARGET ${_label}_tests)
+    add_custom_target(${_label}_tests)
+  endif()
+  add_dependencies(${_label}_tests ${T_NAME})
   gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${_label}
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()

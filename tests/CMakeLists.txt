@@ -105,6 +105,8 @@ add_test(NAME hil_udp_hard_scene
 set_tests_properties(hil_udp_simple_scene hil_udp_hard_scene PROPERTIES LABELS hil TIMEOUT 600)
 # The HIL simulator's configuration, links and the lockstep clock segment (a simulator thread).
 foresight_add_test(NAME bench_hil_simulator_test SOURCES bench/hil_simulator_test.cpp LIBS foresight::bench LABELS threaded)
+# bench soak: two short episodes through the controller (a simulator thread, UDP on loopback).
+foresight_add_test(NAME bench_soak_test SOURCES bench/soak_test.cpp LIBS foresight::bench LABELS threaded)
 add_test(NAME hil_controller_killed
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/controller_killed.sh $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/config/sim.yaml
                  ${PROJECT_SOURCE_DIR}/sim_hil/scenarios/vft/hard/test10.txt 21104 ${CMAKE_CURRENT_BINARY_DIR}/hil-killed)

@@ -9,6 +9,7 @@
 #include "foresight/sim_hil/reference_world.hpp"
 #include "foresight/sim_hil/scene_generator.hpp"
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -151,6 +152,11 @@ std::int64_t ResidentKib() {
   return resident_pages * (sysconf(_SC_PAGESIZE) / 1024);
 }
 
+std::int64_t HeapInUseKib() {
+  const struct mallinfo2 m = mallinfo2();
+  return static_cast<std::int64_t>((m.uordblks + m.hblkhd) / 1024);
+}
+
 SoakReport RunSoak(const SoakOptions& o, const std::function<void(const SoakEpisode&)>& on_episode) {
   const SoakSetup setup = LoadSetup(o);
   const auto started = std::chrono::steady_clock::now();
@@ -163,13 +169,17 @@ SoakReport RunSoak(const SoakOptions& o, const std::function<void(const SoakEpis
     ++report.reasons[e.reason.substr(0, e.reason.find(':'))];
     if (on_episode) on_episode(e);
     // RSS after the first episode, every sample_every, and after the last.
-    if (i == 0 || (i + 1) % o.sample_every == 0 || i + 1 == o.episodes) report.rss.push_back({i + 1, ResidentKib()});
+    if (i == 0 || (i + 1) % o.sample_every == 0 || i + 1 == o.episodes) {
+      report.rss.push_back({i + 1, ResidentKib(), HeapInUseKib()});
+    }
   }
-  std::int64_t warm_kib = -1;
+  // Growth from the first sample at or after the warm-up to the last.
   for (const RssSample& r : report.rss) {
-    if (warm_kib < 0 && r.episodes_done >= o.warmup_episodes) warm_kib = r.rss_kib;
+    if (r.episodes_done < o.warmup_episodes) continue;
+    report.rss_growth_after_warmup_kib = report.rss.back().rss_kib - r.rss_kib;
+    report.heap_growth_after_warmup_kib = report.rss.back().heap_in_use_kib - r.heap_in_use_kib;
+    break;
   }
-  if (warm_kib >= 0) report.rss_growth_after_warmup_kib = report.rss.back().rss_kib - warm_kib;
   report.wall_s = Seconds(std::chrono::steady_clock::now() - started).count();
   return report;
 }

@@ -41,13 +41,16 @@ struct SoakEpisode {
 struct RssSample {
   int episodes_done = 0;
   std::int64_t rss_kib = 0;
+  std::int64_t heap_in_use_kib = 0;  // malloc's bytes handed out (all arenas, mmapped included)
 };
 
 struct SoakReport {
   int episodes = 0, retrieved = 0, with_fault = 0;
   std::map<std::string, int> reasons;  // mission end reason (prefix before ':') -> episodes
   std::vector<RssSample> rss;
-  std::int64_t rss_growth_after_warmup_kib = 0;  // last sample minus the warm-up sample
+  std::int64_t rss_growth_after_warmup_kib = 0;   // last sample minus the warm-up sample
+  std::int64_t heap_growth_after_warmup_kib = 0;  // the same for the heap in use: growth here is
+                                                  // memory held, growth of RSS alone is fragmentation
   double wall_s = 0.0;
 };
 
@@ -58,6 +61,9 @@ std::string DrawSoakFault(std::uint64_t seed, int episode, double probability, b
 
 // Resident set size of this process (from /proc/self/statm), KiB.
 std::int64_t ResidentKib();
+
+// Bytes malloc has handed out and not had back, over all arenas (mallinfo2), KiB.
+std::int64_t HeapInUseKib();
 
 // Runs the episodes; `on_episode` sees each as it ends. Throws std::runtime_error when the
 // configuration cannot be read or a link cannot be opened (an episode's own failure is counted).
