@@ -30,6 +30,8 @@ nlohmann::json ReportJson(const bench::SoakReport& r, const SoakCommand& c) {
           {"rss", rss},
           {"rss_growth_after_warmup_kib", r.rss_growth_after_warmup_kib},
           {"heap_growth_after_warmup_kib", r.heap_growth_after_warmup_kib},
+          {"rss_median_growth_kib", r.rss_median_growth_kib},
+          {"heap_median_growth_kib", r.heap_median_growth_kib},
           {"warmup_episodes", c.soak.warmup_episodes},
           {"iterations", c.soak.iterations},
           {"seed", c.soak.seed},
@@ -58,14 +60,19 @@ void RunBenchSoak(SoakCommand& c) {
   for (const bench::RssSample& s : r.rss)
     std::printf("  RSS after %5d episodes: %lld KiB (heap in use %lld KiB)\n", s.episodes_done,
                 static_cast<long long>(s.rss_kib), static_cast<long long>(s.heap_in_use_kib));
-  std::printf("soak: RSS growth after warm-up (%d episodes): %+lld KiB (limit %lld KiB); heap in use %+lld KiB\n",
+  std::printf("soak: growth after warm-up (%d episodes), sample to sample: RSS %+lld KiB, heap in use %+lld KiB\n",
               c.soak.warmup_episodes, static_cast<long long>(r.rss_growth_after_warmup_kib),
-              static_cast<long long>(c.max_growth_kib), static_cast<long long>(r.heap_growth_after_warmup_kib));
+              static_cast<long long>(r.heap_growth_after_warmup_kib));
+  std::printf(
+      "soak: growth after warm-up, median of the last %d episodes minus of the first %d: RSS %+lld KiB "
+      "(limit %lld KiB), heap in use %+lld KiB\n",
+      c.soak.sample_every, c.soak.sample_every, static_cast<long long>(r.rss_median_growth_kib),
+      static_cast<long long>(c.max_growth_kib), static_cast<long long>(r.heap_median_growth_kib));
   std::fflush(stdout);
   if (!c.json.empty()) WriteJson(c.json, ReportJson(r, c));
-  if (r.rss_growth_after_warmup_kib > c.max_growth_kib) {
-    throw CommandError("bench soak: resident memory grew " + std::to_string(r.rss_growth_after_warmup_kib) +
-                       " KiB after warm-up");
+  if (r.rss_median_growth_kib > c.max_growth_kib) {
+    throw CommandError("bench soak: resident memory grew " + std::to_string(r.rss_median_growth_kib) +
+                       " KiB after warm-up (median of the last window minus the first)");
   }
 }
 
@@ -90,7 +97,7 @@ void RegisterBenchSoak(CLI::App& bench) {
   sub->add_option("--warmup", c->soak.warmup_episodes, "Episodes before growth is counted")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  sub->add_option("--max-growth-kib", c->max_growth_kib, "Fail when RSS grows more after warm-up")
+  sub->add_option("--max-growth-kib", c->max_growth_kib, "Fail when the median RSS grows more after warm-up")
       ->capture_default_str();
   sub->add_option("--port-base", c->soak.port_base, "Two UDP ports from here (loopback)")->capture_default_str();
   sub->add_option("--sim-config", c->sim_config, "The simulator configuration")

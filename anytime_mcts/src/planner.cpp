@@ -36,6 +36,11 @@ struct alignas(64) Node {
   std::int32_t candidate = -1;  // this node's push in the candidate arena (-1: root)
   std::int32_t state = -1;      // in the state arena
 
+  // The arena index of child i (0 <= i < num_children), widened before the sum.
+  std::size_t ChildIndex(std::int32_t i) const {
+    return static_cast<std::size_t>(first_child) + static_cast<std::size_t>(i);
+  }
+
   void Init(std::int32_t parent_index, std::uint8_t node_depth, std::int32_t candidate_index) {
     visits.store(0, std::memory_order_relaxed);
     virtual_loss.store(0, std::memory_order_relaxed);
@@ -353,7 +358,7 @@ void Iterate(MctsPlanner::Tree& tree, const SearchContext& ctx, CandidateList* s
     std::int32_t admitted = node->admitted.load(std::memory_order_acquire);
     if (admitted < limit && !tree.full.load(std::memory_order_relaxed) &&
         node->admitted.compare_exchange_strong(admitted, admitted + 1, std::memory_order_acq_rel)) {
-      Node& child = tree.nodes[static_cast<std::size_t>(node->first_child + admitted)];
+      Node& child = tree.nodes[node->ChildIndex(admitted)];
       if (Materialise(tree, *node, child, ctx, iteration)) {
         losses[static_cast<std::size_t>(len)].Hold(&child);
         path[static_cast<std::size_t>(len++)] = &child;
@@ -368,7 +373,7 @@ void Iterate(MctsPlanner::Tree& tree, const SearchContext& ctx, CandidateList* s
     Node* best = nullptr;
     double best_u = -std::numeric_limits<double>::infinity();
     for (int c = 0; c < count; ++c) {
-      Node& child = tree.nodes[static_cast<std::size_t>(node->first_child + c)];
+      Node& child = tree.nodes[node->ChildIndex(c)];
       if (!child.ready.load(std::memory_order_acquire)) continue;
       const std::int64_t visits = static_cast<std::int64_t>(child.visits.load(std::memory_order_relaxed)) +
                                   child.virtual_loss.load(std::memory_order_relaxed);
@@ -415,7 +420,7 @@ void PolishThread(MctsPlanner::Tree& tree, const SearchContext& ctx, const model
   for (int c = thread; c < root.num_children; c += threads) {
     const Clock::time_point t0 = Now(ctx.clock);
     if (ctx.stop->load(std::memory_order_relaxed) || (ctx.has_deadline && t0 + peak >= ctx.deadline)) break;
-    const std::int32_t candidate = tree.nodes[static_cast<std::size_t>(root.first_child + c)].candidate;
+    const std::int32_t candidate = tree.nodes[root.ChildIndex(c)].candidate;
     const models::Push& push = tree.candidates[static_cast<std::size_t>(candidate)].push;
     models::PlanarState after;
     const models::PushOutcome out = ctx.models->front()->Predict(start, push, &after);
@@ -653,7 +658,7 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     plan.stats.depth_reached = std::max(plan.stats.depth_reached, tree.depth_reached.load());
     plan.stats.node_cap_reached |= tree.full.load();
     for (int c = 0; c < root.admitted.load() && c < root.num_children; ++c) {
-      const Node& child = tree.nodes[static_cast<std::size_t>(root.first_child + c)];
+      const Node& child = tree.nodes[root.ChildIndex(c)];
       if (!child.ready.load() || child.visits.load() == 0) continue;
       const std::uint64_t key = ActionKey(tree.candidates[static_cast<std::size_t>(child.candidate)].push);
       int m = 0;
@@ -664,8 +669,8 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
       e.value_sum += static_cast<double>(child.value_fp.load()) / kFixedPoint;
       e.best = std::max(e.best, static_cast<double>(child.best_fp.load()) / kFixedPoint);
       // The continuation follows the tree that visited the action most.
-      const Node& held = trees_[static_cast<std::size_t>(e.tree)]->nodes[static_cast<std::size_t>(
-          trees_[static_cast<std::size_t>(e.tree)]->nodes[0].first_child + e.child)];
+      const Tree& held_tree = *trees_[static_cast<std::size_t>(e.tree)];
+      const Node& held = held_tree.nodes[held_tree.nodes[0].ChildIndex(e.child)];
       if (child.visits.load() > held.visits.load()) e.tree = t, e.child = c;
     }
   }
@@ -694,7 +699,7 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
     plan.stats.used_fallback = false;
     plan.expected_value = config_.discount * e.best;
     // First push and the most visited continuation.
-    const Node* n = &tree.nodes[static_cast<std::size_t>(tree.nodes[0].first_child + e.child)];
+    const Node* n = &tree.nodes[tree.nodes[0].ChildIndex(e.child)];
     plan.num_pushes = 0;
     while (n != nullptr && plan.num_pushes < kMaxPlanDepth) {
       plan.pushes[static_cast<std::size_t>(plan.num_pushes++)] =
@@ -702,7 +707,7 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
       if (n->terminal || n->expand.load() != 2) break;
       const Node* next = nullptr;
       for (int c = 0; c < n->admitted.load() && c < n->num_children; ++c) {
-        const Node& child = tree.nodes[static_cast<std::size_t>(n->first_child + c)];
+        const Node& child = tree.nodes[n->ChildIndex(c)];
         if (!child.ready.load() || child.visits.load() == 0) continue;
         if (next == nullptr || child.best_fp.load() > next->best_fp.load() ||
             (child.best_fp.load() == next->best_fp.load() && child.visits.load() > next->visits.load())) {
@@ -715,18 +720,17 @@ Plan MctsPlanner::Plan(const models::PlanarWorld& world, const Budget& budget) {
   if (polished.child >= 0) {
     plan.stats.used_fallback = false;
     plan.expected_value = config_.discount;
-    plan.pushes[0] =
-        first_tree
-            .candidates[static_cast<std::size_t>(
-                first_tree.nodes[static_cast<std::size_t>(first_tree.nodes[0].first_child + polished.child)].candidate)]
-            .push;
+    plan.pushes[0] = first_tree
+                         .candidates[static_cast<std::size_t>(
+                             first_tree.nodes[first_tree.nodes[0].ChildIndex(polished.child)].candidate)]
+                         .push;
     plan.num_pushes = 1;
   }
   for (int r = 0; r < num_ranked && plan.num_alternatives < kMaxAlternatives; ++r) {
     const Merged& e = merged[static_cast<std::size_t>(ranked[static_cast<std::size_t>(r)])];
     if (e.key == ActionKey(plan.pushes[0])) continue;
     const Tree& tree = *trees_[static_cast<std::size_t>(e.tree)];
-    const Node& child = tree.nodes[static_cast<std::size_t>(tree.nodes[0].first_child + e.child)];
+    const Node& child = tree.nodes[tree.nodes[0].ChildIndex(e.child)];
     plan.alternatives[static_cast<std::size_t>(plan.num_alternatives++)] =
         tree.candidates[static_cast<std::size_t>(child.candidate)].push;
   }

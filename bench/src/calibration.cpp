@@ -100,8 +100,9 @@ models::PushParams FitPushParams(const CalibrationData& data, const models::Push
   models::PushParams p = start;
   std::ostringstream out;
   auto block = [&](const std::string& name, const std::vector<PushSample>& samples, std::vector<double*> vars,
-                   std::vector<double> scale, std::vector<double> lo, std::vector<double> hi) {
+                   const std::vector<double>& scale, const std::vector<double>& lo, const std::vector<double>& hi) {
     std::vector<double> x0;
+    x0.reserve(vars.size());
     for (double* v : vars) x0.push_back(*v);
     const double before = DatasetLoss(samples, p);
     auto f = [&](const std::vector<double>& x) {

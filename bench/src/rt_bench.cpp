@@ -64,7 +64,7 @@ std::string FindProgram(const std::string& name) {
   while (!dirs.empty()) {
     const std::size_t colon = dirs.find(':');
     const std::string_view dir = dirs.substr(0, colon);
-    const std::string candidate = std::string(dir.empty() ? "." : dir) + "/" + name;
+    std::string candidate = std::string(dir.empty() ? "." : dir) + "/" + name;
     if (access(candidate.c_str(), X_OK) == 0) return candidate;
     dirs = colon == std::string_view::npos ? std::string_view() : dirs.substr(colon + 1);
   }
@@ -72,7 +72,7 @@ std::string FindProgram(const std::string& name) {
 }
 
 std::string RequireProgram(const std::string& name, const char* package) {
-  const std::string found = FindProgram(name);
+  std::string found = FindProgram(name);
   if (found.empty()) {
     throw std::runtime_error("bench rt: " + name + " not found on PATH: install the " + package +
                              " package (apt-get install " + package + ", or scripts/install-deps)");
@@ -135,6 +135,7 @@ class ChildProcess {
   ChildProcess(const std::vector<std::string>& argv, const std::filesystem::path& log, bool own_group)
       : log_(log), name_(argv.at(0)) {
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     SpawnRequest r;

@@ -9,10 +9,26 @@
 #include "foresight/sim_hil/reference_world.hpp"
 #include "foresight/sim_hil/scene_generator.hpp"
 
+// Under ASan or TSan malloc is the sanitizer's (mallinfo2 says 0): ask it instead.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define FORESIGHT_SANITIZER_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define FORESIGHT_SANITIZER_ALLOCATOR 1
+#endif
+#endif
+#ifdef FORESIGHT_SANITIZER_ALLOCATOR
+// The sanitizers' public allocator interface (<sanitizer/allocator_interface.h>, which GCC's
+// packages do not ship); libasan and libtsan export it.
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();  // NOLINT(bugprone-reserved-identifier)
+#endif
+
 #include <malloc.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstddef>
 #include <cstdio>
 #include <fstream>
 #include <thread>
@@ -153,14 +169,51 @@ std::int64_t ResidentKib() {
 }
 
 std::int64_t HeapInUseKib() {
+#ifdef FORESIGHT_SANITIZER_ALLOCATOR
+  return static_cast<std::int64_t>(__sanitizer_get_current_allocated_bytes() / 1024);
+#else
   const struct mallinfo2 m = mallinfo2();
   return static_cast<std::int64_t>((m.uordblks + m.hblkhd) / 1024);
+#endif
+}
+
+// Median of the samples in [begin, end) for one field.
+std::int64_t MedianOf(std::vector<RssSample>::const_iterator begin, std::vector<RssSample>::const_iterator end,
+                      std::int64_t RssSample::*field) {
+  std::vector<std::int64_t> values;
+  for (auto it = begin; it != end; ++it) values.push_back((*it).*field);
+  if (values.empty()) return 0;
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2), values.end());
+  return values[values.size() / 2];
+}
+
+// Growth after the warm-up: from the first sample at or after it to the last, and between the
+// medians of the per-episode samples in the first and the last window of sample_every episodes.
+void JudgeGrowth(const SoakOptions& o, const std::vector<RssSample>& every, SoakReport* report) {
+  for (const RssSample& r : report->rss) {
+    if (r.episodes_done < o.warmup_episodes) continue;
+    report->rss_growth_after_warmup_kib = report->rss.back().rss_kib - r.rss_kib;
+    report->heap_growth_after_warmup_kib = report->rss.back().heap_in_use_kib - r.heap_in_use_kib;
+    break;
+  }
+  // every[k] is the sample after k + 1 episodes: the first window starts at the warm-up's end.
+  const auto warm = std::min(every.size(), static_cast<std::size_t>(std::max(0, o.warmup_episodes - 1)));
+  const std::size_t window = std::min(every.size() - warm, static_cast<std::size_t>(o.sample_every));
+  if (window == 0) return;
+  const auto first = every.begin() + static_cast<std::ptrdiff_t>(warm);
+  const auto last = every.end() - static_cast<std::ptrdiff_t>(window);
+  const auto first_end = first + static_cast<std::ptrdiff_t>(window);
+  report->rss_median_growth_kib =
+      MedianOf(last, every.end(), &RssSample::rss_kib) - MedianOf(first, first_end, &RssSample::rss_kib);
+  report->heap_median_growth_kib = MedianOf(last, every.end(), &RssSample::heap_in_use_kib) -
+                                   MedianOf(first, first_end, &RssSample::heap_in_use_kib);
 }
 
 SoakReport RunSoak(const SoakOptions& o, const std::function<void(const SoakEpisode&)>& on_episode) {
   const SoakSetup setup = LoadSetup(o);
   const auto started = std::chrono::steady_clock::now();
   SoakReport report;
+  std::vector<RssSample> every;  // one sample after each episode
   for (int i = 0; i < o.episodes; ++i) {
     const SoakEpisode e = RunEpisode(setup, o, i);
     ++report.episodes;
@@ -168,18 +221,11 @@ SoakReport RunSoak(const SoakOptions& o, const std::function<void(const SoakEpis
     report.with_fault += e.fault.empty() ? 0 : 1;
     ++report.reasons[e.reason.substr(0, e.reason.find(':'))];
     if (on_episode) on_episode(e);
-    // RSS after the first episode, every sample_every, and after the last.
-    if (i == 0 || (i + 1) % o.sample_every == 0 || i + 1 == o.episodes) {
-      report.rss.push_back({i + 1, ResidentKib(), HeapInUseKib()});
-    }
+    every.push_back({i + 1, ResidentKib(), HeapInUseKib()});
+    // Reported: after the first episode, every sample_every, and after the last.
+    if (i == 0 || (i + 1) % o.sample_every == 0 || i + 1 == o.episodes) report.rss.push_back(every.back());
   }
-  // Growth from the first sample at or after the warm-up to the last.
-  for (const RssSample& r : report.rss) {
-    if (r.episodes_done < o.warmup_episodes) continue;
-    report.rss_growth_after_warmup_kib = report.rss.back().rss_kib - r.rss_kib;
-    report.heap_growth_after_warmup_kib = report.rss.back().heap_in_use_kib - r.heap_in_use_kib;
-    break;
-  }
+  JudgeGrowth(o, every, &report);
   report.wall_s = Seconds(std::chrono::steady_clock::now() - started).count();
   return report;
 }

@@ -30,6 +30,7 @@ MinimizeResult NelderMead(const std::function<double(const std::vector<double>&)
     pts.push_back(clamp(x));
   }
   std::vector<double> vals;
+  vals.reserve(pts.size());
   for (const auto& p : pts) vals.push_back(eval(p));
   std::vector<std::size_t> order(n + 1);
   while (result.evaluations < options.max_evaluations) {

@@ -1,6 +1,7 @@
 #include "foresight/rt/control_cycle.hpp"
 
 #include <chrono>
+#include <cmath>
 
 namespace foresight::rt {
 namespace {
@@ -49,7 +50,7 @@ void ControlCycle::Cycle(const CycleTiming& timing) {
   hardware_.Write();
   if (profile_ != nullptr) Measure(timing, work_start_ns, SteadyNowNs(), rx_before);
   Publish(timing);
-  if (plant_ != nullptr) plant_->AdvanceTo(now_ns + static_cast<std::int64_t>(hardware_.cycle_period_s() * 1e9 + 0.5));
+  if (plant_ != nullptr) plant_->AdvanceTo(now_ns + std::llround(hardware_.cycle_period_s() * 1e9));
   // Held only once this cycle's work, the plant's included, is done: what the mission does
   // while held cannot race with it.
   if (hold_) lockstep_->Hold(true);

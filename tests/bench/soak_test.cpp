@@ -56,6 +56,9 @@ TEST(Soak, RunsEpisodesThroughTheControllerAndSamplesEachOne) {
   EXPECT_GT(r.rss[1].heap_in_use_kib, 0);
   EXPECT_EQ(r.rss_growth_after_warmup_kib, r.rss[1].rss_kib - r.rss[0].rss_kib);
   EXPECT_EQ(r.heap_growth_after_warmup_kib, r.rss[1].heap_in_use_kib - r.rss[0].heap_in_use_kib);
+  // One episode in each window (sample_every 1): the medians are those samples.
+  EXPECT_EQ(r.rss_median_growth_kib, r.rss_growth_after_warmup_kib);
+  EXPECT_EQ(r.heap_median_growth_kib, r.heap_growth_after_warmup_kib);
 }
 
 TEST(Soak, AMissingConfigurationIsAnErrorNamingIt) {

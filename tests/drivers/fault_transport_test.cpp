@@ -44,6 +44,7 @@ class FakeTransport final : public CanTransport {
 
 std::vector<std::uint32_t> Ids(const std::vector<CanFrame>& frames) {
   std::vector<std::uint32_t> ids;
+  ids.reserve(frames.size());
   for (const CanFrame& f : frames) ids.push_back(f.id);
   return ids;
 }

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <span>
 
@@ -56,10 +58,14 @@ inline double FootprintIou(const models::Footprint& a, const models::Footprint& 
       for (const models::Vec2& v : p.vertices()) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
     }
   }
+  constexpr double kStep_m = 0.0005;
+  const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / kStep_m));
+  const int ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / kStep_m));
   int in_a = 0, in_b = 0, both = 0;
-  for (double x = lo.x(); x < hi.x(); x += 0.0005) {
-    for (double y = lo.y(); y < hi.y(); y += 0.0005) {
-      const bool ia = a.Contains({x, y}), ib = b.Contains({x, y});
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j) {
+      const models::Vec2 p(lo.x() + kStep_m * i, lo.y() + kStep_m * j);
+      const bool ia = a.Contains(p), ib = b.Contains(p);
       in_a += ia, in_b += ib, both += ia && ib;
     }
   }

@@ -93,7 +93,7 @@ TEST(InstanceFitStage, RejectsABadMatchThreshold) {
   InstanceFitConfig c;
   c.match_min_iou = 1.5;
   try {
-    InstanceFitStage({}, c);
+    [[maybe_unused]] const InstanceFitStage stage({}, c);
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "perception config: fit.match_min_iou is 1.5, expected in (0, 1]");

@@ -23,7 +23,7 @@ constexpr std::uint64_t kTickNs = 10'000'000;  // the robot state's period
 
 // A fresh directory under the test's temporary folder.
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("foresight-mcap-" + name + "-" + std::to_string(getpid()));
+  fs::path dir = fs::temp_directory_path() / ("foresight-mcap-" + name + "-" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -103,18 +103,19 @@ std::vector<McapMessage> Before(const std::vector<McapMessage>& messages, std::u
 // `ticks` of 10 ms: the robot state every tick, a camera frame every 10th, a mission event every
 // 100th; metadata at the start and halfway. `after_ticks` runs once that many ticks were written.
 template <class AfterTicks>
-Written WriteRun(const fs::path& path, int ticks, McapWriterOptions options, int after, AfterTicks after_ticks) {
+Written WriteRun(const fs::path& path, int ticks, const McapWriterOptions& options, int after, AfterTicks after_ticks) {
   McapWriter w(path, options);
   Written run;
-  auto schema = [&](std::string name, std::string encoding, std::string text) {
+  auto schema = [&](const std::string& name, const std::string& encoding, const std::string& text) {
     run.schemas.push_back({w.AddSchema(name, encoding, McapBytes(text)), name, encoding, Of(text)});
     return run.schemas.back().id;
   };
-  auto channel = [&](std::string topic, std::string encoding, std::uint16_t schema_id, McapMap metadata) {
+  auto channel = [&](const std::string& topic, const std::string& encoding, std::uint16_t schema_id,
+                     const McapMap& metadata) {
     run.channels.push_back({w.AddChannel(topic, encoding, schema_id, metadata), schema_id, topic, encoding, metadata});
     return run.channels.back().id;
   };
-  auto metadata = [&](std::string name, McapMap entries) {
+  auto metadata = [&](const std::string& name, const McapMap& entries) {
     w.WriteMetadata(name, entries);
     run.metadata.push_back({name, entries});
   };
@@ -146,7 +147,7 @@ Written WriteRun(const fs::path& path, int ticks, McapWriterOptions options, int
   return run;
 }
 
-Written WriteRun(const fs::path& path, int ticks, McapWriterOptions options = {}) {
+Written WriteRun(const fs::path& path, int ticks, const McapWriterOptions& options = {}) {
   return WriteRun(path, ticks, options, -1, [](McapWriter&) {});
 }
 

@@ -35,8 +35,8 @@ ControllerConfig ControllerFor(const bench::EpisodeConfig& e) { return bench::Ep
 // One episode of the first simple scene through the controller, recorded.
 bench::RecordedRun RecordEpisode(const std::string& name, int trial) {
   const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
-  const bench::RecordedRun r = bench::RecordControllerEpisode(
-      scene, trial, Deterministic(0), std::nullopt, std::filesystem::temp_directory_path() / (name + ".mcap"));
+  bench::RecordedRun r = bench::RecordControllerEpisode(scene, trial, Deterministic(0), std::nullopt,
+                                                        std::filesystem::temp_directory_path() / (name + ".mcap"));
   EXPECT_EQ(r.can_entries_dropped, 0u);
   return r;
 }

@@ -31,12 +31,14 @@ const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(OnMalloc
 #else
 // glibc's own allocator under its internal names; these definitions in the executable take
 // precedence over libc's for every caller, shared libraries included.
+// NOLINTBEGIN(bugprone-reserved-identifier): these are glibc's names, declared to be called.
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
 void* __libc_realloc(void*, std::size_t);
 void* __libc_memalign(std::size_t, std::size_t);
 void __libc_free(void*);
+// NOLINTEND(bugprone-reserved-identifier)
 
 void* malloc(std::size_t size) {
   Count();

@@ -16,7 +16,7 @@ inline std::filesystem::path SourceConfigFile(const std::string& name) {
 
 // A fresh folder under the system's temporary folder, named after the test and the process.
 inline std::filesystem::path TempDir(const std::string& name) {
-  const std::filesystem::path dir =
+  std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("foresight-" + name + "-" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);

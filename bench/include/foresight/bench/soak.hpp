@@ -51,6 +51,11 @@ struct SoakReport {
   std::int64_t rss_growth_after_warmup_kib = 0;   // last sample minus the warm-up sample
   std::int64_t heap_growth_after_warmup_kib = 0;  // the same for the heap in use: growth here is
                                                   // memory held, growth of RSS alone is fragmentation
+  // Median of the per-episode samples over the last sample_every episodes minus the median over
+  // the first sample_every after the warm-up: single samples swing by megabytes as malloc gives
+  // memory back to the system and takes it again, the medians do not. This is what is judged.
+  std::int64_t rss_median_growth_kib = 0;
+  std::int64_t heap_median_growth_kib = 0;
   double wall_s = 0.0;
 };
 
@@ -62,7 +67,8 @@ std::string DrawSoakFault(std::uint64_t seed, int episode, double probability, b
 // Resident set size of this process (from /proc/self/statm), KiB.
 std::int64_t ResidentKib();
 
-// Bytes malloc has handed out and not had back, over all arenas (mallinfo2), KiB.
+// Bytes malloc has handed out and not had back, over all arenas (mallinfo2; under ASan or TSan
+// their allocator's count), KiB.
 std::int64_t HeapInUseKib();
 
 // Runs the episodes; `on_episode` sees each as it ends. Throws std::runtime_error when the

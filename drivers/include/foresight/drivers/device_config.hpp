@@ -6,6 +6,7 @@
 #include "foresight/drivers/canopen_codec.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <stdexcept>
@@ -68,7 +69,7 @@ struct BusConfig {
   std::uint8_t master_node_id = 0x7F;
   int master_heartbeat_ms = 20;
   int master_heartbeat_timeout_ms = 100;
-  std::int64_t CyclePeriodNs() const { return static_cast<std::int64_t>(1e9 / cycle_rate_hz + 0.5); }
+  std::int64_t CyclePeriodNs() const { return std::llround(1e9 / cycle_rate_hz); }
 };
 
 struct ArmConfig {

@@ -64,7 +64,7 @@ class FrameTap {
 class CameraObserver final : public Observer {
  public:
   // The source must outlive the observer. Starts the perception thread.
-  CameraObserver(perception::CameraSource& source, const CameraObserverConfig& config = {});
+  explicit CameraObserver(perception::CameraSource& source, const CameraObserverConfig& config = {});
   ~CameraObserver() override;  // stops and joins the perception thread
   CameraObserver(const CameraObserver&) = delete;
   CameraObserver& operator=(const CameraObserver&) = delete;

@@ -10,6 +10,7 @@
 // records apart between fields (the percentiles are always consistent with `count`).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <bit>
@@ -95,7 +96,7 @@ class LatencyHistogram {
     if (value_ns >= kOverflowNs) return kOverflowBucket;
     // value = 15625·q with q in [64, 640000): octave k = floor(log2 q) - 6, sub-bucket (q >> k) - 64.
     const auto q = static_cast<std::uint64_t>(value_ns / kSubBucketUnitNs);
-    const int k = static_cast<int>(std::bit_width(q)) - 7;
+    const int k = std::max(0, static_cast<int>(std::bit_width(q)) - 7);  // q >= 64 here: k >= 0
     return kLinearBuckets + static_cast<std::size_t>(k * kSubBuckets) +
            static_cast<std::size_t>((q >> k) - kSubBuckets);
   }

@@ -150,8 +150,8 @@ class ReferenceWorld {
 
   // Loads the scene, places objects one at a time (perturbed if asked) and settles each. Throws
   // std::invalid_argument when config.collision_margin_m is out of range.
-  ReferenceWorld(const Scenario& scenario, const WorldConfig& config = {},
-                 const std::optional<Perturbation>& perturbation = std::nullopt);
+  explicit ReferenceWorld(const Scenario& scenario, const WorldConfig& config = {},
+                          const std::optional<Perturbation>& perturbation = std::nullopt);
   ~ReferenceWorld();
   ReferenceWorld(const ReferenceWorld&) = delete;
   ReferenceWorld& operator=(const ReferenceWorld&) = delete;
