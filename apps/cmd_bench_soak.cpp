@@ -35,6 +35,7 @@ nlohmann::json ReportJson(const bench::SoakReport& r, const SoakCommand& c) {
           {"warmup_episodes", c.soak.warmup_episodes},
           {"iterations", c.soak.iterations},
           {"seed", c.soak.seed},
+          {"malloc_policy_refused", r.warnings},
           {"wall_s", r.wall_s}};
 }
 
@@ -54,6 +55,7 @@ void RunBenchSoak(SoakCommand& c) {
         e.wall_s, static_cast<long long>(bench::ResidentKib()), static_cast<long long>(bench::HeapInUseKib()));
     std::fflush(stdout);
   });
+  for (const std::string& w : r.warnings) std::printf("warning: %s: RSS is not the deployed allocator's\n", w.c_str());
   std::printf("soak: %d of %d episodes ran to their end (%d retrieved, %d with a fault) in %.0f s\n", r.episodes,
               c.soak.episodes, r.retrieved, r.with_fault, r.wall_s);
   for (const auto& [reason, n] : r.reasons) std::printf("  ended %-28s %d\n", reason.c_str(), n);

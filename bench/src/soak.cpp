@@ -5,6 +5,7 @@
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/models/push_params.hpp"
 #include "foresight/models/random.hpp"
+#include "foresight/rt/realtime.hpp"
 #include "foresight/rt/robot_config.hpp"
 #include "foresight/sim_hil/reference_world.hpp"
 #include "foresight/sim_hil/scene_generator.hpp"
@@ -31,7 +32,9 @@ extern "C" std::size_t __sanitizer_get_current_allocated_bytes();  // NOLINT(bug
 #include <cstddef>
 #include <cstdio>
 #include <fstream>
+#include <string>
 #include <thread>
+#include <vector>
 
 namespace foresight::bench {
 namespace {
@@ -211,8 +214,11 @@ void JudgeGrowth(const SoakOptions& o, const std::vector<RssSample>& every, Soak
 
 SoakReport RunSoak(const SoakOptions& o, const std::function<void(const SoakEpisode&)>& on_episode) {
   const SoakSetup setup = LoadSetup(o);
-  const auto started = std::chrono::steady_clock::now();
+  // The deployed controller's malloc policy (rt::LockProcessMemory applies it on the robot): the
+  // memory measured is the memory a long deployment would hold.
   SoakReport report;
+  report.warnings = rt::KeepFreedMemoryInProcess();
+  const auto started = std::chrono::steady_clock::now();
   std::vector<RssSample> every;  // one sample after each episode
   for (int i = 0; i < o.episodes; ++i) {
     const SoakEpisode e = RunEpisode(setup, o, i);

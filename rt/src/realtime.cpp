@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
+#include <utility>
 
 namespace foresight::rt {
 namespace {
@@ -48,10 +49,23 @@ RealtimeReport LockProcessMemory() {
                          "): memory is not locked and a page fault may delay a cycle; raise the memlock limit "
                          "(ulimit -l unlimited, or LimitMEMLOCK=infinity in the service)");
   }
-  // Keep freed memory in the process: no trimming and no mmap'ed blocks that return to the kernel.
-  mallopt(M_TRIM_THRESHOLD, -1);
-  mallopt(M_MMAP_MAX, 0);
+  for (std::string& w : KeepFreedMemoryInProcess()) r.warnings.push_back(std::move(w));
   return r;
+}
+
+std::vector<std::string> KeepFreedMemoryInProcess() {
+  struct Setting {
+    int param, value;
+    const char* what;
+  };
+  static constexpr Setting kSettings[] = {{M_TRIM_THRESHOLD, -1, "M_TRIM_THRESHOLD=-1 (no trimming)"},
+                                          {M_MMAP_MAX, 0, "M_MMAP_MAX=0 (no mmap'ed blocks)"},
+                                          {M_ARENA_MAX, 1, "M_ARENA_MAX=1 (one arena)"}};
+  std::vector<std::string> refused;
+  for (const Setting& s : kSettings) {
+    if (mallopt(s.param, s.value) != 1) refused.push_back(std::string("malloc refused ") + s.what);
+  }
+  return refused;
 }
 
 std::vector<int> PlannerCpus(int cycle_cpu, const std::vector<int>& allowed, int online) {

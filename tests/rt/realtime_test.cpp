@@ -1,6 +1,18 @@
 #include "foresight/rt/realtime.hpp"
 
 #include <gtest/gtest.h>
+#include <malloc.h>
+
+#include <cstdlib>
+
+// Under ASan or TSan malloc is the sanitizer's, which ignores mallopt.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define FORESIGHT_SANITIZER_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define FORESIGHT_SANITIZER_ALLOCATOR 1
+#endif
+#endif
 
 namespace foresight::rt {
 namespace {
@@ -16,6 +28,22 @@ TEST(PlannerCpus, OnTwoCpusOrAnUnpinnedCycleThePlannerIsLeftAlone) {
   EXPECT_TRUE(PlannerCpus(-1, {0, 1, 2, 3}, 4).empty());  // the cycle may run anywhere
   EXPECT_TRUE(PlannerCpus(1, {1}, 4).empty());            // nothing left beside the cycle's CPU
   EXPECT_TRUE(PlannerCpus(5, {0, 1, 2}, 3).empty());      // a cycle CPU this process may not use
+}
+
+TEST(KeepFreedMemoryInProcess, ABlockAboveMmapsThresholdComesFromTheHeapAndStaysThere) {
+#ifdef FORESIGHT_SANITIZER_ALLOCATOR
+  GTEST_SKIP() << "the sanitizer's allocator ignores mallopt";
+#else
+  ASSERT_TRUE(KeepFreedMemoryInProcess().empty());
+  const std::size_t mmapped_before = mallinfo2().hblkhd;
+  constexpr std::size_t kBlockBytes = 4u << 20;  // far above glibc's default mmap threshold (128 KiB)
+  void* block = std::malloc(kBlockBytes);
+  ASSERT_NE(block, nullptr);
+  EXPECT_EQ(mallinfo2().hblkhd, mmapped_before);  // not an mmap'ed block
+  const std::size_t heap_before_free = mallinfo2().arena;
+  std::free(block);
+  EXPECT_EQ(mallinfo2().arena, heap_before_free);  // not trimmed: the pages stay for reuse
+#endif
 }
 
 }  // namespace

@@ -52,11 +52,13 @@ struct SoakReport {
   std::int64_t heap_growth_after_warmup_kib = 0;  // the same for the heap in use: growth here is
                                                   // memory held, growth of RSS alone is fragmentation
   // Median of the per-episode samples over the last sample_every episodes minus the median over
-  // the first sample_every after the warm-up: single samples swing by megabytes as malloc gives
-  // memory back to the system and takes it again, the medians do not. This is what is judged.
+  // the first sample_every after the warm-up, under the deployed malloc policy
+  // (rt::KeepFreedMemoryInProcess): one sample taken as an episode's transient buffers are in use
+  // says less than a window's median. This is what is judged.
   std::int64_t rss_median_growth_kib = 0;
   std::int64_t heap_median_growth_kib = 0;
   double wall_s = 0.0;
+  std::vector<std::string> warnings;  // malloc settings of the deployed policy refused (ASan's allocator)
 };
 
 // The fault of one episode, drawn from the campaign's kinds (times on the controller's clock,

@@ -28,9 +28,16 @@ struct RealtimeReport {
 // Throws std::invalid_argument for a priority outside 0-99 or a cpu below -1.
 void ValidateRealtimeOptions(const RealtimeOptions& options);
 
-// Locks the process's memory and tunes malloc (no trimming, no mmap for large blocks), so that
-// pages touched once stay resident. Call once, before the real-time threads start.
+// Locks the process's memory and applies KeepFreedMemoryInProcess, so that pages touched once
+// stay resident. Call once, before the real-time threads start.
 RealtimeReport LockProcessMemory();
+
+// The deployed controller's malloc policy, with or without locked memory: freed memory is kept
+// for reuse (no trimming, no mmap'ed blocks that go back to the kernel) and every thread shares
+// one arena, so that resident memory is the high-water mark of the heap and stops growing once
+// the first episodes have reached it. One arena costs nothing on the hot paths, which allocate
+// nothing after warm-up. Returns a warning for each setting malloc refused (none with glibc).
+std::vector<std::string> KeepFreedMemoryInProcess();
 
 // Applies the scheduling, affinity and stack prefault to the calling thread.
 RealtimeReport ApplyToThisThread(const RealtimeOptions& options);
