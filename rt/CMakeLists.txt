@@ -6,6 +6,8 @@
 # tool that only reads or writes run logs needs nothing else of the controller.
 add_library(foresight_mcap src/mcap_reader.cpp src/mcap_writer.cpp)
 add_library(foresight::mcap ALIAS foresight_mcap)
+# On its own in a unity build, as anytime_mcts's planner.cpp (types of its anonymous namespace).
+set_source_files_properties(src/mcap_writer.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(foresight_mcap PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_compile_definitions(foresight_mcap PRIVATE FORESIGHT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(foresight_mcap PRIVATE $<BUILD_INTERFACE:foresight::compile_options> ZLIB::ZLIB)

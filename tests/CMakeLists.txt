@@ -5,6 +5,14 @@ target_include_directories(foresight_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(foresight_test_support PRIVATE foresight::compile_options)
 # The source tree's config/ (test_files.hpp SourceConfigFile): tests never read an installed copy.
 target_compile_definitions(foresight_test_support PUBLIC FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+# One precompiled header for every test (foresight_add_test reuses it): gtest, Eigen and OpenCV's
+# core are parsed once instead of in each test's translation unit. Every test sees their include
+# directories through test_support, so a compiler that cannot use the PCH reads the headers.
+target_link_libraries(foresight_test_support PUBLIC GTest::gtest Eigen3::Eigen opencv_core)
+add_library(foresight_test_pch STATIC support/test_pch.cpp)
+target_link_libraries(foresight_test_pch PRIVATE foresight::test_support foresight::compile_options)
+target_precompile_headers(foresight_test_pch PRIVATE <gtest/gtest.h> <Eigen/Core> <opencv2/core.hpp> <algorithm>
+                          <cstdint> <filesystem> <map> <memory> <optional> <string> <vector>)
 
 foresight_add_test(NAME models_geometry_test SOURCES models/geometry_test.cpp LIBS foresight::models)
 foresight_add_test(NAME models_shapes_test SOURCES models/shapes_test.cpp LIBS foresight::models)
@@ -55,8 +63,10 @@ foresight_add_test(NAME bench_retrieval_test SOURCES bench/retrieval_test.cpp LI
 foresight_add_test(NAME rt_bench_test SOURCES bench/rt_bench_test.cpp LIBS foresight::bench)
 # Episodes through the controller against the simulated robot (lockstep; threads: cycle + mission).
 foresight_add_test(NAME bench_sim_robot_test SOURCES bench/sim_robot_test.cpp LIBS foresight::bench LABELS threaded)
-# Record and replay of an episode through the controller (rt/run_recorder.hpp, rt/run_replay.hpp).
-foresight_add_test(NAME rt_run_replay_test SOURCES rt/run_replay_test.cpp LIBS foresight::bench LABELS threaded)
+# Record and replay of an episode through the controller (rt/run_recorder.hpp, rt/run_replay.hpp);
+# one process, so that the replay tests share one recorded episode.
+foresight_add_test(NAME rt_run_replay_test SOURCES rt/run_replay_test.cpp LIBS foresight::bench LABELS threaded
+                   ONE_PROCESS)
 # rt: clocks, wait-free buffers, the cycle thread (virtual time).
 foreach(_t clock triple_buffer spsc_queue cycle_thread)
   foresight_add_test(NAME rt_${_t}_test SOURCES rt/${_t}_test.cpp LIBS foresight::rt LABELS threaded)
@@ -113,7 +123,8 @@ add_test(NAME hil_controller_killed
 set_tests_properties(hil_controller_killed PROPERTIES LABELS hil TIMEOUT 300)
 add_test(NAME hil_fault_matrix
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil/fault_matrix.sh $<TARGET_FILE:foresight> 21200 ${CMAKE_CURRENT_BINARY_DIR}/hil-faults)
-set_tests_properties(hil_fault_matrix PROPERTIES LABELS hil TIMEOUT 1200)
+# COST: started first, beside kernel_boot (the two longest tests; see tests/kernel/CMakeLists.txt).
+set_tests_properties(hil_fault_matrix PROPERTIES LABELS hil TIMEOUT 1200 COST 500)
 # foresight run as a Type=notify service: READY, the watchdog, the hold for the operator's go.
 add_test(NAME hil_service_notify
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/service_notify.py $<TARGET_FILE:foresight> ${PROJECT_SOURCE_DIR}/config/sim.yaml

@@ -13,8 +13,6 @@
 namespace foresight::bench {
 namespace {
 
-constexpr double kDeg = models::kPi / 180.0;
-
 double Huber(double x) { return std::abs(x) <= 1.0 ? 0.5 * x * x : std::abs(x) - 0.5; }
 
 sim_hil::Scenario SingleObject(models::ShapeClass shape, double yaw) {
@@ -89,7 +87,7 @@ double DatasetLoss(const std::vector<PushSample>& samples, const models::PushPar
       const bool bullet_moved = ObjectStats(s, i).moved_fraction > 0.5;
       if (!bullet_moved && !(out.moved_mask & (1u << i))) continue;
       const ObjectError e = PredictionError(s, predicted, i);
-      loss += Huber(e.pos_m / 0.002) + Huber(e.rot_rad / (2.0 * kDeg));
+      loss += Huber(e.pos_m / 0.002) + Huber(e.rot_rad / (2.0 * models::kRadPerDeg));
     }
   }
   return loss / static_cast<double>(std::max<std::size_t>(samples.size(), 1));

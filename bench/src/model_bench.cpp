@@ -24,7 +24,6 @@
 namespace foresight::bench {
 namespace {
 
-constexpr double kDeg = models::kPi / 180.0;
 using Clock = std::chrono::steady_clock;
 
 struct State {
@@ -136,9 +135,9 @@ nlohmann::json RunModelBench(const ModelBenchOptions& opt) {
         const ObjectError e = PredictionError(sample, predicted, i);
         const EnsembleStats s = ObjectStats(sample, i);
         (chain ? part.pos_chain : part.pos_single).push_back(1000.0 * e.pos_m);
-        (chain ? part.rot_chain : part.rot_single).push_back(e.rot_rad / kDeg);
+        (chain ? part.rot_chain : part.rot_single).push_back(e.rot_rad / models::kRadPerDeg);
         part.z_pos.push_back(e.pos_m / std::max(s.spread_pos_m, 0.0005));
-        part.z_rot.push_back(e.rot_rad / std::max(s.spread_rot_rad, 0.5 * kDeg));
+        part.z_rot.push_back(e.rot_rad / std::max(s.spread_rot_rad, 0.5 * models::kRadPerDeg));
       }
     }
     const std::lock_guard<std::mutex> lock(print_mutex);

@@ -21,7 +21,6 @@ namespace foresight::bench {
 namespace {
 
 using models::Vec2;
-constexpr double kDeg = models::kPi / 180.0;
 
 // Area centroid of a footprint (parts do not overlap).
 Vec2 Centroid(const models::Footprint& f) {
@@ -45,13 +44,14 @@ double AlignmentYawError(const models::Footprint& est_W, const models::Footprint
   };
   std::array<double, 360> iou{};
   double best = 0.0;
-  for (int k = 0; k < 360; ++k) best = std::max(best, iou[static_cast<std::size_t>(k)] = iou_at((k - 180) * kDeg));
+  for (int k = 0; k < 360; ++k)
+    best = std::max(best, iou[static_cast<std::size_t>(k)] = iou_at((k - 180) * models::kRadPerDeg));
   double error = 180.0;
   for (int k = 0; k < 360; ++k) {
     if (iou[static_cast<std::size_t>(k)] < best - 0.01) continue;
     double refined = k - 180.0, refined_iou = iou[static_cast<std::size_t>(k)];
     for (double d = -1.0; d <= 1.0; d += 0.1) {
-      const double v = iou_at((k - 180.0 + d) * kDeg);
+      const double v = iou_at((k - 180.0 + d) * models::kRadPerDeg);
       if (v > refined_iou) refined_iou = v, refined = k - 180.0 + d;
     }
     error = std::min(error, std::abs(refined));
@@ -128,7 +128,7 @@ int Score(const perception::Observation& obs, const models::PlanarWorld& truth, 
     } else if (em.shape_class == gm.shape_class && IsLibraryFootprint(gm)) {
       tally->rot_deg.push_back(models::SymmetricAngleDistance(obs.world.state.pose(i).yaw_rad,
                                                               truth.state.pose(j).yaw_rad, gm.symmetry_order) /
-                               kDeg);
+                               models::kRadPerDeg);
     } else {
       tally->rot_deg.push_back(
           AlignmentYawError(est_W[static_cast<std::size_t>(i)], gt_W[static_cast<std::size_t>(j)]));

@@ -11,8 +11,6 @@
 namespace foresight::bench {
 namespace {
 
-constexpr double kDeg = models::kPi / 180.0;
-
 // A push aimed at the target's centre from `direction`, its start backed off in 5 mm steps
 // until the closed gripper can descend without touching anything.
 std::optional<models::Push> AimedPush(const sim_hil::ReferenceWorld& world, double direction_rad, double length_m) {
@@ -38,7 +36,7 @@ nlohmann::json RunSimBench(const SimBenchOptions& opt) {
     ++scenes;
     int scene_pushes = 0;
     for (int k = 0; k < opt.pushes_per_scene; ++k) {
-      const double dir = (360.0 * k / opt.pushes_per_scene + 45.0 * (scenes % 2)) * kDeg;
+      const double dir = (360.0 * k / opt.pushes_per_scene + 45.0 * (scenes % 2)) * models::kRadPerDeg;
       world.Restore(start);
       const std::optional<models::Push> cmd = AimedPush(world, dir, opt.push_length_m);
       if (!cmd) continue;
@@ -53,7 +51,7 @@ nlohmann::json RunSimBench(const SimBenchOptions& opt) {
       for (int r = 0; r < opt.ensemble_runs; ++r) {
         world.Restore(start);
         world.PerturbPoses({static_cast<std::uint64_t>(1000 * scenes + 10 * k + r), opt.perturb_position_m,
-                            opt.perturb_yaw_deg * kDeg});
+                            opt.perturb_yaw_deg * models::kRadPerDeg});
         const auto t1 = std::chrono::steady_clock::now();
         finals.push_back(world.Push(*cmd).final_poses);
         push_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
@@ -78,7 +76,7 @@ nlohmann::json RunSimBench(const SimBenchOptions& opt) {
           rot += std::abs(dyaw(f[static_cast<std::size_t>(obj)]) - mean_dyaw);
         }
         spread_pos_mm.push_back(1000.0 * pos / static_cast<double>(finals.size()));
-        spread_rot_deg.push_back(rot / static_cast<double>(finals.size()) / kDeg);
+        spread_rot_deg.push_back(rot / static_cast<double>(finals.size()) / models::kRadPerDeg);
       }
     }
     if (opt.verbose) {

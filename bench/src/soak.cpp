@@ -10,14 +10,7 @@
 #include "foresight/sim_hil/reference_world.hpp"
 #include "foresight/sim_hil/scene_generator.hpp"
 
-// Under ASan or TSan malloc is the sanitizer's (mallinfo2 says 0): ask it instead.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define FORESIGHT_SANITIZER_ALLOCATOR 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define FORESIGHT_SANITIZER_ALLOCATOR 1
-#endif
-#endif
+// Under ASan or TSan mallinfo2 says 0 (rt/realtime.hpp): ask the sanitizer's allocator instead.
 #ifdef FORESIGHT_SANITIZER_ALLOCATOR
 // The sanitizers' public allocator interface (<sanitizer/allocator_interface.h>, which GCC's
 // packages do not ship); libasan and libtsan export it.

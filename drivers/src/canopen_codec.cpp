@@ -5,23 +5,25 @@
 namespace foresight::drivers {
 namespace {
 
+// The byte index `at + i` of a frame's data, as an index (the sum taken in size_t).
+constexpr std::size_t At(int at, int i) { return static_cast<std::size_t>(at) + static_cast<std::size_t>(i); }
+
 void PutU16(CanFrame& f, int at, std::uint16_t v) {
-  f.data[static_cast<std::size_t>(at)] = static_cast<std::uint8_t>(v & 0xFF);
-  f.data[static_cast<std::size_t>(at + 1)] = static_cast<std::uint8_t>(v >> 8);
+  f.data[At(at, 0)] = static_cast<std::uint8_t>(v & 0xFF);
+  f.data[At(at, 1)] = static_cast<std::uint8_t>(v >> 8);
 }
 
 std::uint16_t GetU16(const CanFrame& f, int at) {
-  return static_cast<std::uint16_t>(f.data[static_cast<std::size_t>(at)] |
-                                    (f.data[static_cast<std::size_t>(at + 1)] << 8));
+  return static_cast<std::uint16_t>(f.data[At(at, 0)] | (f.data[At(at, 1)] << 8));
 }
 
 void PutU32(CanFrame& f, int at, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) f.data[static_cast<std::size_t>(at + i)] = static_cast<std::uint8_t>(v >> (8 * i));
+  for (int i = 0; i < 4; ++i) f.data[At(at, i)] = static_cast<std::uint8_t>(v >> (8 * i));
 }
 
 std::uint32_t GetU32(const CanFrame& f, int at) {
   std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(f.data[static_cast<std::size_t>(at + i)]) << (8 * i);
+  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(f.data[At(at, i)]) << (8 * i);
   return v;
 }
 
@@ -393,8 +395,7 @@ CanFrame PackPdo(const PdoMapping& mapping, const DriveProcessData& data) {
     const PdoObject object = mapping.entries[static_cast<std::size_t>(i)];
     const auto raw = static_cast<std::uint64_t>(ReadObject(data, object));
     const int bytes = GetPdoObjectInfo(object).bits / 8;
-    for (int b = 0; b < bytes; ++b)
-      f.data[static_cast<std::size_t>(at + b)] = static_cast<std::uint8_t>(raw >> (8 * b));
+    for (int b = 0; b < bytes; ++b) f.data[At(at, b)] = static_cast<std::uint8_t>(raw >> (8 * b));
     at += bytes;
   }
   f.dlc = static_cast<std::uint8_t>(at);
@@ -408,8 +409,7 @@ bool UnpackPdo(const PdoMapping& mapping, const CanFrame& frame, DriveProcessDat
     const PdoObject object = mapping.entries[static_cast<std::size_t>(i)];
     const int bytes = GetPdoObjectInfo(object).bits / 8;
     std::uint32_t raw = 0;
-    for (int b = 0; b < bytes; ++b)
-      raw |= static_cast<std::uint32_t>(frame.data[static_cast<std::size_t>(at + b)]) << (8 * b);
+    for (int b = 0; b < bytes; ++b) raw |= static_cast<std::uint32_t>(frame.data[At(at, b)]) << (8 * b);
     WriteObject(data, object, raw);
     at += bytes;
   }

@@ -139,9 +139,7 @@ std::uint16_t Cia402Drive::Update(std::uint16_t sw) {
       case Cia402State::kSwitchedOn:
       case Cia402State::kOperationEnabled:
         return controlword::kEnableOperation;
-      case Cia402State::kQuickStopActive:
-        return controlword::kDisableVoltage;
-      default:
+      default:  // quick stop active, fault states: leave them through switch on disabled
         return controlword::kDisableVoltage;
     }
   }

@@ -36,9 +36,7 @@ Pose2 Pose2::Compose(const Pose2& X_BC) const {
   return {p.x(), p.y(), WrapAngle(yaw_rad + X_BC.yaw_rad)};
 }
 
-namespace {
-double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-}  // namespace
+namespace {}  // namespace
 
 ConvexPolygon ConvexPolygon::FromVertices(std::span<const Vec2> vertices_ccw) {
   assert(vertices_ccw.size() <= static_cast<std::size_t>(kMaxPolygonVertices));

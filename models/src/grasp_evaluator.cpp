@@ -8,8 +8,6 @@
 namespace foresight::models {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 // Extent of a footprint along unit axis u, relative to point o.
 void Extent(const Footprint& f_W, const Vec2& o, const Vec2& u, double* lo, double* hi) {
   *lo = kInf, *hi = -kInf;

@@ -10,13 +10,11 @@
 namespace foresight::models {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMaxSceneVertices = 2048;
 constexpr int kMaxParts = kMaxObjects * kMaxFootprintParts;
 constexpr int kMaxContacts = 160;
 constexpr int kPusher = -1;
 
-double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 Vec2 Perp(const Vec2& v) { return {-v.y(), v.x()}; }
 
 // A convex polygon as a view on vertices (counter-clockwise), the outward unit normals of its

@@ -10,13 +10,12 @@
 namespace foresight::perception {
 namespace {
 
+using models::Cross;
 using models::Vec2;
 
 constexpr double kFieldResolution_m = 0.001;
 constexpr int kCoarseIterations = 4;  // Gauss-Newton iterations every start gets
 constexpr double kFieldMargin_m = 0.012;
-
-double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
 double SegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b) {
   const Vec2 ab = b - a;

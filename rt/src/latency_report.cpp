@@ -59,9 +59,9 @@ std::string LatencyJsonText(const LatencyReport& report) {
 }
 
 // Strict reading with errors "FILE: KEY: problem".
-class Reader {
+class LatencyJsonReader {
  public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
+  explicit LatencyJsonReader(std::string file) : file_(std::move(file)) {}
 
   [[noreturn]] void Fail(const std::string& key, const std::string& problem) const {
     throw std::runtime_error(file_ + ": " + key + ": " + problem);
@@ -103,7 +103,7 @@ class Reader {
   std::string file_;
 };
 
-LatencyEntry ReadEntry(const Reader& r, const json& j, const std::string& where) {
+LatencyEntry ReadEntry(const LatencyJsonReader& r, const json& j, const std::string& where) {
   r.Keys(j, where,
          {"name", "description", "unit", "count", "min_us", "mean_us", "p50_us", "p90_us", "p99_us", "p999_us",
           "p9999_us", "max_us", "budget_us", "misses", "longest_miss_run", "buckets"});
@@ -195,7 +195,7 @@ LatencyReport ReadLatencyJson(const std::filesystem::path& path) {
     throw std::runtime_error(file + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
   }
   // The document, key by key.
-  const Reader r(file);
+  const LatencyJsonReader r(file);
   if (!j.is_object()) r.Fail("(top level)", "expected an object");
   r.Keys(j, "(top level)", {"version", "entries"});
   const json& version = r.Field(j, "", "version");

@@ -54,7 +54,7 @@ void ReadPlanner(const Reader& r, const YAML::Node& n, RobotConfig* c) {
   r.CheckKeys(n, "planner", {"kind", "budget_ms", "threads", "grasp_threshold"});
   const YAML::Node kind = r.Required(n, "planner", "kind");
   if (!kind.IsScalar()) r.Fail(kind, "planner.kind", "expected mcts, greedy, grasp-only or vft150");
-  const std::string k = kind.Scalar();
+  const std::string& k = kind.Scalar();
   if (k != "mcts" && k != "greedy" && k != "grasp-only" && k != "vft150") {
     r.Fail(kind, "planner.kind", "expected mcts, greedy, grasp-only or vft150, got '" + k + "'");
   }
@@ -102,7 +102,7 @@ RobotConfig ParseRobotConfig(std::string_view yaml_text, std::string_view source
   auto path_of = [&](const char* key) {
     const YAML::Node v = r.Required(root, top, key);
     if (!v.IsScalar() || v.Scalar().empty()) r.Fail(v, key, "expected a file name");
-    const std::filesystem::path file = base_dir / v.Scalar();
+    std::filesystem::path file = base_dir / v.Scalar();
     std::error_code error;  // a name the file system refuses (too long) is no such file either
     if (!std::filesystem::is_regular_file(file, error)) r.Fail(v, key, "no such file: " + file.string());
     return file;

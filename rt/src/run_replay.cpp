@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <thread>
@@ -171,13 +172,13 @@ anytime_mcts::Plan ReplayRig::Plan(const models::PlanarWorld& world, const anyti
                              " recorded)");
   }
   const DecisionRecord& d = log_.decisions[next_decision_++];
-  decision_clock_ns_ += static_cast<std::int64_t>(d.decision_ms * 1e6 + 0.5);
+  decision_clock_ns_ += std::llround(d.decision_ms * 1e6);
   // Against the clock the search cannot be repeated; with an iteration budget it is, exactly.
   if (replanner_ == nullptr || budget.time_ms) return d.plan;
   anytime_mcts::Budget again = budget;
   again.clock = nullptr;
   again.thread_iterations = d.plan.stats.per_thread_iterations;  // where each recorded thread stopped
-  const anytime_mcts::Plan plan = replanner_->Plan(world, again);
+  anytime_mcts::Plan plan = replanner_->Plan(world, again);
   ++plans_checked_;
   const std::string want = PlanJson(d.plan).dump(), got = PlanJson(plan).dump();
   if (want != got) Diverge(now_ns, kTopicDecisions, want, got);

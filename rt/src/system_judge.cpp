@@ -95,7 +95,7 @@ CheckRow Isolation(const SystemFacts& f, const RealtimeOptions& rt) {
   return {"CPU isolation", found, Verdict::kOk, ""};
 }
 
-CheckRow Clock(const SystemFacts& f) {
+CheckRow ClockSource(const SystemFacts& f) {
   const std::string found =
       f.clocksource.empty() ? "unknown" : f.clocksource + " (available: " + f.available_clocksources + ")";
   // Clock sources read in user space through the vDSO (no system call per read).
@@ -142,7 +142,7 @@ const char* VerdictName(CheckRow::Verdict v) {
 
 std::vector<CheckRow> JudgeSystem(const SystemFacts& f, const RealtimeOptions& rt, const std::string& can_interface) {
   std::vector<CheckRow> rows = {Fifo(f, rt),    Throttling(f), GroupSched(f),    Preemption(f),
-                                Memlock(f, rt), Cpus(f, rt),   Isolation(f, rt), Clock(f)};
+                                Memlock(f, rt), Cpus(f, rt),   Isolation(f, rt), ClockSource(f)};
   if (!can_interface.empty()) rows.push_back(Can(f, can_interface));
   return rows;
 }

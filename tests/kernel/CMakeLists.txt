@@ -22,8 +22,10 @@ add_test(NAME kernel_boot
                  $<TARGET_FILE:drivers_socketcan_transport_test> $<TARGET_FILE:foresight_can_probe>
                  ${PROJECT_SOURCE_DIR}/config/drives.yaml ${_work}/export.log
                  $<TARGET_FILE:foresight> ${CMAKE_CURRENT_SOURCE_DIR}/sim_tcg.yaml ${_hil_scene})
+# The longest test with hil_fault_matrix: COST starts it first (a fresh clone has no timings), so
+# that the shorter tests fill the other job around it; the guest's one CPU is one host thread.
 set_tests_properties(kernel_boot PROPERTIES LABELS kernel FIXTURES_SETUP kernel_run FIXTURES_REQUIRED kernel_export
-                     TIMEOUT 600 RUN_SERIAL TRUE)
+                     TIMEOUT 600 COST 400)
 foreach(_name socketcan_backend canopen_two_process can_utils_see_our_frame our_receiver_sees_cansend
               master_ignores_unknown_and_bad_length canplayer_plays_our_export)
   add_test(NAME kernel_${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_kernel_tests.sh check ${_work} ${_name})

@@ -11,7 +11,6 @@ namespace foresight::perception {
 namespace {
 
 using models::ShapeClass;
-constexpr double kDeg = models::kPi / 180.0;
 
 // Perceives one frame and returns the fit of its largest instance.
 InstanceEstimate FitLargest(const std::vector<sim_hil::RenderBody>& bodies, bool noise, std::uint64_t seed = 1) {
@@ -31,7 +30,8 @@ TEST(InstanceFitStage, RecoversEachPublishedBlockAtItsPose) {
     EXPECT_EQ(est.shape_class, def.shape_class) << def.name;
     EXPECT_NEAR(est.X_WO.x_m, x, 0.002) << def.name;
     EXPECT_NEAR(est.X_WO.y_m, y, 0.002) << def.name;
-    EXPECT_LT(models::SymmetricAngleDistance(est.X_WO.yaw_rad, yaw, def.symmetry_order), 2.0 * kDeg) << def.name;
+    EXPECT_LT(models::SymmetricAngleDistance(est.X_WO.yaw_rad, yaw, def.symmetry_order), 2.0 * models::kRadPerDeg)
+        << def.name;
     EXPECT_NEAR(est.height_m, def.height_m, 0.003) << def.name;
     EXPECT_GT(est.match_iou, 0.85) << def.name;
     EXPECT_FALSE(est.truncated) << def.name;
@@ -41,13 +41,13 @@ TEST(InstanceFitStage, RecoversEachPublishedBlockAtItsPose) {
 TEST(InstanceFitStage, RecoversARotatedRectanglesYawModuloItsSymmetry) {
   // 100 deg and -80 deg are the same rectangle; the estimate is reduced to (-90, 90] deg.
   const InstanceEstimate est =
-      FitLargest({test::Block(ShapeClass::kRect, 0.55, -0.05, 100.0 * kDeg, test::kOrange)}, true);
+      FitLargest({test::Block(ShapeClass::kRect, 0.55, -0.05, 100.0 * models::kRadPerDeg, test::kOrange)}, true);
   ASSERT_EQ(est.shape_class, ShapeClass::kRect);
-  EXPECT_NEAR(est.X_WO.yaw_rad, -80.0 * kDeg, 1.5 * kDeg);
+  EXPECT_NEAR(est.X_WO.yaw_rad, -80.0 * models::kRadPerDeg, 1.5 * models::kRadPerDeg);
   // A triangle has no symmetry: its yaw is recovered over the full circle.
   const InstanceEstimate tri = FitLargest({test::Block(ShapeClass::kTriangle, 0.55, -0.05, -2.5, test::kOrange)}, true);
   ASSERT_EQ(tri.shape_class, ShapeClass::kTriangle);
-  EXPECT_LT(std::abs(models::WrapAngle(tri.X_WO.yaw_rad + 2.5)), 2.0 * kDeg);
+  EXPECT_LT(std::abs(models::WrapAngle(tri.X_WO.yaw_rad + 2.5)), 2.0 * models::kRadPerDeg);
 }
 
 TEST(InstanceFitStage, AnUnknownPolygonKeepsAnOutlineCloseToItsOwn) {

@@ -98,7 +98,7 @@ MissionResult RunMission(Rig& rig, Observer& observer, anytime_mcts::PushPlanner
   clock.Hold(true);  // the protocol: time starts when the mission has sent its first command
   CycleThread thread(clock, cc);
   thread.Start(rig.cycle);
-  const MissionResult r = mission.Run();
+  MissionResult r = mission.Run();
   clock.Hold(false);
   thread.Stop();
   return r;

@@ -5,15 +5,6 @@
 
 #include <cstdlib>
 
-// Under ASan or TSan malloc is the sanitizer's, which ignores mallopt.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define FORESIGHT_SANITIZER_ALLOCATOR 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define FORESIGHT_SANITIZER_ALLOCATOR 1
-#endif
-#endif
-
 namespace foresight::rt {
 namespace {
 

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace foresight::rt {
@@ -32,18 +33,31 @@ bench::EpisodeConfig Deterministic(std::uint64_t) {
 
 ControllerConfig ControllerFor(const bench::EpisodeConfig& e) { return bench::EpisodeControllerConfig(e); }
 
-// One episode of the first simple scene through the controller, recorded.
-bench::RecordedRun RecordEpisode(const std::string& name, int trial) {
-  const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
-  bench::RecordedRun r = bench::RecordControllerEpisode(scene, trial, Deterministic(0), std::nullopt,
-                                                        std::filesystem::temp_directory_path() / (name + ".mcap"));
-  EXPECT_EQ(r.can_entries_dropped, 0u);
-  return r;
-}
+// One episode of the first simple scene through the controller, recorded once for the tests of
+// this process (the binary runs as one ctest test) and removed when they have run.
+class RecordedEpisode : public ::testing::Test {
+ protected:
+  static const bench::RecordedRun& Recorded() {
+    if (!run_) {
+      const sim_hil::Scenario scene = sim_hil::LoadScenario(sim_hil::SuiteFiles("vft-simple")[0]);
+      run_ = bench::RecordControllerEpisode(scene, 0, Deterministic(0), std::nullopt,
+                                            std::filesystem::temp_directory_path() / "foresight-replay-test.mcap");
+    }
+    return *run_;
+  }
+  static void TearDownTestSuite() {
+    if (run_) std::filesystem::remove(run_->path);
+    run_.reset();
+  }
 
-TEST(RunReplay, ARecordedEpisodeReplaysBitIdentically) {
-  const bench::RecordedRun rec = RecordEpisode("foresight-replay-test-a", 0);
+ private:
+  static inline std::optional<bench::RecordedRun> run_;
+};
+
+TEST_F(RecordedEpisode, ReplaysBitIdentically) {
+  const bench::RecordedRun& rec = Recorded();
   ASSERT_TRUE(rec.mission.success) << rec.mission.reason;
+  EXPECT_EQ(rec.can_entries_dropped, 0u);
   const RunLog log = ReadRunLog(rec.path);
   EXPECT_FALSE(log.damage);
   EXPECT_GT(log.sent.size(), 1000u);
@@ -57,12 +71,10 @@ TEST(RunReplay, ARecordedEpisodeReplaysBitIdentically) {
                                               : r.stopped + r.unused);
   EXPECT_EQ(r.frames_checked, log.sent.size());
   EXPECT_EQ(r.plans_checked, log.decisions.size());
-  std::filesystem::remove(rec.path);
 }
 
-TEST(RunReplay, AnotherPlannerOrAChangedFrameIsReportedAtItsFirstDifference) {
-  const bench::RecordedRun rec = RecordEpisode("foresight-replay-test-b", 0);
-  RunLog log = ReadRunLog(rec.path);
+TEST_F(RecordedEpisode, AnotherPlannerOrAChangedFrameIsReportedAtItsFirstDifference) {
+  RunLog log = ReadRunLog(Recorded().path);
   const bench::EpisodeConfig e = Deterministic(0);
   // A planner of another seed: its first plan is not the recorded one.
   const auto other = bench::MakeEpisodePlanner(e, 5);
@@ -79,12 +91,10 @@ TEST(RunReplay, AnotherPlannerOrAChangedFrameIsReportedAtItsFirstDifference) {
   EXPECT_EQ(r.divergence->channel, kTopicCanTx);
   EXPECT_EQ(r.divergence->t_ns, log.sent[k].t_ns);
   EXPECT_NE(r.divergence->expected, r.divergence->actual);
-  std::filesystem::remove(rec.path);
 }
 
-TEST(RunReplay, ALogCutShortOrDamagedReplaysWhatPrecedesTheDamage) {
-  const bench::RecordedRun rec = RecordEpisode("foresight-replay-test-c", 0);
-  std::ifstream in(rec.path, std::ios::binary);
+TEST_F(RecordedEpisode, ALogCutShortOrDamagedReplaysWhatPrecedesTheDamage) {
+  std::ifstream in(Recorded().path, std::ios::binary);
   std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   in.close();
   // Cut in the middle: the log of a run whose machine lost power.
@@ -103,7 +113,6 @@ TEST(RunReplay, ALogCutShortOrDamagedReplaysWhatPrecedesTheDamage) {
   EXPECT_TRUE(r.damaged_log);
   EXPECT_EQ(r.frames_checked, log.sent.size());
   std::filesystem::remove(cut);
-  std::filesystem::remove(rec.path);
 }
 
 TEST(ControllerProfile, SeesEachDecisionEachMotionAndTheMissionsPhases) {

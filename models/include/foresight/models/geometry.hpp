@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <span>
 
@@ -16,6 +17,11 @@ namespace foresight::models {
 using Vec2 = Eigen::Vector2d;
 
 inline constexpr double kPi = std::numbers::pi;
+inline constexpr double kRadPerDeg = kPi / 180.0;
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// z of the 3-D cross product of two planar vectors: > 0 when b turns left of a.
+inline double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
 // Wraps an angle to (-pi, pi].
 double WrapAngle(double angle_rad);
