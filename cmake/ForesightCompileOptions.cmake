@@ -12,6 +12,11 @@ endif()
 if(FORESIGHT_SANITIZE)
   add_compile_options(-fsanitize=${FORESIGHT_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${FORESIGHT_SANITIZE})
+  # malloc is the sanitizer's (ASan's and TSan's ignore mallopt and count memory themselves);
+  # one definition for GCC and clang, which name their sanitizer macros differently.
+  if(FORESIGHT_SANITIZE MATCHES "address|thread")
+    add_compile_definitions(FORESIGHT_SANITIZER_ALLOCATOR=1)
+  endif()
 endif()
 # libFuzzer targets (tests/fuzz): clang only; every target gets coverage instrumentation for the
 # fuzzer, the fuzz executables link libFuzzer itself (-fsanitize=fuzzer, tests/fuzz/CMakeLists.txt).

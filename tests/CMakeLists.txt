@@ -7,8 +7,10 @@ target_link_libraries(foresight_test_support PRIVATE foresight::compile_options)
 target_compile_definitions(foresight_test_support PUBLIC FORESIGHT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 # One precompiled header for every test (foresight_add_test reuses it): gtest, Eigen and OpenCV's
 # core are parsed once instead of in each test's translation unit. Every test sees their include
-# directories through test_support, so a compiler that cannot use the PCH reads the headers.
-target_link_libraries(foresight_test_support PUBLIC GTest::gtest Eigen3::Eigen opencv_core)
+# directories through test_support, so a compiler that cannot use the PCH reads the headers
+# (OpenCV's only: a test that does not use OpenCV does not link or load it).
+target_link_libraries(foresight_test_support PUBLIC GTest::gtest Eigen3::Eigen)
+target_include_directories(foresight_test_support SYSTEM PUBLIC $<TARGET_PROPERTY:opencv_core,INTERFACE_INCLUDE_DIRECTORIES>)
 add_library(foresight_test_pch STATIC support/test_pch.cpp)
 target_link_libraries(foresight_test_pch PRIVATE foresight::test_support foresight::compile_options)
 target_precompile_headers(foresight_test_pch PRIVATE <gtest/gtest.h> <Eigen/Core> <opencv2/core.hpp> <algorithm>

@@ -10,7 +10,8 @@
 #include "foresight/sim_hil/reference_world.hpp"
 #include "foresight/sim_hil/scene_generator.hpp"
 
-// Under ASan or TSan mallinfo2 says 0 (rt/realtime.hpp): ask the sanitizer's allocator instead.
+// Under ASan or TSan mallinfo2 says 0 (FORESIGHT_SANITIZER_ALLOCATOR: cmake/ForesightCompileOptions.cmake):
+// ask the sanitizer's allocator instead.
 #ifdef FORESIGHT_SANITIZER_ALLOCATOR
 // The sanitizers' public allocator interface (<sanitizer/allocator_interface.h>, which GCC's
 // packages do not ship); libasan and libtsan export it.

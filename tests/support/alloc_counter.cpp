@@ -19,7 +19,7 @@ std::uint64_t ThreadAllocationCount() { return g_thread_allocations; }
 std::uint64_t ProcessAllocationCount() { return g_process_allocations.load(std::memory_order_relaxed); }
 }  // namespace foresight::testing
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#ifdef FORESIGHT_SANITIZER_ALLOCATOR
 // The sanitizers own malloc: count through their hook, installed before main.
 extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
                                                          void (*free_hook)(const volatile void*));

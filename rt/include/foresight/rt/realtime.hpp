@@ -9,15 +9,6 @@
 #include <string>
 #include <vector>
 
-// Defined when malloc is ASan's or TSan's, which ignore mallopt and keep their own counts.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define FORESIGHT_SANITIZER_ALLOCATOR 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define FORESIGHT_SANITIZER_ALLOCATOR 1
-#endif
-#endif
-
 namespace foresight::rt {
 
 struct RealtimeOptions {
