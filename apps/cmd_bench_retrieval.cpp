@@ -130,29 +130,30 @@ void RegisterRetrieval(CLI::App& bench) {
       const std::string name = std::filesystem::path(scenario.source).filename().string();
       for (int k = 0; k < opt->trials; ++k, ++index) {
         if (index % shard.count != shard.index) continue;
+        const int trial_seed = opt->seed + k;
         std::unique_ptr<bench::PerceptionObservation> camera;
         if (opt->observe == "perception") {
           camera = std::make_unique<bench::PerceptionObservation>(
-              !opt->clean_depth, static_cast<std::uint64_t>(opt->seed + k), cfg.collision_margin_m);
+              !opt->clean_depth, static_cast<std::uint64_t>(trial_seed), cfg.collision_margin_m);
         }
         std::vector<bench::EpisodeResult> results;
         if (opt->through != "controller")
-          results.push_back(bench::RunEpisode(scenario, opt->suite, opt->seed + k, cfg, camera.get()));
+          results.push_back(bench::RunEpisode(scenario, opt->suite, trial_seed, cfg, camera.get()));
         // Through the controller: the same frames rendered by the simulated robot for its perception thread.
         std::optional<sim_hil::CameraConfig> frames;
         if (opt->observe == "perception") {
           frames.emplace();
           frames->noise.enabled = !opt->clean_depth;
-          frames->noise.seed = static_cast<std::uint64_t>(opt->seed + k);
+          frames->noise.seed = static_cast<std::uint64_t>(trial_seed);
         }
         if (opt->through != "harness")
-          results.push_back(bench::RunControllerEpisode(scenario, opt->suite, opt->seed + k, cfg, frames));
+          results.push_back(bench::RunControllerEpisode(scenario, opt->suite, trial_seed, cfg, frames));
         for (const bench::EpisodeResult& r : results) {
           out << bench::ToJson(r).dump() << "\n" << std::flush;
           ++ran;
           ok += r.success ? 1 : 0;
           std::printf("%-12s trial %3d  %-10s %-10s actions %2d (pushes %d, grasps %d/%d)  %s\n", name.c_str(),
-                      opt->seed + k, r.planner.c_str(), r.through.c_str(), r.actions, r.pushes, r.grasp_successes,
+                      trial_seed, r.planner.c_str(), r.through.c_str(), r.actions, r.pushes, r.grasp_successes,
                       r.grasp_attempts, r.reason.c_str());
           std::fflush(stdout);
         }

@@ -72,6 +72,12 @@ void RunBenchSoak(SoakCommand& c) {
       static_cast<long long>(c.max_growth_kib), static_cast<long long>(r.heap_median_growth_kib));
   std::fflush(stdout);
   if (!c.json.empty()) WriteJson(c.json, ReportJson(r, c));
+#ifdef FORESIGHT_SANITIZER_ALLOCATOR
+  // ASan's quarantine and TSan's shadow memory grow RSS by design: leaks are LeakSanitizer's to
+  // report at exit, and RSS is judged on a Release build.
+  std::printf("soak: RSS not judged under the sanitizer's allocator (LeakSanitizer reports leaks at exit)\n");
+  return;
+#endif
   if (r.rss_median_growth_kib > c.max_growth_kib) {
     throw CommandError("bench soak: resident memory grew " + std::to_string(r.rss_median_growth_kib) +
                        " KiB after warm-up (median of the last window minus the first)");

@@ -388,7 +388,7 @@ void RunOnRobot(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::Pus
 
 // In lockstep with foresight sim-hil in another process: CAN over UDP, the clock segment, the
 // simulator's camera ring (rt/sim_link.hpp). Real-time scheduling is off: lockstep buys nothing.
-void RunLockstepHil(rt::RobotConfig config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
+void RunLockstepHil(const rt::RobotConfig& config, const RunOptions& opt, anytime_mcts::PushPlanner& planner,
                     anytime_mcts::PlannerKind kind) {
   rt::ControllerConfig cc = config.controller;
   cc.realtime.fifo_priority = 0;

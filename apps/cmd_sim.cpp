@@ -95,8 +95,9 @@ void RunSim(const SimOptions& opt, const CLI::App& sub) {
                     r.status == sim_hil::ActionStatus::kBlockedOnDescent ? "BLOCKED ON DESCENT"
                     : r.success                                          ? "SUCCESS"
                                                                          : "failed",
-                    1000.0 * r.opening_m, r.target_lifted ? "yes" : "no", int(r.contact_left) + int(r.contact_right),
-                    Ids(r.moved).c_str(), r.sim_time_s, ms);
+                    1000.0 * r.opening_m, r.target_lifted ? "yes" : "no",
+                    static_cast<int>(r.contact_left) + static_cast<int>(r.contact_right), Ids(r.moved).c_str(),
+                    r.sim_time_s, ms);
       line = buf;
       if (!r.blocking.empty()) line += " (blocked by " + Ids(r.blocking) + ")";
       WriteSnapshot(out / (std::to_string(step).insert(0, step < 10 ? "0" : "") + "_grasp"), world, renderer, "grasp");

@@ -16,7 +16,9 @@
 
 namespace {
 
-using namespace foresight;
+namespace anytime_mcts = foresight::anytime_mcts;
+namespace models = foresight::models;
+namespace sim_hil = foresight::sim_hil;
 
 struct Case {
   std::shared_ptr<const models::PlanarWorld> world;
@@ -55,7 +57,7 @@ void BM_Predict(benchmark::State& state) {
   const std::vector<Case>& cases = Cases(static_cast<int>(state.range(0)));
   models::PlanarState out;
   std::int64_t pushes = 0;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop
     for (const Case& c : cases) {
       for (const models::Push& p : c.pushes) {
         benchmark::DoNotOptimize(c.model->Predict(c.world->state, p, &out));
@@ -73,7 +75,7 @@ void BM_GraspEvaluate(benchmark::State& state) {
   const std::vector<Case>& cases = Cases(static_cast<int>(state.range(0)));
   const models::GraspEvaluator evaluator{models::GraspConfig{}};
   std::int64_t calls = 0;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop
     for (const Case& c : cases) {
       benchmark::DoNotOptimize(evaluator.Evaluate(c.world->scene, c.world->state));
       ++calls;

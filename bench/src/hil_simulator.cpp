@@ -25,7 +25,7 @@ bool Boolean(const Reader& r, const YAML::Node& n, const std::string& path) {
 }
 
 std::string Segment(const Reader& r, const YAML::Node& n, const std::string& path) {
-  const std::string t = n.IsScalar() ? n.Scalar() : std::string();
+  std::string t = n.IsScalar() ? n.Scalar() : std::string();
   if (t.size() < 2 || t[0] != '/' || t.find('/', 1) != std::string::npos || t.size() > 200) {
     r.Fail(n, path, "expected a shared-memory name like /foresight-camera, got '" + Reader::Text(n) + "'");
   }
@@ -268,6 +268,7 @@ Eigen::Vector3d HilSimulator::tool_B_m() {
 
 std::vector<std::string> HilSimulator::drive_states() {
   std::vector<std::string> states;
+  states.reserve(static_cast<std::size_t>(robot_.drives().size()));
   for (int i = 0; i < robot_.drives().size(); ++i)
     states.emplace_back(drivers::Cia402StateName(robot_.drives().drive(i).state()));
   return states;

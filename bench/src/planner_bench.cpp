@@ -126,6 +126,7 @@ nlohmann::json RunPlannerBench(const PlannerBenchOptions& opt) {
   // configuration, MCTS by budget and parallel mode.
   const PlannerConfig defaults;
   std::vector<models::PushModel> judges;
+  judges.reserve(states.size());
   for (const models::PlanarWorld& s : states)
     judges.emplace_back(s.scene, opt.params, models::PusherGeometry{}, defaults.model);
   const models::GraspEvaluator decision_grasps(defaults.grasp);

@@ -260,7 +260,7 @@ EpisodeResult RunEpisode(const sim_hil::Scenario& scenario, const std::string& s
           world.Grasp({plan.grasp.pose_W.Translation(), plan.grasp.pose_W.yaw_rad, plan.grasp.opening_m});
       r.grasp_records.push_back({plan.grasp.pose_W, plan.grasp.score,
                                  g.status == sim_hil::ActionStatus::kBlockedOnDescent, g.success, g.target_lifted,
-                                 int(g.contact_left) + int(g.contact_right), g.opening_m});
+                                 static_cast<int>(g.contact_left) + static_cast<int>(g.contact_right), g.opening_m});
       if (g.success) {
         r.lift_poses = g.lifted_poses;
         r.lift_pads = g.lifted_pads;

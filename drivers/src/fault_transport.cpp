@@ -138,11 +138,12 @@ const char* CanFaultName(CanFaultKind kind) {
 CanFault ParseCanFault(const std::string& text, std::int64_t origin_ns) {
   const std::size_t at = text.find('@');
   if (at == std::string::npos) Fail(text, "no \"@\" after the kind");
+  const std::string_view view = text;
   CanFault fault;
-  fault.kind = ParseKind(text, std::string_view(text).substr(0, at));
+  fault.kind = ParseKind(text, view.substr(0, at));
 
   // Split START[+DURATION] from :PARAM; a '+' right after an exponent belongs to the number.
-  const std::string_view rest = std::string_view(text).substr(at + 1);
+  const std::string_view rest = view.substr(at + 1);
   const std::size_t colon = rest.find(':');
   const std::string_view times = rest.substr(0, colon);
   std::size_t plus = std::string_view::npos;

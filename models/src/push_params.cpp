@@ -63,15 +63,20 @@ PushParams ParsePushParams(const std::string& yaml_text, const std::string& sour
     }
     if (def == nullptr) {
       std::string known;
-      for (const ShapeDef& s : BuiltinShapes()) known += (known.empty() ? "" : ", ") + std::string(s.name);
+      for (const ShapeDef& s : BuiltinShapes()) {
+        if (!known.empty()) known += ", ";
+        known += s.name;
+      }
       throw ParamsError(source + ": shapes." + name + ": unknown shape (expected one of " + known + ")");
     }
   }
   for (const ShapeDef& s : BuiltinShapes()) {
-    const std::string where = "shapes." + std::string(s.name);
+    std::string where = "shapes.";
+    where += s.name;
     const YAML::Node node = shapes[std::string(s.name)];
-    if (!node) throw ParamsError(source + ": " + where + ": missing");
-    if (!node.IsMap()) throw ParamsError(source + ": " + where + ": expected a mapping of the shape's parameters");
+    const std::string at = source + ": " + where;
+    if (!node) throw ParamsError(at + ": missing");
+    if (!node.IsMap()) throw ParamsError(at + ": expected a mapping of the shape's parameters");
     ShapeFriction& f = p.For(s.shape_class);
     f.torsion_radius_m = Number(node, "torsion_radius_m", where, source, true);
     f.cop_offset_m = {Number(node, "cop_offset_x_m", where, source, false),
