@@ -117,7 +117,7 @@ InstanceFitStage::InstanceFitStage(const models::HeightmapGrid& grid, const Inst
     constexpr int kPiecesPerEdge = 16;
     for (const models::ConvexPolygon& part : def.cross_section_B.parts()) {
       for (int i = 0; i < part.size(); ++i) {
-        const Vec2 a = part[i], b = part[(i + 1) % part.size()];
+        const Vec2 &a = part[i], &b = part[(i + 1) % part.size()];
         if ((b - a).norm() < 1e-9) continue;
         const Vec2 normal = Vec2(b.y() - a.y(), a.x() - b.x()).normalized();
         for (int k = 0; k < kPiecesPerEdge; ++k) {
@@ -472,7 +472,7 @@ void InstanceFitStage::MeasuredOutline(std::span<const std::int32_t> cells, cons
         const Vec2 p = grid_.CellToWorld(r, c);
         double inside = std::numeric_limits<double>::max();
         for (int e = 0; e < poly.size(); ++e) {
-          const Vec2 a = poly[e], b = poly[(e + 1) % poly.size()];
+          const Vec2 &a = poly[e], &b = poly[(e + 1) % poly.size()];
           inside = std::min(inside, Cross(b - a, p - a) / (b - a).norm());
         }
         if (inside > deepest_d) deepest_d = inside, deepest = k;

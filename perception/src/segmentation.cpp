@@ -400,7 +400,8 @@ int GapLineSplitter::Split(std::span<const std::int32_t> cells, const Heightmap&
   // Principal axis of the cells (in cell units).
   double sr = 0.0, sc = 0.0, srr = 0.0, scc = 0.0, src = 0.0;
   for (std::int32_t k : cells) {
-    const double r = k / cols, c = k % cols;
+    const int row = k / cols, col = k % cols;  // of the flattened cell index
+    const double r = row, c = col;
     sr += r, sc += c, srr += r * r, scc += c * c, src += r * c;
   }
   const double mr = sr / n, mc = sc / n;
@@ -418,7 +419,8 @@ int GapLineSplitter::Split(std::span<const std::int32_t> cells, const Heightmap&
     std::fill(s->total.begin(), s->total.end(), 0);
     std::fill(s->gaps.begin(), s->gaps.end(), 0);
     for (std::int32_t k : cells) {
-      const int bin = static_cast<int>(std::lround((k / cols - mr) * nr + (k % cols - mc) * nc + offset));
+      const int row = k / cols, col = k % cols;
+      const int bin = static_cast<int>(std::lround((row - mr) * nr + (col - mc) * nc + offset));
       if (bin < 0 || bin >= positions) continue;
       ++s->total[static_cast<std::size_t>(bin)];
       s->gaps[static_cast<std::size_t>(bin)] += gap_like(k) ? 1 : 0;
@@ -437,7 +439,8 @@ int GapLineSplitter::Split(std::span<const std::int32_t> cells, const Heightmap&
   // The pieces: cells before the line's centre, then the rest.
   int first = 0, last = n;
   for (std::int32_t k : cells) {
-    const double d = (k / cols - mr) * best_normal[0] + (k % cols - mc) * best_normal[1];
+    const int row = k / cols, col = k % cols;
+    const double d = (row - mr) * best_normal[0] + (col - mc) * best_normal[1];
     piece_cells[static_cast<std::size_t>(d < best_cut ? first++ : --last)] = k;
   }
   piece_offsets[0] = 0, piece_offsets[1] = first, piece_offsets[2] = n;

@@ -416,6 +416,7 @@ ObjectPose ReferenceWorld::Pose(int object) const {
 
 std::vector<ObjectPose> ReferenceWorld::Poses() const {
   std::vector<ObjectPose> out;
+  out.reserve(static_cast<std::size_t>(num_objects()));
   for (int i = 0; i < num_objects(); ++i) out.push_back(Pose(i));
   return out;
 }

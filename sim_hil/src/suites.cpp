@@ -64,6 +64,7 @@ std::vector<std::uint64_t> GeneratedSuiteSeeds(std::string_view suite) {
     return {};
   }
   std::vector<std::uint64_t> seeds;
+  seeds.reserve(static_cast<std::size_t>(count));
   for (int i = 0; i < count; ++i) seeds.push_back(first + static_cast<std::uint64_t>(i));
   return seeds;
 }
@@ -71,6 +72,7 @@ std::vector<std::uint64_t> GeneratedSuiteSeeds(std::string_view suite) {
 std::vector<Scenario> LoadSuite(std::string_view suite) {
   std::vector<Scenario> scenes;
   const std::vector<std::uint64_t> seeds = GeneratedSuiteSeeds(suite);
+  scenes.reserve(seeds.size());
   for (std::uint64_t seed : seeds) scenes.push_back(GenerateDensePack(seed));
   if (seeds.empty()) {
     for (const std::filesystem::path& file : SuiteFiles(suite)) scenes.push_back(LoadScenario(file));

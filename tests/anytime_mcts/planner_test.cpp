@@ -236,7 +236,7 @@ Plan PlanWarm(const PlannerConfig& cfg, std::int64_t iterations, std::uint64_t* 
   budget.iterations = iterations;
   planner.Plan(w, budget);
   const testing::ProcessAllocationGuard guard;
-  const Plan plan = planner.Plan(w, budget);
+  Plan plan = planner.Plan(w, budget);
   *allocations = guard.count();
   return plan;
 }

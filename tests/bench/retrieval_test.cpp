@@ -58,7 +58,7 @@ sim_hil::Scenario Scene(std::initializer_list<std::array<double, 2>> cubes) {
 
 EpisodeResult RunScripted(const sim_hil::Scenario& scene, std::vector<Plan> script, int* calls = nullptr) {
   ScriptedPlanner planner(std::move(script));
-  const EpisodeResult r = RunEpisode(scene, "test", 0, EpisodeConfig{}, nullptr, {}, &planner);
+  EpisodeResult r = RunEpisode(scene, "test", 0, EpisodeConfig{}, nullptr, {}, &planner);
   if (calls) *calls = planner.calls;
   return r;
 }

@@ -44,7 +44,7 @@ struct MotionRun {
       rig_.hardware.SetArmTargets(out.q_rad);
       if (out.gripper_command) rig_.hardware.CommandGripper(out.opening_mm, out.closing ? out.force_n : 50.0);
     }
-    const JointVector q = rig_.hardware.arm_commanded_rad();
+    JointVector q = rig_.hardware.arm_commanded_rad();
     rig_.WriteAndRun();
     return q;
   }
