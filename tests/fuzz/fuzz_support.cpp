@@ -48,7 +48,7 @@ std::filesystem::path ConfigDir() { return FORESIGHT_FUZZ_CONFIG_DIR; }
 
 std::filesystem::path ScratchConfigDir(std::string_view folder_name,
                                        std::initializer_list<std::string_view> config_files) {
-  const std::filesystem::path dir = ScratchDir() / folder_name;
+  std::filesystem::path dir = ScratchDir() / folder_name;
   if (std::filesystem::is_directory(dir)) return dir;
   std::filesystem::create_directories(dir);
   for (std::string_view file : config_files) {

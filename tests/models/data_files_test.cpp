@@ -12,7 +12,7 @@ namespace {
 
 // A folder in the installed layout: config/robot.yaml and scenarios/.
 std::filesystem::path MakeDataDir(const std::string& name) {
-  const std::filesystem::path dir = testing::TempDir(name);
+  std::filesystem::path dir = testing::TempDir(name);
   std::filesystem::create_directories(dir / "config");
   std::filesystem::create_directories(dir / "scenarios");
   std::ofstream(dir / "config" / "robot.yaml") << "# test\n";

@@ -326,7 +326,7 @@ TEST(PerceptionPipeline, RejectsABadConfigurationNamingTheField) {
   PerceptionConfig c;
   c.grid.resolution_m = 0.0;
   try {
-    PerceptionPipeline{c};
+    [[maybe_unused]] const PerceptionPipeline pipeline{c};
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "perception config: grid.resolution_m is 0, expected a finite value > 0");
@@ -334,7 +334,7 @@ TEST(PerceptionPipeline, RejectsABadConfigurationNamingTheField) {
   c = {};
   c.camera.fx_px = -1.0;
   try {
-    PerceptionPipeline{c};
+    [[maybe_unused]] const PerceptionPipeline pipeline{c};
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "perception config: camera: fx_px is -1, expected a finite value > 0");

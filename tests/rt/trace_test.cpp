@@ -235,6 +235,7 @@ TEST(TraceWriter, DrainsRingsOfRunningThreads) {
   std::atomic<int> finished{0};
   std::atomic<std::uint64_t> dropped{0};
   std::vector<std::thread> threads;
+  threads.reserve(kThreads);
   for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
       TraceRing ring(512);
