@@ -54,7 +54,7 @@ void BinPoints(const PointCloud& cloud, const cv::Mat& rgb, const models::Height
   for (int i0 = 0; i0 < cloud.size; i0 += kChunk) {
     const int m = std::min(kChunk, cloud.size - i0);
     for (int j = 0; j < m; ++j) {
-      const auto i = static_cast<std::size_t>(i0 + j);
+      const auto i = static_cast<std::size_t>(i0) + static_cast<std::size_t>(j);
       const float fr = (cloud.x_m[i] - x0) * inv_res + 0.5f;
       const float fc = (cloud.y_m[i] - y0) * inv_res + 0.5f;
       const bool on_grid = fr >= 0.0f && fc >= 0.0f && fr < rows && fc < cols;  // NaN fails
@@ -64,7 +64,7 @@ void BinPoints(const PointCloud& cloud, const cv::Mat& rgb, const models::Height
       index[static_cast<std::size_t>(j)] = on_grid ? r * row_stride + c * col_stride : off_grid;
     }
     for (int j = 0; j < m; ++j) {
-      const auto i = static_cast<std::size_t>(i0 + j);
+      const auto i = static_cast<std::size_t>(i0) + static_cast<std::size_t>(j);
       HeightmapStage::Scratch::Bin& bin = bins[index[static_cast<std::size_t>(j)]];
       const float z = cloud.z_m[i];
       const std::int32_t p = cloud.pixel[i];

@@ -136,7 +136,8 @@ InstanceFitStage::InstanceFitStage(const models::HeightmapGrid& grid, const Inst
         for (const auto& [a, b] : outline) dist = std::min(dist, SegmentDistance(p, a, b));
         const bool inside = def.cross_section_B.Contains(p);
         if (inside) m.Add(p.x(), p.y());
-        t.distance_m[static_cast<std::size_t>(iy * t.size + ix)] = static_cast<float>(inside ? -dist : dist);
+        t.distance_m[static_cast<std::size_t>(iy) * static_cast<std::size_t>(t.size) + static_cast<std::size_t>(ix)] =
+            static_cast<float>(inside ? -dist : dist);
       }
     }
     double ratio = 1.0;
@@ -463,11 +464,11 @@ void InstanceFitStage::MeasuredOutline(std::span<const std::int32_t> cells, cons
       for (int i = range.begin; i < range.end; ++i) scratch->stamp[static_cast<std::size_t>(work[i])] = mark;
       for (int i = range.begin; i < range.end; ++i) {
         const int k = work[i], r = k / cols, c = k % cols;
-        const bool boundary = r == 0 || c == 0 || r == rows - 1 || c == cols - 1 ||
-                              scratch->stamp[static_cast<std::size_t>(k - 1)] != mark ||
-                              scratch->stamp[static_cast<std::size_t>(k + 1)] != mark ||
-                              scratch->stamp[static_cast<std::size_t>(k - cols)] != mark ||
-                              scratch->stamp[static_cast<std::size_t>(k + cols)] != mark;
+        // Cells off the grid's edge are never read: the edge tests come first.
+        const auto at = static_cast<std::size_t>(k), width = static_cast<std::size_t>(cols);
+        const bool boundary = r == 0 || c == 0 || r == rows - 1 || c == cols - 1 || scratch->stamp[at - 1] != mark ||
+                              scratch->stamp[at + 1] != mark || scratch->stamp[at - width] != mark ||
+                              scratch->stamp[at + width] != mark;
         if (!boundary) continue;
         const Vec2 p = grid_.CellToWorld(r, c);
         double inside = std::numeric_limits<double>::max();

@@ -383,7 +383,7 @@ GapLineSplitter::GapLineSplitter(const models::HeightmapGrid& grid, double gap_d
     : grid_(grid), gap_depth_m_(gap_depth_m) {}
 
 GapLineSplitter::Scratch GapLineSplitter::AllocateScratch() const {
-  const auto positions = static_cast<std::size_t>(2 * (grid_.rows + grid_.cols) + 8);
+  const std::size_t positions = 2 * (static_cast<std::size_t>(grid_.rows) + static_cast<std::size_t>(grid_.cols)) + 8;
   return {std::vector<std::int32_t>(positions), std::vector<std::int32_t>(positions)};
 }
 

@@ -45,12 +45,13 @@ void TrackingStage::Calc(std::span<const TrackDetection> detections, TrackerStat
   for (int i = 0; i < D; ++i) {
     for (int j = 0; j < T; ++j) {
       const double c = Cost(state->tracks[static_cast<std::size_t>(j)].last, detections[static_cast<std::size_t>(i)]);
-      pair[static_cast<std::size_t>(i * kMaxTracks + j)] = static_cast<float>(std::isfinite(c) ? c : kForbidden);
+      pair[static_cast<std::size_t>(i) * kMaxTracks + static_cast<std::size_t>(j)] =
+          static_cast<float>(std::isfinite(c) ? c : kForbidden);
     }
   }
   const int n = D + T;
   auto cost = [&](int i, int j) -> double {  // 0-based
-    if (i < D && j < T) return pair[static_cast<std::size_t>(i * kMaxTracks + j)];
+    if (i < D && j < T) return pair[static_cast<std::size_t>(i) * kMaxTracks + static_cast<std::size_t>(j)];
     if (i >= D && j >= T) return 0.0;
     return config_.max_cost;
   };

@@ -29,7 +29,7 @@ models::ShapeClass DrawShape(models::RandomStream& rng) {
 Scenario GeneratePackedScene(std::uint64_t seed, const SceneGeneratorConfig& config) {
   models::RandomStream rng(models::HashKeys(seed, 0x5ce7e));
   const int n = config.min_objects +
-                static_cast<int>(rng.Below(static_cast<std::uint64_t>(config.max_objects - config.min_objects + 1)));
+                static_cast<int>(rng.Below(static_cast<std::uint64_t>(config.max_objects - config.min_objects) + 1));
   Scenario scenario;
   scenario.source = "generated(seed=" + std::to_string(seed) + ")";
   const models::Workspace ws;
