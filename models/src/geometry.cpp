@@ -36,8 +36,6 @@ Pose2 Pose2::Compose(const Pose2& X_BC) const {
   return {p.x(), p.y(), WrapAngle(yaw_rad + X_BC.yaw_rad)};
 }
 
-namespace {}  // namespace
-
 ConvexPolygon ConvexPolygon::FromVertices(std::span<const Vec2> vertices_ccw) {
   assert(vertices_ccw.size() <= static_cast<std::size_t>(kMaxPolygonVertices));
   ConvexPolygon poly;

@@ -73,7 +73,8 @@ std::int64_t ResidentKib();
 // their allocator's count), KiB.
 std::int64_t HeapInUseKib();
 
-// Runs the episodes; `on_episode` sees each as it ends. Throws std::runtime_error when the
+// Runs the episodes, first applying the deployed malloc policy (rt::KeepFreedMemoryInProcess)
+// to this process; `on_episode` sees each as it ends. Throws std::runtime_error when the
 // configuration cannot be read or a link cannot be opened (an episode's own failure is counted).
 SoakReport RunSoak(const SoakOptions& options, const std::function<void(const SoakEpisode&)>& on_episode);
 
