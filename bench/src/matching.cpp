@@ -28,9 +28,12 @@ double FootprintIou(const models::Footprint& a, const models::Footprint& b) {
   const Vec2 ulo = ba.lo.cwiseMin(bb.lo), uhi = ba.hi.cwiseMax(bb.hi);
   constexpr double kStep = 0.001;
   int in_a = 0, in_b = 0, both = 0;
-  for (double x = ulo.x() + 0.5 * kStep; x < uhi.x(); x += kStep) {
-    for (double y = ulo.y() + 0.5 * kStep; y < uhi.y(); y += kStep) {
-      const bool ia = a.Contains({x, y}), ib = b.Contains({x, y});
+  const int nx = models::CellCentresWithin(uhi.x() - ulo.x(), kStep);
+  const int ny = models::CellCentresWithin(uhi.y() - ulo.y(), kStep);
+  for (int ix = 0; ix < nx; ++ix) {
+    for (int iy = 0; iy < ny; ++iy) {
+      const Vec2 q = ulo + kStep * Vec2(ix + 0.5, iy + 0.5);
+      const bool ia = a.Contains(q), ib = b.Contains(q);
       in_a += ia, in_b += ib, both += ia && ib;
     }
   }

@@ -50,7 +50,8 @@ double AlignmentYawError(const models::Footprint& est_W, const models::Footprint
   for (int k = 0; k < 360; ++k) {
     if (iou[static_cast<std::size_t>(k)] < best - 0.01) continue;
     double refined = k - 180.0, refined_iou = iou[static_cast<std::size_t>(k)];
-    for (double d = -1.0; d <= 1.0; d += 0.1) {
+    for (int step = -10; step <= 10; ++step) {  // +-1 degree in tenths
+      const double d = 0.1 * step;
       const double v = iou_at((k - 180.0 + d) * models::kRadPerDeg);
       if (v > refined_iou) refined_iou = v, refined = k - 180.0 + d;
     }

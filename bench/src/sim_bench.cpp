@@ -16,7 +16,8 @@ namespace {
 std::optional<models::Push> AimedPush(const sim_hil::ReferenceWorld& world, double direction_rad, double length_m) {
   const Eigen::Vector2d target = world.Pose(world.target_index()).p_W.head<2>();
   const Eigen::Vector2d d(std::cos(direction_rad), std::sin(direction_rad));
-  for (double back = 0.03; back < 0.2; back += 0.005) {
+  for (int step = 0; step < 34; ++step) {  // 30 to 195 mm behind the target, 5 mm apart
+    const double back = 0.03 + 0.005 * step;
     models::Push cmd{target - back * d, direction_rad, length_m, 0.01};
     if (!world.config().workspace.Contains(cmd.start_W)) return std::nullopt;
     if (world.PushDescentBlockers(cmd).empty()) return cmd;

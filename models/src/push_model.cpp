@@ -173,9 +173,11 @@ double UniformTorsionRadius(const Footprint& f, const Vec2& about) {
   const double h = std::max(hi.x() - lo.x(), hi.y() - lo.y()) / 60.0;
   double sum = 0.0;
   int n = 0;
-  for (double x = lo.x() + 0.5 * h; x < hi.x(); x += h) {
-    for (double y = lo.y() + 0.5 * h; y < hi.y(); y += h) {
-      if (f.Contains(Vec2(x, y))) sum += (Vec2(x, y) - about).norm(), ++n;
+  const int nx = CellCentresWithin(hi.x() - lo.x(), h), ny = CellCentresWithin(hi.y() - lo.y(), h);
+  for (int ix = 0; ix < nx; ++ix) {
+    for (int iy = 0; iy < ny; ++iy) {
+      const Vec2 q = lo + h * Vec2(ix + 0.5, iy + 0.5);
+      if (f.Contains(q)) sum += (q - about).norm(), ++n;
     }
   }
   return n > 0 ? sum / n : 0.01;
@@ -276,7 +278,8 @@ bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double*
   std::fill_n(cached.begin(), cached_rows * cached_rows, false);
   auto coupling = [&](int c1, bool t1, int c2, bool t2) {
     if (cached_rows == 0) return Coupling(contacts[c1], t1, contacts[c2], t2, inv_w, inv_wc2);
-    const auto k = static_cast<std::size_t>((2 * c1 + (t1 ? 1 : 0)) * cached_rows + 2 * c2 + (t2 ? 1 : 0));
+    const std::size_t row = 2 * static_cast<std::size_t>(c1) + (t1 ? 1 : 0);
+    const std::size_t k = row * static_cast<std::size_t>(cached_rows) + 2 * static_cast<std::size_t>(c2) + (t2 ? 1 : 0);
     if (!cached[k]) cache[k] = Coupling(contacts[c1], t1, contacts[c2], t2, inv_w, inv_wc2), cached[k] = true;
     return cache[k];
   };
@@ -308,7 +311,7 @@ bool SolveActiveSet(Contact* contacts, int m, const double* inv_w, const double*
         const bool tj = var_tangent[static_cast<std::size_t>(j)];
         double k = coupling(c_i, ti, c_j, tj);
         if (!tj && cj.slide != 0) k += cj.slide * cj.mu * coupling(c_i, ti, c_j, true);
-        K[static_cast<std::size_t>(i * nv + j)] = k + (i == j ? kRegularisation : 0.0);
+        K[static_cast<std::size_t>(i) * nv + j] = k + (i == j ? kRegularisation : 0.0);
       }
     }
     if (nv > 0 && !SolveDense(K.data(), rhs.data(), nv)) return false;
@@ -460,7 +463,7 @@ void PushModel::Reset(const PlanarScene& scene) {
 void PushModel::Reserve(int objects, int vertices) {
   scene_.objects.reserve(static_cast<std::size_t>(objects));
   bodies_.reserve(static_cast<std::size_t>(objects));
-  parts_B_.reserve(static_cast<std::size_t>(objects * kMaxFootprintParts));
+  parts_B_.reserve(static_cast<std::size_t>(objects) * kMaxFootprintParts);
   vertices_B_.reserve(static_cast<std::size_t>(vertices));
   normals_B_.reserve(static_cast<std::size_t>(vertices));
 }
@@ -515,8 +518,8 @@ PushOutcome PushModel::Predict(const PlanarState& in, const Push& push, PlanarSt
       Vec2* w = const_cast<Vec2*>(view.v);
       Vec2* wn = const_cast<Vec2*>(view.normal);
       for (int j = 0; j < pm.count; ++j) {
-        const Vec2& b = vertices_B_[static_cast<std::size_t>(pm.first + j)];
-        const Vec2& nb = normals_B_[static_cast<std::size_t>(pm.first + j)];
+        const Vec2& b = vertices_B_[static_cast<std::size_t>(pm.first) + j];
+        const Vec2& nb = normals_B_[static_cast<std::size_t>(pm.first) + j];
         w[j] = Vec2(c * b.x() - sn * b.y() + X.x_m, sn * b.x() + c * b.y() + X.y_m);
         wn[j] = Vec2(c * nb.x() - sn * nb.y(), sn * nb.x() + c * nb.y());
       }

@@ -25,7 +25,8 @@ const Eigen::Vector3d kLightDir_W = Eigen::Vector3d(0.3, -0.2, 1.0).normalized()
 cv::Vec3b Shade(const Eigen::Vector3d& rgb, const Eigen::Vector3d& normal_W) {
   const double light = 0.65 + 0.35 * std::abs(normal_W.dot(kLightDir_W));
   cv::Vec3b c;
-  for (int i = 0; i < 3; ++i) c[i] = static_cast<std::uint8_t>(std::clamp(rgb[i] * light, 0.0, 1.0) * 255.0 + 0.5);
+  for (int i = 0; i < 3; ++i)
+    c[i] = static_cast<std::uint8_t>(std::lround(std::clamp(rgb[i] * light, 0.0, 1.0) * 255.0));
   return c;
 }
 

@@ -54,7 +54,8 @@ Scenario GeneratePackedScene(std::uint64_t seed, const SceneGeneratorConfig& con
       const double dir = rng.Uniform(-models::kPi, models::kPi);
       const models::Vec2 d(std::cos(dir), std::sin(dir));
       bool found = false;
-      for (double r = 0.2; r > 0.0; r -= 0.001) {
+      for (int r_mm = 200; r_mm > 0; --r_mm) {
+        const double r = 0.001 * r_mm;
         const models::Vec2 q = centers[anchor] + r * d;
         if (overlaps(def.cross_section_B.Transformed({q.x(), q.y(), yaw}))) {
           p = centers[anchor] + (r + 0.001 + config.gap_m) * d;

@@ -12,10 +12,11 @@ namespace {
 std::string Axes(int first_joint = 0) {
   std::string text;
   for (int j = first_joint; j < 6; ++j) {
-    const std::string id = std::to_string(j + 1);
-    text += "  - {name: j" + std::to_string(j) + ", node_id: " + id + ", role: arm_axis, joint: " + std::to_string(j) +
-            ", rpdo: [{cob_id: 0x20" + id + ", map: [controlword, target_position]}], tpdo: [{cob_id: 0x18" + id +
-            ", map: [statusword, position_actual]}]}\n";
+    const std::string id = std::to_string(j + 1), joint = std::to_string(j);
+    text.append("  - {name: j").append(joint).append(", node_id: ").append(id);
+    text.append(", role: arm_axis, joint: ").append(joint);
+    text.append(", rpdo: [{cob_id: 0x20").append(id).append(", map: [controlword, target_position]}]");
+    text.append(", tpdo: [{cob_id: 0x18").append(id).append(", map: [statusword, position_actual]}]}\n");
   }
   return text;
 }

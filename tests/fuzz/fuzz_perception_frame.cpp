@@ -22,10 +22,8 @@
 #include <memory>
 #include <stdexcept>
 
-namespace foresight::fuzz {
+namespace foresight::fuzz::perception_frame {
 namespace {
-
-using namespace perception_frame;
 
 struct FrameSpec {
   int width_px = 1, height_px = 1;  // of the source image
@@ -119,9 +117,8 @@ void CheckObservation(const perception::Observation& o, bool must_be_invalid) {
   }
 }
 
-}  // namespace
-
-int FuzzPerceptionFrame(const std::uint8_t* data, std::size_t size) {
+// One input through one pipeline (the layout: perception_frame_format.hpp).
+int Run(const std::uint8_t* data, std::size_t size) {
   ByteStream in(data, size);
   FrameSpec spec;
   spec.width_px = 1 + in.U8() % kMaxSourceSidePx;
@@ -147,5 +144,12 @@ int FuzzPerceptionFrame(const std::uint8_t* data, std::size_t size) {
   if (spec.Has(kSecondFrame)) CheckObservation(observer->Observe(input), must_be_invalid);
   return 0;
 }
+
+}  // namespace
+}  // namespace foresight::fuzz::perception_frame
+
+namespace foresight::fuzz {
+
+int FuzzPerceptionFrame(const std::uint8_t* data, std::size_t size) { return perception_frame::Run(data, size); }
 
 }  // namespace foresight::fuzz

@@ -17,9 +17,8 @@
 #include <string>
 #include <vector>
 
+namespace foresight {
 namespace {
-
-using namespace foresight;
 
 void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary);
@@ -56,7 +55,8 @@ sim_hil::RgbdFrame Render(const std::filesystem::path& scene_file, int width_px,
 
 // The frame in fuzz_perception_frame's layout.
 std::vector<std::uint8_t> Encode(const sim_hil::RgbdFrame& frame, const Encoding& e) {
-  using namespace fuzz::perception_frame;
+  using fuzz::perception_frame::kPipelineShift, fuzz::perception_frame::kPipelineSizes,
+      fuzz::perception_frame::kRawDepth, fuzz::perception_frame::kWithRgb;
   const int width_px = frame.depth.cols, height_px = frame.depth.rows;
   const auto flags = static_cast<std::uint8_t>((e.pipeline << kPipelineShift) | (e.raw_depth ? kRawDepth : 0) |
                                                (e.with_rgb ? kWithRgb : 0));
@@ -103,6 +103,7 @@ void WritePerceptionSeeds(const std::filesystem::path& source_dir, const std::fi
 }
 
 }  // namespace
+}  // namespace foresight
 
 int main(int argc, char** argv) {
   if (argc != 3) {
@@ -110,7 +111,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    WritePerceptionSeeds(argv[1], argv[2]);
+    foresight::WritePerceptionSeeds(argv[1], argv[2]);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fuzz_make_frame_seeds: %s\n", e.what());
     return 1;

@@ -21,9 +21,8 @@
 #include <string>
 #include <vector>
 
+namespace foresight {
 namespace {
-
-using namespace foresight;
 
 rt::Observation TwoObjects() {
   rt::Observation o;
@@ -133,6 +132,7 @@ void WriteMcapSeeds(const std::filesystem::path& dir) {
 }
 
 }  // namespace
+}  // namespace foresight
 
 int main(int argc, char** argv) {
   if (argc != 2) {
@@ -140,7 +140,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    WriteMcapSeeds(argv[1]);
+    foresight::WriteMcapSeeds(argv[1]);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fuzz_make_mcap_seeds: %s\n", e.what());
     return 1;

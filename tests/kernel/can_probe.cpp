@@ -23,9 +23,8 @@
 #include <fstream>
 #include <string>
 
+namespace foresight::drivers {
 namespace {
-
-using namespace foresight::drivers;
 
 std::int64_t NowNs() { return MonotonicNowNs(); }
 
@@ -191,6 +190,7 @@ int Master(const std::string& interface, const std::string& config_path, int dur
 }
 
 }  // namespace
+}  // namespace foresight::drivers
 
 int main(int argc, char** argv) {
   const std::string usage =
@@ -198,11 +198,12 @@ int main(int argc, char** argv) {
       "       drives IFACE CONFIG DURATION_MS | master IFACE CONFIG DURATION_MS\n";
   try {
     const std::string command = argc > 1 ? argv[1] : "";
-    if (command == "send" && argc == 5) return Send(argv[2], argv[3], argv[4]);
-    if (command == "recv" && argc == 6) return Receive(argv[2], argv[3], argv[4], std::atoi(argv[5]));
-    if (command == "ignore" && argc == 5) return Ignore(argv[2], argv[3], std::atoi(argv[4]));
-    if (command == "drives" && argc == 5) return Drives(argv[2], argv[3], std::atoi(argv[4]));
-    if (command == "master" && argc == 5) return Master(argv[2], argv[3], std::atoi(argv[4]));
+    if (command == "send" && argc == 5) return foresight::drivers::Send(argv[2], argv[3], argv[4]);
+    if (command == "recv" && argc == 6)
+      return foresight::drivers::Receive(argv[2], argv[3], argv[4], std::atoi(argv[5]));
+    if (command == "ignore" && argc == 5) return foresight::drivers::Ignore(argv[2], argv[3], std::atoi(argv[4]));
+    if (command == "drives" && argc == 5) return foresight::drivers::Drives(argv[2], argv[3], std::atoi(argv[4]));
+    if (command == "master" && argc == 5) return foresight::drivers::Master(argv[2], argv[3], std::atoi(argv[4]));
     std::fputs(usage.c_str(), stderr);
     return 2;
   } catch (const std::exception& e) {

@@ -111,14 +111,16 @@ result canplayer_plays_our_export $r
 # sim-hil and foresight run --lockstep as two processes, both run from the host's filesystem (9p,
 # read-only) in a chroot, the bus recorded by candump. The writable share is mounted at the host's
 # path of the output folder, so both sides name it alike. hil.env: foresight, sim_yaml, scene, out.
+# Scratch space in the chroot is a tmpfs on its /run (HOME, TMPDIR), not over its /tmp: the host's
+# /tmp may hold the checkout and the output folder.
 echo "---- hil_vcan"
 . /config/hil.env
-export foresight sim_yaml scene out HOME=/tmp
+export foresight sim_yaml scene out HOME=/run TMPDIR=/run
 o=/host$out  # the output folder outside the chroot
 mkdir -p /host /dev/shm
 mount -t 9p -o ro,trans=virtio,version=9p2000.L,msize=512000,cache=loose host /host &&
   mount -t proc proc /host/proc && mount -o bind /dev /host/dev && mount -t tmpfs shm /host/dev/shm &&
-  mount -t tmpfs tmp /host/tmp && mount -t sysfs sys /host/sys && { mkdir -p "$o" 2>/dev/null; true; } &&
+  mount -t tmpfs run /host/run && mount -t sysfs sys /host/sys && { mkdir -p "$o" 2>/dev/null; true; } &&
   mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000 out "$o" || echo "cannot mount the 9p shares"
 r=FAIL
 if [ -x "/host$foresight" ] && [ -w "$o" ]; then

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -22,6 +23,12 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // z of the 3-D cross product of two planar vectors: > 0 when b turns left of a.
 inline double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// How many cells of side `cell_m` have their centres, (i + 0.5) * cell_m, within [0, extent_m):
+// the row length of a lattice that samples an interval (integer-counted, so no error accumulates).
+inline int CellCentresWithin(double extent_m, double cell_m) {
+  return std::max(0, static_cast<int>(std::ceil(extent_m / cell_m - 0.5)));
+}
 
 // Wraps an angle to (-pi, pi].
 double WrapAngle(double angle_rad);
