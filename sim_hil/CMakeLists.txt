@@ -3,6 +3,7 @@ add_library(foresight_sim_hil
   src/reference_world.cpp
   src/rgbd_camera.cpp
   src/scenario.cpp
+  src/scene_overlap.cpp
   src/dense_generator.cpp
   src/scene_generator.cpp
   src/scene_view.cpp

@@ -1,10 +1,14 @@
 #include "foresight/sim_hil/scenario.hpp"
 
+#include "scene_overlap.hpp"
+
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <optional>
 #include <sstream>
 
@@ -15,6 +19,10 @@ constexpr std::array<std::string_view, 10> kFieldNames = {"shape", "r", "g",    
                                                           "y",     "z", "roll", "pitch", "yaw"};
 constexpr double kMaxZ_m = 0.5;
 constexpr double kTargetColourTolerance = 0.02;
+// Two bodies may interpenetrate by at most this much; more cannot be a real scene (e.g. a line
+// written twice). Not 1 mm: 22 of the 100 published PMBS scenes place a block 1.5 mm inside the
+// concave block's flat side (concave.obj is 45.1 mm across there), and they must load.
+constexpr double kMaxOverlap_m = 0.002;
 
 std::string Where(std::string_view source, int line, int field) {
   std::ostringstream s;
@@ -104,6 +112,22 @@ SceneObject ParseLine(std::string_view text, std::string_view source, int line, 
   return obj;
 }
 
+// Refuses a scene in which two objects overlap by more than kMaxOverlap_m, naming both lines.
+void RefuseOverlaps(const Scenario& scenario) {
+  const std::size_t n = scenario.objects.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double depth_m = InterpenetrationDepth_m(scenario.objects[i], scenario.objects[j]);
+      if (depth_m <= kMaxOverlap_m) continue;
+      std::ostringstream what;
+      what << scenario.source << ": lines " << scenario.objects[i].line << " and " << scenario.objects[j].line
+           << ": the objects overlap by " << std::fixed << std::setprecision(1) << 1e3 * depth_m << " mm (at most "
+           << 1e3 * kMaxOverlap_m << " mm is accepted): no real scene holds them";
+      throw ScenarioError(what.str());
+    }
+  }
+}
+
 }  // namespace
 
 Scenario ParseScenario(std::string_view text, std::string_view source, const models::Workspace& workspace) {
@@ -131,6 +155,7 @@ Scenario ParseScenario(std::string_view text, std::string_view source, const mod
                         "RGB (78, 121, 167) / 255 = (0.306, 0.475, 0.655), found (" + Fixed(target.rgb.x()) + ", " +
                         Fixed(target.rgb.y()) + ", " + Fixed(target.rgb.z()) + ")");
   }
+  RefuseOverlaps(scenario);
   return scenario;
 }
 

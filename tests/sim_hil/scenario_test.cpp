@@ -32,7 +32,7 @@ TEST(ParseScenario, ReadsObjectsAndTarget) {
 
 TEST(ParseScenario, FormatRoundTrips) {
   const Scenario s =
-      ParseScenario(std::string(kTarget) + "triangle.urdf 1 0.3 0.3 0.55 -0.05 0.0235 0.1 0.2 1.5\n", "a");
+      ParseScenario(std::string(kTarget) + "triangle.urdf 1 0.3 0.3 0.62 -0.08 0.0235 0.1 0.2 1.5\n", "a");
   const Scenario t = ParseScenario(FormatScenario(s), "b");
   ASSERT_EQ(t.objects.size(), 2u);
   EXPECT_EQ(t.objects[1].p_W, s.objects[1].p_W);
@@ -85,6 +85,45 @@ TEST(ParseScenario, RejectsMissingBlueTarget) {
       ErrorOf("cube.urdf 1 0 0 0.5 0 0.02 0 0 0\n"),
       "scene.txt: line 1: no blue target: the first object must have the target colour RGB (78, 121, 167) / 255 = "
       "(0.306, 0.475, 0.655), found (1, 0, 0)");
+}
+
+// A cube of the published set beside the target (45 mm, on the table), x in metres.
+std::string CubeAt(double x_m, double z_m = 0.0235) {
+  return "cube.urdf 1 0.3 0.3 " + std::to_string(x_m) + " 0.0 " + std::to_string(z_m) + " 0 0 0\n";
+}
+
+TEST(ParseScenario, RefusesALineWrittenTwiceNamingBothLines) {
+  const std::string rect = "rect.urdf 1 0.3 0.3 0.55 -0.08 0.0235 0 0 1.5\n";
+  EXPECT_EQ(ErrorOf(std::string(kTarget) + rect + "# again\n" + rect),
+            "scene.txt: lines 2 and 4: the objects overlap by 45.0 mm (at most 2.0 mm is accepted): no real scene "
+            "holds them");
+}
+
+TEST(ParseScenario, RefusesObjectsOverlappingBeyondTwoMillimetres) {
+  EXPECT_NE(ErrorOf(std::string(kTarget) + CubeAt(0.542)).find("lines 1 and 2: the objects overlap by 3.0 mm"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf(std::string(kTarget) + CubeAt(0.5435)), "no error");  // 1.5 mm, as published scenes hold
+}
+
+TEST(ParseScenario, AcceptsFlushNeighboursAndSettledContacts) {
+  EXPECT_EQ(ErrorOf(std::string(kTarget) + CubeAt(0.545)), "no error");   // touching
+  EXPECT_EQ(ErrorOf(std::string(kTarget) + CubeAt(0.5445)), "no error");  // 0.5 mm in, as settled contacts are
+}
+
+// Published vft-simple testo09, lines 1 and 4: a cylinder on its side in the notch of a concave
+// block on its side. Their footprints overlap by about 20 mm; their bodies do not.
+TEST(ParseScenario, AcceptsABodyLyingInAnotherOnesNotch) {
+  const std::string concave =
+      "concave.urdf 0.30588235294117649 0.47450980392156861 0.65490196078431373 0.46507567 0.0039482727 "
+      "0.023574693 1.5715634 -0.0098858932 3.1409664\n";
+  const std::string cylinder =
+      "cylinder.urdf 0.949 0.557 0.169 0.46505722 0.0024195355 0.049136464 1.5759375 0.012357125 -0.053515889\n";
+  EXPECT_EQ(ErrorOf(concave + cylinder), "no error");
+  EXPECT_NE(ErrorOf(concave + cylinder + cylinder).find("lines 2 and 3"), std::string::npos);
+}
+
+TEST(ParseScenario, AcceptsABlockRestingOnAnother) {
+  EXPECT_EQ(ErrorOf(std::string(kTarget) + CubeAt(0.5, 0.0685)), "no error");
 }
 
 TEST(LoadScenario, MissingFileNamesThePath) {

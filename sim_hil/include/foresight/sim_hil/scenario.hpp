@@ -54,7 +54,8 @@ class ScenarioError : public std::runtime_error {
 
 // Parses a whole scene; throws ScenarioError on the first problem (nothing is half-loaded).
 // Blank lines and lines starting with '#' are skipped. Positions must lie in `workspace`
-// (x, y) and 0 <= z <= 0.5 m.
+// (x, y) and 0 <= z <= 0.5 m; two objects whose bodies (their shapes' prisms at their poses)
+// interpenetrate by more than 2 mm are refused with both lines named.
 Scenario ParseScenario(std::string_view text, std::string_view source, const models::Workspace& workspace = {});
 // Reads and parses a file; an unreadable file is a ScenarioError too.
 Scenario LoadScenario(const std::filesystem::path& path, const models::Workspace& workspace = {});
