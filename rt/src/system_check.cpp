@@ -9,6 +9,7 @@
 #include <linux/rtnetlink.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/utsname.h>
@@ -17,6 +18,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -54,6 +56,14 @@ int ProbeFifo(int priority) {
   });
   probe.join();
   return err;
+}
+
+// Locks this process's pages once and unlocks them: whether mlockall is granted here at all
+// (a container or seccomp profile may refuse it whatever the limits say).
+int ProbeMlockall() {
+  if (mlockall(MCL_CURRENT) != 0) return errno;
+  munlockall();
+  return 0;
 }
 
 // Effective capability bit `bit` from /proc/self/status's CapEff.
@@ -179,6 +189,7 @@ SystemFacts GatherSystemFacts(int fifo_priority) {
   f.fifo_probe_errno = fifo_priority > 0 ? ProbeFifo(fifo_priority) : 0;
   std::tie(f.rtprio_soft, f.rtprio_hard) = Limit(RLIMIT_RTPRIO);
   std::tie(f.memlock_soft_bytes, f.memlock_hard_bytes) = Limit(RLIMIT_MEMLOCK);
+  f.mlockall_probe_errno = ProbeMlockall();
   f.cap_sys_nice = HasCapability(23);  // CAP_SYS_NICE
   f.cap_ipc_lock = HasCapability(14);  // CAP_IPC_LOCK
   f.rt_runtime_us = NumberIn("/proc/sys/kernel/sched_rt_runtime_us");

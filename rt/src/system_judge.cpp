@@ -65,10 +65,16 @@ CheckRow Preemption(const SystemFacts& f) {
 }
 
 CheckRow Memlock(const SystemFacts& f, const RealtimeOptions& rt) {
-  const std::string found = "RLIMIT_MEMLOCK " + Limit(f.memlock_soft_bytes, 1024, " KiB") + ", CAP_IPC_LOCK " +
-                            (f.cap_ipc_lock ? "yes" : "no");
+  const std::string found =
+      "RLIMIT_MEMLOCK " + Limit(f.memlock_soft_bytes, 1024, " KiB") + ", CAP_IPC_LOCK " +
+      (f.cap_ipc_lock ? "yes" : "no") + ", mlockall " +
+      (f.mlockall_probe_errno == 0 ? "granted" : std::string("refused: ") + std::strerror(f.mlockall_probe_errno));
   if (!rt.lock_memory)
     return {"memlock", found + "; not asked (cycle.lock_memory false)", Verdict::kWarn, "set cycle.lock_memory"};
+  if (f.mlockall_probe_errno != 0) {
+    return {"memlock", found, Verdict::kFail,
+            "this machine refuses mlockall (a container's seccomp profile or a security module?)"};
+  }
   if (f.cap_ipc_lock || f.memlock_soft_bytes == kUnlimited) return {"memlock", found, Verdict::kOk, ""};
   return {"memlock", found, Verdict::kFail,
           "mlockall of the whole process needs LimitMEMLOCK=infinity or CAP_IPC_LOCK"};

@@ -31,7 +31,7 @@ grep -q "^retrieved after" "$work/demo.log" || { tail -5 "$work/demo.log"; echo 
 # The service unit as systemd reads it, pointed at the unpacked program.
 unit="$work/root/usr/lib/systemd/system/foresight.service"
 [ -f "$unit" ] || { echo "FAIL: no systemd unit in the package"; exit 1; }
-for key in Type=notify WatchdogSec= AmbientCapabilities=CAP_SYS_NICE LimitRTPRIO= LimitMEMLOCK= CPUAffinity= Restart= User=foresight; do
+for key in Type=notify WatchdogSec= AmbientCapabilities=CAP_SYS_NICE LimitRTPRIO= LimitMEMLOCK= CPUAffinity= Restart= User=foresight SupplementaryGroups=foresight-camera; do
   grep -q "^$key" "$unit" || { echo "FAIL: the unit has no $key"; exit 1; }
 done
 if command -v systemd-analyze >/dev/null 2>&1; then

@@ -67,6 +67,14 @@ TEST(SystemCheck, ALimitedMemlockWithoutTheCapabilityFails) {
   EXPECT_EQ(Row(JudgeSystem(f, Cycle(), "can0"), "memlock").verdict, CheckRow::Verdict::kOk);
 }
 
+TEST(SystemCheck, AnMlockallRefusedDespiteTheLimitsFails) {
+  SystemFacts f = GoodMachine();
+  f.mlockall_probe_errno = EPERM;
+  const CheckRow r = Row(JudgeSystem(f, Cycle(), "can0"), "memlock");
+  EXPECT_EQ(r.verdict, CheckRow::Verdict::kFail);
+  EXPECT_NE(r.found.find("mlockall refused: Operation not permitted"), std::string::npos) << r.found;
+}
+
 TEST(SystemCheck, ThrottlingGroupSchedulingAndAGenericKernelWarn) {
   SystemFacts f = GoodMachine();
   f.rt_runtime_us = 950000;

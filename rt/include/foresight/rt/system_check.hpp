@@ -26,6 +26,7 @@ struct SystemFacts {
   int fifo_probe_errno = 0;                        // a thread asking SCHED_FIFO at the configured priority: 0 granted
   std::uint64_t rtprio_soft = 0, rtprio_hard = 0;  // RLIMIT_RTPRIO
   std::uint64_t memlock_soft_bytes = 0, memlock_hard_bytes = 0;  // RLIMIT_MEMLOCK (kUnlimited: none)
+  int mlockall_probe_errno = 0;                                  // mlockall(MCL_CURRENT) tried, then undone: 0 granted
   bool cap_sys_nice = false, cap_ipc_lock = false;               // effective capabilities
   std::optional<std::int64_t> rt_runtime_us, rt_period_us;       // /proc/sys/kernel/sched_rt_*; -1: no throttling
   std::optional<bool> rt_group_sched;  // CONFIG_RT_GROUP_SCHED, when the kernel config is readable
