@@ -74,6 +74,7 @@ nlohmann::json EstimateJson(const perception::Observation& obs) {
           {"objects", objects},
           {"times_ms",
            {{"point_cloud", t.point_cloud_ms},
+            {"table_plane", t.table_plane_ms},
             {"heightmap", t.heightmap_ms},
             {"foreground", t.foreground_ms},
             {"segmentation", t.segmentation_ms},

@@ -6,6 +6,7 @@ add_library(foresight_perception
   src/overlay.cpp
   src/pipeline.cpp
   src/point_cloud.cpp
+  src/table_plane.cpp
   src/rgbd_input.cpp
   src/segmentation.cpp
   src/shm_camera.cpp

@@ -44,7 +44,7 @@ foresight_add_test(NAME models_grasp_evaluator_test SOURCES models/grasp_evaluat
 foresight_add_test(NAME anytime_mcts_candidates_test SOURCES anytime_mcts/candidates_test.cpp LIBS foresight::anytime_mcts)
 foresight_add_test(NAME anytime_mcts_planner_factory_test SOURCES anytime_mcts/planner_factory_test.cpp LIBS foresight::anytime_mcts)
 # perception: one test per public header; frames.hpp renders frames with the reference camera.
-foreach(_header rgbd_input point_cloud heightmap foreground segmentation instance_fit target tracking pipeline overlay)
+foreach(_header rgbd_input point_cloud table_plane heightmap foreground segmentation instance_fit target tracking pipeline overlay)
   foresight_add_test(NAME perception_${_header}_test SOURCES perception/${_header}_test.cpp
                      LIBS foresight::perception foresight::sim_hil)
 endforeach()

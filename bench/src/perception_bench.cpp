@@ -73,12 +73,15 @@ bool IsLibraryFootprint(const models::ObjectModel& m) {
   return true;
 }
 
+constexpr std::array<const char*, 8> kStageNames = {"point_cloud",  "table_plane",  "heightmap", "foreground",
+                                                    "segmentation", "instance_fit", "tracking",  "target"};
+
 // Figures of one condition (scene set x noise).
 struct Tally {
   int frames = 0, gt_objects = 0, detections = 0, true_positives = 0;
   int class_total = 0, class_correct = 0, target_correct = 0, unknown_detections = 0;
   std::vector<double> pos_mm, rot_deg, total_ms;
-  std::array<std::vector<double>, 7> stage_ms;
+  std::array<std::vector<double>, kStageNames.size()> stage_ms;
 
   double Precision() const { return detections > 0 ? static_cast<double>(true_positives) / detections : 0.0; }
   double Recall() const { return gt_objects > 0 ? static_cast<double>(true_positives) / gt_objects : 0.0; }
@@ -88,12 +91,9 @@ struct Tally {
   }
 };
 
-constexpr std::array<const char*, 7> kStageNames = {"point_cloud",  "heightmap", "foreground", "segmentation",
-                                                    "instance_fit", "tracking",  "target"};
-
 void AddTimes(const perception::StageTimes& t, Tally* tally) {
-  const std::array<double, 7> s = {t.point_cloud_ms, t.heightmap_ms, t.foreground_ms, t.segmentation_ms,
-                                   t.fit_ms,         t.tracking_ms,  t.target_ms};
+  const std::array<double, 8> s = {t.point_cloud_ms,  t.table_plane_ms, t.heightmap_ms, t.foreground_ms,
+                                   t.segmentation_ms, t.fit_ms,         t.tracking_ms,  t.target_ms};
   for (std::size_t i = 0; i < s.size(); ++i) tally->stage_ms[i].push_back(s[i]);
   tally->total_ms.push_back(t.total_ms);
 }
@@ -282,14 +282,66 @@ sim_hil::Scenario RandomPackedScene(std::uint64_t seed, int n_objects) {
   return scene;
 }
 
+namespace {
+
+struct Scene {
+  std::string name;
+  bool published;
+  models::PlanarWorld truth;
+  std::vector<sim_hil::RenderBody> bodies;
+};
+
+// A noisy frame from the reference camera turned by tilt_deg on its mount (about a level axis
+// at axis_rad from W's x, through the camera's centre), given to perception as configured.
+perception::RgbdInput TiltedFrame(const Scene& scene, double tilt_deg, double axis_rad, std::uint64_t seed,
+                                  sim_hil::RgbdFrame* frame) {
+  sim_hil::CameraConfig camera;
+  camera.noise.enabled = true;
+  camera.noise.seed = seed;
+  const Eigen::Vector3d axis(std::cos(axis_rad), std::sin(axis_rad), 0.0);
+  camera.model.X_WC.linear() = Eigen::AngleAxisd(tilt_deg * models::kRadPerDeg, axis) * camera.model.X_WC.linear();
+  *frame = sim_hil::SceneRenderer(camera).RenderRgbd(scene.bodies);
+  perception::RgbdInput input = PerceptionInput(*frame);
+  input.camera = sim_hil::CameraConfig{}.model;
+  return input;
+}
+
+// The published scenes seen by a camera tilted 2 degrees on its mount (a different direction
+// per scene), without and with the table-plane correction.
+nlohmann::json TiltedCamera(const std::vector<Scene>& scenes) {
+  constexpr double kTilt_deg = 2.0;
+  perception::PerceptionConfig corrected_config;
+  corrected_config.table_plane.correct = true;
+  const perception::PerceptionPipeline plain, corrected(corrected_config);
+  perception::PerceptionContext plain_context = plain.AllocateContext(),
+                                corrected_context = corrected.AllocateContext();
+  perception::Observation obs = plain.AllocateObservation();
+  Tally plain_tally, corrected_tally;
+  std::vector<double> measured_deg;
+  for (std::size_t s = 0; s < scenes.size(); ++s) {
+    if (!scenes[s].published) continue;
+    sim_hil::RgbdFrame frame;
+    const double axis_rad = 2.0 * models::kPi * static_cast<double>(s) / 7.0;
+    const perception::RgbdInput input = TiltedFrame(scenes[s], kTilt_deg, axis_rad, 104729 * s + 5, &frame);
+    plain.Perceive(input, {}, &plain_context, &obs);
+    Score(obs, scenes[s].truth, true, &plain_tally);
+    if (obs.table.found) measured_deg.push_back(obs.table.tilt_deg);
+    corrected.Perceive(input, {}, &corrected_context, &obs);
+    Score(obs, scenes[s].truth, true, &corrected_tally);
+  }
+  return {{"tilt_2deg_pos_err_mm_median", Median(plain_tally.pos_mm)},
+          {"tilt_2deg_pos_err_mm_median_corrected", Median(corrected_tally.pos_mm)},
+          {"tilt_2deg_detection_f1", plain_tally.F1()},
+          {"tilt_2deg_detection_f1_corrected", corrected_tally.F1()},
+          {"tilt_2deg_measured_deg_median", Median(measured_deg)},
+          {"tilt_2deg_measured_deg_max",
+           measured_deg.empty() ? 0.0 : *std::max_element(measured_deg.begin(), measured_deg.end())}};
+}
+
+}  // namespace
+
 nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   // Frames: the published scenes settled in the reference world, then random packed scenes.
-  struct Scene {
-    std::string name;
-    bool published;
-    models::PlanarWorld truth;
-    std::vector<sim_hil::RenderBody> bodies;
-  };
   std::vector<Scene> scenes;
   for (const std::string& suite : opt.suites) {
     for (const auto& file : sim_hil::SuiteFiles(suite)) {
@@ -366,6 +418,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
     report["actions_delta_vs_ground_truth"] = report["retrieval"]["actions_delta"];
   }
   for (std::size_t c = 0; c < cond_names.size(); ++c) report["conditions"][cond_names[c]] = Figures(tallies[c]);
+  report.update(TiltedCamera(scenes));
   for (std::size_t m = 0; m < pipelines.size(); ++m) {
     const char* name = kMethods[kMethods.size() - pipelines.size() + m].name;
     for (std::size_t c = 0; c < cond_names.size(); ++c) {

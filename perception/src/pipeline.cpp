@@ -27,6 +27,7 @@ constexpr double kRestingAbove_m = 0.015;
 PerceptionPipeline::PerceptionPipeline(const PerceptionConfig& config)
     : config_(config),
       point_cloud_(config.grid.workspace, config.camera.width_px, config.camera.height_px, config.point_cloud),
+      table_plane_(config.table_plane),
       heightmap_(config.grid, config.heightmap),
       foreground_(config.grid, config.foreground),
       segmentation_(config.grid, config.segmentation),
@@ -213,6 +214,27 @@ void PerceptionPipeline::MergeOccluded(PerceptionContext* c) const {
   }
 }
 
+// The camera self-check: the table as this frame sees it; a pose off beyond the warning degrades
+// the frame, and with correction on the frame is projected again with the corrected pose.
+void PerceptionPipeline::CheckCameraPose(const RgbdInput& input, PerceptionContext* c, Observation* out) const {
+  table_plane_.Calc(c->cloud, &out->table);
+  const TablePlane& table = out->table;
+  if (!table.found) return;
+  const bool correct = config_.table_plane.correct;
+  if (correct) {
+    RgbdInput corrected = input;  // cv::Mat headers: shared, not copied
+    corrected.camera.X_WC = table.X_WC_corrected;
+    point_cloud_.Calc(corrected, &c->cloud);
+  }
+  if (!table.beyond_warning || out->status != FrameStatus::kOk) return;
+  out->status = FrameStatus::kDegraded;
+  out->message.Set(
+      "camera: the table is seen tilted %.2f deg and %.1f mm off z = 0 under the camera: the configured "
+      "pose is off (%s)",
+      table.tilt_deg, 1e3 * table.table_height_m,
+      correct ? "corrected for this frame" : "not corrected: set table_plane.correct, or calibrate");
+}
+
 void PerceptionPipeline::Perceive(const RgbdInput& input, const TargetRequest& request, PerceptionContext* c,
                                   Observation* out) const {
   const Clock::time_point t0 = Clock::now();
@@ -247,6 +269,8 @@ void PerceptionPipeline::Perceive(const RgbdInput& input, const TargetRequest& r
     }
     return finish_invalid();
   }
+  CheckCameraPose(input, c, out);
+  const Clock::time_point t1_table = Clock::now();
   const double invalid_fraction = static_cast<double>(c->cloud.invalid_pixels) / c->cloud.roi_pixels;
   if (invalid_fraction > config_.max_invalid_fraction) {
     out->status = FrameStatus::kDegraded;
@@ -367,7 +391,8 @@ void PerceptionPipeline::Perceive(const RgbdInput& input, const TargetRequest& r
   out->world.scene.target = out->target_status == TargetStatus::kFound ? target_object : -1;
   const Clock::time_point t7 = Clock::now();
 
-  out->times = {Ms(t0, t1), Ms(t1, t2), Ms(t2, t3), Ms(t3, t4), Ms(t4, t5), Ms(t5, t6), Ms(t6, t7), Ms(t0, t7)};
+  out->times = {Ms(t0, t1), Ms(t1, t1_table), Ms(t1_table, t2), Ms(t2, t3), Ms(t3, t4),
+                Ms(t4, t5), Ms(t5, t6),       Ms(t6, t7),       Ms(t0, t7)};
 }
 
 PerceptionObserver::PerceptionObserver(const PerceptionConfig& config)

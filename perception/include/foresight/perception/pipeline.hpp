@@ -29,6 +29,7 @@
 #include "foresight/perception/point_cloud.hpp"
 #include "foresight/perception/rgbd_input.hpp"
 #include "foresight/perception/segmentation.hpp"
+#include "foresight/perception/table_plane.hpp"
 #include "foresight/perception/target.hpp"
 #include "foresight/perception/tracking.hpp"
 
@@ -38,6 +39,7 @@ struct PerceptionConfig {
   models::CameraModel camera{};  // the image size every frame must have; intrinsics and pose come per frame
   models::HeightmapGrid grid{};
   PointCloudConfig point_cloud{};
+  TablePlaneConfig table_plane{};  // the camera self-check (and optional correction)
   HeightmapConfig heightmap{};
   ForegroundConfig foreground{};
   SegmentationConfig segmentation{};
@@ -81,6 +83,7 @@ struct ObjectEstimate {
 // Wall time of each stage of the last Perceive(), ms (steady clock).
 struct StageTimes {
   double point_cloud_ms = 0.0;
+  double table_plane_ms = 0.0;  // the camera self-check, with the corrected projection when on
   double heightmap_ms = 0.0;
   double foreground_ms = 0.0;
   double segmentation_ms = 0.0;
@@ -99,6 +102,7 @@ struct Observation {
   models::PlanarWorld world;
   std::array<ObjectEstimate, models::kMaxObjects> objects{};
   int num_objects = 0;
+  TablePlane table{};  // the camera self-check of this frame
   StageTimes times{};
 };
 
@@ -141,12 +145,14 @@ class PerceptionPipeline {
                 Observation* out) const;
 
  private:
+  void CheckCameraPose(const RgbdInput& input, PerceptionContext* context, Observation* out) const;
   void FitInstances(PerceptionContext* context) const;
   bool SplitInstance(int i, PerceptionContext* context) const;
   void MergeOccluded(PerceptionContext* context) const;
 
   PerceptionConfig config_;
   PointCloudStage point_cloud_;
+  TablePlaneStage table_plane_;
   HeightmapStage heightmap_;
   ForegroundStage foreground_;
   SegmentationStage segmentation_;
