@@ -291,15 +291,15 @@ struct Scene {
   std::vector<sim_hil::RenderBody> bodies;
 };
 
-// A noisy frame from the reference camera turned by tilt_deg on its mount (about a level axis
-// at axis_rad from W's x, through the camera's centre), given to perception as configured.
-perception::RgbdInput TiltedFrame(const Scene& scene, double tilt_deg, double axis_rad, std::uint64_t seed,
-                                  sim_hil::RgbdFrame* frame) {
+// A noisy frame from the reference camera displaced on its mount (turned by `turn` about its own
+// centre, then moved by shift_m), given to perception with the configured pose.
+perception::RgbdInput DisplacedFrame(const Scene& scene, const Eigen::AngleAxisd& turn, const Eigen::Vector3d& shift_m,
+                                     std::uint64_t seed, sim_hil::RgbdFrame* frame) {
   sim_hil::CameraConfig camera;
   camera.noise.enabled = true;
   camera.noise.seed = seed;
-  const Eigen::Vector3d axis(std::cos(axis_rad), std::sin(axis_rad), 0.0);
-  camera.model.X_WC.linear() = Eigen::AngleAxisd(tilt_deg * models::kRadPerDeg, axis) * camera.model.X_WC.linear();
+  camera.model.X_WC.linear() = turn.toRotationMatrix() * camera.model.X_WC.linear();
+  camera.model.X_WC.translation() += shift_m;
   *frame = sim_hil::SceneRenderer(camera).RenderRgbd(scene.bodies);
   perception::RgbdInput input = PerceptionInput(*frame);
   input.camera = sim_hil::CameraConfig{}.model;
@@ -322,7 +322,10 @@ nlohmann::json TiltedCamera(const std::vector<Scene>& scenes) {
     if (!scenes[s].published) continue;
     sim_hil::RgbdFrame frame;
     const double axis_rad = 2.0 * models::kPi * static_cast<double>(s) / 7.0;
-    const perception::RgbdInput input = TiltedFrame(scenes[s], kTilt_deg, axis_rad, 104729 * s + 5, &frame);
+    const Eigen::AngleAxisd turn(kTilt_deg * models::kRadPerDeg,
+                                 Eigen::Vector3d(std::cos(axis_rad), std::sin(axis_rad), 0.0));
+    const perception::RgbdInput input =
+        DisplacedFrame(scenes[s], turn, Eigen::Vector3d::Zero(), 104729 * s + 5, &frame);
     plain.Perceive(input, {}, &plain_context, &obs);
     Score(obs, scenes[s].truth, true, &plain_tally);
     if (obs.table.found) measured_deg.push_back(obs.table.tilt_deg);
@@ -336,6 +339,29 @@ nlohmann::json TiltedCamera(const std::vector<Scene>& scenes) {
           {"tilt_2deg_measured_deg_median", Median(measured_deg)},
           {"tilt_2deg_measured_deg_max",
            measured_deg.empty() ? 0.0 : *std::max_element(measured_deg.begin(), measured_deg.end())}};
+}
+
+// The published scenes seen by a camera jittered per frame, as a loose mount vibrates: up to
+// 3 mm along each axis and 0.3 degrees about a random axis (the default pipeline, no correction).
+nlohmann::json JitteredCamera(const std::vector<Scene>& scenes, std::uint64_t seed) {
+  const perception::PerceptionPipeline pipeline;
+  perception::PerceptionContext context = pipeline.AllocateContext();
+  perception::Observation obs = pipeline.AllocateObservation();
+  Tally tally;
+  models::RandomStream rng(models::HashKeys(seed, 0x717e));
+  for (std::size_t s = 0; s < scenes.size(); ++s) {
+    if (!scenes[s].published) continue;
+    const Eigen::Vector3d shift_m(rng.Uniform(-0.003, 0.003), rng.Uniform(-0.003, 0.003), rng.Uniform(-0.003, 0.003));
+    const Eigen::Vector3d axis = Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+    const Eigen::AngleAxisd turn(rng.Uniform(-0.3, 0.3) * models::kRadPerDeg, axis);
+    sim_hil::RgbdFrame frame;
+    context.tracker = {};
+    pipeline.Perceive(DisplacedFrame(scenes[s], turn, shift_m, 15485863 * s + 11, &frame), {}, &context, &obs);
+    Score(obs, scenes[s].truth, true, &tally);
+  }
+  return {{"pos_err_mm_median_jittered", Median(tally.pos_mm)},
+          {"pos_err_mm_p90_jittered", Percentile(tally.pos_mm, 90)},
+          {"detection_f1_jittered", tally.F1()}};
 }
 
 }  // namespace
@@ -419,6 +445,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   }
   for (std::size_t c = 0; c < cond_names.size(); ++c) report["conditions"][cond_names[c]] = Figures(tallies[c]);
   report.update(TiltedCamera(scenes));
+  report.update(JitteredCamera(scenes, opt.seed));
   for (std::size_t m = 0; m < pipelines.size(); ++m) {
     const char* name = kMethods[kMethods.size() - pipelines.size() + m].name;
     for (std::size_t c = 0; c < cond_names.size(); ++c) {
