@@ -18,15 +18,17 @@ Eigen::Vector3d Vector3(const Reader& r, const YAML::Node& node, const std::stri
   return v;
 }
 
+bool Boolean(const Reader& r, const YAML::Node& node, const std::string& path) {
+  if (!node.IsScalar() || (node.Scalar() != "true" && node.Scalar() != "false"))
+    r.Fail(node, path, "expected true or false");
+  return node.Scalar() == "true";
+}
+
 void ReadCycle(const Reader& r, const YAML::Node& n, RealtimeOptions* o) {
   r.CheckKeys(n, "cycle", {"fifo_priority", "cpu", "lock_memory"});
   o->fifo_priority = static_cast<int>(r.Integer(r.Required(n, "cycle", "fifo_priority"), "cycle.fifo_priority", 0, 99));
   r.Optional(n, "cpu", [&](const YAML::Node& v) { o->cpu = static_cast<int>(r.Integer(v, "cycle.cpu", -1, 1023)); });
-  r.Optional(n, "lock_memory", [&](const YAML::Node& v) {
-    if (!v.IsScalar() || (v.Scalar() != "true" && v.Scalar() != "false"))
-      r.Fail(v, "cycle.lock_memory", "expected true or false");
-    o->lock_memory = v.Scalar() == "true";
-  });
+  r.Optional(n, "lock_memory", [&](const YAML::Node& v) { o->lock_memory = Boolean(r, v, "cycle.lock_memory"); });
 }
 
 void ReadMission(const Reader& r, const YAML::Node& n, MissionConfig* m) {
@@ -64,8 +66,19 @@ void ReadPlanner(const Reader& r, const YAML::Node& n, RobotConfig* c) {
   c->grasp_threshold = r.Number(r.Required(n, "planner", "grasp_threshold"), "planner.grasp_threshold", 0.0, 1.0);
 }
 
+void ReadSelfCheck(const Reader& r, const YAML::Node& n, CameraSourceConfig::SelfCheck* s) {
+  r.CheckKeys(n, "camera.self_check", {"correct", "warn_tilt_deg", "warn_height_mm"});
+  r.Optional(n, "correct", [&](const YAML::Node& v) { s->correct = Boolean(r, v, "camera.self_check.correct"); });
+  r.Optional(n, "warn_tilt_deg", [&](const YAML::Node& v) {
+    s->warn_tilt_deg = r.Number(v, "camera.self_check.warn_tilt_deg", 0.0, 10.0);
+  });
+  r.Optional(n, "warn_height_mm", [&](const YAML::Node& v) {
+    s->warn_height_m = 1e-3 * r.Number(v, "camera.self_check.warn_height_mm", 0.0, 100.0);
+  });
+}
+
 void ReadCamera(const Reader& r, const YAML::Node& n, const std::filesystem::path& base_dir, CameraSourceConfig* c) {
-  r.CheckKeys(n, "camera", {"source", "segment", "directory", "watchdog_ms", "held_min_top_m"});
+  r.CheckKeys(n, "camera", {"source", "segment", "directory", "watchdog_ms", "held_min_top_m", "self_check"});
   const YAML::Node source = r.Required(n, "camera", "source");
   if (!source.IsScalar() || (source.Scalar() != "shm" && source.Scalar() != "replay")) {
     r.Fail(source, "camera.source", "expected shm or replay, got '" + Reader::Text(source) + "'");
@@ -86,6 +99,7 @@ void ReadCamera(const Reader& r, const YAML::Node& n, const std::filesystem::pat
   c->watchdog_ms = r.Number(r.Required(n, "camera", "watchdog_ms"), "camera.watchdog_ms", 10.0, 60000.0);
   r.Optional(n, "held_min_top_m",
              [&](const YAML::Node& v) { c->held_min_top_m = r.Number(v, "camera.held_min_top_m", 0.0, 1.0); });
+  r.Optional(n, "self_check", [&](const YAML::Node& v) { ReadSelfCheck(r, v, &c->self_check); });
 }
 
 }  // namespace
@@ -145,6 +159,9 @@ CameraObserverConfig CameraObserverSettings(const CameraSourceConfig& camera, do
   CameraObserverConfig c;
   c.max_wait_ns = static_cast<std::int64_t>(1e6 * camera.watchdog_ms);
   c.held_min_top_m = camera.held_min_top_m;
+  c.perception.table_plane.correct = camera.self_check.correct;
+  c.perception.table_plane.warn_tilt_deg = camera.self_check.warn_tilt_deg;
+  c.perception.table_plane.warn_height_m = camera.self_check.warn_height_m;
   c.object_margin_m = object_margin_m;
   return c;
 }

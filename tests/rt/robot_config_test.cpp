@@ -58,6 +58,24 @@ TEST(RobotConfig, TheCameraSourceIsCheckedWhereItIsWritten) {
   EXPECT_EQ(ErrorOf(With("camera:", "cameras:")), "robot.yaml:30:1: (top level): unknown key 'cameras'");
 }
 
+TEST(RobotConfig, TheCameraSelfCheckReachesThePerceptionThread) {
+  const std::string held = "  held_min_top_m: 0.12";
+  const RobotConfig c =
+      ParseRobotConfig(With(held, held + "\n  self_check: {correct: true, warn_tilt_deg: 0.5, warn_height_mm: 4}"),
+                       "robot.yaml", FORESIGHT_CONFIG_DIR);
+  const CameraObserverConfig o = CameraObserverSettings(c.camera);
+  EXPECT_TRUE(o.perception.table_plane.correct);
+  EXPECT_EQ(o.perception.table_plane.warn_tilt_deg, 0.5);
+  EXPECT_DOUBLE_EQ(o.perception.table_plane.warn_height_m, 0.004);
+  EXPECT_FALSE(
+      CameraObserverSettings(LoadRobotConfig(std::filesystem::path(FORESIGHT_CONFIG_DIR) / "robot.yaml").camera)
+          .perception.table_plane.correct);  // off unless asked
+  EXPECT_EQ(ErrorOf(With(held, held + "\n  self_check: {correct: yes}")),
+            "robot.yaml:35:25: camera.self_check.correct: expected true or false");
+  EXPECT_EQ(ErrorOf(With(held, held + "\n  self_check: {tilt: 1}")),
+            "robot.yaml:35:16: camera.self_check: unknown key 'tilt'");
+}
+
 TEST(RobotConfig, ErrorsNameTheFileTheLineAndTheKey) {
   // Missing key: where the mapping starts (its first line is blank here, so its first key).
   EXPECT_EQ(ErrorOf(With("  safe_height_m:", "")), "robot.yaml:14:3: mission: missing key 'safe_height_m'");

@@ -30,6 +30,13 @@ struct CameraSourceConfig {
   std::filesystem::path directory;            // kReplay: camera.json and <stem>_depth.png / _rgb.png
   double watchdog_ms = 2000.0;                // no fresh frame for this long: hold, report, look again
   double held_min_top_m = 0.12;               // the target seen this high after a lift is held
+  // The camera self-check (perception/table_plane.hpp): frames whose table looks tilted or
+  // shifted beyond these are reported degraded; `correct` projects them from the corrected pose.
+  struct SelfCheck {
+    bool correct = false;
+    double warn_tilt_deg = 0.3;
+    double warn_height_m = 0.003;
+  } self_check;
 };
 
 struct RobotConfig {
