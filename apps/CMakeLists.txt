@@ -12,6 +12,7 @@ add_executable(foresight
   cmd_bench_hil.cpp
   cmd_bench_soak.cpp
   cmd_calibrate.cpp
+  cmd_calibrate_camera.cpp
   cmd_camera_bridge.cpp
   cmd_demo.cpp
   cmd_plan.cpp

@@ -14,6 +14,7 @@ class CommandError : public std::runtime_error {
 };
 
 void RegisterCalibrate(CLI::App& app);
+void RegisterCalibrateCamera(CLI::App& app);
 void RegisterCameraBridge(CLI::App& app);
 void RegisterDemo(CLI::App& app);
 void RegisterPlan(CLI::App& app);

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
       "Folder holding config/ and scenarios/ (before $FORESIGHT_DATA_DIR, the install "
       "prefix and the build tree)");
   foresight::apps::RegisterCalibrate(app);
+  foresight::apps::RegisterCalibrateCamera(app);
   foresight::apps::RegisterCameraBridge(app);
   foresight::apps::RegisterDemo(app);
   foresight::apps::RegisterPlan(app);

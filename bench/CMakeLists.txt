@@ -1,6 +1,7 @@
 # Whole-capability benchmarks run by `foresight bench ...` (they print figures; never tests).
 add_library(foresight_bench
   src/calibration.cpp
+  src/camera_calibration_sim.cpp
   src/can_bench.cpp
   src/controller_episode.cpp
   src/hil_simulator.cpp

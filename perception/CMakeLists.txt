@@ -7,6 +7,7 @@ add_library(foresight_perception
   src/pipeline.cpp
   src/point_cloud.cpp
   src/table_plane.cpp
+  src/camera_calibration.cpp
   src/rgbd_input.cpp
   src/segmentation.cpp
   src/shm_camera.cpp

@@ -48,6 +48,8 @@ foreach(_header rgbd_input point_cloud table_plane heightmap foreground segmenta
   foresight_add_test(NAME perception_${_header}_test SOURCES perception/${_header}_test.cpp
                      LIBS foresight::perception foresight::sim_hil)
 endforeach()
+foresight_add_test(NAME perception_camera_calibration_test SOURCES perception/camera_calibration_test.cpp
+                   LIBS foresight::perception foresight::sim_hil foresight::bench)
 foresight_add_test(NAME perception_camera_source_test SOURCES perception/camera_source_test.cpp
                    LIBS foresight::perception foresight::sim_hil opencv_imgcodecs opencv_imgproc)
 foresight_add_test(NAME perception_shm_camera_test SOURCES perception/shm_camera_test.cpp
@@ -101,6 +103,11 @@ foreach(_t latency_histogram trace)
 endforeach()
 target_link_libraries(rt_trace_test PRIVATE nlohmann_json::nlohmann_json)
 foresight_add_test(NAME rt_latency_report_test SOURCES rt/latency_report_test.cpp LIBS foresight::rt)
+# foresight calibrate-camera: from simulated marker frames and from the same frames on disk.
+add_test(NAME calibrate_camera_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/perception/calibrate_camera_cli.sh $<TARGET_FILE:foresight>
+                 ${CMAKE_CURRENT_BINARY_DIR}/calibrate-camera)
+set_tests_properties(calibrate_camera_cli PROPERTIES LABELS unit TIMEOUT 120)
 # Wireshark's CANopen dissector (tshark) judges a recorded run's CAN traffic (skipped without tshark).
 add_test(NAME canopen_wireshark_judge
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can/wireshark_judges_canopen.sh $<TARGET_FILE:foresight>

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "foresight/bench/camera_calibration_sim.hpp"
 #include "foresight/bench/matching.hpp"
 #include "foresight/bench/retrieval.hpp"
 #include "foresight/bench/stats.hpp"
@@ -364,6 +365,25 @@ nlohmann::json JitteredCamera(const std::vector<Scene>& scenes, std::uint64_t se
           {"detection_f1_jittered", tally.F1()}};
 }
 
+// The camera calibration from marker frames (calibrate-camera --sim) for five cameras displaced
+// by 5 mm and 1 degree in random directions: the worst and the mean error of the result.
+nlohmann::json CameraCalibration(std::uint64_t seed) {
+  constexpr int kCameras = 5;
+  double worst_mm = 0.0, worst_deg = 0.0, sum_mm = 0.0, sum_deg = 0.0;
+  for (int k = 0; k < kCameras; ++k) {
+    SimCalibrationOptions options;
+    options.seed = models::HashKeys(seed, static_cast<std::uint64_t>(k), 0xca1);
+    const SimCalibrationResult r = RunSimulatedCameraCalibration(options);
+    worst_mm = std::max(worst_mm, r.position_error_mm), worst_deg = std::max(worst_deg, r.rotation_error_deg);
+    sum_mm += r.position_error_mm, sum_deg += r.rotation_error_deg;
+  }
+  return {{"calibration_err_mm", worst_mm},
+          {"calibration_err_deg", worst_deg},
+          {"calibration_err_mm_mean", sum_mm / kCameras},
+          {"calibration_err_deg_mean", sum_deg / kCameras},
+          {"calibration_cameras", kCameras}};
+}
+
 }  // namespace
 
 nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
@@ -446,6 +466,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   for (std::size_t c = 0; c < cond_names.size(); ++c) report["conditions"][cond_names[c]] = Figures(tallies[c]);
   report.update(TiltedCamera(scenes));
   report.update(JitteredCamera(scenes, opt.seed));
+  report.update(CameraCalibration(opt.seed));
   for (std::size_t m = 0; m < pipelines.size(); ++m) {
     const char* name = kMethods[kMethods.size() - pipelines.size() + m].name;
     for (std::size_t c = 0; c < cond_names.size(); ++c) {
