@@ -25,6 +25,10 @@ void RegisterBenchPerception(CLI::App& bench) {
       ->check(CLI::Range(0, 10000))
       ->capture_default_str();
   sub->add_option("--seed", opt->bench.seed, "Seed of the random packed scenes")->capture_default_str();
+  sub->add_option("--dense-scenes", opt->bench.dense_scenes, "Dense flush packs (report seeds from 10000)")
+      ->check(CLI::Range(0, 10000))
+      ->capture_default_str();
+  sub->add_flag("--dense-dev", opt->bench.dense_development, "Dense packs of the development seeds (from 0) instead");
   sub->add_option("--timing-repeats", opt->bench.timing_repeats, "Timed runs per frame")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();

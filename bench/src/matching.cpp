@@ -21,6 +21,23 @@ Box Bounds(const models::Footprint& f) {
 
 }  // namespace
 
+double CoveredFraction(const models::Footprint& a, const models::Footprint& by) {
+  const Box ba = Bounds(a);
+  constexpr double kStep = 0.001;
+  const int nx = models::CellCentresWithin(ba.hi.x() - ba.lo.x(), kStep);
+  const int ny = models::CellCentresWithin(ba.hi.y() - ba.lo.y(), kStep);
+  int inside = 0, covered = 0;
+  for (int ix = 0; ix < nx; ++ix) {
+    for (int iy = 0; iy < ny; ++iy) {
+      const Vec2 q = ba.lo + kStep * Vec2(ix + 0.5, iy + 0.5);
+      if (!a.Contains(q)) continue;
+      ++inside;
+      covered += by.Contains(q) ? 1 : 0;
+    }
+  }
+  return inside > 0 ? static_cast<double>(covered) / inside : 0.0;
+}
+
 double FootprintIou(const models::Footprint& a, const models::Footprint& b) {
   const Box ba = Bounds(a), bb = Bounds(b);
   const Vec2 lo = ba.lo.cwiseMax(bb.lo), hi = ba.hi.cwiseMin(bb.hi);

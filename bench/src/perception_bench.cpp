@@ -13,6 +13,7 @@
 #include "foresight/bench/summary.hpp"
 #include "foresight/models/random.hpp"
 #include "foresight/perception/pipeline.hpp"
+#include "foresight/sim_hil/dense_generator.hpp"
 #include "foresight/sim_hil/ground_truth.hpp"
 #include "foresight/sim_hil/reference_world.hpp"
 #include "foresight/sim_hil/scene_view.hpp"
@@ -365,6 +366,75 @@ nlohmann::json JitteredCamera(const std::vector<Scene>& scenes, std::uint64_t se
           {"detection_f1_jittered", tally.F1()}};
 }
 
+// Flush neighbours of one colour in a scene (gap <= 2 mm at true dimensions): the pairs a
+// segmentation by colour and height must still tell apart.
+std::vector<std::pair<int, int>> FlushSameColourPairs(const sim_hil::Scenario& scenario,
+                                                      const models::PlanarWorld& truth) {
+  std::vector<std::pair<int, int>> pairs;
+  const int n = truth.state.num_objects;
+  for (int a = 0; a < n; ++a) {
+    for (int b = a + 1; b < n; ++b) {
+      const sim_hil::SceneObject &oa = scenario.objects[static_cast<std::size_t>(a)],
+                                 &ob = scenario.objects[static_cast<std::size_t>(b)];
+      if ((oa.rgb - ob.rgb).cwiseAbs().maxCoeff() > 1e-6) continue;
+      const double gap_m = -models::FootprintOverlapDepth(models::WorldFootprint(truth.scene, truth.state, a),
+                                                          models::WorldFootprint(truth.scene, truth.state, b));
+      if (gap_m <= 0.002) pairs.emplace_back(a, b);
+    }
+  }
+  return pairs;
+}
+
+// Whether one estimate covers most of both objects of a pair: the pair read as one object.
+bool ReadAsOne(const perception::Observation& obs, const models::PlanarWorld& truth, std::pair<int, int> pair) {
+  const models::Footprint a = models::WorldFootprint(truth.scene, truth.state, pair.first);
+  const models::Footprint b = models::WorldFootprint(truth.scene, truth.state, pair.second);
+  for (int i = 0; i < obs.num_objects; ++i) {
+    const models::Footprint e = models::WorldFootprint(obs.world.scene, obs.world.state, i);
+    if (CoveredFraction(a, e) >= 0.5 && CoveredFraction(b, e) >= 0.5) return true;
+  }
+  return false;
+}
+
+// Dense flush packs with depth noise (the default pipeline): detection, target and how often two
+// flush neighbours of one colour are read as one object.
+nlohmann::json DensePacks(const PerceptionBenchOptions& opt) {
+  const perception::PerceptionPipeline pipeline;
+  perception::PerceptionContext context = pipeline.AllocateContext();
+  perception::Observation obs = pipeline.AllocateObservation();
+  Tally tally;
+  int pairs = 0, merged = 0;
+  const std::uint64_t first_seed = opt.dense_development ? 0 : 10000;
+  for (int k = 0; k < opt.dense_scenes; ++k) {
+    const sim_hil::Scenario scenario = sim_hil::GenerateDensePack(first_seed + static_cast<std::uint64_t>(k));
+    std::vector<sim_hil::ObjectPose> poses;
+    for (const sim_hil::SceneObject& o : scenario.objects) {
+      poses.push_back({o.p_W, sim_hil::QuaternionFromRpy(o.rpy_rad), o.rpy_rad.z()});
+    }
+    const models::PlanarWorld truth = sim_hil::PlanarFromScenario(scenario);
+    sim_hil::CameraConfig camera;
+    camera.noise.enabled = true;
+    camera.noise.seed = 7907 * static_cast<std::uint64_t>(k) + 3;
+    const sim_hil::RgbdFrame frame = sim_hil::SceneRenderer(camera).RenderRgbd(sim_hil::RenderBodies(scenario, poses));
+    context.tracker = {};
+    pipeline.Perceive(PerceptionInput(frame), {}, &context, &obs);
+    Score(obs, truth, true, &tally);
+    for (const std::pair<int, int>& pair : FlushSameColourPairs(scenario, truth)) {
+      ++pairs;
+      merged += ReadAsOne(obs, truth, pair) ? 1 : 0;
+    }
+  }
+  return {{"dense_suite", opt.dense_development ? "development (seeds from 0)" : "report (seeds from 10000)"},
+          {"dense_frames", tally.frames},
+          {"dense_detection_f1", tally.F1()},
+          {"dense_detection_precision", tally.Precision()},
+          {"dense_detection_recall", tally.Recall()},
+          {"dense_pos_err_mm_median", Median(tally.pos_mm)},
+          {"dense_target_accuracy", tally.frames > 0 ? static_cast<double>(tally.target_correct) / tally.frames : 0.0},
+          {"dense_flush_same_colour_pairs", pairs},
+          {"dense_merged_fraction", pairs > 0 ? static_cast<double>(merged) / pairs : 0.0}};
+}
+
 // The camera calibration from marker frames (calibrate-camera --sim) for five cameras displaced
 // by 5 mm and 1 degree in random directions: the worst and the mean error of the result.
 nlohmann::json CameraCalibration(std::uint64_t seed) {
@@ -467,6 +537,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   report.update(TiltedCamera(scenes));
   report.update(JitteredCamera(scenes, opt.seed));
   report.update(CameraCalibration(opt.seed));
+  if (opt.dense_scenes > 0) report.update(DensePacks(opt));
   for (std::size_t m = 0; m < pipelines.size(); ++m) {
     const char* name = kMethods[kMethods.size() - pipelines.size() + m].name;
     for (std::size_t c = 0; c < cond_names.size(); ++c) {

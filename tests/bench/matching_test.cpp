@@ -18,6 +18,13 @@ TEST(FootprintIou, KnownOverlaps) {
   EXPECT_EQ(FootprintIou(Box(0.5, 0.0), Box(0.6, 0.0)), 0.0);
 }
 
+TEST(CoveredFraction, TheShareOfTheFirstFootprintUnderTheSecond) {
+  EXPECT_NEAR(CoveredFraction(Box(0.5, 0.0), Box(0.5, 0.0, 0.05)), 1.0, 1e-12);   // inside a larger one
+  EXPECT_NEAR(CoveredFraction(Box(0.5, 0.0, 0.05), Box(0.5, 0.0)), 0.16, 0.01);  // (40 / 100)^2
+  EXPECT_NEAR(CoveredFraction(Box(0.5, 0.0), Box(0.52, 0.0)), 0.5, 0.03);        // half a width over
+  EXPECT_EQ(CoveredFraction(Box(0.5, 0.0), Box(0.6, 0.0)), 0.0);
+}
+
 TEST(MatchByIou, OneToOneInDecreasingIou) {
   // IoUs (40 mm boxes along x): estimate 1 - truth 0: 0.90; estimate 0 - truth 0: 0.78;
   // estimate 0 - truth 1: 0.60; estimate 1 - truth 1: 0.51. Truth 0 goes to estimate 1 first, so

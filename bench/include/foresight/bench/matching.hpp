@@ -11,6 +11,9 @@ namespace foresight::bench {
 // bounding box (0 when their boxes do not overlap).
 double FootprintIou(const models::Footprint& a_W, const models::Footprint& b_W);
 
+// The share of a's area that `by` covers, sampled on a 1 mm lattice over a's bounding box.
+double CoveredFraction(const models::Footprint& a_W, const models::Footprint& by_W);
+
 // One-to-one matching: pairs with IoU >= min_iou are taken in decreasing IoU (ties: lower
 // estimate index, then lower truth index), each estimate and each truth at most once.
 struct IouMatching {

@@ -26,6 +26,10 @@ sim_hil::Scenario RandomPackedScene(std::uint64_t seed, int n_objects = 0);
 struct PerceptionBenchOptions {
   std::vector<std::string> suites = {"vft-simple", "vft-hard"};  // the published scenes
   int random_scenes = 100;
+  // Dense flush packs (sim_hil/dense_generator.hpp): report seeds 10000 on, or development
+  // seeds 0 on; rendered with depth noise.
+  int dense_scenes = 50;
+  bool dense_development = false;
   std::uint64_t seed = 1;
   int timing_repeats = 5;            // timed Perceive() calls per frame after the measured one
   bool compare_segmentation = true;  // also run every segmentation method (F1 per method)
