@@ -435,6 +435,75 @@ nlohmann::json DensePacks(const PerceptionBenchOptions& opt) {
           {"dense_merged_fraction", pairs > 0 ? static_cast<double>(merged) / pairs : 0.0}};
 }
 
+// A prism whose cross-section is in no library: a convex polygon of 5 to 9 vertices or an L of
+// two boxes, 30 to 70 mm across, in its body frame.
+models::Footprint RandomUnknownCrossSection(models::RandomStream* rng) {
+  if (rng->Below(2) == 0) {
+    std::array<Vec2, 9> v{};
+    const int n = 5 + static_cast<int>(rng->Below(5));
+    const double radius_m = rng->Uniform(0.015, 0.035);
+    for (int i = 0; i < n; ++i) {
+      const double a = 2.0 * models::kPi * (i + rng->Uniform(-0.3, 0.3)) / n;
+      const double r = radius_m * rng->Uniform(0.7, 1.0);
+      v[static_cast<std::size_t>(i)] = Vec2(r * std::cos(a), r * std::sin(a));
+    }
+    return models::Footprint(models::ConvexPolygon::Hull({v.data(), static_cast<std::size_t>(n)}));
+  }
+  // An L: a long bar and a foot on one end, touching.
+  const double bar_half_x = rng->Uniform(0.015, 0.035), bar_half_y = rng->Uniform(0.007, 0.012);
+  const double foot_half_x = rng->Uniform(0.007, 0.012), foot_half_y = rng->Uniform(0.01, 0.02);
+  models::Footprint l(models::ConvexPolygon::Box(Vec2::Zero(), bar_half_x, bar_half_y));
+  l.AddPart(
+      models::ConvexPolygon::Box(Vec2(bar_half_x - foot_half_x, bar_half_y + foot_half_y), foot_half_x, foot_half_y));
+  return l;
+}
+
+// Scenes of three objects not in the library, apart from each other (noisy depth): the median
+// IoU of each one's perceived footprint with its true one (0 when missed).
+nlohmann::json UnknownObjects(std::uint64_t seed) {
+  constexpr int kScenes = 40;
+  const perception::PerceptionPipeline pipeline;
+  perception::PerceptionContext context = pipeline.AllocateContext();
+  perception::Observation obs = pipeline.AllocateObservation();
+  models::RandomStream rng(models::HashKeys(seed, 0x0b7ec7));
+  constexpr std::array<std::array<double, 2>, 3> kSpots = {{{0.40, -0.10}, {0.50, 0.09}, {0.61, -0.04}}};
+  std::vector<double> iou;
+  for (int k = 0; k < kScenes; ++k) {
+    std::vector<sim_hil::RenderBody> bodies;
+    std::vector<models::Footprint> truth_W;
+    for (const auto& spot : kSpots) {
+      sim_hil::RenderBody b;
+      b.cross_section_B = RandomUnknownCrossSection(&rng);
+      b.height_m = rng.Uniform(0.025, 0.05);
+      const models::Pose2 X{spot[0] + rng.Uniform(-0.01, 0.01), spot[1] + rng.Uniform(-0.01, 0.01),
+                            rng.Uniform(-models::kPi, models::kPi)};
+      b.X_WB.translation() = Eigen::Vector3d(X.x_m, X.y_m, 0.5 * b.height_m);
+      b.X_WB.linear() = Eigen::AngleAxisd(X.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const auto& c = sim_hil::kPublishedClutterRgb255[rng.Below(sim_hil::kPublishedClutterRgb255.size())];
+      b.rgb = Eigen::Vector3d(c[0], c[1], c[2]) / 255.0;
+      truth_W.push_back(b.cross_section_B.Transformed(X));
+      bodies.push_back(b);
+    }
+    sim_hil::CameraConfig camera;
+    camera.noise.enabled = true;
+    camera.noise.seed = 6151 * static_cast<std::uint64_t>(k) + 9;
+    const sim_hil::RgbdFrame frame = sim_hil::SceneRenderer(camera).RenderRgbd(bodies);
+    context.tracker = {};
+    pipeline.Perceive(PerceptionInput(frame), {}, &context, &obs);
+    std::vector<models::Footprint> est_W;
+    for (int i = 0; i < obs.num_objects; ++i)
+      est_W.push_back(models::WorldFootprint(obs.world.scene, obs.world.state, i));
+    const IouMatching match = MatchByIou(est_W, truth_W, 0.1);
+    for (std::size_t j = 0; j < truth_W.size(); ++j) {
+      const int e = match.estimate_of_truth[j];
+      iou.push_back(e < 0 ? 0.0 : FootprintIou(est_W[static_cast<std::size_t>(e)], truth_W[j]));
+    }
+  }
+  return {{"unknown_objects", static_cast<int>(iou.size())},
+          {"unknown_iou_median", Median(iou)},
+          {"unknown_iou_p10", Percentile(iou, 10)}};
+}
+
 // The camera calibration from marker frames (calibrate-camera --sim) for five cameras displaced
 // by 5 mm and 1 degree in random directions: the worst and the mean error of the result.
 nlohmann::json CameraCalibration(std::uint64_t seed) {
@@ -538,6 +607,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   report.update(JitteredCamera(scenes, opt.seed));
   report.update(CameraCalibration(opt.seed));
   if (opt.dense_scenes > 0) report.update(DensePacks(opt));
+  report.update(UnknownObjects(opt.seed));
   for (std::size_t m = 0; m < pipelines.size(); ++m) {
     const char* name = kMethods[kMethods.size() - pipelines.size() + m].name;
     for (std::size_t c = 0; c < cond_names.size(); ++c) {
