@@ -435,6 +435,39 @@ nlohmann::json DensePacks(const PerceptionBenchOptions& opt) {
           {"dense_merged_fraction", pairs > 0 ? static_cast<double>(merged) / pairs : 0.0}};
 }
 
+// The published scenes with the depth off as an uncalibrated camera's is: scaled by 1% and
+// offset by 3 mm (noisy frames), without and with the table-plane correction.
+nlohmann::json DepthErrors(const std::vector<Scene>& scenes) {
+  constexpr double kScale = 1.01, kOffset_m = 0.003;
+  perception::PerceptionConfig corrected_config;
+  corrected_config.table_plane.correct = true;
+  const perception::PerceptionPipeline plain, corrected(corrected_config);
+  perception::PerceptionContext plain_context = plain.AllocateContext(),
+                                corrected_context = corrected.AllocateContext();
+  perception::Observation obs = plain.AllocateObservation();
+  Tally plain_tally, corrected_tally;
+  for (std::size_t s = 0; s < scenes.size(); ++s) {
+    if (!scenes[s].published) continue;
+    sim_hil::CameraConfig camera;
+    camera.noise.enabled = true;
+    camera.noise.seed = 32452843 * s + 7;
+    const sim_hil::RgbdFrame frame = sim_hil::SceneRenderer(camera).RenderRgbd(scenes[s].bodies);
+    perception::RgbdInput input = PerceptionInput(frame);
+    cv::Mat depth;
+    frame.depth.convertTo(depth, CV_16UC1, kScale, kOffset_m / camera.model.depth_unit_m);
+    depth.setTo(0, frame.depth == 0);  // holes stay holes
+    input.depth = depth;
+    plain.Perceive(input, {}, &plain_context, &obs);
+    Score(obs, scenes[s].truth, true, &plain_tally);
+    corrected.Perceive(input, {}, &corrected_context, &obs);
+    Score(obs, scenes[s].truth, true, &corrected_tally);
+  }
+  return {{"depth_error_pos_err_mm_median", Median(plain_tally.pos_mm)},
+          {"depth_error_pos_err_mm_median_corrected", Median(corrected_tally.pos_mm)},
+          {"depth_error_detection_f1", plain_tally.F1()},
+          {"depth_error_detection_f1_corrected", corrected_tally.F1()}};
+}
+
 // A prism whose cross-section is in no library: a convex polygon of 5 to 9 vertices or an L of
 // two boxes, 30 to 70 mm across, in its body frame.
 models::Footprint RandomUnknownCrossSection(models::RandomStream* rng) {
@@ -605,6 +638,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   for (std::size_t c = 0; c < cond_names.size(); ++c) report["conditions"][cond_names[c]] = Figures(tallies[c]);
   report.update(TiltedCamera(scenes));
   report.update(JitteredCamera(scenes, opt.seed));
+  report.update(DepthErrors(scenes));
   report.update(CameraCalibration(opt.seed));
   if (opt.dense_scenes > 0) report.update(DensePacks(opt));
   report.update(UnknownObjects(opt.seed));
