@@ -308,17 +308,34 @@ perception::RgbdInput DisplacedFrame(const Scene& scene, const Eigen::AngleAxisd
   return input;
 }
 
-// The published scenes seen by a camera tilted 2 degrees on its mount (a different direction
-// per scene), without and with the table-plane correction.
-nlohmann::json TiltedCamera(const std::vector<Scene>& scenes) {
-  constexpr double kTilt_deg = 2.0;
-  perception::PerceptionConfig corrected_config;
-  corrected_config.table_plane.correct = true;
-  const perception::PerceptionPipeline plain, corrected(corrected_config);
+// The default pipeline and one with the table-plane correction on, each frame through both.
+struct PlainAndCorrected {
+  static perception::PerceptionConfig Corrected() {
+    perception::PerceptionConfig config;
+    config.table_plane.correct = true;
+    return config;
+  }
+  const perception::PerceptionPipeline plain, corrected{Corrected()};
   perception::PerceptionContext plain_context = plain.AllocateContext(),
                                 corrected_context = corrected.AllocateContext();
   perception::Observation obs = plain.AllocateObservation();
   Tally plain_tally, corrected_tally;
+  double plain_tilt_deg = 0.0;  // the self-check's measurement of the last frame (nan: no table)
+
+  void Perceive(const perception::RgbdInput& input, const models::PlanarWorld& truth) {
+    plain.Perceive(input, {}, &plain_context, &obs);
+    Score(obs, truth, true, &plain_tally);
+    plain_tilt_deg = obs.table.found ? obs.table.tilt_deg : std::numeric_limits<double>::quiet_NaN();
+    corrected.Perceive(input, {}, &corrected_context, &obs);
+    Score(obs, truth, true, &corrected_tally);
+  }
+};
+
+// The published scenes seen by a camera tilted 2 degrees on its mount (a different direction
+// per scene), without and with the table-plane correction.
+nlohmann::json TiltedCamera(const std::vector<Scene>& scenes) {
+  constexpr double kTilt_deg = 2.0;
+  PlainAndCorrected p;
   std::vector<double> measured_deg;
   for (std::size_t s = 0; s < scenes.size(); ++s) {
     if (!scenes[s].published) continue;
@@ -328,16 +345,13 @@ nlohmann::json TiltedCamera(const std::vector<Scene>& scenes) {
                                  Eigen::Vector3d(std::cos(axis_rad), std::sin(axis_rad), 0.0));
     const perception::RgbdInput input =
         DisplacedFrame(scenes[s], turn, Eigen::Vector3d::Zero(), 104729 * s + 5, &frame);
-    plain.Perceive(input, {}, &plain_context, &obs);
-    Score(obs, scenes[s].truth, true, &plain_tally);
-    if (obs.table.found) measured_deg.push_back(obs.table.tilt_deg);
-    corrected.Perceive(input, {}, &corrected_context, &obs);
-    Score(obs, scenes[s].truth, true, &corrected_tally);
+    p.Perceive(input, scenes[s].truth);
+    if (!std::isnan(p.plain_tilt_deg)) measured_deg.push_back(p.plain_tilt_deg);
   }
-  return {{"tilt_2deg_pos_err_mm_median", Median(plain_tally.pos_mm)},
-          {"tilt_2deg_pos_err_mm_median_corrected", Median(corrected_tally.pos_mm)},
-          {"tilt_2deg_detection_f1", plain_tally.F1()},
-          {"tilt_2deg_detection_f1_corrected", corrected_tally.F1()},
+  return {{"tilt_2deg_pos_err_mm_median", Median(p.plain_tally.pos_mm)},
+          {"tilt_2deg_pos_err_mm_median_corrected", Median(p.corrected_tally.pos_mm)},
+          {"tilt_2deg_detection_f1", p.plain_tally.F1()},
+          {"tilt_2deg_detection_f1_corrected", p.corrected_tally.F1()},
           {"tilt_2deg_measured_deg_median", Median(measured_deg)},
           {"tilt_2deg_measured_deg_max",
            measured_deg.empty() ? 0.0 : *std::max_element(measured_deg.begin(), measured_deg.end())}};
@@ -439,13 +453,7 @@ nlohmann::json DensePacks(const PerceptionBenchOptions& opt) {
 // offset by 3 mm (noisy frames), without and with the table-plane correction.
 nlohmann::json DepthErrors(const std::vector<Scene>& scenes) {
   constexpr double kScale = 1.01, kOffset_m = 0.003;
-  perception::PerceptionConfig corrected_config;
-  corrected_config.table_plane.correct = true;
-  const perception::PerceptionPipeline plain, corrected(corrected_config);
-  perception::PerceptionContext plain_context = plain.AllocateContext(),
-                                corrected_context = corrected.AllocateContext();
-  perception::Observation obs = plain.AllocateObservation();
-  Tally plain_tally, corrected_tally;
+  PlainAndCorrected p;
   for (std::size_t s = 0; s < scenes.size(); ++s) {
     if (!scenes[s].published) continue;
     sim_hil::CameraConfig camera;
@@ -457,15 +465,12 @@ nlohmann::json DepthErrors(const std::vector<Scene>& scenes) {
     frame.depth.convertTo(depth, CV_16UC1, kScale, kOffset_m / camera.model.depth_unit_m);
     depth.setTo(0, frame.depth == 0);  // holes stay holes
     input.depth = depth;
-    plain.Perceive(input, {}, &plain_context, &obs);
-    Score(obs, scenes[s].truth, true, &plain_tally);
-    corrected.Perceive(input, {}, &corrected_context, &obs);
-    Score(obs, scenes[s].truth, true, &corrected_tally);
+    p.Perceive(input, scenes[s].truth);
   }
-  return {{"depth_error_pos_err_mm_median", Median(plain_tally.pos_mm)},
-          {"depth_error_pos_err_mm_median_corrected", Median(corrected_tally.pos_mm)},
-          {"depth_error_detection_f1", plain_tally.F1()},
-          {"depth_error_detection_f1_corrected", corrected_tally.F1()}};
+  return {{"depth_error_pos_err_mm_median", Median(p.plain_tally.pos_mm)},
+          {"depth_error_pos_err_mm_median_corrected", Median(p.corrected_tally.pos_mm)},
+          {"depth_error_detection_f1", p.plain_tally.F1()},
+          {"depth_error_detection_f1_corrected", p.corrected_tally.F1()}};
 }
 
 // A prism whose cross-section is in no library: a convex polygon of 5 to 9 vertices or an L of
