@@ -54,7 +54,7 @@ std::vector<std::pair<std::string, Eigen::Vector3d>> ReadPoints(const std::strin
   std::vector<std::pair<std::string, Eigen::Vector3d>> points;
   for (const auto& [stem, p] : j.items()) {
     if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() || !p[2].is_number()) {
-      throw CommandError(path + ": " + stem + ": expected [x, y, z] in metres");
+      throw CommandError(std::string(path).append(": ").append(stem).append(": expected [x, y, z] in metres"));
     }
     points.emplace_back(stem, Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()));
   }

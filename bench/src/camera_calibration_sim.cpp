@@ -48,8 +48,9 @@ SimCalibrationResult RunSimulatedCameraCalibration(const SimCalibrationOptions& 
   const models::Workspace ws;
   std::vector<Eigen::Vector3d> p_C, p_W;
   for (int i = 0; i < 9; ++i) {
-    const double x = ws.x_min_m + (0.2 + 0.3 * (i % 3)) * (ws.x_max_m - ws.x_min_m);
-    const double y = ws.y_min_m + (0.2 + 0.3 * (i / 3)) * (ws.y_max_m - ws.y_min_m);
+    const int column = i % 3, row = i / 3;
+    const double x = ws.x_min_m + (0.2 + 0.3 * column) * (ws.x_max_m - ws.x_min_m);
+    const double y = ws.y_min_m + (0.2 + 0.3 * row) * (ws.y_max_m - ws.y_min_m);
     const Eigen::Vector3d top_W(x, y, i % 2 == 0 ? 0.08 : 0.14);
     camera.noise.seed = models::HashKeys(options.seed, static_cast<std::uint64_t>(i));
     const std::vector<sim_hil::RenderBody> marker = {Plate(top_W)};

@@ -529,6 +529,7 @@ nlohmann::json UnknownObjects(std::uint64_t seed) {
     context.tracker = {};
     pipeline.Perceive(PerceptionInput(frame), {}, &context, &obs);
     std::vector<models::Footprint> est_W;
+    est_W.reserve(static_cast<std::size_t>(obs.num_objects));
     for (int i = 0; i < obs.num_objects; ++i)
       est_W.push_back(models::WorldFootprint(obs.world.scene, obs.world.state, i));
     const IouMatching match = MatchByIou(est_W, truth_W, 0.1);

@@ -26,6 +26,7 @@ TEST(FitCameraPose, RecoversAKnownPoseFromExactPoints) {
   X_WC.translation() = Eigen::Vector3d(0.5, -0.02, 0.8);
   const std::vector<Eigen::Vector3d> p_W = {{0.4, -0.1, 0.08}, {0.6, -0.1, 0.14}, {0.4, 0.1, 0.14}, {0.6, 0.1, 0.08}};
   std::vector<Eigen::Vector3d> p_C;
+  p_C.reserve(p_W.size());
   for (const Eigen::Vector3d& p : p_W) p_C.push_back(X_WC.inverse() * p);
   const CameraPoseFit fit = FitCameraPose(p_C, p_W);
   EXPECT_LT((fit.X_WC.matrix() - X_WC.matrix()).cwiseAbs().maxCoeff(), 1e-9);
