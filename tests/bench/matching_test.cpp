@@ -19,7 +19,7 @@ TEST(FootprintIou, KnownOverlaps) {
 }
 
 TEST(CoveredFraction, TheShareOfTheFirstFootprintUnderTheSecond) {
-  EXPECT_NEAR(CoveredFraction(Box(0.5, 0.0), Box(0.5, 0.0, 0.05)), 1.0, 1e-12);   // inside a larger one
+  EXPECT_NEAR(CoveredFraction(Box(0.5, 0.0), Box(0.5, 0.0, 0.05)), 1.0, 1e-12);  // inside a larger one
   EXPECT_NEAR(CoveredFraction(Box(0.5, 0.0, 0.05), Box(0.5, 0.0)), 0.16, 0.01);  // (40 / 100)^2
   EXPECT_NEAR(CoveredFraction(Box(0.5, 0.0), Box(0.52, 0.0)), 0.5, 0.03);        // half a width over
   EXPECT_EQ(CoveredFraction(Box(0.5, 0.0), Box(0.6, 0.0)), 0.0);
