@@ -1,4 +1,5 @@
 add_library(foresight_sim_hil
+  src/block_meshes.cpp
   src/ground_truth.cpp
   src/reference_world.cpp
   src/rgbd_camera.cpp

@@ -22,6 +22,7 @@ foresight_add_test(NAME models_data_files_test SOURCES models/data_files_test.cp
 foresight_add_test(NAME sim_hil_scenario_test SOURCES sim_hil/scenario_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME sim_hil_reference_world_test SOURCES sim_hil/reference_world_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME sim_hil_rgbd_camera_test SOURCES sim_hil/rgbd_camera_test.cpp LIBS foresight::sim_hil)
+foresight_add_test(NAME sim_hil_block_meshes_test SOURCES sim_hil/block_meshes_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME models_world_state_test SOURCES models/world_state_test.cpp LIBS foresight::models)
 foresight_add_test(NAME sim_hil_ground_truth_test SOURCES sim_hil/ground_truth_test.cpp LIBS foresight::sim_hil)
 foresight_add_test(NAME sim_hil_dense_generator_test SOURCES sim_hil/dense_generator_test.cpp LIBS foresight::sim_hil)

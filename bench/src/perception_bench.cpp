@@ -291,6 +291,7 @@ struct Scene {
   bool published;
   models::PlanarWorld truth;
   std::vector<sim_hil::RenderBody> bodies;
+  std::vector<sim_hil::RenderBody> mesh_bodies;  // the published block meshes (published scenes only)
 };
 
 // A noisy frame from the reference camera displaced on its mount (turned by `turn` about its own
@@ -473,6 +474,34 @@ nlohmann::json DepthErrors(const std::vector<Scene>& scenes) {
           {"depth_error_detection_f1_corrected", p.corrected_tally.F1()}};
 }
 
+// The published scenes drawn from the published block meshes instead of the library's prisms,
+// seen with depth noise, colour noise and a lamp's falloff towards the corners (default pipeline).
+nlohmann::json MeshRenders(const std::vector<Scene>& scenes) {
+  const perception::PerceptionPipeline pipeline;
+  perception::PerceptionContext context = pipeline.AllocateContext();
+  perception::Observation obs = pipeline.AllocateObservation();
+  Tally tally;
+  for (std::size_t s = 0; s < scenes.size(); ++s) {
+    if (!scenes[s].published) continue;
+    sim_hil::CameraConfig camera;
+    camera.noise.enabled = true;
+    camera.noise.seed = 49979687 * s + 3;
+    camera.colour_noise.enabled = true;
+    camera.colour_noise.seed = camera.noise.seed;
+    const sim_hil::RgbdFrame frame = sim_hil::SceneRenderer(camera).RenderRgbd(scenes[s].mesh_bodies);
+    context.tracker = {};
+    pipeline.Perceive(PerceptionInput(frame), {}, &context, &obs);
+    Score(obs, scenes[s].truth, true, &tally);
+  }
+  return {{"mesh_detection_f1", tally.F1()},
+          {"mesh_pos_err_mm_median", Median(tally.pos_mm)},
+          {"mesh_pos_err_mm_p90", Percentile(tally.pos_mm, 90)},
+          {"mesh_rot_err_deg_median", Median(tally.rot_deg)},
+          {"mesh_shape_class_accuracy",
+           tally.class_total > 0 ? static_cast<double>(tally.class_correct) / tally.class_total : 0.0},
+          {"mesh_target_accuracy", tally.frames > 0 ? static_cast<double>(tally.target_correct) / tally.frames : 0.0}};
+}
+
 // A prism whose cross-section is in no library: a convex polygon of 5 to 9 vertices or an L of
 // two boxes, 30 to 70 mm across, in its body frame.
 models::Footprint RandomUnknownCrossSection(models::RandomStream* rng) {
@@ -566,11 +595,13 @@ nlohmann::json CameraCalibration(std::uint64_t seed) {
 
 nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   // Frames: the published scenes settled in the reference world, then random packed scenes.
+  const sim_hil::BlockMeshes meshes = sim_hil::BlockMeshes::LoadPublished();
   std::vector<Scene> scenes;
   for (const std::string& suite : opt.suites) {
     for (const auto& file : sim_hil::SuiteFiles(suite)) {
       const sim_hil::ReferenceWorld world(sim_hil::LoadScenario(file));
-      scenes.push_back({file.stem().string(), true, sim_hil::ObservePlanar(world), sim_hil::RenderBodies(world)});
+      scenes.push_back({file.stem().string(), true, sim_hil::ObservePlanar(world), sim_hil::RenderBodies(world),
+                        sim_hil::RenderBodies(world, &meshes)});
     }
   }
   for (int s = 0; s < opt.random_scenes; ++s) {
@@ -580,7 +611,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
       poses.push_back({o.p_W, sim_hil::QuaternionFromRpy(o.rpy_rad), o.rpy_rad.z()});
     }
     scenes.push_back(
-        {scenario.source, false, sim_hil::PlanarFromScenario(scenario), sim_hil::RenderBodies(scenario, poses)});
+        {scenario.source, false, sim_hil::PlanarFromScenario(scenario), sim_hil::RenderBodies(scenario, poses), {}});
   }
 
   // One pipeline per segmentation method; the last is the default, which is timed.
@@ -645,6 +676,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   report.update(TiltedCamera(scenes));
   report.update(JitteredCamera(scenes, opt.seed));
   report.update(DepthErrors(scenes));
+  report.update(MeshRenders(scenes));
   report.update(CameraCalibration(opt.seed));
   if (opt.dense_scenes > 0) report.update(DensePacks(opt));
   report.update(UnknownObjects(opt.seed));

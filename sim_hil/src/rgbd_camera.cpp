@@ -30,8 +30,23 @@ cv::Vec3b Shade(const Eigen::Vector3d& rgb, const Eigen::Vector3d& normal_W) {
   return c;
 }
 
-// Triangles of each prism part: top and bottom fans and the side quads.
+// The body's mesh triangles in the world, each shaded by its own normal.
+void TriangulateMesh(const RenderBody& body, std::vector<RenderTriangle>* out) {
+  for (const std::array<Eigen::Vector3d, 3>& t : body.mesh->triangles_B) {
+    const Eigen::Vector3d a = body.X_WB * t[0], b = body.X_WB * t[1], c = body.X_WB * t[2];
+    const Eigen::Vector3d normal = (b - a).cross(c - a);
+    const double length = normal.norm();
+    if (length <= 0.0) continue;  // a degenerate triangle covers no pixel
+    out->push_back({{a, b, c}, Shade(body.rgb, normal / length)});
+  }
+}
+
+// Triangles of each prism part: top and bottom fans and the side quads (or the mesh's).
 void Triangulate(const RenderBody& body, std::vector<RenderTriangle>* out) {
+  if (body.mesh != nullptr) {
+    TriangulateMesh(body, out);
+    return;
+  }
   const double h = 0.5 * body.height_m;
   for (const models::ConvexPolygon& part : body.cross_section_B.parts()) {
     const int n = part.size();
@@ -263,6 +278,26 @@ void AddNoise(const DepthNoise& noise, const models::CameraModel& k, const cv::M
   }
 }
 
+// The colour error over rows [row_begin, row_end): brightness scaled by the lamp's falloff, then
+// Gaussian noise per channel. Row y draws from its own stream, so any range of rows can be drawn
+// alone.
+void AddColourNoise(const ColourNoise& noise, const models::CameraModel& k, int row_begin, int row_end, cv::Mat* rgb) {
+  const double corner_r2 =
+      std::pow(std::max(k.cx_px, k.width_px - k.cx_px), 2) + std::pow(std::max(k.cy_px, k.height_px - k.cy_px), 2);
+  for (int y = row_begin; y < row_end; ++y) {
+    models::RandomStream rng(models::HashKeys(noise.seed, 0xc01d, static_cast<std::uint64_t>(y)));
+    cv::Vec3b* row = rgb->ptr<cv::Vec3b>(y);
+    for (int x = 0; x < k.width_px; ++x) {
+      const double r2 = (x - k.cx_px) * (x - k.cx_px) + (y - k.cy_px) * (y - k.cy_px);
+      const double gain = 1.0 - noise.corner_falloff * r2 / corner_r2;
+      for (int c = 0; c < 3; ++c) {
+        const double v = row[x][c] * gain + noise.sigma_counts * rng.Normal();
+        row[x][c] = static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 Eigen::Isometry3d CameraConfig::DefaultCameraPose() {
@@ -354,9 +389,12 @@ void SceneRenderer::RasterBand(int band, RgbdFrame* frame) {
 }
 
 void SceneRenderer::NoiseBand(int band, RgbdFrame* frame) {
-  if (!camera_.noise.enabled) return;
   const int row_begin = band * kBandRows, row_end = std::min(camera_.model.height_px, row_begin + kBandRows);
-  AddNoise(camera_.noise, camera_.model, clean_, row_begin, row_end, scratch_.ptr<double>(band), &frame->depth);
+  if (camera_.noise.enabled) {
+    AddNoise(camera_.noise, camera_.model, clean_, row_begin, row_end, scratch_.ptr<double>(band), &frame->depth);
+  }
+  if (camera_.colour_noise.enabled)
+    AddColourNoise(camera_.colour_noise, camera_.model, row_begin, row_end, &frame->rgb);
 }
 
 void SceneRenderer::RenderHeightmap(std::span<const RenderBody> bodies, cv::Mat* height_m, cv::Mat* rgb) {

@@ -3,7 +3,8 @@
 namespace foresight::sim_hil {
 
 std::vector<RenderBody> RenderBodies(const Scenario& scenario, const std::vector<ObjectPose>& poses,
-                                     const std::vector<std::uint8_t>& removed, std::span<const PadPose> pads) {
+                                     const std::vector<std::uint8_t>& removed, std::span<const PadPose> pads,
+                                     const BlockMeshes* meshes) {
   std::vector<RenderBody> bodies;
   for (std::size_t i = 0; i < scenario.objects.size() && i < poses.size(); ++i) {
     if (i < removed.size() && removed[i]) continue;
@@ -14,6 +15,7 @@ std::vector<RenderBody> RenderBodies(const Scenario& scenario, const std::vector
     b.X_WB.translation() = poses[i].p_W;
     b.X_WB.linear() = poses[i].q_WB.toRotationMatrix();
     b.rgb = scenario.objects[i].rgb;
+    if (meshes != nullptr) b.mesh = &meshes->Of(scenario.objects[i].shape);
     bodies.push_back(b);
   }
   for (const PadPose& pad : pads) {
@@ -25,8 +27,8 @@ std::vector<RenderBody> RenderBodies(const Scenario& scenario, const std::vector
   return bodies;
 }
 
-std::vector<RenderBody> RenderBodies(const ReferenceWorld& world) {
-  return RenderBodies(world.scenario(), world.Poses(), world.Save().removed);
+std::vector<RenderBody> RenderBodies(const ReferenceWorld& world, const BlockMeshes* meshes) {
+  return RenderBodies(world.scenario(), world.Poses(), world.Save().removed, {}, meshes);
 }
 
 }  // namespace foresight::sim_hil

@@ -1,5 +1,5 @@
 // A simulated RGB-D camera and the oracle heightmap, rendered on the CPU by a z-buffer
-// rasteriser over the objects' prism triangles. Depth is Z16-style: uint16 in units of
+// rasteriser over the objects' prism (or mesh) triangles. Depth is Z16-style: uint16 in units of
 // depth_unit_m along the camera's optical axis, 0 = no measurement (like a RealSense D435).
 // Camera frame C: x right, y down, z forward (optical axis).
 #pragma once
@@ -7,6 +7,7 @@
 #include "foresight/models/camera_model.hpp"
 #include "foresight/models/shapes.hpp"
 #include "foresight/models/workspace.hpp"
+#include "foresight/sim_hil/block_meshes.hpp"
 
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
@@ -30,11 +31,22 @@ struct DepthNoise {
   std::uint64_t seed = 0;
 };
 
+// Colour error of a real sensor under a lamp: brightness falling off towards the image corners
+// (quadratically in the distance from the principal point) and Gaussian noise per pixel and
+// channel. Drawn from `seed` (deterministic).
+struct ColourNoise {
+  bool enabled = false;
+  double corner_falloff = 0.2;  // the corners get (1 - this) of the centre's brightness
+  double sigma_counts = 4.0;    // per channel, in 8-bit counts
+  std::uint64_t seed = 0;
+};
+
 struct CameraConfig {
   // Intrinsics, depth unit and pose of the simulated camera. The pose: 0.8 m above the workspace
   // centre looking straight down, image x along world +x and image y along world -y.
   models::CameraModel model{.X_WC = DefaultCameraPose()};
   DepthNoise noise{};
+  ColourNoise colour_noise{};
 
   static Eigen::Isometry3d DefaultCameraPose();
 };
@@ -45,12 +57,15 @@ struct RgbdFrame {
   CameraConfig camera{};
 };
 
-// One body to draw: its cross-section prism (as in ShapeDef), pose and colour in [0, 1].
+// One body to draw: its cross-section prism (as in ShapeDef), pose and colour in [0, 1]. With a
+// mesh, the mesh's triangles are drawn instead of the prism (the mesh is not owned: it must
+// outlive every render of the body).
 struct RenderBody {
   models::Footprint cross_section_B;
   double height_m = 0.045;
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
   Eigen::Vector3d rgb = Eigen::Vector3d::Constant(0.5);
+  const TriangleMesh* mesh = nullptr;
 };
 
 // The box of a finger pad or other tool, as a RenderBody.
@@ -71,8 +86,9 @@ class SceneRenderer {
 
   const CameraConfig& camera() const { return camera_; }
   const models::HeightmapGrid& grid() const { return grid_; }
-  // The depth noise of the next frames is drawn from `seed` (a streaming camera draws per frame).
-  void SetNoiseSeed(std::uint64_t seed) { camera_.noise.seed = seed; }
+  // The depth and colour noise of the next frames is drawn from `seed` (a streaming camera draws
+  // per frame).
+  void SetNoiseSeed(std::uint64_t seed) { camera_.noise.seed = camera_.colour_noise.seed = seed; }
 
   // Colour and depth as the camera sees the table (grey, z = 0) and the bodies.
   RgbdFrame RenderRgbd(std::span<const RenderBody> bodies);
