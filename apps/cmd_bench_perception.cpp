@@ -50,6 +50,11 @@ void RegisterBenchPerception(CLI::App& bench) {
       ->default_str(DataDefault("push_params.yaml"));
   sub->add_flag("--quiet", opt->quiet, "No line per scene");
   sub->add_option("--json", opt->json, "Write the report here");
+  sub->add_option("--only", opt->bench.only,
+                  "Run only these conditions (comma-separated): published, tilt, jitter, depth, mesh, calibration, "
+                  "dense, unknown, retrieval")
+      ->delimiter(',')
+      ->check(CLI::IsMember(bench::kPerceptionConditions));
   sub->callback([opt]() {
     opt->bench.verbose = !opt->quiet;
     opt->bench.params = models::LoadPushParams(ConfigFileOr(opt->params, "push_params.yaml"));
@@ -62,8 +67,11 @@ void RegisterBenchPerception(CLI::App& bench) {
     for (const auto& [key, value] : report.items()) {
       if (!value.is_object()) std::printf("  %-30s %s\n", key.c_str(), value.dump().c_str());
     }
-    std::printf("  %-30s %s\n", "stage_ms_p50", report["stage_ms_p50"].dump().c_str());
-    for (const auto& [name, c] : report["conditions"].items()) {
+    if (report.contains("stage_ms_p50"))
+      std::printf("  %-30s %s\n", "stage_ms_p50", report["stage_ms_p50"].dump().c_str());
+    const nlohmann::json none = nlohmann::json::object();
+    const nlohmann::json conditions = report.value("conditions", none);  // kept: items() refers into it
+    for (const auto& [name, c] : conditions.items()) {
       std::printf(
           "  %-16s F1 %.4f  P %.4f  R %.4f  pos %.2f/%.2f mm  yaw %.2f/%.2f deg  class %.3f  target %.3f  "
           "%.2f/%.2f ms\n",
@@ -74,7 +82,8 @@ void RegisterBenchPerception(CLI::App& bench) {
           c["ms_per_frame_p50"].get<double>(), c["ms_per_frame_p99"].get<double>());
     }
     if (report.contains("retrieval")) std::printf("  retrieval %s\n", report["retrieval"].dump().c_str());
-    for (const auto& [name, m] : report["segmentation_methods"].items()) {
+    const nlohmann::json methods = report.value("segmentation_methods", none);
+    for (const auto& [name, m] : methods.items()) {
       std::printf("  segmentation %-26s %s\n", name.c_str(), m.dump().c_str());
     }
     if (!opt->json.empty()) {

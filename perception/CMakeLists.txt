@@ -1,5 +1,6 @@
 add_library(foresight_perception
   src/camera_source.cpp
+  src/composite.cpp
   src/foreground.cpp
   src/heightmap.cpp
   src/instance_fit.cpp

@@ -49,6 +49,8 @@ foreach(_header rgbd_input point_cloud table_plane heightmap foreground segmenta
   foresight_add_test(NAME perception_${_header}_test SOURCES perception/${_header}_test.cpp
                      LIBS foresight::perception foresight::sim_hil)
 endforeach()
+foresight_add_test(NAME perception_flush_neighbours_test SOURCES perception/flush_neighbours_test.cpp
+                   LIBS foresight::perception foresight::sim_hil)
 foresight_add_test(NAME perception_camera_calibration_test SOURCES perception/camera_calibration_test.cpp
                    LIBS foresight::perception foresight::sim_hil foresight::bench)
 foresight_add_test(NAME perception_camera_source_test SOURCES perception/camera_source_test.cpp

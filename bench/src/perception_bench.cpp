@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
+#include <string_view>
 
 #include "foresight/bench/camera_calibration_sim.hpp"
 #include "foresight/bench/matching.hpp"
@@ -400,21 +402,26 @@ std::vector<std::pair<int, int>> FlushSameColourPairs(const sim_hil::Scenario& s
   return pairs;
 }
 
-// Whether one estimate covers most of both objects of a pair: the pair read as one object.
-bool ReadAsOne(const perception::Observation& obs, const models::PlanarWorld& truth, std::pair<int, int> pair) {
+// The estimate that covers most of both objects of a pair (the pair read as one object), or -1.
+int ReadAsOne(const perception::Observation& obs, const models::PlanarWorld& truth, std::pair<int, int> pair) {
   const models::Footprint a = models::WorldFootprint(truth.scene, truth.state, pair.first);
   const models::Footprint b = models::WorldFootprint(truth.scene, truth.state, pair.second);
   for (int i = 0; i < obs.num_objects; ++i) {
     const models::Footprint e = models::WorldFootprint(obs.world.scene, obs.world.state, i);
-    if (CoveredFraction(a, e) >= 0.5 && CoveredFraction(b, e) >= 0.5) return true;
+    if (CoveredFraction(a, e) >= 0.5 && CoveredFraction(b, e) >= 0.5) return i;
   }
-  return false;
+  return -1;
 }
 
-// Dense flush packs with depth noise (the default pipeline): detection, target and how often two
-// flush neighbours of one colour are read as one object.
-nlohmann::json DensePacks(const PerceptionBenchOptions& opt) {
-  const perception::PerceptionPipeline pipeline;
+std::string_view ShapeName(models::ShapeClass c) {
+  return c == models::ShapeClass::kUnknown ? std::string_view("unknown") : models::GetShape(c).name;
+}
+
+// Dense flush packs with depth noise: detection, target and how often two flush neighbours of one
+// colour are read as one object, with `config`; keys prefixed by `prefix` ("dense_").
+nlohmann::json DensePacks(const PerceptionBenchOptions& opt, const perception::PerceptionConfig& config,
+                          const std::string& prefix) {
+  const perception::PerceptionPipeline pipeline(config);
   perception::PerceptionContext context = pipeline.AllocateContext();
   perception::Observation obs = pipeline.AllocateObservation();
   Tally tally;
@@ -433,21 +440,35 @@ nlohmann::json DensePacks(const PerceptionBenchOptions& opt) {
     const sim_hil::RgbdFrame frame = sim_hil::SceneRenderer(camera).RenderRgbd(sim_hil::RenderBodies(scenario, poses));
     context.tracker = {};
     pipeline.Perceive(PerceptionInput(frame), {}, &context, &obs);
-    Score(obs, truth, true, &tally);
+    const int tp = Score(obs, truth, true, &tally);
+    std::string merges;
     for (const std::pair<int, int>& pair : FlushSameColourPairs(scenario, truth)) {
       ++pairs;
-      merged += ReadAsOne(obs, truth, pair) ? 1 : 0;
+      const int one = ReadAsOne(obs, truth, pair);
+      if (one < 0) continue;
+      ++merged;
+      // Appended piece by piece (GCC 12 warns falsely about a chain of + on std::string).
+      merges.append(" ").append(ShapeName(truth.scene.objects[static_cast<std::size_t>(pair.first)].shape_class));
+      merges.append("+").append(ShapeName(truth.scene.objects[static_cast<std::size_t>(pair.second)].shape_class));
+      merges.append("=").append(ShapeName(obs.world.scene.objects[static_cast<std::size_t>(one)].shape_class));
+    }
+    if (opt.verbose) {
+      std::printf("  %s%-14s %2d objects, %2d found, %d extra, target %s, merged:%s\n", prefix.c_str(),
+                  scenario.source.c_str(), truth.state.num_objects, tp, obs.num_objects - tp,
+                  obs.target_status == perception::TargetStatus::kFound ? "found" : "NOT FOUND",
+                  merges.empty() ? " none" : merges.c_str());
     }
   }
-  return {{"dense_suite", opt.dense_development ? "development (seeds from 0)" : "report (seeds from 10000)"},
-          {"dense_frames", tally.frames},
-          {"dense_detection_f1", tally.F1()},
-          {"dense_detection_precision", tally.Precision()},
-          {"dense_detection_recall", tally.Recall()},
-          {"dense_pos_err_mm_median", Median(tally.pos_mm)},
-          {"dense_target_accuracy", tally.frames > 0 ? static_cast<double>(tally.target_correct) / tally.frames : 0.0},
-          {"dense_flush_same_colour_pairs", pairs},
-          {"dense_merged_fraction", pairs > 0 ? static_cast<double>(merged) / pairs : 0.0}};
+  return {
+      {prefix + "suite", opt.dense_development ? "development (seeds from 0)" : "report (seeds from 10000)"},
+      {prefix + "frames", tally.frames},
+      {prefix + "detection_f1", tally.F1()},
+      {prefix + "detection_precision", tally.Precision()},
+      {prefix + "detection_recall", tally.Recall()},
+      {prefix + "pos_err_mm_median", Median(tally.pos_mm)},
+      {prefix + "target_accuracy", tally.frames > 0 ? static_cast<double>(tally.target_correct) / tally.frames : 0.0},
+      {prefix + "flush_same_colour_pairs", pairs},
+      {prefix + "merged_fraction", pairs > 0 ? static_cast<double>(merged) / pairs : 0.0}};
 }
 
 // The published scenes with the depth off as an uncalibrated camera's is: scaled by 1% and
@@ -594,17 +615,28 @@ nlohmann::json CameraCalibration(std::uint64_t seed) {
 }  // namespace
 
 nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
+  for (const std::string& name : opt.only) {
+    if (std::find(kPerceptionConditions.begin(), kPerceptionConditions.end(), name) == kPerceptionConditions.end()) {
+      throw std::invalid_argument("bench perception: '" + name +
+                                  "' is not a condition (published, tilt, jitter, depth, mesh, calibration, dense, "
+                                  "unknown, retrieval)");
+    }
+  }
+  auto runs = [&](std::string_view name) {
+    return opt.only.empty() || std::find(opt.only.begin(), opt.only.end(), name) != opt.only.end();
+  };
+  const bool needs_published = runs("published") || runs("tilt") || runs("jitter") || runs("depth") || runs("mesh");
   // Frames: the published scenes settled in the reference world, then random packed scenes.
   const sim_hil::BlockMeshes meshes = sim_hil::BlockMeshes::LoadPublished();
   std::vector<Scene> scenes;
-  for (const std::string& suite : opt.suites) {
+  for (const std::string& suite : needs_published ? opt.suites : std::vector<std::string>{}) {
     for (const auto& file : sim_hil::SuiteFiles(suite)) {
       const sim_hil::ReferenceWorld world(sim_hil::LoadScenario(file));
       scenes.push_back({file.stem().string(), true, sim_hil::ObservePlanar(world), sim_hil::RenderBodies(world),
                         sim_hil::RenderBodies(world, &meshes)});
     }
   }
-  for (int s = 0; s < opt.random_scenes; ++s) {
+  for (int s = 0; s < (runs("published") ? opt.random_scenes : 0); ++s) {
     const sim_hil::Scenario scenario = RandomPackedScene(opt.seed * 100003 + static_cast<std::uint64_t>(s));
     std::vector<sim_hil::ObjectPose> poses;
     for (const sim_hil::SceneObject& o : scenario.objects) {
@@ -632,7 +664,7 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
 
   std::array<Tally, 4> tallies;  // published clean, published noise, random clean, random noise
   std::vector<std::array<Tally, 4>> method_tallies(pipelines.size());
-  for (std::size_t s = 0; s < scenes.size(); ++s) {
+  for (std::size_t s = 0; s < (runs("published") ? scenes.size() : 0); ++s) {
     const Scene& scene = scenes[s];
     for (int noisy = 0; noisy < 2; ++noisy) {
       sim_hil::CameraConfig camera;
@@ -664,23 +696,31 @@ nlohmann::json RunPerceptionBench(const PerceptionBenchOptions& opt) {
   }
 
   const std::array<const char*, 4> cond_names = {"published_clean", "published_noise", "random_clean", "random_noise"};
-  nlohmann::json report = Figures(tallies[1]);
-  report["scope"] = "headline figures: the 32 published scenes (vft-simple, vft-hard) rendered with depth noise";
-  report["frame"] = "640x480, one core, single thread";
+  nlohmann::json report = runs("published") ? Figures(tallies[1]) : nlohmann::json::object();
+  if (runs("published")) {
+    report["scope"] = "headline figures: the 32 published scenes (vft-simple, vft-hard) rendered with depth noise";
+    report["frame"] = "640x480, one core, single thread";
+  }
   report["actions_delta_vs_ground_truth"] = nullptr;
-  if (opt.retrieval_trials > 0) {
+  if (opt.retrieval_trials > 0 && runs("retrieval")) {
     report["retrieval"] = RetrievalCost(opt);
     report["actions_delta_vs_ground_truth"] = report["retrieval"]["actions_delta"];
   }
-  for (std::size_t c = 0; c < cond_names.size(); ++c) report["conditions"][cond_names[c]] = Figures(tallies[c]);
-  report.update(TiltedCamera(scenes));
-  report.update(JitteredCamera(scenes, opt.seed));
-  report.update(DepthErrors(scenes));
-  report.update(MeshRenders(scenes));
-  report.update(CameraCalibration(opt.seed));
-  if (opt.dense_scenes > 0) report.update(DensePacks(opt));
-  report.update(UnknownObjects(opt.seed));
-  for (std::size_t m = 0; m < pipelines.size(); ++m) {
+  for (std::size_t c = 0; c < (runs("published") ? cond_names.size() : 0); ++c) {
+    report["conditions"][cond_names[c]] = Figures(tallies[c]);
+  }
+  if (runs("tilt")) report.update(TiltedCamera(scenes));
+  if (runs("jitter")) report.update(JitteredCamera(scenes, opt.seed));
+  if (runs("depth")) report.update(DepthErrors(scenes));
+  if (runs("mesh")) report.update(MeshRenders(scenes));
+  if (runs("calibration")) report.update(CameraCalibration(opt.seed));
+  if (runs("dense") && opt.dense_scenes > 0) {
+    report.update(DensePacks(opt, {}, "dense_"));
+    // The same packs with the flush-neighbour cues, which are not the default yet (pipeline.hpp).
+    report.update(DensePacks(opt, perception::FlushNeighbourSplitting(), "dense_flush_cues_"));
+  }
+  if (runs("unknown")) report.update(UnknownObjects(opt.seed));
+  for (std::size_t m = 0; m < (runs("published") ? pipelines.size() : 0); ++m) {
     const char* name = kMethods[kMethods.size() - pipelines.size() + m].name;
     for (std::size_t c = 0; c < cond_names.size(); ++c) {
       report["segmentation_methods"][name][std::string(cond_names[c]) + "_f1"] = method_tallies[m][c].F1();

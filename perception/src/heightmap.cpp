@@ -25,6 +25,7 @@ Heightmap HeightmapStage::AllocateOutput() const {
   h.low_m.create(grid_.rows, grid_.cols, CV_32FC1);
   h.rgb.create(grid_.rows, grid_.cols, CV_8UC3);
   h.count.create(grid_.rows, grid_.cols, CV_8UC1);
+  h.min_brightness.create(grid_.rows, grid_.cols, CV_8UC1);
   return h;
 }
 
@@ -79,6 +80,7 @@ void BinPoints(const PointCloud& cloud, const cv::Mat& rgb, const models::Height
       bin.rgb = (colour & higher) | (bin.rgb & ~higher);
       bin.top = std::max(bin.top, z);
       bin.low = std::min(bin.low, z);
+      bin.dark = std::min(bin.dark, static_cast<std::uint16_t>(src[0] + src[1] + src[2]));
       ++bin.count;
     }
   }
@@ -92,7 +94,7 @@ void HeightmapStage::Calc(const PointCloud& cloud, const cv::Mat& rgb, Scratch* 
   using Bin = Scratch::Bin;
   Bin* bins = scratch->bins.data();
   std::fill_n(bins, cells + 1,
-              Bin{-std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(), 0, 0});
+              Bin{-std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(), 0, 0, 0xffff});
 
   // Bin every point into the cell centred nearest to it. When the image's u axis runs along
   // world x (grid rows), bins are column-major.
@@ -111,12 +113,14 @@ void HeightmapStage::Calc(const PointCloud& cloud, const cv::Mat& rgb, Scratch* 
   float* low = out->low_m.ptr<float>();
   std::uint8_t* colour = out->rgb.ptr<std::uint8_t>();
   std::uint8_t* count = out->count.ptr<std::uint8_t>();
+  std::uint8_t* dark = out->min_brightness.ptr<std::uint8_t>();
   constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < cols; ++c) {
       const Bin& bin = bins[static_cast<std::size_t>(r) * row_stride + static_cast<std::size_t>(c) * col_stride];
       const std::size_t k = static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(c);
       top[k] = bin.top, low[k] = bin.low, count[k] = static_cast<std::uint8_t>(std::min<std::uint32_t>(bin.count, 255));
+      dark[k] = bin.count > 0 ? static_cast<std::uint8_t>(bin.dark / 3) : 0;
       colour[3 * k] = static_cast<std::uint8_t>(bin.rgb), colour[3 * k + 1] = static_cast<std::uint8_t>(bin.rgb >> 8);
       colour[3 * k + 2] = static_cast<std::uint8_t>(bin.rgb >> 16);
     }

@@ -32,7 +32,8 @@ PerceptionPipeline::PerceptionPipeline(const PerceptionConfig& config)
       foreground_(config.grid, config.foreground),
       segmentation_(config.grid, config.segmentation),
       watershed_(config.grid),
-      gap_line_(config.grid, config.segmentation.gap_depth_m),
+      gap_line_(config.grid, config.segmentation.gap_depth_m, config.segmentation.gap_dark_ratio,
+                config.gap_line_directions),
       fit_(config.grid, config.fit),
       tracking_(config.tracking),
       target_(config.target) {
@@ -41,6 +42,12 @@ PerceptionPipeline::PerceptionPipeline(const PerceptionConfig& config)
     throw std::invalid_argument("perception config: " + std::string(error.view()));
   internal::RequireConfig(config.gap_line_min_evidence > 0.0 && config.gap_line_min_evidence <= 1.0,
                           "gap_line_min_evidence", config.gap_line_min_evidence, "in (0, 1]");
+  internal::RequireConfig(config.gap_line_directions >= 1 && config.gap_line_directions <= 180, "gap_line_directions",
+                          config.gap_line_directions, "1 .. 180");
+  internal::RequireConfig(config.gap_line_min_evidence_library > 0.0 &&
+                              config.gap_line_min_evidence_library <= config.gap_line_min_evidence,
+                          "gap_line_min_evidence_library", config.gap_line_min_evidence_library,
+                          "in (0, gap_line_min_evidence]");
   internal::RequireConfig(config.max_invalid_fraction >= 0.0 && config.max_invalid_fraction <= 1.0,
                           "max_invalid_fraction", config.max_invalid_fraction, "in [0, 1]");
 }
@@ -76,44 +83,89 @@ Observation PerceptionPipeline::AllocateObservation() const {
   return o;
 }
 
+PerceptionConfig FlushNeighbourSplitting(PerceptionConfig base) {
+  base.segmentation.gap_dark_ratio = 0.85;
+  base.segmentation.seam_half_length_cells = 5;
+  base.segmentation.seam_min_gap_cells = 3;
+  base.gap_line_min_evidence = 0.3;
+  base.gap_line_min_evidence_library = 0.2;
+  base.gap_line_directions = 36;
+  base.split_composites = true;
+  return base;
+}
+
+bool PerceptionPipeline::AcceptSplit(int i, int pieces, SplitRule rule, PerceptionContext* c) const {
+  // The pieces in c->piece_cells / piece_offsets are fitted; the split is taken when enough of
+  // them are library shapes (fitting better than the whole, unless the rule is kAllLibrary).
+  Segmentation& seg = c->segmentation;
+  InstanceEstimate& est = c->instances[static_cast<std::size_t>(i)];
+  if (pieces < 2 || seg.num_instances + pieces - 1 > static_cast<int>(c->instances.size())) return false;
+  std::array<InstanceEstimate, kMaxPieces> piece_fits;
+  int matched = 0;
+  for (int p = 0; p < pieces; ++p) {
+    const auto b = static_cast<std::size_t>(c->piece_offsets[static_cast<std::size_t>(p)]);
+    const auto e = static_cast<std::size_t>(c->piece_offsets[static_cast<std::size_t>(p) + 1]);
+    InstanceEstimate& f = piece_fits[static_cast<std::size_t>(p)];
+    fit_.Calc({c->piece_cells.data() + b, e - b}, c->heightmap, &c->fit_scratch, &f);
+    const bool library = f.shape_class != models::ShapeClass::kUnknown;
+    matched += library && (rule == SplitRule::kAllLibrary || f.match_iou > est.match_iou) ? 1 : 0;
+  }
+  if (rule == SplitRule::kOneBetter ? matched == 0 : matched < pieces) return false;
+  const int first_new = seg.num_instances;
+  if (!seg.SplitInstance(i, c->piece_cells, c->piece_offsets, pieces)) return false;
+  est = piece_fits[0];
+  for (int p = 1; p < pieces; ++p) {
+    c->instances[static_cast<std::size_t>(first_new + p - 1)] = piece_fits[static_cast<std::size_t>(p)];
+  }
+  return true;
+}
+
 bool PerceptionPipeline::SplitInstance(int i, PerceptionContext* c) const {
   // Candidate splits: the watershed at rising marker levels, where every piece must be a
   // library shape fitting better than the whole; then the best gap line, where one piece must
-  // be (the other is examined again as an instance of its own).
+  // be (the other is examined again as an instance of its own), or every piece when the line's
+  // evidence is weak.
   Segmentation& seg = c->segmentation;
-  InstanceEstimate& est = c->instances[static_cast<std::size_t>(i)];
   const int min_piece = config_.segmentation.min_object_cells;
-  std::array<InstanceEstimate, kMaxPieces> piece_fits;
-  auto try_pieces = [&](int pieces, bool all_must_match) {
-    if (pieces < 2 || seg.num_instances + pieces - 1 > static_cast<int>(c->instances.size())) return false;
-    int matched = 0;
-    for (int p = 0; p < pieces; ++p) {
-      const auto b = static_cast<std::size_t>(c->piece_offsets[static_cast<std::size_t>(p)]);
-      const auto e = static_cast<std::size_t>(c->piece_offsets[static_cast<std::size_t>(p) + 1]);
-      InstanceEstimate& f = piece_fits[static_cast<std::size_t>(p)];
-      fit_.Calc({c->piece_cells.data() + b, e - b}, c->heightmap, &c->fit_scratch, &f);
-      matched += f.shape_class != models::ShapeClass::kUnknown && f.match_iou > est.match_iou ? 1 : 0;
-    }
-    if (all_must_match ? matched < pieces : matched == 0) return false;
-    const int first_new = seg.num_instances;
-    if (!seg.SplitInstance(i, c->piece_cells, c->piece_offsets, pieces)) return false;
-    est = piece_fits[0];
-    for (int p = 1; p < pieces; ++p) {
-      c->instances[static_cast<std::size_t>(first_new + p - 1)] = piece_fits[static_cast<std::size_t>(p)];
-    }
-    return true;
-  };
   for (double level : kWatershedLevels) {
-    if (config_.split_watershed && try_pieces(watershed_.Split(seg.InstanceCells(i), level, kMaxPieces, min_piece,
-                                                               &c->watershed_scratch, c->piece_cells, c->piece_offsets),
-                                              true)) {
+    if (config_.split_watershed &&
+        AcceptSplit(i,
+                    watershed_.Split(seg.InstanceCells(i), level, kMaxPieces, min_piece, &c->watershed_scratch,
+                                     c->piece_cells, c->piece_offsets),
+                    SplitRule::kAllBetter, c)) {
       return true;
     }
   }
-  return config_.split_gap_line &&
-         try_pieces(gap_line_.Split(seg.InstanceCells(i), c->heightmap, config_.gap_line_min_evidence, min_piece,
-                                    &c->gap_line_scratch, c->piece_cells, c->piece_offsets),
-                    false);
+  if (!config_.split_gap_line) return false;
+  double evidence = 0.0;
+  const int pieces = gap_line_.Split(seg.InstanceCells(i), c->heightmap, config_.gap_line_min_evidence_library,
+                                     min_piece, &c->gap_line_scratch, c->piece_cells, c->piece_offsets, &evidence);
+  return AcceptSplit(i, pieces,
+                     evidence < config_.gap_line_min_evidence ? SplitRule::kAllBetter : SplitRule::kOneBetter, c);
+}
+
+bool PerceptionPipeline::SplitComposite(int i, PerceptionContext* c) const {
+  // A rect or cube fit whose composite seam shows: cut along the seam, kept when both parts are
+  // library shapes.
+  const InstanceEstimate& est = c->instances[static_cast<std::size_t>(i)];
+  const CompositeConfig& cfg = config_.composite;
+  const CompositeSeam seam =
+      BestCompositeSeam(est.shape_class, est.X_WO, config_.grid, c->segmentation_scratch.gap.data());
+  if (seam.whole == models::ShapeClass::kUnknown || seam.evidence < cfg.min_seam_evidence ||
+      seam.evidence - seam.control < cfg.min_seam_margin) {
+    return false;
+  }
+  const std::span<const std::int32_t> cells = c->segmentation.InstanceCells(i);
+  const int n = static_cast<int>(cells.size()), cols = config_.grid.cols;
+  int first = 0, last = n;
+  for (const std::int32_t k : cells) {
+    const double d = (config_.grid.CellToWorld(k / cols, k % cols) - seam.point_W).dot(seam.normal_W);
+    c->piece_cells[static_cast<std::size_t>(d < 0.0 ? first++ : --last)] = k;
+  }
+  const int min_piece = config_.segmentation.min_object_cells;
+  if (first < min_piece || n - first < min_piece) return false;
+  c->piece_offsets[0] = 0, c->piece_offsets[1] = first, c->piece_offsets[2] = n;
+  return AcceptSplit(i, 2, SplitRule::kAllLibrary, c);
 }
 
 void PerceptionPipeline::FitInstances(PerceptionContext* c) const {
@@ -127,6 +179,8 @@ void PerceptionPipeline::FitInstances(PerceptionContext* c) const {
     fit_.Calc(seg.InstanceCells(i), c->heightmap, &c->fit_scratch, &est);
     while ((config_.split_watershed || config_.split_gap_line) && est.shape_class == models::ShapeClass::kUnknown &&
            est.cells >= 2 * min_piece && SplitInstance(i, c)) {
+    }
+    while (config_.split_composites && est.shape_class != models::ShapeClass::kUnknown && SplitComposite(i, c)) {
     }
   }
 }

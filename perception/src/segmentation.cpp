@@ -23,6 +23,18 @@ void Unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
   if (a != b) parent[std::max(a, b)] = std::min(a, b);
 }
 
+// Whether observed cell k shows a gap: no point, a point far below its top, or (dark_ratio > 0)
+// a point much darker than its top.
+bool GapLike(const Heightmap& hm, std::int32_t k, double gap_depth_m, double dark_ratio) {
+  const std::uint8_t* rgb = hm.rgb.ptr<std::uint8_t>() + 3 * static_cast<std::ptrdiff_t>(k);
+  const double top_brightness = (rgb[0] + rgb[1] + rgb[2]) / 3.0;
+  return hm.count.ptr<std::uint8_t>()[k] == 0 || hm.height_m.ptr<float>()[k] - hm.low_m.ptr<float>()[k] > gap_depth_m ||
+         hm.min_brightness.ptr<std::uint8_t>()[k] < dark_ratio * top_brightness;
+}
+
+constexpr int kSeamDirections = 12;  // every 15 degrees
+constexpr int kSeamSideCells = 3;    // how far to either side of a seam the foreground must reach
+
 }  // namespace
 
 SegmentationStage::SegmentationStage(const models::HeightmapGrid& grid, const SegmentationConfig& config)
@@ -33,6 +45,8 @@ SegmentationStage::SegmentationStage(const models::HeightmapGrid& grid, const Se
                           config.gap_depth_m, "> 0");
   internal::RequireConfig(config.chroma_tolerance > 0.0 && config.chroma_tolerance < 1.0,
                           "segmentation.chroma_tolerance", config.chroma_tolerance, "in (0, 1)");
+  internal::RequireConfig(config.gap_dark_ratio >= 0.0 && config.gap_dark_ratio < 1.0, "segmentation.gap_dark_ratio",
+                          config.gap_dark_ratio, "in [0, 1)");
   internal::RequireConfig(config.brightness_ratio >= 1.0 && std::isfinite(config.brightness_ratio),
                           "segmentation.brightness_ratio", config.brightness_ratio, ">= 1");
   internal::RequireConfig(config.min_fragment_cells >= 0, "segmentation.min_fragment_cells", config.min_fragment_cells,
@@ -40,6 +54,28 @@ SegmentationStage::SegmentationStage(const models::HeightmapGrid& grid, const Se
   internal::RequireConfig(config.min_object_cells >= 1, "segmentation.min_object_cells", config.min_object_cells,
                           ">= 1");
   internal::RequireConfig(config.max_instances >= 1, "segmentation.max_instances", config.max_instances, ">= 1");
+  internal::RequireConfig(config.seam_half_length_cells >= 0 && config.seam_half_length_cells <= 32,
+                          "segmentation.seam_half_length_cells", config.seam_half_length_cells, "0 .. 32");
+  internal::RequireConfig(config.seam_min_gap_cells >= 1, "segmentation.seam_min_gap_cells", config.seam_min_gap_cells,
+                          ">= 1");
+  // Seam lines: per direction, the cells t = -h .. h steps along its major axis, the minor one
+  // rounded (so every cell is distinct).
+  const int h = config_.seam_half_length_cells;
+  for (int d = 0; d < kSeamDirections && h > 0; ++d) {
+    const double a = models::kPi * d / kSeamDirections, dr = std::sin(a), dc = std::cos(a);
+    const bool rows_major = std::abs(dr) > std::abs(dc);
+    for (int t = -h; t <= h; ++t) {
+      const auto minor = static_cast<std::int8_t>(std::lround(t * (rows_major ? dc / dr : dr / dc)));
+      const auto major = static_cast<std::int8_t>(t);
+      seam_offsets_.push_back(rows_major ? std::array<std::int8_t, 2>{major, minor}
+                                         : std::array<std::int8_t, 2>{minor, major});
+    }
+    for (const double side : {-1.0, 1.0}) {
+      const double across = side * kSeamSideCells;
+      seam_sides_.push_back(
+          {static_cast<std::int8_t>(std::lround(across * dc)), static_cast<std::int8_t>(std::lround(-across * dr))});
+    }
+  }
 }
 
 Segmentation SegmentationStage::AllocateOutput() const {
@@ -60,7 +96,49 @@ SegmentationScratch SegmentationStage::AllocateScratch() const {
   s.area.resize(cells + 1);
   s.order.resize(cells + 1);
   s.touch.resize(cells + 1);
+  s.gap.resize(cells);
   return s;
+}
+
+void SegmentationStage::MarkSeams(const Heightmap& hm, const ForegroundMask& fg, std::uint8_t* gap) const {
+  const int rows = grid_.rows, cols = grid_.cols;
+  const std::uint8_t* mask = fg.mask.ptr<std::uint8_t>();
+  for (int k = 0; k < rows * cols; ++k) {
+    gap[k] = mask[k] != 0 && GapLike(hm, k, config_.gap_depth_m, config_.gap_dark_ratio) ? 1 : 0;
+  }
+  if (seam_offsets_.empty()) return;
+  // A foreground cell without evidence of its own is on a seam when a line through it is dense in
+  // evidence (only cells with evidence nearby can be; the count stops once it is enough).
+  const int n = 2 * config_.seam_half_length_cells + 1;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const int k = r * cols + c;
+      if (mask[k] == 0 || gap[k] != 0) continue;
+      for (int d = 0; d < kSeamDirections && gap[k] == 0; ++d) {
+        // A seam runs between two objects that colour and height cannot tell apart: foreground
+        // on both sides of it that would join (an outline has the table on one side; objects of
+        // two colours are apart anyway), and its line stays on the foreground (a line that leaves
+        // it crosses an outline, as one across a narrow part of one object does).
+        std::array<int, 2> side_cell{};
+        bool inside = true;
+        for (int side = 0; side < 2 && inside; ++side) {
+          const std::array<std::int8_t, 2>& o = seam_sides_[static_cast<std::size_t>(2 * d + side)];
+          const int rr = r + o[0], cc = c + o[1];
+          inside = rr >= 0 && cc >= 0 && rr < rows && cc < cols && mask[rr * cols + cc] != 0;
+          side_cell[static_cast<std::size_t>(side)] = rr * cols + cc;
+        }
+        inside = inside && Joins(hm, side_cell[0], side_cell[1]);
+        int hits = 0;
+        for (int t = 0; t < n && inside; ++t) {
+          const std::array<std::int8_t, 2>& o = seam_offsets_[static_cast<std::size_t>(d * n + t)];
+          const int rr = r + o[0], cc = c + o[1];
+          inside = rr >= 0 && cc >= 0 && rr < rows && cc < cols && mask[rr * cols + cc] != 0;
+          hits += inside && gap[rr * cols + cc] == 1 ? 1 : 0;
+        }
+        if (inside && hits >= config_.seam_min_gap_cells) gap[k] = 2;
+      }
+    }
+  }
 }
 
 bool SegmentationStage::Joins(const Heightmap& hm, int a, int b) const {
@@ -94,9 +172,13 @@ void SegmentationStage::Calc(const Heightmap& hm, const ForegroundMask& fg, Segm
   const bool gaps = config_.method != SegmentationMethod::kConnected;
   const auto gap_depth = static_cast<float>(config_.gap_depth_m);
   // A core cell is observed foreground (not filled from neighbours) and, when depth edges are
-  // used, sees no gap.
+  // used, sees no gap and lies on no seam.
   const std::uint8_t* count = hm.count.ptr<std::uint8_t>();
-  auto core = [&](int k) { return mask[k] != 0 && count[k] > 0 && !(gaps && top[k] - low[k] > gap_depth); };
+  std::uint8_t* gap = scratch->gap.data();
+  if (gaps) MarkSeams(hm, fg, gap);
+  auto core = [&](int k) {
+    return mask[k] != 0 && count[k] > 0 && !(gaps && (top[k] - low[k] > gap_depth || gap[k] != 0));
+  };
 
   // 1. Union-find over core cells joined to their right and lower neighbours.
   for (int k = 0; k < cells; ++k) parent[k] = k, label[k] = -1, root_label[k] = -1;
@@ -379,8 +461,9 @@ int WatershedSplitter::Split(std::span<const std::int32_t> cells, double level, 
   return markers;
 }
 
-GapLineSplitter::GapLineSplitter(const models::HeightmapGrid& grid, double gap_depth_m)
-    : grid_(grid), gap_depth_m_(gap_depth_m) {}
+GapLineSplitter::GapLineSplitter(const models::HeightmapGrid& grid, double gap_depth_m, double gap_dark_ratio,
+                                 int directions)
+    : grid_(grid), gap_depth_m_(gap_depth_m), gap_dark_ratio_(gap_dark_ratio), directions_(std::max(1, directions)) {}
 
 GapLineSplitter::Scratch GapLineSplitter::AllocateScratch() const {
   const std::size_t positions = 2 * (static_cast<std::size_t>(grid_.rows) + static_cast<std::size_t>(grid_.cols)) + 8;
@@ -389,14 +472,11 @@ GapLineSplitter::Scratch GapLineSplitter::AllocateScratch() const {
 
 int GapLineSplitter::Split(std::span<const std::int32_t> cells, const Heightmap& hm, double min_evidence,
                            int min_piece_cells, Scratch* s, std::span<std::int32_t> piece_cells,
-                           std::span<std::int32_t> piece_offsets) const {
+                           std::span<std::int32_t> piece_offsets, double* best_evidence_out) const {
   const int cols = grid_.cols;
   const int n = static_cast<int>(cells.size());
   if (n < 2 * min_piece_cells) return 1;
-  const float* top = hm.height_m.ptr<float>();
-  const float* low = hm.low_m.ptr<float>();
-  const std::uint8_t* count = hm.count.ptr<std::uint8_t>();
-  auto gap_like = [&](std::int32_t k) { return count[k] == 0 || top[k] - low[k] > gap_depth_m_; };
+  auto gap_like = [&](std::int32_t k) { return GapLike(hm, k, gap_depth_m_, gap_dark_ratio_); };
   // Principal axis of the cells (in cell units).
   double sr = 0.0, sc = 0.0, srr = 0.0, scc = 0.0, src = 0.0;
   for (std::int32_t k : cells) {
@@ -411,9 +491,8 @@ int GapLineSplitter::Split(std::span<const std::int32_t> cells, const Heightmap&
   double best_evidence = -1.0, best_cut = 0.0;
   std::array<double, 2> best_normal{};
   const auto positions = static_cast<int>(s->total.size());
-  constexpr int kDirections = 12;  // every 15 degrees, starting across the principal axis
-  for (int d = 0; d < kDirections; ++d) {
-    const double angle = axis + models::kPi * d / kDirections;
+  for (int d = 0; d < directions_; ++d) {  // starting across the principal axis
+    const double angle = axis + models::kPi * d / directions_;
     const double nr = std::cos(angle), nc = std::sin(angle);
     const double offset = 0.5 * positions;
     std::fill(s->total.begin(), s->total.end(), 0);
@@ -435,6 +514,7 @@ int GapLineSplitter::Split(std::span<const std::int32_t> cells, const Heightmap&
       below += t;
     }
   }
+  if (best_evidence_out != nullptr) *best_evidence_out = std::max(0.0, best_evidence);
   if (best_evidence < min_evidence) return 1;
   // The pieces: cells before the line's centre, then the rest.
   int first = 0, last = n;

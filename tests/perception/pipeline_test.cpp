@@ -14,26 +14,14 @@
 #include "foresight/sim_hil/scene_view.hpp"
 #include "foresight/sim_hil/suites.hpp"
 #include "frames.hpp"
+#include "perceiver.hpp"
 
 namespace foresight::perception {
 namespace {
 
 using models::ShapeClass;
 
-// A pipeline with its context and observation.
-struct Perceiver {
-  PerceptionPipeline pipeline;
-  PerceptionContext context;
-  Observation obs;
-
-  explicit Perceiver(const PerceptionConfig& config = {})
-      : pipeline(config), context(pipeline.AllocateContext()), obs(pipeline.AllocateObservation()) {}
-  const Observation& Run(const RgbdInput& input, const TargetRequest& request = {}) {
-    pipeline.Perceive(input, request, &context, &obs);
-    return obs;
-  }
-  std::string message() const { return std::string(obs.message.view()); }
-};
+using test::Perceiver;
 
 std::filesystem::path Scene(const char* suite, const char* name) {
   for (const auto& f : sim_hil::SuiteFiles(suite)) {

@@ -28,6 +28,7 @@ struct Segmented {
     PerceptionConfig c;
     c.segmentation.method = method;
     c.split_watershed = c.split_gap_line = split;
+    c.segmentation.seam_half_length_cells = 0;  // the splitters' tests start from touching objects as one
     return c;
   }
   const Segmentation& Run(const sim_hil::RgbdFrame& frame) {

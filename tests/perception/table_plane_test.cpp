@@ -10,6 +10,7 @@
 #include "foresight/models/geometry.hpp"
 #include "foresight/perception/pipeline.hpp"
 #include "frames.hpp"
+#include "perceiver.hpp"
 
 namespace foresight::perception {
 namespace {
@@ -43,20 +44,8 @@ std::vector<sim_hil::RenderBody> FourBlocks() {
           test::Block(ShapeClass::kCylinder, 0.40, 0.10, 0.0, test::kYellow)};
 }
 
-struct Perceived {
-  PerceptionPipeline pipeline;
-  PerceptionContext context;
-  Observation obs;
-  explicit Perceived(const PerceptionConfig& config = {})
-      : pipeline(config), context(pipeline.AllocateContext()), obs(pipeline.AllocateObservation()) {}
-  const Observation& Run(const RgbdInput& input) {
-    pipeline.Perceive(input, {}, &context, &obs);
-    return obs;
-  }
-};
-
 TEST(TablePlaneStage, ARightCameraSeesALevelTableAtZeroAndNoWarning) {
-  Perceived p;
+  test::Perceiver p;
   const Observation& obs = p.Run(AsConfigured(RenderShifted(FourBlocks(), 0.0, 0.0)));
   ASSERT_TRUE(obs.table.found);
   EXPECT_LT(obs.table.tilt_deg, 0.05);
@@ -67,7 +56,7 @@ TEST(TablePlaneStage, ARightCameraSeesALevelTableAtZeroAndNoWarning) {
 
 TEST(TablePlaneStage, MeasuresATiltedCameraWithinATenthOfADegreeAndWarns) {
   for (const double tilt_deg : {0.5, 1.0, 2.0}) {
-    Perceived p;
+    test::Perceiver p;
     const Observation& obs = p.Run(AsConfigured(RenderShifted(FourBlocks(), tilt_deg, 0.0)));
     ASSERT_TRUE(obs.table.found) << tilt_deg;
     EXPECT_NEAR(obs.table.tilt_deg, tilt_deg, 0.1);
@@ -79,7 +68,7 @@ TEST(TablePlaneStage, MeasuresATiltedCameraWithinATenthOfADegreeAndWarns) {
 }
 
 TEST(TablePlaneStage, MeasuresACameraMountedLowerThanConfigured) {
-  Perceived p;
+  test::Perceiver p;
   const Observation& obs = p.Run(AsConfigured(RenderShifted(FourBlocks(), 0.0, 0.005)));
   ASSERT_TRUE(obs.table.found);
   EXPECT_NEAR(obs.table.table_height_m, 0.005, 0.0005);
@@ -92,7 +81,7 @@ TEST(TablePlaneStage, CorrectionRestoresObjectPosesUnderATiltedCamera) {
   const sim_hil::RgbdFrame frame = RenderShifted(bodies, 2.0, 0.0);
   PerceptionConfig corrected_config;
   corrected_config.table_plane.correct = true;
-  Perceived plain, corrected(corrected_config);
+  test::Perceiver plain, corrected(corrected_config);
   const auto worst_error_m = [&](const Observation& obs) {
     double worst = 0.0;
     for (const sim_hil::RenderBody& b : bodies) {
@@ -120,7 +109,7 @@ TEST(TablePlaneStage, ThePackedTopsOfBlocksAreNotTheTable) {
       pack.push_back(test::Block(ShapeClass::kCube, 0.32 + 0.046 * i, -0.184 + 0.046 * j, 0.0, test::kOrange));
     }
   }
-  Perceived p;
+  test::Perceiver p;
   const Observation& obs = p.Run(AsConfigured(RenderShifted(pack, 0.0, 0.0)));
   if (obs.table.found) {
     EXPECT_LT(std::abs(obs.table.table_height_m), 0.002);
@@ -129,7 +118,7 @@ TEST(TablePlaneStage, ThePackedTopsOfBlocksAreNotTheTable) {
 
 TEST(TablePlaneStage, TheSameCloudGivesTheSamePlane) {
   const RgbdInput input = AsConfigured(RenderShifted(FourBlocks(), 1.0, 0.002));
-  Perceived a, b;
+  test::Perceiver a, b;
   const TablePlane& pa = a.Run(input).table;
   const TablePlane& pb = b.Run(input).table;
   EXPECT_EQ(pa.normal_W, pb.normal_W);

@@ -42,7 +42,13 @@ struct PerceptionBenchOptions {
   std::int64_t retrieval_iterations = 400;
   int retrieval_threads = 2;
   models::PushParams params;  // the planner's model
+  // The conditions to run, from kPerceptionConditions (empty: every one). The headline keys
+  // come from "published"; a condition left out leaves its keys out of the report.
+  std::vector<std::string> only;
 };
+
+inline const std::vector<std::string> kPerceptionConditions = {"published",   "tilt",  "jitter",  "depth",    "mesh",
+                                                               "calibration", "dense", "unknown", "retrieval"};
 
 // Runs the benchmark; returns the JSON report. Headline keys (published scenes with noise):
 // detection_f1, detection_precision, detection_recall, pos_err_mm_median, pos_err_mm_p90,

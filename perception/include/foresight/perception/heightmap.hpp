@@ -2,9 +2,9 @@
 //
 // Input: PointCloud (world frame) and the frame's colour image (may be empty). Output: per grid
 // cell (docs/published-setup.md oracle heightmap: x = x_min + res * row, y = y_min + res * col; the
-// cell is the square centred there) the highest and lowest point above the table and the colour of
-// the highest. Cells that no point reached are filled from their neighbours when most neighbours
-// were observed (D435 holes inside a surface), else left unobserved (NaN).
+// cell is the square centred there) the highest and lowest point above the table, the colour of
+// the highest and the brightness of the darkest. Cells that no point reached are filled from their neighbours when most
+// neighbours were observed (D435 holes inside a surface), else left unobserved (NaN).
 #pragma once
 
 #include <Eigen/Core>
@@ -27,7 +27,11 @@ struct Heightmap {
   cv::Mat height_m;  // CV_32FC1 rows x cols: highest point above the table (m), NaN = unobserved
   cv::Mat low_m;     // CV_32FC1: lowest point in the cell (m), NaN = unobserved or filled
   cv::Mat rgb;       // CV_8UC3: colour (R, G, B) of the highest point; 0 where unobserved or no colour
-  cv::Mat count;     // CV_8UC1: points in the cell (saturates at 255); 0 with a height = filled
+  // CV_8UC1: brightness (R + G + B) / 3 of the darkest point; 0 where unobserved or no colour. A
+  // sub-millimetre gap between two flush tops shows as a dark point (a side wall or the table in
+  // shadow) in a cell whose top is bright.
+  cv::Mat min_brightness;
+  cv::Mat count;  // CV_8UC1: points in the cell (saturates at 255); 0 with a height = filled
   int observed_cells = 0;
   int filled_cells = 0;
   Eigen::Vector3d p_WC = Eigen::Vector3d::Zero();  // the viewpoint (shadows fall away from it)
@@ -43,8 +47,9 @@ class HeightmapStage {
   struct Scratch {
     struct Bin {
       float top, low;
-      std::uint32_t rgb;  // R | G << 8 | B << 16 of the top point
-      std::uint32_t count;
+      std::uint32_t rgb;    // R | G << 8 | B << 16 of the top point
+      std::uint16_t count;  // wraps only in the off-grid bin, which is never read
+      std::uint16_t dark;   // R + G + B of the darkest point
     };
     std::vector<Bin> bins;
   };

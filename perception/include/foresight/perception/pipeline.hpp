@@ -2,7 +2,7 @@
 //
 //   RgbdInput -> PointCloudStage -> HeightmapStage -> ForegroundStage -> SegmentationStage
 //             -> InstanceFitStage (+ WatershedSplitter, GapLineSplitter for instances no single
-//                library shape explains)
+//                library shape explains; a composite seam cut for rect and cube fits)
 //             -> occlusion merge (same-coloured pieces of one object cut apart by a taller object
 //                lying across it become one instance, completed under the occluder)
 //             -> TrackingStage -> target (TargetStage by colour, or a given track)
@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "foresight/models/world_state.hpp"
+#include "foresight/perception/composite.hpp"
 #include "foresight/perception/foreground.hpp"
 #include "foresight/perception/heightmap.hpp"
 #include "foresight/perception/instance_fit.hpp"
@@ -48,6 +49,14 @@ struct PerceptionConfig {
   bool split_watershed = true;
   bool split_gap_line = true;
   double gap_line_min_evidence = 0.5;
+  // A line with less evidence, down to this, still splits when every piece is a library shape
+  // fitting better than the whole.
+  double gap_line_min_evidence_library = 0.5;
+  int gap_line_directions = 12;  // candidate line directions, over half a turn
+  // Split a rect or cube fit whose composite seam shows (composite.hpp): two flush cubes, two
+  // flush half-cubes.
+  bool split_composites = false;
+  CompositeConfig composite{};
   InstanceFitConfig fit{};
   TargetConfig target{};
   TrackingConfig tracking{};
@@ -132,6 +141,13 @@ struct PerceptionContext {
   TrackerState tracker;  // plain value: copy to save/restore tracking
 };
 
+// `base` with the cues that tell flush neighbours of one colour apart (the dark-point gap cue,
+// seams in segmentation, weaker gap lines that cut into library shapes, composite seams). Tuned
+// on the dense development packs; not the default yet: with it, the HIL fault matrix's
+// recoveries on vft-hard test10 plan a push the safety check refuses (an object read 49 mm
+// tall), which is not understood.
+PerceptionConfig FlushNeighbourSplitting(PerceptionConfig base = {});
+
 class PerceptionPipeline {
  public:
   explicit PerceptionPipeline(const PerceptionConfig& config = {});
@@ -147,7 +163,10 @@ class PerceptionPipeline {
  private:
   void CheckCameraPose(const RgbdInput& input, PerceptionContext* context, Observation* out) const;
   void FitInstances(PerceptionContext* context) const;
+  enum class SplitRule : std::uint8_t { kAllBetter, kOneBetter, kAllLibrary };
+  bool AcceptSplit(int i, int pieces, SplitRule rule, PerceptionContext* context) const;
   bool SplitInstance(int i, PerceptionContext* context) const;
+  bool SplitComposite(int i, PerceptionContext* context) const;
   void MergeOccluded(PerceptionContext* context) const;
 
   PerceptionConfig config_;

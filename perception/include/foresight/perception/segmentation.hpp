@@ -8,6 +8,10 @@
 //                it in one cell: the table seen between two objects) never join, they are
 //                given afterwards to the instance they touch;
 //   kColour      + chromaticity and brightness differences (the default cue set);
+// With either of the last two, cells on a seam never join either: a seam is a straight run of
+// cells dense in gap evidence (a point far below or much darker than the cell's top, or no point
+// at all), which is how a sub-millimetre gap between two flush tops of one colour shows at 2 mm
+// cells: as a dashed line. The cells between the dashes are on the seam too.
 // Fragments below min_fragment_cells merge into the neighbour they share most edges with;
 // isolated pieces below min_object_cells are dropped as noise. Splitting same-coloured touching
 // objects is the job of WatershedSplitter (a neck between them) and GapLineSplitter (a straight
@@ -15,6 +19,7 @@
 // Split are const; one scratch per thread.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <span>
@@ -29,8 +34,16 @@ enum class SegmentationMethod : std::uint8_t { kConnected, kDepthEdges, kColour 
 
 struct SegmentationConfig {
   SegmentationMethod method = SegmentationMethod::kColour;
-  double height_step_m = 0.03;     // neighbours whose tops differ more are different objects
-  double gap_depth_m = 0.02;       // a cell with points this far below its top sees a gap
+  double height_step_m = 0.03;  // neighbours whose tops differ more are different objects
+  double gap_depth_m = 0.02;    // a cell with points this far below its top sees a gap
+  // ... and so does one whose darkest point is below this share of its top's brightness (a side
+  // wall or the table in shadow through a gap too narrow to see deep into); 0: not used.
+  // (Off by default; FlushNeighbourSplitting in pipeline.hpp turns it on with the seams.)
+  double gap_dark_ratio = 0.0;
+  // A cell is on a seam when a line of 2 * seam_half_length_cells + 1 cells through it, in one of
+  // 12 directions, holds at least seam_min_gap_cells cells with gap evidence; 0 cells: no seams.
+  int seam_half_length_cells = 0;
+  int seam_min_gap_cells = 3;
   double chroma_tolerance = 0.04;  // max |(r, g) / (r + g + b)| difference within one object
   double brightness_ratio = 1.8;   // max ratio of (r + g + b) within one object (shading)
   int min_fragment_cells = 30;     // smaller pieces merge into a neighbour
@@ -72,6 +85,7 @@ struct SegmentationScratch {
   std::vector<std::int32_t> area;
   std::vector<std::int32_t> order;
   std::vector<std::int32_t> touch;  // shared edges of a fragment with each neighbour
+  std::vector<std::uint8_t> gap;    // per cell: 1 gap evidence, 2 on a seam, else 0
 };
 
 class SegmentationStage {
@@ -89,9 +103,12 @@ class SegmentationStage {
 
  private:
   bool Joins(const Heightmap& hm, int a, int b) const;
+  void MarkSeams(const Heightmap& hm, const ForegroundMask& fg, std::uint8_t* gap) const;
 
   models::HeightmapGrid grid_;
   SegmentationConfig config_;
+  std::vector<std::array<std::int8_t, 2>> seam_offsets_;  // (row, col) per direction, then per cell along it
+  std::vector<std::array<std::int8_t, 2>> seam_sides_;    // (row, col) per direction: the cells to either side
 };
 
 // Splits one instance's cells by a marker-controlled watershed on their chamfer distance
@@ -120,27 +137,33 @@ class WatershedSplitter {
 };
 
 // Splits one instance along the straight line across it that sees the most gap evidence: cells
-// that hold points far below their top (the table through a gap) or were not observed (the
-// noise model drops pixels at depth edges). Candidate lines run in 12 directions (every 15 deg
+// that hold points far below their top (the table through a gap), points much darker than their
+// top (gap_dark_ratio > 0: a narrow gap's side wall) or were not observed (the noise model drops
+// pixels at depth edges). Candidate lines run in `directions` directions (every 180 / directions deg
 // from the cells' principal axis), one cell apart. When the best line's evidence fraction is at least
 // `min_evidence` and both sides keep min_piece_cells, writes the two pieces' cells into
 // `piece_cells` with `piece_offsets` = {0, n0, n} and returns 2; else returns 1. Run time: no
 // allocation (the histograms live in Scratch).
 class GapLineSplitter {
  public:
-  GapLineSplitter(const models::HeightmapGrid& grid, double gap_depth_m);
+  GapLineSplitter(const models::HeightmapGrid& grid, double gap_depth_m, double gap_dark_ratio = 0.0,
+                  int directions = 12);
 
   struct Scratch {
     std::vector<std::int32_t> total, gaps;  // per line position
   };
   Scratch AllocateScratch() const;
 
+  // `best_evidence_out` (optional): the best line's evidence fraction, whether it splits or not.
   int Split(std::span<const std::int32_t> cells, const Heightmap& heightmap, double min_evidence, int min_piece_cells,
-            Scratch* scratch, std::span<std::int32_t> piece_cells, std::span<std::int32_t> piece_offsets) const;
+            Scratch* scratch, std::span<std::int32_t> piece_cells, std::span<std::int32_t> piece_offsets,
+            double* best_evidence_out = nullptr) const;
 
  private:
   models::HeightmapGrid grid_;
   double gap_depth_m_;
+  double gap_dark_ratio_;
+  int directions_;
 };
 
 }  // namespace foresight::perception
