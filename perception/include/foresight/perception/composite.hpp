@@ -19,9 +19,6 @@ struct CompositeConfig {
   // cell of the line, and that share exceeds the control lines' by min_seam_margin.
   double min_seam_evidence = 0.3;
   double min_seam_margin = 0.2;
-  // Below that, a seam seen by at least this share (with the margin) leaves the single reading
-  // but reports the composite as an alternative.
-  double ambiguous_seam_evidence = 0.15;
 };
 
 // The seam of a composite reading of one library fit, in the world.
