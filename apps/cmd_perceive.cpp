@@ -34,10 +34,6 @@ cv::Mat ReadImage(const std::string& path, int flags, const char* what) {
   return image;
 }
 
-const char* ShapeName(models::ShapeClass c) {
-  return c == models::ShapeClass::kUnknown ? "unknown" : models::GetShape(c).name.data();
-}
-
 nlohmann::json EstimateJson(const perception::Observation& obs) {
   static constexpr const char* kStatus[] = {"ok", "degraded", "invalid input"};
   static constexpr const char* kTarget[] = {"found", "not found", "ambiguous"};
@@ -53,7 +49,7 @@ nlohmann::json EstimateJson(const perception::Observation& obs) {
     }
     objects.push_back({{"index", i},
                        {"track_id", o.track_id},
-                       {"shape", ShapeName(o.fit.shape_class)},
+                       {"shape", models::ShapeClassName(o.fit.shape_class)},
                        {"target", i == obs.world.scene.target},
                        {"x", X.x_m},
                        {"y", X.y_m},
@@ -137,8 +133,8 @@ void RunPerceive(const PerceiveOptions& opt) {
     const perception::ObjectEstimate& o = obs.objects[static_cast<std::size_t>(i)];
     const models::Pose2& X = obs.world.state.pose(i);
     std::printf("  %2d %-13s at (%.4f, %.4f) yaw %7.2f deg, height %.1f mm, confidence %.2f%s\n", o.track_id,
-                ShapeName(o.fit.shape_class), X.x_m, X.y_m, X.yaw_rad * 180.0 / models::kPi, 1000.0 * o.fit.height_m,
-                o.confidence, i == obs.world.scene.target ? "  TARGET" : "");
+                models::ShapeClassName(o.fit.shape_class), X.x_m, X.y_m, X.yaw_rad * 180.0 / models::kPi,
+                1000.0 * o.fit.height_m, o.confidence, i == obs.world.scene.target ? "  TARGET" : "");
   }
 }
 

@@ -413,10 +413,6 @@ int ReadAsOne(const perception::Observation& obs, const models::PlanarWorld& tru
   return -1;
 }
 
-std::string_view ShapeName(models::ShapeClass c) {
-  return c == models::ShapeClass::kUnknown ? std::string_view("unknown") : models::GetShape(c).name;
-}
-
 // Dense flush packs with depth noise: detection, target and how often two flush neighbours of one
 // colour are read as one object, with `config`; keys prefixed by `prefix` ("dense_").
 nlohmann::json DensePacks(const PerceptionBenchOptions& opt, const perception::PerceptionConfig& config,
@@ -448,9 +444,12 @@ nlohmann::json DensePacks(const PerceptionBenchOptions& opt, const perception::P
       if (one < 0) continue;
       ++merged;
       // Appended piece by piece (GCC 12 warns falsely about a chain of + on std::string).
-      merges.append(" ").append(ShapeName(truth.scene.objects[static_cast<std::size_t>(pair.first)].shape_class));
-      merges.append("+").append(ShapeName(truth.scene.objects[static_cast<std::size_t>(pair.second)].shape_class));
-      merges.append("=").append(ShapeName(obs.world.scene.objects[static_cast<std::size_t>(one)].shape_class));
+      merges.append(" ").append(
+          models::ShapeClassName(truth.scene.objects[static_cast<std::size_t>(pair.first)].shape_class));
+      merges.append("+").append(
+          models::ShapeClassName(truth.scene.objects[static_cast<std::size_t>(pair.second)].shape_class));
+      merges.append("=").append(
+          models::ShapeClassName(obs.world.scene.objects[static_cast<std::size_t>(one)].shape_class));
     }
     if (opt.verbose) {
       std::printf("  %s%-14s %2d objects, %2d found, %d extra, target %s, merged:%s\n", prefix.c_str(),

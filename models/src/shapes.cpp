@@ -120,6 +120,10 @@ const ShapeDef& GetShape(ShapeClass shape_class) {
   return Shapes()[static_cast<std::size_t>(shape_class)];
 }
 
+const char* ShapeClassName(ShapeClass shape_class) {
+  return shape_class == ShapeClass::kUnknown ? "unknown" : GetShape(shape_class).name.data();
+}
+
 std::optional<ShapeClass> ShapeClassFromFileName(std::string_view file_name) {
   for (const ShapeDef& s : Shapes()) {
     if (s.file_name == file_name) return s.shape_class;

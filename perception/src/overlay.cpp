@@ -8,10 +8,6 @@
 namespace foresight::perception {
 namespace {
 
-const char* ShapeName(models::ShapeClass c) {
-  return c == models::ShapeClass::kUnknown ? "unknown" : models::GetShape(c).name.data();
-}
-
 const char* StatusName(FrameStatus s) {
   switch (s) {
     case FrameStatus::kOk:
@@ -77,7 +73,7 @@ cv::Mat DrawObservation(const RgbdInput& input, const Observation& obs) {
     cv::line(image, origin, project(X.Apply({0.0, 0.015}), z), cv::Scalar(30, 200, 30), 1, cv::LINE_AA);
     char label[64];
     std::snprintf(label, sizeof label, "%s%d %s %.2f", target ? "TARGET " : "", o.track_id,
-                  ShapeName(o.fit.shape_class), o.confidence);
+                  models::ShapeClassName(o.fit.shape_class), o.confidence);
     cv::putText(image, label, origin + cv::Point(4, -4), cv::FONT_HERSHEY_PLAIN, 0.8, colour, 1, cv::LINE_AA);
   }
   char status[320];

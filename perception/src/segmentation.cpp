@@ -162,23 +162,18 @@ void SegmentationStage::Calc(const Heightmap& hm, const ForegroundMask& fg, Segm
                              Segmentation* out) const {
   const int rows = grid_.rows, cols = grid_.cols, cells = rows * cols;
   const std::uint8_t* mask = fg.mask.ptr<std::uint8_t>();
-  const float* top = hm.height_m.ptr<float>();
-  const float* low = hm.low_m.ptr<float>();
   std::int32_t* label = out->labels.ptr<std::int32_t>();
   std::int32_t* parent = scratch->parent.data();
   std::int32_t* root_label = scratch->root_label.data();
   std::int32_t* queue = scratch->queue.data();
   std::int32_t* area = scratch->area.data();
   const bool gaps = config_.method != SegmentationMethod::kConnected;
-  const auto gap_depth = static_cast<float>(config_.gap_depth_m);
   // A core cell is observed foreground (not filled from neighbours) and, when depth edges are
-  // used, sees no gap and lies on no seam.
+  // used, shows no gap and lies on no seam (MarkSeams' map holds both).
   const std::uint8_t* count = hm.count.ptr<std::uint8_t>();
   std::uint8_t* gap = scratch->gap.data();
   if (gaps) MarkSeams(hm, fg, gap);
-  auto core = [&](int k) {
-    return mask[k] != 0 && count[k] > 0 && !(gaps && (top[k] - low[k] > gap_depth || gap[k] != 0));
-  };
+  auto core = [&](int k) { return mask[k] != 0 && count[k] > 0 && !(gaps && gap[k] != 0); };
 
   // 1. Union-find over core cells joined to their right and lower neighbours.
   for (int k = 0; k < cells; ++k) parent[k] = k, label[k] = -1, root_label[k] = -1;

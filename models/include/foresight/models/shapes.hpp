@@ -59,6 +59,8 @@ struct ShapeDef {
 // The 7 published shapes, indexed by ShapeClass.
 std::span<const ShapeDef> BuiltinShapes();
 const ShapeDef& GetShape(ShapeClass shape_class);  // kUnknown is a programming error
+// The shape's name ("cube", ...), "unknown" for kUnknown; null-terminated, for messages.
+const char* ShapeClassName(ShapeClass shape_class);
 // Maps a scene file's shape name ("cube.urdf") to its class; nullopt when unknown.
 std::optional<ShapeClass> ShapeClassFromFileName(std::string_view file_name);
 

@@ -142,10 +142,9 @@ struct PerceptionContext {
 };
 
 // `base` with the cues that tell flush neighbours of one colour apart (the dark-point gap cue,
-// seams in segmentation, weaker gap lines that cut into library shapes, composite seams). Tuned
-// on the dense development packs; not the default yet: with it, the HIL fault matrix's
-// recoveries on vft-hard test10 plan a push the safety check refuses (an object read 49 mm
-// tall), which is not understood.
+// seams in segmentation, weaker gap lines that cut into library shapes, composite seams). Not the
+// default: with it the HIL fault matrix's recoveries plan a push the safety check refuses
+// (docs/perception.md).
 PerceptionConfig FlushNeighbourSplitting(PerceptionConfig base = {});
 
 class PerceptionPipeline {
